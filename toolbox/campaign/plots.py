@@ -1,15 +1,12 @@
-"""PNG figures of a campaign (matplotlib, Agg backend): convergence and RMSE spread."""
+"""PNG figures of a campaign (matplotlib's object API: no pyplot, the backend is left alone): convergence and RMSE spread."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
 import numpy as np
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 DPI = 100
 #: Added to the excess cost so that the best run stays on a log axis, deg.
@@ -21,7 +18,8 @@ def convergence_plot(space: str, summ: dict[str, Any], path: Path) -> Path:
     median over seeds, band between the quartiles."""
     conv = summ["convergence"]
     floor = min(a["J"]["min"] for a in summ["algorithms"].values())
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    fig = Figure(figsize=(6.4, 3.8))
+    ax = fig.subplots()
     for name in summ["algorithms"]:
         c = {k: np.asarray(v) - floor + EPS for k, v in conv[name].items()}
         ax.plot(conv["fes"], c["median"], label=name.upper(), lw=1.4)
@@ -38,7 +36,8 @@ def convergence_plot(space: str, summ: dict[str, Any], path: Path) -> Path:
 def spread_plot(tuning: dict[str, Any], path: Path) -> Path:
     """Box plots of the final J of every run, per space and optimizer."""
     spaces = list(tuning)
-    fig, axes = plt.subplots(1, len(spaces), figsize=(3.6 * len(spaces), 3.6), squeeze=False)
+    fig = Figure(figsize=(3.6 * len(spaces), 3.6))
+    axes = fig.subplots(1, len(spaces), squeeze=False)
     for ax, space in zip(axes[0], spaces, strict=True):
         algs = tuning[space]["algorithms"]
         ax.boxplot([a["runs"] for a in algs.values()], tick_labels=[n.upper() for n in algs])
@@ -54,5 +53,4 @@ def _save(fig: Any, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
-    plt.close(fig)
     return path

@@ -2,8 +2,11 @@
 
 All minimise a batch objective ``fun(X: (B, D)) -> (B,)`` over box bounds with an
 exact budget of function evaluations; see :class:`toolbox.optim.base.Optimizer`.
+Each can also be driven batch by batch from your own loop (``start()``,
+``ask()``, ``tell()``, ``result()``; :mod:`toolbox.optim.ask_tell`).
 """
 
+from toolbox.optim.ask_tell import AskTell
 from toolbox.optim.base import Optimizer, check_bounds
 from toolbox.optim.bee_colony import ABC
 from toolbox.optim.firefly import Firefly
@@ -24,6 +27,7 @@ __all__ = [
     "NONFINITE_PENALTY",
     "OPTIMIZERS",
     "SAR",
+    "AskTell",
     "Firefly",
     "History",
     "IterationInfo",

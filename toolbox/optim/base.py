@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
-from collections.abc import Callable, Generator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -26,12 +26,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from toolbox.errors import ConfigError
+from toolbox.optim.ask_tell import AskTell, Proposal, Search
 from toolbox.optim.result import FloatArray, IterationInfo, OptimizeResult, Recorder
 
-#: What an algorithm yields: a phase label and a batch of candidates, shape (B, D).
-Proposal = tuple[str, FloatArray]
-#: The algorithm's generator: yields proposals, receives costs of shape (B,).
-Search = Generator[Proposal, FloatArray, None]
+__all__ = ["AskTell", "Objective", "Optimizer", "Proposal", "Search", "check_bounds"]
 #: Batch objective: candidates (B, D) -> costs (B,).
 Objective = Callable[[FloatArray], ArrayLike]
 
@@ -186,6 +184,27 @@ class Optimizer:
         """The algorithm: yield ``(phase, X)`` batches, receive their costs."""
         raise NotImplementedError
 
+    def check_budget(self, budget: int, dim: int) -> None:
+        """Raise a one-line ConfigError unless ``budget`` covers the initial batch in ``dim``."""
+        require_int(self.name, "budget", budget, 1)
+        init = self.initial_size(dim)
+        if budget < init:
+            raise ConfigError(
+                f"{self.name}: budget = {budget} is below the initial population ({init})"
+            )
+
+    def start(self, bounds: ArrayLike, budget: int, rng: np.random.Generator) -> AskTell:
+        """Begin a run to drive with ``ask()``/``tell()`` (see :mod:`toolbox.optim.ask_tell`).
+
+        Parameters are those of :meth:`minimize`; they are validated here.
+        """
+        low, high = check_bounds(bounds)
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        self.check_budget(budget, len(low))
+        recorder = Recorder(self.name, int(budget), len(low))
+        return AskTell(self._search(SearchContext(low, high, rng, recorder)), recorder, len(low))
+
     def minimize(
         self,
         fun: Objective,
@@ -214,44 +233,9 @@ class Optimizer:
         -------
         OptimizeResult
         """
-        low, high = check_bounds(bounds)
-        if not isinstance(rng, np.random.Generator):
-            raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        init = self.initial_size(len(low))
-        require_int(self.name, "budget", budget, 1)
-        if budget < init:
-            raise ConfigError(
-                f"{self.name}: budget = {budget} is below the initial population ({init})"
-            )
-        recorder = Recorder(self.name, int(budget), len(low))
-        search = self._search(SearchContext(low, high, rng, recorder))
-        phase, X = next(search)
-        while True:
-            X = _take(X, recorder.remaining, len(low), self.name)
-            info = recorder.record(phase, X, _evaluate(fun, X))
+        run = self.start(bounds, budget, rng)
+        while not run.done:
+            info = run.tell(fun(run.ask()))
             if callback is not None:
                 callback(info)
-            if recorder.remaining == 0:
-                break
-            phase, X = search.send(np.array(info.costs))
-        search.close()
-        return recorder.result()
-
-
-def _take(X: FloatArray, remaining: int, dim: int, name: str) -> FloatArray:
-    """Read-only copy of the first ``remaining`` rows of a proposed batch (the budget cut)."""
-    X = np.array(X[:remaining], dtype=float)
-    if X.ndim != 2 or X.shape[1] != dim or len(X) == 0:
-        raise RuntimeError(f"{name} proposed a batch of shape {X.shape}; expected (B >= 1, {dim})")
-    X.setflags(write=False)
-    return X
-
-
-def _evaluate(fun: Objective, X: FloatArray) -> FloatArray:
-    """Call the batch objective once and check the shape of its answer."""
-    f = np.asarray(fun(X), dtype=float)
-    if f.shape != (len(X),):
-        raise ValueError(
-            f"objective returned shape {f.shape} for {len(X)} candidates; expected ({len(X)},)"
-        )
-    return f
+        return run.result()

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from toolbox.sim.closed_loop import Trajectories
 from toolbox.sim.metrics import heading_error
@@ -18,7 +15,8 @@ def plot_step_responses(
     trajs: list[Trajectories], path: Path, title: str, candidate: int = 0
 ) -> Path:
     """Save a 4-panel PNG of one candidate over every scenario; returns ``path``."""
-    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    fig = Figure(figsize=(9, 10))
+    axes = fig.subplots(4, 1, sharex=True)
     for tr in trajs:
         t = tr.signals.t
         tr_ = tr.traces
@@ -39,5 +37,4 @@ def plot_step_responses(
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
