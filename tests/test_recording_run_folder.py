@@ -12,16 +12,16 @@ from pathlib import Path
 import pytest
 
 from toolbox.errors import LogReadError, ToolboxError
+from toolbox.jsonio import config_hash
 from toolbox.recording import RunRecorder
 from toolbox.recording.run_folder import (
-    config_hash,
     create_run_dir,
     make_run_id,
     resolve_run,
     sanitize_name,
 )
 
-ID_RE = re.compile(r"^\d{8}T\d{6}Z-simulation-[0-9a-f]{8}(-\d+)?$")
+ID_RE = re.compile(r"^\d{8}T\d{6}Z-simulation-[0-9a-f]{12}(-\d+)?$")
 
 
 @pytest.mark.parametrize(

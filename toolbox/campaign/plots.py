@@ -1,4 +1,7 @@
-"""PNG figures of a campaign (matplotlib's object API: no pyplot, the backend is left alone): convergence and RMSE spread."""
+"""PNG figures of a campaign: convergence and RMSE spread.
+
+Built with matplotlib's object API (no pyplot), so the backend is left alone.
+"""
 
 from __future__ import annotations
 

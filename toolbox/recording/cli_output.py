@@ -2,25 +2,17 @@
 
 from __future__ import annotations
 
-import json
-import math
-import os
 import sys
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Any, TextIO
+from typing import Any
 
 import pandas as pd
 
+from toolbox.jsonio import plain, print_json
 
-def _plain(value: Any) -> Any:
-    """A JSON-safe Python value; NaN/None -> None, infinities -> ``"inf"``/``"-inf"``."""
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return None
-    if isinstance(value, float) and math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    return value
+__all__ = ["frame_records", "print_json", "warnings_to_stderr"]
 
 
 def frame_records(frame: pd.DataFrame) -> list[dict[str, Any]]:
@@ -29,20 +21,9 @@ def frame_records(frame: pd.DataFrame) -> list[dict[str, Any]]:
     Floats stay Python floats (``json`` writes the shortest text that reads back
     to the same float64), int64 timestamps stay integers.
     """
-    columns = {name: [_plain(v) for v in frame[name].tolist()] for name in frame.columns}
+    columns = {name: [plain(v) for v in frame[name].tolist()] for name in frame.columns}
     names = list(columns)
     return [dict(zip(names, row, strict=True)) for row in zip(*columns.values(), strict=True)]
-
-
-def print_json(data: Any, indent: int | None = None, out: TextIO | None = None) -> None:
-    """Write ``data`` as standard JSON (no NaN or Infinity tokens) to stdout."""
-    stream = out or sys.stdout
-    try:
-        stream.write(json.dumps(data, allow_nan=False, indent=indent) + "\n")
-        stream.flush()
-    except BrokenPipeError:  # e.g. piped into `head`: stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
-        raise SystemExit(141) from None
 
 
 @contextmanager

@@ -18,9 +18,10 @@ import numpy as np
 import pandas as pd
 
 from toolbox.errors import ToolboxError
+from toolbox.jsonio import config_hash
 from toolbox.recording.query import load_run
 from toolbox.recording.rerun_writer import RerunWriter, label
-from toolbox.recording.run_folder import MCAP_NAME, config_hash
+from toolbox.recording.run_folder import MCAP_NAME
 from toolbox.recording.runinfo import read_run_info
 from toolbox.recording.topics import PLOTS, plot_series_for
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import platform
 import re
 import subprocess
@@ -137,15 +136,6 @@ def iso_utc(time_ns: int) -> str:
     """ISO 8601 UTC time with microseconds, e.g. ``2026-01-05T14:15:02.123456Z``."""
     when = datetime.fromtimestamp(time_ns / 1e9, tz=UTC)
     return when.strftime("%Y-%m-%dT%H:%M:%S.%fZ")
-
-
-def write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:
-    """Write ``data`` as indented JSON; readers never see a half-written file."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(
-        json.dumps(data, indent=2, sort_keys=False, allow_nan=False) + "\n", encoding="utf-8"
-    )
-    os.replace(tmp, path)
 
 
 #: Columns of the runs table before labels and metrics; metric names may not reuse them.

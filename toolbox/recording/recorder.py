@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike
 
 from toolbox import APP_ID
 from toolbox.errors import ToolboxError
+from toolbox.jsonio import config_hash, write_json_atomic
 from toolbox.recording import metadata as md
 from toolbox.recording.interrupts import InterruptGuard
 from toolbox.recording.mcap_writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, McapRunWriter
@@ -37,7 +38,6 @@ from toolbox.recording.run_folder import (
     RRD_NAME,
     RUN_KINDS,
     SUMMARY_NAME,
-    config_hash,
     create_run_dir,
     make_run_id,
 )
@@ -325,7 +325,7 @@ class RunRecorder:
     def _write_summary(self) -> None:
         """Write ``summary.json`` for the current state."""
         info = self._info
-        md.write_json_atomic(
+        write_json_atomic(
             self.summary_path,
             {
                 "run_id": self.run_id,

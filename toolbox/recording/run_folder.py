@@ -9,12 +9,10 @@ suffix ``-2``, ``-3`` ... is added. Folders are created with an atomic
 
 from __future__ import annotations
 
-import hashlib
 import json
 import re
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
 
 from toolbox.errors import LogReadError, ToolboxError
 
@@ -49,12 +47,6 @@ def sanitize_name(name: str) -> str:
     """
     cleaned = _UNSAFE.sub("_", str(name)).lstrip("._-")[:_MAX_NAME].rstrip("._-")
     return cleaned or "run"
-
-
-def config_hash(config: Any) -> str:
-    """Short (8 hex digit) SHA-256 of the canonical JSON of ``config``."""
-    text = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:8]
 
 
 def make_run_id(kind: str, digest: str, when: datetime) -> str:
