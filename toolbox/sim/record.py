@@ -6,13 +6,13 @@ from typing import Protocol
 
 from numpy.typing import ArrayLike
 
+from toolbox.recording.topics import TOPICS
 from toolbox.sim.closed_loop import Trajectories
 
-#: topic -> trace names written on it (all from :data:`TRACE_NAMES`).
+#: topic -> trace names written on it: the catalogue's fields of the topics that
+#: come from the traces (each a name of :data:`~toolbox.sim.closed_loop.TRACE_NAMES`).
 SIM_TOPICS: dict[str, tuple[str, ...]] = {
-    "/auv/state": ("v", "r", "psi", "delta", "beta"),
-    "/controller/state": ("e", "e_dot", "x", "nu", "u_eq", "u_st", "delta_c", "delta_c_sat"),
-    "/sensors": ("psi_meas", "r_meas"),
+    topic: tuple(TOPICS[topic]) for topic in ("/auv/state", "/controller/state", "/sensors")
 }
 
 
