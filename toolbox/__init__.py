@@ -3,7 +3,60 @@
 REMUS 100 sway-yaw model, linearised Nomoto model, super-twisting (second-order
 sliding-mode) heading controller and baselines, batch closed-loop simulation,
 metaheuristic tuning and run recording to MCAP and Rerun.
+
+The front door for scripts and notebooks (each name is imported on first use,
+so ``import toolbox`` is cheap)::
+
+    import toolbox
+
+    cfg = toolbox.Config()                          # or toolbox.load_config("my.toml")
+    lin = toolbox.linearise(cfg)                    # Nomoto K, T1, T2, T3, poles
+    sim = toolbox.simulate(cfg, scenarios="all")    # step responses; .to_frame()
+    res = toolbox.tune(cfg, optimizer="sar", budget=400)   # .best, .to_frame()
+    ctrl = toolbox.HeadingController(...)           # one vehicle, in your own loop
+    frame = toolbox.load_topic("logs", "/controller/state")
+
+``docs/architecture.md`` maps the packages behind these names.
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
 APP_ID = "auv-sosmc-toolbox"
+
+#: Public name -> module that defines it.
+_EXPORTS: dict[str, str] = {
+    "Config": "toolbox.config",
+    "load_config": "toolbox.config",
+    "SwayYawModel": "toolbox.plant.model",
+    "linearise": "toolbox.plant.nomoto",
+    "build_closed_loop": "toolbox.sim.setup",
+    "simulate": "toolbox.sim.run",
+    "SimulationResult": "toolbox.sim.run",
+    "tune": "toolbox.tuning.run",
+    "TuningResult": "toolbox.tuning.run",
+    "HeadingController": "toolbox.control.base",
+    "make_optimizer": "toolbox.optim.registry",
+    "load_topic": "toolbox.recording.query",
+    "load_run": "toolbox.recording.query",
+    "runs_table": "toolbox.recording.query",
+}
+
+__all__ = ["APP_ID", "__version__", *sorted(_EXPORTS)]
+
+
+def __getattr__(name: str) -> Any:
+    """Import the module behind a public name on first use."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'toolbox' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

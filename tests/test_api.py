@@ -1,0 +1,62 @@
+"""The front door: ``import toolbox`` is cheap, names load lazily, results are objects."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+import toolbox
+
+IMPORT_EVERY_MODULE = """
+import importlib, pkgutil, sys
+import matplotlib
+matplotlib.use("svg")
+import toolbox
+for info in pkgutil.walk_packages(toolbox.__path__, "toolbox."):
+    if info.name != "toolbox.__main__":
+        importlib.import_module(info.name)
+print(matplotlib.get_backend())
+"""
+
+
+def test_importing_every_module_leaves_the_matplotlib_backend_alone() -> None:
+    out = subprocess.run(
+        [sys.executable, "-c", IMPORT_EVERY_MODULE], capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "svg"
+
+
+def test_import_toolbox_loads_nothing_heavy() -> None:
+    code = "import sys, toolbox; print(sorted(m for m in ('numpy', 'pandas') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_every_public_name_resolves() -> None:
+    for name in toolbox.__all__:
+        assert getattr(toolbox, name) is not None
+    assert set(toolbox.__all__) <= set(dir(toolbox))
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = toolbox.nope  # type: ignore[attr-defined]
+
+
+def test_simulate_returns_a_result_with_dict_and_frame() -> None:
+    res = toolbox.simulate(controller="pid", scenarios="setpoint1")
+    d = res.to_dict()
+    assert d["controller"] == "pid" and list(d["gains"]) == ["kp", "ki", "kd"]
+    frame = res.to_frame()
+    assert isinstance(frame, pd.DataFrame) and list(frame.index) == ["setpoint1"]
+    assert frame.loc["setpoint1", "rmse_deg"] == d["scenarios"][0]["rmse_deg"] > 0
+    assert d["mean_rmse_deg"] == res.mean_rmse_deg
+
+
+def test_simulate_rejects_bad_requests_in_one_line() -> None:
+    with pytest.raises(toolbox.errors.ConfigError, match="unknown controller 'lqr'"):
+        toolbox.simulate(controller="lqr")
+    with pytest.raises(toolbox.errors.ConfigError, match="unknown scenario 'nope'"):
+        toolbox.simulate(scenarios="nope")
+    with pytest.raises(toolbox.errors.ConfigError, match="seed = -1"):
+        toolbox.simulate(seed=-1)

@@ -1,0 +1,177 @@
+"""One controller's step responses as a result object (what ``sosmc simulate`` reports).
+
+::
+
+    import toolbox
+    res = toolbox.simulate(controller="pid", scenarios="all")
+    res.to_frame()                      # one row of metrics per scenario
+    res.trajectories[0].to_frame()      # the traces of the first scenario
+    res.to_dict()                       # what `sosmc simulate --json` prints
+
+The command only adds the recording (run folder, plot) and formats this object.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike
+
+from toolbox.config import CONTROLLERS, Config
+from toolbox.errors import ConfigError
+from toolbox.sim.closed_loop import Trajectories
+from toolbox.sim.setup import ClosedLoop, build_closed_loop
+
+
+def select_scenarios(
+    available: Mapping[str, Any], configured: tuple[str, ...], choice: str | None
+) -> tuple[str, ...]:
+    """``None`` -> the configured list; ``"all"`` -> every available one; else one known name."""
+    if choice is None:
+        return configured
+    if choice == "all":
+        return tuple(dict.fromkeys([*configured, *available]))
+    if choice not in available:
+        raise ConfigError(f"unknown scenario '{choice}' (allowed: all, {', '.join(available)})")
+    return (choice,)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Step responses of one set of gains over the scenarios of a config.
+
+    Attributes
+    ----------
+    controller : str
+        Law name (``sosmc``, ``fosmc``, ``pid``).
+    gains : dict of str to float
+        The simulated gains by the law's gain names.
+    seed : int
+        Seed of the sensor noise.
+    rows : tuple of dict
+        Per scenario: ``name``, ``command_deg``, ``diverged`` and every metric of
+        :data:`toolbox.sim.metrics.METRIC_NAMES` (deg, s, %).
+    trajectories : list of Trajectories
+        The traces, one per scenario (batch of one candidate).
+    loop : ClosedLoop
+        The closed loop that produced them (plant, law, inputs, config).
+    """
+
+    controller: str
+    gains: dict[str, float]
+    seed: int
+    rows: tuple[dict[str, Any], ...]
+    trajectories: list[Trajectories]
+    loop: ClosedLoop
+
+    @property
+    def config(self) -> Config:
+        """The effective configuration."""
+        return self.loop.config
+
+    @property
+    def mean_rmse_deg(self) -> float:
+        """Mean over the scenarios of the heading-error RMSE, deg (J without the effort term)."""
+        return float(np.mean([row["rmse_deg"] for row in self.rows]))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values, as ``sosmc simulate --json`` prints them (without the run paths)."""
+        model = self.loop.model
+        return {
+            "controller": self.controller,
+            "gains": dict(self.gains),
+            "coefficients": model.coefficients.name,
+            "speed": model.speed,
+            "seed": self.seed,
+            "scenarios": [dict(row) for row in self.rows],
+            "mean_rmse_deg": self.mean_rmse_deg,
+        }
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per scenario (index ``name``), the metrics as columns."""
+        return pd.DataFrame(list(self.rows)).set_index("name")
+
+    def gains_text(self) -> str:
+        """``lam=0.5, mu1=0.5, ...`` for titles and headers."""
+        return ", ".join(f"{k}={v:g}" for k, v in self.gains.items())
+
+    def record(
+        self, logs: str | os.PathLike[str] = "logs", config_path: str | None = None
+    ) -> dict[str, str]:
+        """Write a run folder under ``logs``: MCAP, RRD, summary and the step-response PNG.
+
+        Returns the paths ``run_dir``, ``mcap``, ``rrd`` and ``plot``.
+        """
+        from toolbox.config_io import to_dict
+        from toolbox.recording.recorder import RunRecorder
+        from toolbox.sim.plots import plot_step_responses
+        from toolbox.sim.record import record_trajectories
+
+        name = self.loop.model.coefficients.name
+        labels = {"controller": self.controller, "coefficients": name}
+        with RunRecorder.create(
+            logs, "simulation", to_dict(self.config), config_path=config_path,
+            seed=self.seed, labels=labels,
+        ) as rec:  # fmt: skip
+            record_trajectories(rec, self.trajectories)
+            per_scenario = {f"rmse_deg_{row['name']}": row["rmse_deg"] for row in self.rows}
+            rec.set_metrics({"mean_rmse_deg": self.mean_rmse_deg, **per_scenario})
+            title = f"{self.controller} ({self.gains_text()}) on {name}"
+            plot = plot_step_responses(self.trajectories, rec.run_dir / "step_response.png", title)
+        return {
+            "run_dir": str(rec.run_dir), "mcap": str(rec.mcap_path),
+            "rrd": str(rec.rrd_path), "plot": str(plot),
+        }  # fmt: skip
+
+
+def simulate(
+    cfg: Config | None = None,
+    controller: str | None = None,
+    gains: ArrayLike | None = None,
+    scenarios: str | None = None,
+    seed: int | None = None,
+) -> SimulationResult:
+    """Simulate one controller over the scenarios of ``cfg``.
+
+    Parameters
+    ----------
+    cfg : Config, optional
+        Configuration (default: the built-in defaults).
+    controller : str, optional
+        ``sosmc``, ``fosmc`` or ``pid`` (default: ``[controller] kind``).
+    gains : array_like, shape (G,), optional
+        Gains in the law's ``gain_names`` order (default: the configured gains).
+    scenarios : str, optional
+        One scenario name or ``"all"`` (default: ``[simulation] scenarios``).
+    seed : int, optional
+        Noise seed (default: ``[simulation] seed``).
+    """
+    cfg = cfg or Config()
+    if controller is not None and controller not in CONTROLLERS:
+        raise ConfigError(f"unknown controller '{controller}' (allowed: {', '.join(CONTROLLERS)})")
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ConfigError(f"seed = {seed!r} is out of range (allowed: integer >= 0)")
+        cfg = replace(cfg, simulation=replace(cfg.simulation, seed=seed))
+    names = select_scenarios(cfg.simulation.available, cfg.simulation.scenarios, scenarios)
+    loop = build_closed_loop(cfg, controller, names)
+    g = loop.law.check_gains(loop.default_gains if gains is None else gains)
+    if g.shape[0] != 1:
+        raise ConfigError(f"{loop.law.name}: simulate takes one set of gains, got {g.shape[0]}")
+    trajs = loop.simulate(g)
+    rows = []
+    for tr, metrics in zip(trajs, loop.metrics(trajs), strict=True):
+        row: dict[str, Any] = {
+            "name": tr.signals.name,
+            "command_deg": tr.signals.command_deg,
+            "diverged": bool(tr.diverged[0]),
+        }
+        row.update({k: float(v[0]) for k, v in metrics.items()})
+        rows.append(row)
+    named = dict(zip(loop.law.gain_names, g[0].tolist(), strict=True))
+    return SimulationResult(loop.law.name, named, cfg.simulation.seed, tuple(rows), trajs, loop)
