@@ -1,0 +1,72 @@
+"""Interval enclosures and the certified bound of sup |a_dot| (branch and bound)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+from mpmath import iv
+
+from toolbox.config import Config
+from toolbox.symbolic.certify import certify_sup_abs
+from toolbox.symbolic.envelope import Envelope
+from toolbox.symbolic.interval import IntervalFunction, box_of
+from toolbox.symbolic.report import derivation_for
+
+
+@pytest.fixture(scope="module")
+def a_dot() -> tuple[ca.SX, ca.SX, np.ndarray, np.ndarray]:
+    _, der = derivation_for(Config())
+    lo, hi = Envelope().bounds()
+    return ca.substitute(der.exprs["a_dot"], der.symbols["lam"], 0.5), der.w, lo, hi
+
+
+def test_interval_function_encloses_every_sampled_value(a_dot: tuple) -> None:
+    expr, w, lo, hi = a_dot
+    F = IntervalFunction(ca.Function("a", [w], [expr]))
+    f = ca.Function("a", [w], [expr])
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        a, b = np.sort(lo + (hi - lo) * rng.random((2, lo.size)), axis=0)
+        out = F(box_of(a, b)).values[0]
+        pts = a + (b - a) * rng.random((200, lo.size))
+        vals = np.asarray(f.map(200)(pts.T)).ravel()
+        assert out.a <= vals.min() and vals.max() <= out.b
+
+
+def test_kinks_are_reported() -> None:
+    x = ca.SX.sym("x")
+    F = IntervalFunction(ca.Function("f", [x], [ca.fabs(x) * x]))
+    assert not F([iv.mpf([-1, 1])]).smooth
+    assert F([iv.mpf([0.5, 1])]).smooth
+    with pytest.raises(ValueError, match="no interval rule"):
+        IntervalFunction(ca.Function("g", [x], [ca.atan2(x, 1.0 + x)]))
+
+
+def test_monotone_case_is_exact() -> None:
+    x = ca.SX.sym("x", 2)
+    expr = 2.0 * x[0] - 3.0 * x[1] + 0.25
+    res = certify_sup_abs(expr, x, np.array([0.0, -2.0]), np.array([1.0, 0.5]))
+    # increasing in x0, decreasing in x1: sup |f| = 2 + 6 + 0.25 at (1, -2)
+    assert res.lower == res.upper == 8.25
+    assert res.certified
+    np.testing.assert_array_equal(res.argmax, [1.0, -2.0])
+
+
+def test_phi_upper_bounds_every_sample_and_is_certified(a_dot: tuple) -> None:
+    expr, w, lo, hi = a_dot
+    res = certify_sup_abs(expr, w, lo, hi, tol=0.01)
+    assert res.certified and res.upper <= 1.01 * res.lower
+    f = ca.Function("a", [w], [expr])
+    pts = lo + (hi - lo) * np.random.default_rng(2).random((20000, lo.size))
+    sampled = np.abs(np.asarray(f.map(pts.shape[0])(pts.T))).ravel()
+    assert sampled.max() <= res.upper
+    assert res.lower >= sampled.max() * 0.99  # the search finds the supremum region
+
+
+def test_shrinking_the_box_never_increases_the_bound(a_dot: tuple) -> None:
+    expr, w, lo, hi = a_dot
+    full = certify_sup_abs(expr, w, lo, hi)
+    inner = certify_sup_abs(expr, w, 0.5 * lo, 0.5 * hi)
+    assert inner.upper <= full.upper
+    assert inner.lower <= full.upper
