@@ -9,10 +9,11 @@ snapshot, and after to compare bit for bit::
 
 The snapshot holds the ``--json`` output of ``sosmc simulate --scenario all``,
 ``sosmc tune --seed 0`` for every optimizer on both spaces, and ``sosmc campaign
---quick`` (into a fresh folder, so nothing is resumed), with wall times and paths
-removed. ``compare`` lists every number that differs (with its relative
-difference), every key that appeared or disappeared, and exits 1 on any numeric
-difference above ``--rtol`` (default 0: bit for bit).
+--quick`` (into a fresh folder, so nothing is resumed), run in a temporary folder
+(so their run folders land in its ``logs/``), with wall times and paths removed.
+``compare`` lists every number that differs (with its relative difference), every
+key that appeared or disappeared, and exits 1 on any numeric difference above
+``--rtol`` (default 0: bit for bit).
 """
 
 from __future__ import annotations
@@ -43,10 +44,11 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
-def _run(args: list[str]) -> Any:
+def _run(args: list[str], cwd: str) -> Any:
     proc = subprocess.run(
-        [sys.executable, "-m", "toolbox", *args], capture_output=True, text=True, check=False
-    )
+        [sys.executable, "-m", "toolbox", *args],
+        capture_output=True, text=True, check=False, cwd=cwd,
+    )  # fmt: skip
     if proc.returncode != 0:
         raise SystemExit(f"sosmc {' '.join(args)} failed: {proc.stderr.strip()[-500:]}")
     return _clean(json.loads(proc.stdout))
@@ -54,18 +56,17 @@ def _run(args: list[str]) -> Any:
 
 def record(path: Path, quick: bool) -> None:
     """Run the commands and write the snapshot to ``path``."""
-    with tempfile.TemporaryDirectory() as tmp:
-        logs = ["--logs", tmp]
-        snap: dict[str, Any] = {"simulate": _run(["simulate", "--scenario", "all", "--json", *logs])}
+    with tempfile.TemporaryDirectory() as tmp:  # run output goes to <tmp>/logs
+        snap: dict[str, Any] = {"simulate": _run(["simulate", "--scenario", "all", "--json"], tmp)}
         for space in SPACES:
             for name in OPTIMIZERS[:1] if quick else OPTIMIZERS:
                 print(f"tune {name} {space}", file=sys.stderr)
                 snap[f"tune/{name}/{space}"] = _run(
-                    ["tune", "--seed", "0", "--optimizer", name, "--space", space, "--json", *logs]
+                    ["tune", "--seed", "0", "--optimizer", name, "--space", space, "--json"], tmp
                 )
         print("campaign --quick", file=sys.stderr)
         out = ["--out", str(Path(tmp) / "campaign")]
-        snap["campaign"] = _run(["campaign", "--quick", "--json", *out, *logs])
+        snap["campaign"] = _run(["campaign", "--quick", "--json", *out], tmp)
     path.write_text(json.dumps(snap, indent=1, sort_keys=True) + "\n")
 
 
