@@ -39,7 +39,7 @@ def test_kinks_are_reported() -> None:
     F = IntervalFunction(ca.Function("f", [x], [ca.fabs(x) * x]))
     assert not F([iv.mpf([-1, 1])]).smooth
     assert F([iv.mpf([0.5, 1])]).smooth
-    with pytest.raises(ValueError, match="no interval rule"):
+    with pytest.raises(ValueError, match="no rule for OP_ATAN2"):
         IntervalFunction(ca.Function("g", [x], [ca.atan2(x, 1.0 + x)]))
 
 

@@ -26,6 +26,8 @@ from typing import Any
 import casadi as ca
 from mpmath import iv
 
+from toolbox.symbolic.sx_replay import Program, replay
+
 Interval = Any  # mpmath.iv.mpf
 
 
@@ -46,24 +48,24 @@ def _fmax(x: Interval, y: Interval) -> Interval:
     return iv.mpf([max(x.a, y.a), max(x.b, y.b)])
 
 
-#: CasADi operation code -> (interval function, number of arguments).
-IV_OPS: dict[int, tuple[Callable[..., Interval], int]] = {
-    ca.OP_ADD: (lambda x, y: x + y, 2),
-    ca.OP_SUB: (lambda x, y: x - y, 2),
-    ca.OP_MUL: (lambda x, y: x * y, 2),
-    ca.OP_DIV: (lambda x, y: x / y, 2),
-    ca.OP_NEG: (lambda x: -x, 1),
-    ca.OP_TWICE: (lambda x: 2 * x, 1),
-    ca.OP_SQ: (lambda x: x**2, 1),
-    ca.OP_INV: (lambda x: 1 / x, 1),
-    ca.OP_SQRT: (iv.sqrt, 1),
-    ca.OP_FABS: (abs, 1),
-    ca.OP_SIGN: (_sign, 1),
-    ca.OP_FMIN: (_fmin, 2),
-    ca.OP_FMAX: (_fmax, 2),
-    ca.OP_SIN: (iv.sin, 1),
-    ca.OP_COS: (iv.cos, 1),
-    ca.OP_EXP: (iv.exp, 1),
+#: CasADi operation code -> interval function.
+IV_OPS: dict[int, Callable[..., Interval]] = {
+    ca.OP_ADD: lambda x, y: x + y,
+    ca.OP_SUB: lambda x, y: x - y,
+    ca.OP_MUL: lambda x, y: x * y,
+    ca.OP_DIV: lambda x, y: x / y,
+    ca.OP_NEG: lambda x: -x,
+    ca.OP_TWICE: lambda x: 2 * x,
+    ca.OP_SQ: lambda x: x**2,
+    ca.OP_INV: lambda x: 1 / x,
+    ca.OP_SQRT: iv.sqrt,
+    ca.OP_FABS: abs,
+    ca.OP_SIGN: _sign,
+    ca.OP_FMIN: _fmin,
+    ca.OP_FMAX: _fmax,
+    ca.OP_SIN: iv.sin,
+    ca.OP_COS: iv.cos,
+    ca.OP_EXP: iv.exp,
 }
 #: Operations with a kink where their argument (or the argument difference) is zero.
 KINKED: frozenset[int] = frozenset({ca.OP_FABS, ca.OP_SIGN, ca.OP_FMIN, ca.OP_FMAX})
@@ -92,7 +94,7 @@ class IntervalResult:
 
 
 class IntervalFunction:
-    """A single-input, single-output SX function evaluated on intervals.
+    """A one-input, one-output SX function evaluated on intervals.
 
     Parameters
     ----------
@@ -106,50 +108,21 @@ class IntervalFunction:
     """
 
     def __init__(self, fun: ca.Function) -> None:
-        if fun.n_in() != 1 or fun.n_out() != 1:
-            raise ValueError(f"{fun.name()}: expected one input and one output")
-        self.name = fun.name()
-        self.n_in = fun.nnz_in(0)
-        self.n_out = fun.nnz_out(0)
-        self._n_work = fun.sz_w()
-        self._program = [self._instruction(fun, k) for k in range(fun.n_instructions())]
-
-    @staticmethod
-    def _instruction(fun: ca.Function, k: int) -> tuple[Any, ...]:
-        op, ins, out = fun.instruction_id(k), fun.instruction_input(k), fun.instruction_output(k)
-        if op == ca.OP_CONST:
-            return ("const", out[0], iv.mpf(fun.instruction_constant(k)))
-        if op == ca.OP_INPUT:
-            return ("input", out[0], ins[1])
-        if op == ca.OP_OUTPUT:
-            return ("output", ins[0], out[1])
-        if op not in IV_OPS:
-            names = {getattr(ca, n): n for n in dir(ca) if n.startswith("OP_")}
-            raise ValueError(f"{fun.name()}: no interval rule for {names.get(op, op)}")
-        rule, arity = IV_OPS[op]
-        return ("op", out[0], rule, tuple(ins[:arity]), op in KINKED)
+        self.program = Program.of(fun, tuple(IV_OPS))
+        self.n_in, self.n_out = self.program.n_in, self.program.n_out
 
     def __call__(self, box: Sequence[Interval]) -> IntervalResult:
         """Enclose the outputs over ``box`` (``n_in`` intervals)."""
-        if len(box) != self.n_in:
-            raise ValueError(f"{self.name}: expected {self.n_in} intervals, got {len(box)}")
-        w: list[Interval] = [None] * self._n_work
-        out: list[Interval] = [iv.mpf(0)] * self.n_out
-        smooth = True
-        for ins in self._program:
-            kind = ins[0]
-            if kind == "op":
-                args = [w[i] for i in ins[3]]
-                if ins[4] and smooth and _straddles(*args):
-                    smooth = False
-                w[ins[1]] = ins[2](*args)
-            elif kind == "const":
-                w[ins[1]] = ins[2]
-            elif kind == "input":
-                w[ins[1]] = box[ins[2]]
-            else:
-                out[ins[2]] = w[ins[1]]
-        return IntervalResult(out, smooth)
+        kinked = False
+
+        def apply(op: int, args: list[Interval]) -> Interval:
+            nonlocal kinked
+            if op in KINKED and not kinked and _straddles(*args):
+                kinked = True
+            return IV_OPS[op](*args)
+
+        values = replay(self.program, box, apply, iv.mpf, iv.mpf(0))
+        return IntervalResult(values, not kinked)
 
 
 def box_of(lo: Sequence[float], hi: Sequence[float]) -> list[Interval]:
