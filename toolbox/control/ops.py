@@ -1,9 +1,11 @@
-"""The few non-arithmetic operations a control law needs, for one array backend.
+"""The few non-arithmetic operations the plant and the control laws need, per backend.
 
-The laws in :mod:`toolbox.control` are written once against an :class:`Ops`
-bundle: :data:`NUMPY` runs them on batches of candidates, and the compiled
-simulator passes a CasADi bundle (:data:`toolbox.sim.compiled.laws.CASADI`) to
-build the same law symbolically, operation for operation.
+The plant (:func:`toolbox.plant.model.rhs`, :func:`toolbox.plant.model.rk4`), the
+divergence rule (:func:`toolbox.sim.closed_loop.divergence_flag`) and the laws in
+:mod:`toolbox.control` are written once against an :class:`Ops` bundle:
+:data:`NUMPY` runs them on batches of candidates (arrays of shape (B,)) or on
+scalars, and :data:`toolbox.symbolic.ops.CASADI` builds the same code on CasADi SX
+symbols, operation for operation, for the compiled kernel and the symbolic analysis.
 """
 
 from __future__ import annotations
@@ -24,17 +26,52 @@ def ssa_numpy(angle: Any) -> Any:
 
 @dataclass(frozen=True)
 class Ops:
-    """Element-wise operations: ``sign, sqrt, fabs, tanh``, ``clip(x, lo, hi)``,
-    ``where(cond, a, b)``, ``logic_and(a, b)`` and ``ssa(angle)``."""
+    """Element-wise operations of one array backend.
+
+    Attributes
+    ----------
+    sign, sqrt, fabs, tanh, sin : callable
+        The usual one-argument functions.
+    clip : callable
+        ``clip(x, lo, hi) = min(max(x, lo), hi)`` with float bounds.
+    where : callable
+        ``where(cond, a, b)``: ``a`` where ``cond`` holds, else ``b``.
+    logic_and, logic_or : callable
+        Element-wise ``and`` and ``or`` of two conditions.
+    logic_not : callable
+        Element-wise negation of a condition.
+    isfinite : callable
+        True where the value is neither infinite nor NaN.
+    ssa : callable
+        Smallest signed angle, rad, in [-pi, pi) (numpy's floored ``mod``).
+    """
 
     sign: Fn
     sqrt: Fn
     fabs: Fn
     tanh: Fn
+    sin: Fn
     clip: Fn
     where: Fn
     logic_and: Fn
+    logic_or: Fn
+    logic_not: Fn
+    isfinite: Fn
     ssa: Fn
 
 
-NUMPY = Ops(np.sign, np.sqrt, np.abs, np.tanh, np.clip, np.where, np.logical_and, ssa_numpy)
+#: The numpy bundle (batches of shape (B,) or scalars).
+NUMPY = Ops(
+    sign=np.sign,
+    sqrt=np.sqrt,
+    fabs=np.abs,
+    tanh=np.tanh,
+    sin=np.sin,
+    clip=np.clip,
+    where=np.where,
+    logic_and=np.logical_and,
+    logic_or=np.logical_or,
+    logic_not=np.logical_not,
+    isfinite=np.isfinite,
+    ssa=ssa_numpy,
+)

@@ -24,14 +24,16 @@ positive rudder gives a positive yaw acceleration). A constant current enters
 through the relative sway velocity ``v_r = v - V_c sin(beta_c - psi)`` in the
 hydrodynamic (damping and lift) terms; inertia acts on ``v``.
 
-The force and acceleration functions below use only ``+ - * abs`` so that the same
-code evaluates numpy arrays and CasADi symbols: one source of truth for the
-simulator, the linearisation and the symbolic stability checks.
+:func:`rhs` (and :func:`rk4` on it) is written once against an operation bundle
+(:class:`~toolbox.control.ops.Ops`), so the same code evaluates numpy arrays and
+CasADi symbols: one source of truth for the numpy simulator, the compiled kernel,
+the linearisation, the python-control system and the symbolic stability checks.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -39,11 +41,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from toolbox.control.ops import NUMPY, Ops
 from toolbox.plant.coefficients import Coefficients, load_coefficients
 from toolbox.plant.params import PlantSettings
 
 Array = NDArray[np.float64]
 STATE_NAMES: tuple[str, ...] = ("v", "r", "psi", "delta")
+#: ``(v, r, psi, delta)`` (or their rates), one entry per state, any backend.
+PlantState = tuple[Any, Any, Any, Any]
 
 
 @dataclass(frozen=True)
@@ -148,22 +153,26 @@ class SwayYawModel:
         )
 
     # ------------------------------------------------- generic (numpy or CasADi)
-    def hull_forces(self, v_r: Any, r: Any, delta: Any, d: Any) -> tuple[Any, Any]:
+    def hull_forces(
+        self, v_r: Any, r: Any, delta: Any, d: Any, ops: Ops = NUMPY
+    ) -> tuple[Any, Any]:
         """Sway force Y (N) and yaw moment N (N m), right-hand sides of the EoM.
 
-        Works element-wise on numpy arrays and on CasADi symbols alike.
+        Element-wise on numpy arrays of shape (B,), scalars or CasADi symbols
+        (``ops``); ``v_r`` is the relative sway velocity (m/s), ``r`` the yaw rate
+        (rad/s), ``delta`` the rudder (rad), ``d`` the disturbance (rad/s^2).
         """
-        c, U = self.coefficients, self.speed
+        c, U, fabs = self.coefficients, self.speed, ops.fabs
         Y = (
-            c.Yvv * v_r * abs(v_r)
-            + c.Yrr * r * abs(r)
+            c.Yvv * v_r * fabs(v_r)
+            + c.Yrr * r * fabs(r)
             + c.Yuv * U * v_r
             + (c.Yur - c.m) * U * r
             - c.Yuu_delta * U**2 * delta
         )
         N = (
-            c.Nvv * v_r * abs(v_r)
-            + c.Nrr * r * abs(r)
+            c.Nvv * v_r * fabs(v_r)
+            + c.Nrr * r * fabs(r)
             + c.Nuv * U * v_r
             + c.Nur * U * r
             - c.Nuu_delta * U**2 * delta
@@ -171,26 +180,24 @@ class SwayYawModel:
         )
         return Y, N
 
-    def hull_accelerations(self, v_r: Any, r: Any, delta: Any, d: Any) -> tuple[Any, Any]:
-        """(v_dot, r_dot) = M^-1 [Y; N]; element-wise, numpy or CasADi."""
-        Y, N = self.hull_forces(v_r, r, delta, d)
+    def hull_accelerations(
+        self, v_r: Any, r: Any, delta: Any, d: Any, ops: Ops = NUMPY
+    ) -> tuple[Any, Any]:
+        """(v_dot m/s^2, r_dot rad/s^2) = M^-1 [Y; N]; element-wise (see :meth:`hull_forces`)."""
+        Y, N = self.hull_forces(v_r, r, delta, d, ops)
         (m00, m01), (m10, m11) = self.mass_inverse.tolist()
         return m00 * Y + m01 * N, m10 * Y + m11 * N
 
-    def servo_rate(self, delta: Any, delta_c_sat: Any, clip: Any = np.clip) -> Any:
-        """Rudder rate, rad/s, for an already saturated command (rate limit via ``clip``)."""
+    def servo_rate(self, delta: Any, delta_c_sat: Any, ops: Ops = NUMPY) -> Any:
+        """Rudder rate, rad/s, for an already saturated command (rate limit via ``ops.clip``)."""
         rate = (delta_c_sat - delta) / self.rudder_time_constant
         if math.isinf(self.rate_max):
             return rate
-        return clip(rate, -self.rate_max, self.rate_max)
+        return ops.clip(rate, -self.rate_max, self.rate_max)
 
     # ----------------------------------------------------------------- batch numpy
-    def current_sway(self, psi: Array) -> Array:
-        """Body-y component of the ocean current, m/s, for headings psi (rad)."""
-        return self.current_speed * np.sin(self.current_direction - psi)
-
     def derivatives(self, x: Array, delta_c: Array, d: Array | float) -> Array:
-        """State derivatives for a batch.
+        """State derivatives for a batch: :func:`rhs` on the columns of ``x``.
 
         Parameters
         ----------
@@ -206,23 +213,79 @@ class SwayYawModel:
         ndarray, shape (B, 4)
             ``[v_dot, r_dot, psi_dot, delta_dot]``.
         """
-        v, r, psi, delta = x[:, 0], x[:, 1], x[:, 2], x[:, 3]
-        v_r = v - self.current_sway(psi) if self.current_speed else v
-        v_dot, r_dot = self.hull_accelerations(v_r, r, delta, d)
-        delta_c_sat = np.clip(delta_c, -self.delta_max, self.delta_max)
-        delta_dot = self.servo_rate(delta, delta_c_sat)
-        return np.stack([v_dot, r_dot, r, delta_dot], axis=1)
+        return np.stack(rhs(self, tuple(x.T), delta_c, d), axis=1)
+
+
+def rhs(
+    model: SwayYawModel, x: Sequence[Any], delta_c: Any, d: Any, ops: Ops = NUMPY
+) -> PlantState:
+    """The plant's right-hand side ``x_dot = F(x, delta_c, d)`` (module equations).
+
+    The one definition used by the numpy simulator, the compiled kernel, the
+    symbolic analysis and the python-control system.
+
+    Parameters
+    ----------
+    model : SwayYawModel
+        The plant.
+    x : sequence of 4
+        ``(v, r, psi, delta)`` in m/s, rad/s, rad, rad: numpy arrays of shape (B,),
+        scalars, or CasADi symbols (with ``ops``).
+    delta_c : like ``x[0]``
+        Commanded rudder, rad; saturated here to ``+-delta_max``.
+    d : like ``x[0]`` or float
+        Yaw-acceleration disturbance, rad/s^2.
+    ops : Ops
+        Operation bundle of the backend.
+
+    Returns
+    -------
+    tuple of 4
+        ``(v_dot, r_dot, psi_dot, delta_dot)``.
+    """
+    v, r, psi, delta = x
+    if model.current_speed:
+        v_r = v - model.current_speed * ops.sin(model.current_direction - psi)
+    else:
+        v_r = v
+    v_dot, r_dot = model.hull_accelerations(v_r, r, delta, d, ops)
+    delta_c_sat = ops.clip(delta_c, -model.delta_max, model.delta_max)
+    return v_dot, r_dot, r, model.servo_rate(delta, delta_c_sat, ops)
+
+
+def rk4(
+    model: SwayYawModel,
+    x: Sequence[Any],
+    delta_c: Any,
+    d: tuple[Any, Any, Any],
+    dt: float,
+    ops: Ops = NUMPY,
+) -> PlantState:
+    """One classical Runge-Kutta step of :func:`rhs`, ``delta_c`` held (zero-order hold).
+
+    ``x`` and ``delta_c`` as for :func:`rhs`; ``d = (d0, d_mid, d1)`` is the
+    disturbance at t, t + dt/2 and t + dt (rad/s^2); ``dt`` the step, s.
+    Returns the state ``(v, r, psi, delta)`` at t + dt.
+    """
+    d0, d_mid, d1 = d
+
+    def shift(k: PlantState, h: float) -> PlantState:
+        a, b, c, e = (xi + h * ki for xi, ki in zip(x, k, strict=True))
+        return a, b, c, e
+
+    k1 = rhs(model, x, delta_c, d0, ops)
+    k2 = rhs(model, shift(k1, 0.5 * dt), delta_c, d_mid, ops)
+    k3 = rhs(model, shift(k2, 0.5 * dt), delta_c, d_mid, ops)
+    k4 = rhs(model, shift(k3, dt), delta_c, d1, ops)
+    v, r, psi, delta = (
+        xi + (dt / 6.0) * (a + 2.0 * b + 2.0 * c + e)
+        for xi, a, b, c, e in zip(x, k1, k2, k3, k4, strict=True)
+    )
+    return v, r, psi, delta
 
 
 def rk4_step(
     model: SwayYawModel, x: Array, delta_c: Array, d0: Any, d_mid: Any, d1: Any, dt: float
 ) -> Array:
-    """One classical Runge-Kutta step with ``delta_c`` held (zero-order hold).
-
-    ``d0, d_mid, d1`` are the disturbance at t, t + dt/2 and t + dt.
-    """
-    k1 = model.derivatives(x, delta_c, d0)
-    k2 = model.derivatives(x + 0.5 * dt * k1, delta_c, d_mid)
-    k3 = model.derivatives(x + 0.5 * dt * k2, delta_c, d_mid)
-    k4 = model.derivatives(x + dt * k3, delta_c, d1)
-    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    """:func:`rk4` for a batch of states ``x`` (B, 4); returns the next states (B, 4)."""
+    return np.stack(rk4(model, tuple(x.T), delta_c, (d0, d_mid, d1), dt), axis=1)

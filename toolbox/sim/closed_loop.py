@@ -7,13 +7,16 @@ so a compiled kernel with the same inputs (:class:`ScenarioSignals`) can replace
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.control.base import HeadingLaw, Measurement, Reference, initial_state
-from toolbox.plant.model import SwayYawModel, rk4_step
+from toolbox.control.ops import NUMPY, Ops
+from toolbox.plant.model import PlantState, SwayYawModel, rk4
 from toolbox.sim.signals import ScenarioSignals
 
 Array = NDArray[np.float64]
@@ -41,6 +44,32 @@ TRACE_NAMES: tuple[str, ...] = (
 #: non-finite is flagged as diverged, reset to rest (state and integrators zero, so
 #: the numbers stay finite) and penalised; its metrics are not meaningful.
 DIVERGENCE_RATE = 20.0
+
+
+def divergence_flag(x: Sequence[Any], delta_c: Any, z: Sequence[Any], ops: Ops = NUMPY) -> Any:
+    """True where a candidate has diverged after a step (see :data:`DIVERGENCE_RATE`).
+
+    The one divergence rule of the numpy path and the compiled kernel.
+
+    Parameters
+    ----------
+    x : sequence of 4
+        Plant state ``(v, r, psi, delta)`` after the step; (B,) arrays or SX.
+    delta_c : like ``x[0]``
+        Held rudder command, rad.
+    z : sequence
+        Controller state components (may be empty).
+    ops : Ops
+        Operation bundle of the backend.
+
+    Returns
+    -------
+    Condition like ``x[0]``: some value non-finite, or ``|r| > DIVERGENCE_RATE``.
+    """
+    finite = ops.isfinite(x[0])
+    for value in (*x[1:], delta_c, *z):
+        finite = ops.logic_and(finite, ops.isfinite(value))
+    return ops.logic_or(ops.logic_not(finite), ops.fabs(x[1]) > DIVERGENCE_RATE)
 
 
 @dataclass(frozen=True)
@@ -94,43 +123,43 @@ def simulate(
     """
     gains = law.check_gains(gains)
     B, N, U = gains.shape[0], sig.n_steps, model.speed
-    x = np.zeros((B, 4)) if x0 is None else np.broadcast_to(x0, (B, 4)).astype(float)
+    start = np.zeros((B, 4)) if x0 is None else np.broadcast_to(x0, (B, 4)).astype(float)
+    x: PlantState = tuple(start.T)  # type: ignore[assignment]
     z = initial_state(law, B)
     out = {name: np.empty((N, B)) for name in TRACE_NAMES}
     diverged = np.zeros(B, dtype=bool)
     delta_c = np.zeros(B)
     aux: dict[str, Array] = {}
-    meas = Measurement(x[:, 2], x[:, 1], x[:, 0] / U)
+    meas = Measurement(x[2], x[1], x[0] / U)
     for k in range(N):
         if k % sig.hold == 0:
             nz = sig.noise[k // sig.hold]
-            meas = Measurement(x[:, 2] + nz[0], x[:, 1] + nz[1], x[:, 0] / U + nz[2])
+            meas = Measurement(x[2] + nz[0], x[1] + nz[1], x[0] / U + nz[2])
             ref = Reference(sig.ref[0, k], sig.ref[1, k], sig.ref[2, k])
             delta_c, z, aux = law.step(gains, z, meas, ref)
         _record(out, k, x, meas, aux, delta_c, model.delta_max, U)
-        x = rk4_step(model, x, delta_c, sig.dist[0, k], sig.dist[1, k], sig.dist[2, k], sig.dt)
-        bad = ~np.isfinite(x).all(axis=1) | (np.abs(x[:, 1]) > DIVERGENCE_RATE)
-        bad |= ~np.isfinite(delta_c) | ~np.isfinite(z).all(axis=1)
+        x = rk4(model, x, delta_c, (sig.dist[0, k], sig.dist[1, k], sig.dist[2, k]), sig.dt)
+        bad = divergence_flag(x, delta_c, tuple(z.T))
         if bad.any():
             diverged |= bad
-            x[bad] = 0.0
+            x = tuple(np.where(bad, 0.0, xi) for xi in x)  # type: ignore[assignment]
             z[bad] = 0.0
     traces = {name: np.ascontiguousarray(arr.T) for name, arr in out.items()}
-    return Trajectories(sig, traces, diverged, x)
+    return Trajectories(sig, traces, diverged, np.stack(x, axis=1))
 
 
 def _record(
     out: dict[str, Array],
     k: int,
-    x: Array,
+    x: PlantState,
     meas: Measurement,
     aux: dict[str, Array],
     delta_c: Array,
     delta_max: float,
     U: float,
 ) -> None:
-    out["v"][k], out["r"][k], out["psi"][k], out["delta"][k] = x.T
-    out["beta"][k] = x[:, 0] / U
+    out["v"][k], out["r"][k], out["psi"][k], out["delta"][k] = x
+    out["beta"][k] = x[0] / U
     out["psi_meas"][k], out["r_meas"][k] = meas.psi, meas.r
     for name in ("e", "e_dot", "x", "nu", "u_eq", "u_st"):
         out[name][k] = aux[name]

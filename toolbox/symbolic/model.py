@@ -1,17 +1,24 @@
 """CasADi (SX) expressions of the plant and of the super-twisting sliding dynamics.
 
-The expressions are built by calling :meth:`SwayYawModel.hull_accelerations` on SX
-symbols, so the symbolic model is the simulator's model (one source of truth).
+The expressions are built by calling the simulator's own code on SX symbols with
+the CasADi operation bundle (:data:`toolbox.symbolic.ops.CASADI`): the plant is
+:func:`toolbox.plant.model.rhs`, and ``x``, ``U_eq`` and ``U_st`` come from
+:meth:`toolbox.control.sosmc.SuperTwisting.control` (one source of truth).
 
 Sliding analysis (SPEC section 2.1), with the rudder taken equal to its command
-(``delta = delta_c``, the servo lag outside the model)::
+(``delta = delta_c``, the servo lag outside the model) and the ocean current
+neglected::
 
     e_dot = r - psi_d_dot,   x = lam e + e_dot                                   (eq. 16)
-    U_eq  = (psi_d_ddot - lam e_dot - C1h r - C2h beta) / C3h
-    x_dot = lam e_dot + r_dot(v, r, kappa delta, d) - psi_d_ddot = a + gamma U_st  (eq. 14)
+    U_eq  = (psi_d_ddot - lam e_dot - C1h r - C2h beta) / C3h,   beta = v / U
+    x_dot = lam e_dot + r_dot(v, r, kappa delta_c, d) - psi_d_ddot = a + gamma U_st  (eq. 14)
     a     = x_dot at delta = U_eq,   gamma = kappa C3 wt
     a_dot = da/dt along the plant, at the actual rudder delta (a free envelope variable)
     x_ddot = a_dot + gamma U_st_dot,  U_st_dot = -mu2 x_dot / (2 |x|^(1/2)) - mu1 sign(x)
+
+The heading error ``e`` is a symbol; the law sees it as the heading ``psi = e`` with
+``psi_d = 0``, so its ``x`` reads ``lam ssa(e) + e_dot`` (``ssa`` is the identity on
+[-pi, pi)).
 
 ``kappa`` is the rudder effectiveness of the true plant relative to the model (it
 scales the rudder force and moment, hence the true ``C3``); ``a`` collects the
@@ -25,12 +32,14 @@ source of chattering that these conditions do not capture.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 
-from toolbox.control.base import NominalModel
-from toolbox.plant.model import SwayYawModel
+from toolbox.control.base import Measurement, NominalModel, Reference
+from toolbox.control.sosmc import SuperTwisting
+from toolbox.plant.model import SwayYawModel, rhs
+from toolbox.symbolic.ops import CASADI
 
 #: Names (in order) of the envelope variables of :attr:`SlidingDerivation.w`.
 ENVELOPE_VARIABLES: tuple[str, ...] = (
@@ -48,7 +57,7 @@ ENVELOPE_VARIABLES: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class PlantExpressions:
-    """Symbolic plant ``x_dot = F(x, delta_c, d)`` without saturation or rate limit.
+    """Symbolic plant ``x_dot = F(x, delta_c, d)`` (:func:`toolbox.plant.model.rhs`).
 
     Attributes
     ----------
@@ -73,21 +82,15 @@ class PlantExpressions:
 
 
 def plant_expressions(model: SwayYawModel) -> PlantExpressions:
-    """The plant of :meth:`SwayYawModel.derivatives` (no current) on SX symbols.
+    """The plant of :func:`toolbox.plant.model.rhs` on SX symbols.
 
-    Valid while ``|delta_c| <= delta_max`` (saturation is not modelled symbolically).
+    Saturation and rate limit of the rudder are the ``fmin``/``fmax`` of the
+    CasADi ``clip``; the current enters when ``model.current_speed`` is not zero.
     """
-    v, r, psi, delta = (ca.SX.sym(n) for n in ("v", "r", "psi", "delta"))
+    x = [ca.SX.sym(n) for n in ("v", "r", "psi", "delta")]
     delta_c, d = ca.SX.sym("delta_c"), ca.SX.sym("d")
-    v_dot, r_dot = model.hull_accelerations(v, r, delta, d)
-    delta_dot = model.servo_rate(delta, delta_c, clip=_sx_clip)
-    rhs = ca.vertcat(v_dot, r_dot, r, delta_dot)
-    return PlantExpressions(ca.vertcat(v, r, psi, delta), delta_c, d, rhs)
-
-
-def _sx_clip(x: ca.SX, lo: float, hi: float) -> ca.SX:
-    """``clip`` for SX (rate limit of the servo)."""
-    return ca.fmin(ca.fmax(x, lo), hi)
+    x_dot = rhs(model, x, delta_c, d, CASADI)
+    return PlantExpressions(ca.vertcat(*x), delta_c, d, ca.vertcat(*x_dot))
 
 
 @dataclass(frozen=True)
@@ -125,10 +128,13 @@ def derive_sliding(
 ) -> SlidingDerivation:
     """Derive ``x_dot``, ``a``, ``a_dot``, ``x_ddot`` and ``U_eq`` (SPEC 2.1, eqs. 12-16).
 
+    ``x``, ``U_eq``, ``U_st`` and the command ``delta_c`` come from the
+    super-twisting law's own ``control`` evaluated on SX symbols.
+
     Parameters
     ----------
     model : SwayYawModel
-        True plant (its ``hull_accelerations`` is the only model used).
+        True plant (its :func:`~toolbox.plant.model.rhs`, without current).
     nominal : NominalModel
         The controller's ``C1h`` (1/s), ``C2h`` (1/s^2), ``C3h`` (1/s^2).
     use_beta : bool
@@ -138,20 +144,20 @@ def derive_sliding(
     s = {n: ca.SX.sym(n) for n in names}
     v, r, delta, d, kappa, lam = (s[n] for n in ("v", "r", "delta", "d", "kappa", "lam"))
     pd1, pd2, pd3 = s["psi_d_dot"], s["psi_d_ddot"], s["psi_d_dddot"]
-    e_dot = r - pd1
-    beta_term = nominal.C2h * v / model.speed if use_beta else 0.0
-    u_eq = (pd2 - lam * e_dot - nominal.C1h * r - beta_term) / nominal.C3h
-    v_dot, r_dot = model.hull_accelerations(v, r, kappa * delta, d)
-    x_dot_open = lam * e_dot + r_dot - pd2
+    law = SuperTwisting(nominal, model.delta_max, use_beta=use_beta)
+    meas = Measurement(s["e"], r, v / model.speed)
+    gains = (lam, s["mu1"], s["mu2"], s["wt"])
+    delta_c, _, aux = law.control(gains, s["nu"], meas, Reference(0.0, pd1, pd2), CASADI)
+    x, u_eq, u_st = aux["x"], aux["u_eq"], aux["u_st"]
+    hull = replace(model, current_speed=0.0)
+    v_dot, r_dot, _, _ = rhs(hull, (v, r, 0.0, kappa * delta), delta, d, CASADI)
+    x_dot_open = lam * aux["e_dot"] + r_dot - pd2
     a = ca.substitute(x_dot_open, delta, u_eq)
     gamma = ca.jacobian(x_dot_open, delta) * s["wt"]
     rates = ca.vertcat(v_dot, r_dot, s["d_dot"], pd2, pd3)
     a_dot = ca.jtimes(a, ca.vertcat(v, r, d, pd1, pd2), rates)
-    x = lam * s["e"] + e_dot
-    root = ca.sqrt(ca.fabs(x))
-    u_st = -s["mu2"] * root * ca.sign(x) + s["nu"]
-    x_dot = a + gamma * u_st
-    u_st_dot = -s["mu2"] * x_dot / (2.0 * root) - s["mu1"] * ca.sign(x)
+    x_dot = ca.substitute(x_dot_open, delta, delta_c)
+    u_st_dot = -s["mu2"] * x_dot / (2.0 * ca.sqrt(ca.fabs(x))) - s["mu1"] * ca.sign(x)
     exprs = {
         "x": x,
         "x_dot": x_dot,

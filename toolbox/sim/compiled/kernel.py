@@ -3,7 +3,7 @@
 One call of :func:`step_function` advances one candidate by one integration
 step, exactly as :func:`toolbox.sim.closed_loop.simulate` does for a batch:
 controller sample (zero-order hold every ``hold`` steps), RK4 of the plant,
-divergence flagging (non-finite or ``|r| > DIVERGENCE_RATE`` -> flagged, state and
+divergence flagging (:func:`~toolbox.sim.closed_loop.divergence_flag`; state and
 integrators reset to zero) and the metric accumulators of :data:`ACCUMULATORS`.
 
 Per-step input rows (:data:`INPUT_ROWS`) come from
@@ -14,14 +14,14 @@ gains, then :data:`EXTRA_PARAMS`) ride, unchanged, at the end of the carried vec
 from __future__ import annotations
 
 import math
-import sys
 
 import casadi as ca
 
 from toolbox.control.base import HeadingLaw
-from toolbox.plant.model import SwayYawModel
-from toolbox.sim.closed_loop import DIVERGENCE_RATE
-from toolbox.sim.compiled.laws import law_step_sx, ssa_sx
+from toolbox.plant.model import SwayYawModel, rk4
+from toolbox.sim.closed_loop import divergence_flag
+from toolbox.sim.compiled.laws import law_step_sx
+from toolbox.symbolic.ops import CASADI, ssa_sx
 
 SX = ca.SX
 DEG = 180.0 / math.pi
@@ -43,7 +43,6 @@ ACCUMULATORS: tuple[str, ...] = (
 ACCUMULATOR_START: tuple[float, ...] = (
     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -math.inf, -1.0, -1.0, -1.0,
 )  # fmt: skip
-_BIG = sys.float_info.max
 
 
 def state_size(law: HeadingLaw) -> int:
@@ -51,48 +50,6 @@ def state_size(law: HeadingLaw) -> int:
     then the gains and :data:`EXTRA_PARAMS` (constant)."""
     n_acc = len(ACCUMULATORS) + len(law.gain_names) + len(EXTRA_PARAMS)
     return 4 + max(1, law.n_states) + 1 + n_acc
-
-
-def _derivatives(model: SwayYawModel, x: list[SX], delta_c: SX, d: SX) -> list[SX]:
-    """``[v_dot, r_dot, psi_dot, delta_dot]`` as in :meth:`SwayYawModel.derivatives`."""
-    v, r, psi, delta = x
-    v_r = v - model.current_speed * ca.sin(model.current_direction - psi)
-    if not model.current_speed:
-        v_r = v
-    v_dot, r_dot = model.hull_accelerations(v_r, r, delta, d)
-    sat = clip_sx(delta_c, -model.delta_max, model.delta_max)
-    return [v_dot, r_dot, r, model.servo_rate(delta, sat, clip=clip_sx)]
-
-
-def clip_sx(a: SX, lo: float, hi: float) -> SX:
-    """``numpy.clip`` as ``minimum(maximum(a, lo), hi)``, on SX."""
-    return ca.fmin(ca.fmax(a, lo), hi)
-
-
-def _rk4(
-    model: SwayYawModel, x: list[SX], delta_c: SX, d: tuple[SX, SX, SX], dt: float
-) -> list[SX]:
-    """Classical RK4, operation for operation as :func:`toolbox.plant.model.rk4_step`."""
-
-    def shift(k: list[SX], h: float) -> list[SX]:
-        return [xi + h * ki for xi, ki in zip(x, k, strict=True)]
-
-    k1 = _derivatives(model, x, delta_c, d[0])
-    k2 = _derivatives(model, shift(k1, 0.5 * dt), delta_c, d[1])
-    k3 = _derivatives(model, shift(k2, 0.5 * dt), delta_c, d[1])
-    k4 = _derivatives(model, shift(k3, dt), delta_c, d[2])
-    return [
-        xi + (dt / 6.0) * (a + 2.0 * b + 2.0 * c + e)
-        for xi, a, b, c, e in zip(x, k1, k2, k3, k4, strict=True)
-    ]
-
-
-def _finite(*values: SX) -> SX:
-    """1 where every value is finite (NaN fails every comparison)."""
-    ok = ca.fabs(values[0]) <= _BIG
-    for v in values[1:]:
-        ok = ca.logic_and(ok, ca.fabs(v) <= _BIG)
-    return ok
 
 
 def _control(model: SwayYawModel, law: HeadingLaw, hold: int, g: SX, s: SX, u: SX) -> tuple[SX, SX]:
@@ -168,10 +125,9 @@ def step_function(model: SwayYawModel, law: HeadingLaw, dt: float, hold: int) ->
     s, u = SX.sym("s", n_s), SX.sym("u", len(INPUT_ROWS))
     p = s[n_s - n_g - len(EXTRA_PARAMS) :]
     delta_c, z = _control(model, law, hold, p[:n_g], s, u)
-    x = [s[i] for i in range(4)]
-    x_new = _rk4(model, x, delta_c, (u[3], u[4], u[5]), dt)
-    bad = ca.logic_not(_finite(*x_new, delta_c, *[z[i] for i in range(nz)]))
-    bad = ca.logic_or(bad, ca.fabs(x_new[1]) > DIVERGENCE_RATE)
+    x = (s[0], s[1], s[2], s[3])
+    x_new = rk4(model, x, delta_c, (u[3], u[4], u[5]), dt, CASADI)
+    bad = divergence_flag(x_new, delta_c, [z[i] for i in range(nz)], CASADI)
     x_next = [ca.if_else(bad, 0.0, xi) for xi in x_new]
     z_next = ca.if_else(bad, 0.0, z)
     acc = s[4 + nz + 1 :]

@@ -1,42 +1,25 @@
 """The heading-control laws, built with CasADi SX operations.
 
 The laws of :mod:`toolbox.control` are written once against an
-:class:`~toolbox.control.ops.Ops` bundle; :data:`CASADI` is the CasADi one, so the
-compiled kernel evaluates the very same law, operation by operation, and
-reproduces the numpy reference path to rounding. ``meas`` is ``(psi, r, beta)``
+:class:`~toolbox.control.ops.Ops` bundle; :data:`toolbox.symbolic.ops.CASADI` is the
+CasADi one, so the compiled kernel evaluates the very same law, operation by
+operation, and reproduces the numpy reference path to rounding. ``meas`` is ``(psi, r, beta)``
 and ``ref`` is ``(psi_d, psi_d_dot, psi_d_ddot)``, radians and seconds.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import casadi as ca
 
 from toolbox.control.base import HeadingLaw, Measurement, Reference
-from toolbox.control.ops import Ops
 from toolbox.errors import ConfigError
+from toolbox.symbolic.ops import CASADI
 
 SX = ca.SX
 #: Laws the compiled kernel implements (``law.name``).
 COMPILED_LAWS: tuple[str, ...] = ("sosmc", "fosmc", "pid")
-
-
-def ssa_sx(angle: SX) -> SX:
-    """Smallest signed angle in [-pi, pi), rad, with numpy's floored ``mod``."""
-    two_pi = 2.0 * math.pi
-    m = ca.fmod(angle + math.pi, two_pi)  # C fmod, then floor to [0, 2 pi) like np.mod
-    return ca.if_else(m < 0, m + two_pi, m) - math.pi
-
-
-def _clip(x: SX, low: float, high: float) -> SX:
-    """``np.clip`` for SX: ``min(max(x, low), high)``."""
-    return ca.fmin(ca.fmax(x, low), high)
-
-
-#: The CasADi operation bundle (see :mod:`toolbox.control.ops`).
-CASADI = Ops(ca.sign, ca.sqrt, ca.fabs, ca.tanh, _clip, ca.if_else, ca.logic_and, ssa_sx)
 
 
 def matches_numpy_bitwise(law: HeadingLaw) -> bool:
