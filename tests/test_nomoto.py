@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from toolbox.plant.model import SwayYawModel
-from toolbox.plant.nomoto import linearise
+from toolbox.plant.nomoto import linearise, plant_nlsys
 
 
 def independent_nomoto(model: SwayYawModel) -> tuple[float, float, float, float]:
@@ -46,7 +48,28 @@ def test_stable_set_is_first_order(stable: SwayYawModel) -> None:
 
 
 def test_linearisation_matches_analytic_jacobian(remus: SwayYawModel) -> None:
+    """Exact Jacobians: the linear model equals M^-1 A0, M^-1 B0 to rounding."""
     A, B = remus.linear_accelerations
-    lin = linearise(remus).hull
-    assert np.allclose(lin.A[:2, :2], A, rtol=1e-6, atol=1e-8)
-    assert np.allclose(lin.B[:2, 0], B, rtol=1e-6)
+    lin = linearise(remus)
+    np.testing.assert_allclose(lin.hull.A[:2, :2], A, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(lin.hull.B[:2, 0], B, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(lin.with_servo.A[:2, :2], A, rtol=1e-13, atol=0)
+    assert lin.with_servo.A[3, 3] == -1.0 / remus.rudder_time_constant
+    assert lin.with_servo.B[3, 0] == 1.0 / remus.rudder_time_constant
+    M_inv = remus.mass_inverse
+    c = remus.coefficients
+    np.testing.assert_allclose(lin.plant.B[:2, 1], M_inv[:, 1] * (c.Izz - c.Nrdot), rtol=1e-13)
+
+
+def test_plant_nlsys_names_and_speed_parameter(remus: SwayYawModel) -> None:
+    sys = plant_nlsys(remus)
+    assert sys.state_labels == ["v", "r", "psi", "delta"]
+    assert sys.input_labels == ["delta_c", "d"]
+    assert sys.output_labels == ["v", "r", "psi", "delta"]
+    x, u = np.array([0.05, -0.1, 0.3, 0.02]), np.array([0.1, 0.03])
+    default = sys.dynamics(0.0, x, u)
+    np.testing.assert_array_equal(default, remus.derivatives(x[None], u[:1], u[1])[0])
+    faster = sys.dynamics(0.0, x, u, params={"U": 2.0})
+    expected = replace(remus, speed=2.0).derivatives(x[None], u[:1], u[1])[0]
+    np.testing.assert_array_equal(faster, expected)
+    assert not np.allclose(faster[:2], default[:2])
