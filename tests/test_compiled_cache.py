@@ -1,7 +1,9 @@
-"""Kernel cache (hit, key, location) and the numpy fallback without a C compiler."""
+"""Kernel cache (hit, key from the generated source, CPU identity, location) and the
+numpy fallback without a C compiler."""
 
 from __future__ import annotations
 
+import platform
 from dataclasses import replace
 from pathlib import Path
 
@@ -9,6 +11,7 @@ import numpy as np
 import pytest
 
 from toolbox.config import Config
+from toolbox.sim import closed_loop as closed_loop_module
 from toolbox.sim.compiled import (
     CompilerNotFoundError,
     Kernel,
@@ -18,6 +21,7 @@ from toolbox.sim.compiled import (
     find_compiler,
 )
 from toolbox.sim.compiled import build as build_module
+from toolbox.sim.compiled import source as source_module
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
 
 GAINS = np.array([[0.5, 0.5, 1.5, 1.0], [1.0, 2.0, 2.0, 0.5]])
@@ -43,6 +47,7 @@ def test_second_build_is_a_cache_hit(loop: ClosedLoop, tmp_path: Path) -> None:
     assert second.path == first.path and second.path.stat().st_mtime_ns == mtime
     assert second.build_seconds == 0.0
     assert [p.name for p in tmp_path.iterdir()] == [first.path.name]  # no temp files left
+    assert first.path.name.endswith(f"_{build_module.cpu_id()}.so")
 
 
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
@@ -51,6 +56,62 @@ def test_key_follows_settings(loop: ClosedLoop, tmp_path: Path) -> None:
     other_n = _build(loop, tmp_path, n_steps=1500)
     other_law = replace(loop, law=replace(loop.law, dt=0.02))
     assert len({base.path, other_n.path, _build(other_law, tmp_path).path}) == 3
+
+
+def _key(cl: ClosedLoop, compiler: str = "cc", flags: tuple[str, ...] = ("-O2",)) -> str:
+    sig = cl.signals[0]
+    source = source_module.kernel_source(cl.model, cl.law, sig.dt, sig.hold, sig.n_steps)
+    return source_module.kernel_key(source, compiler, flags)
+
+
+def test_key_follows_a_constant_baked_into_the_kernel(
+    loop: ClosedLoop, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Editing the divergence rate (no settings change) gives another source and key."""
+    source_module.clear_source_memo()
+    base = _key(loop)
+    monkeypatch.setattr(closed_loop_module, "DIVERGENCE_RATE", 25.0)
+    source_module.clear_source_memo()
+    edited = _key(loop)
+    monkeypatch.undo()
+    source_module.clear_source_memo()
+    assert edited != base
+    assert _key(loop) == base
+
+
+def test_key_follows_compiler_and_flags(loop: ClosedLoop, monkeypatch: pytest.MonkeyPatch) -> None:
+    base = _key(loop)
+    assert _key(loop, flags=("-O3",)) != base
+    assert _key(loop, compiler="/usr/bin/other-cc") != base
+    monkeypatch.setattr(source_module, "compiler_version", lambda compiler: "cc 99.0")
+    assert _key(loop) != base
+
+
+def test_cpu_fingerprint_names_this_host() -> None:
+    fingerprint = source_module.cpu_fingerprint()
+    assert fingerprint.splitlines()[0] == platform.machine()
+    assert len(build_module.cpu_id()) == 12
+
+
+@pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
+def test_library_built_for_another_cpu_is_not_loaded(loop: ClosedLoop, tmp_path: Path) -> None:
+    """A cached entry with this key but another CPU id is never loaded: it is rebuilt."""
+    sig = loop.signals[0]
+    source = source_module.kernel_source(loop.model, loop.law, sig.dt, sig.hold, 3000)
+    compiler = find_compiler()
+    assert compiler is not None
+    key = source_module.kernel_key(source, compiler, build_module.DEFAULT_FLAGS)
+    other_cpu = "0" * 12 if build_module.cpu_id() != "0" * 12 else "1" * 12
+    foreign = build_module.kernel_path(tmp_path, loop.law.name, key, other_cpu)
+    foreign.write_bytes(b"a library for another CPU, not loadable here")
+    kernel = _build(loop, tmp_path)
+    assert not kernel.cache_hit and kernel.path != foreign
+    assert kernel.path == build_module.kernel_path(
+        tmp_path, loop.law.name, key, build_module.cpu_id()
+    )
+    assert foreign.read_bytes().startswith(b"a library for another CPU")
+    out = kernel.run(np.zeros((1, kernel.n_state)), np.zeros((14, 3000)))
+    assert out.shape == (1, kernel.n_state)
 
 
 def test_cache_directory_precedence(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

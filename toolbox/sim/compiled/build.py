@@ -1,10 +1,19 @@
 """Generate C for the closed-loop kernel, compile it once and cache it on disk.
 
-The shared library is keyed by a hash of everything that is baked into it (plant
-coefficients and settings, law kind and settings, ``dt``, ``hold``, ``N``,
-compiler and flags, toolbox and CasADi versions). It is written to a temporary
-file in the cache directory and renamed into place, so concurrent builds never
-leave a half-written library and a second process simply loads it.
+The cache key is what the library is made of: the SHA-256 of the generated C
+source itself (so any change to the plant, the laws, the divergence rule or a
+constant they bake in gives a new key, with no list of modules to keep up to
+date), the compiler's path and version string and the flags. Because the flags
+include ``-march=native`` and the cache may sit in a home folder shared by hosts
+with other CPUs, the library's name also records a fingerprint of this host's CPU
+(:func:`cpu_id`): a library built for another CPU is never loaded, it is rebuilt
+under its own name. Libraries are written to a temporary file in the cache
+directory and renamed into place, so concurrent builds never leave a half-written
+library and a second process simply loads it.
+
+Generating the C source takes tens of milliseconds, so the source of each
+``(model, law, dt, hold, N)`` is memoised in the process (code does not change
+within a process; :func:`~toolbox.sim.compiled.source.clear_source_memo` empties it).
 
 Cache directory: the ``cache_dir`` argument, else ``$SOSMC_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/auv-sosmc-toolbox``, else ``~/.cache/auv-sosmc-toolbox``.
@@ -13,10 +22,6 @@ Cache directory: the ``cache_dir`` argument, else ``$SOSMC_CACHE_DIR``, else
 from __future__ import annotations
 
 import ctypes
-import functools
-import hashlib
-import importlib
-import inspect
 import itertools
 import os
 import shutil
@@ -27,50 +32,30 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox import APP_ID, __version__
+from toolbox import APP_ID
 from toolbox.control.base import HeadingLaw
 from toolbox.errors import ToolboxError
 from toolbox.plant.model import SwayYawModel
-from toolbox.sim.compiled.kernel import horizon_function, state_size
+from toolbox.sim.compiled.kernel import state_size
+from toolbox.sim.compiled.source import (
+    FUNCTION_NAME,
+    SOURCE_NAME,
+    cpu_id,
+    kernel_key,
+    kernel_source,
+)
 
 #: Default compiler flags. No ``-ffast-math``: it would reorder floating point and
 #: break agreement with the numpy reference; ``-ffp-contract=off`` forbids fused
 #: multiply-adds for the same reason.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffp-contract=off")
-FUNCTION_NAME = "closed_loop"
 
 
 class CompilerNotFoundError(ToolboxError):
     """No C compiler (``$CC``, ``gcc`` or ``cc``) is available."""
-
-
-#: C entry point appended to the generated code: runs ``n`` candidates in a loop.
-_DRIVER = """
-#include <stdlib.h>
-CASADI_SYMBOL_EXPORT int closed_loop_batch(casadi_int n, const casadi_real* s0,
-                                           const casadi_real* u, casadi_real* s_out) {
-  casadi_int sz_arg, sz_res, sz_iw, sz_w, b, ns = closed_loop_sparsity_in(0)[0];
-  int flag = 0;
-  closed_loop_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  const casadi_real** arg = malloc((sz_arg + 1) * sizeof(casadi_real*));
-  casadi_real** res = malloc((sz_res + 1) * sizeof(casadi_real*));
-  casadi_int* iw = malloc((sz_iw + 1) * sizeof(casadi_int));
-  casadi_real* w = malloc((sz_w + 1) * sizeof(casadi_real));
-  if (!arg || !res || !iw || !w) flag = 2;
-  for (b = 0; b < n && !flag; ++b) {
-    arg[0] = s0 + b * ns;
-    arg[1] = u;
-    res[0] = s_out + b * ns;
-    flag = closed_loop(arg, res, iw, w, 0);
-  }
-  free(arg); free(res); free(iw); free(w);
-  return flag;
-}
-"""
 
 
 @dataclass(frozen=True)
@@ -86,11 +71,13 @@ class Kernel:
     cache_hit : bool
         True when the library was found in the cache (nothing compiled).
     build_seconds : float
-        Wall time of code generation and compilation, s (0 on a cache hit).
+        Wall time of compilation, s (0 on a cache hit).
     load_seconds : float
         Wall time of loading the library, s.
     library : ctypes.CDLL
         The loaded library; its ``closed_loop_batch`` runs candidates in a C loop.
+    source_seconds : float
+        Wall time of generating (or recalling from the memo) the C source, s.
     """
 
     path: Path
@@ -99,6 +86,7 @@ class Kernel:
     build_seconds: float
     load_seconds: float
     library: ctypes.CDLL
+    source_seconds: float = 0.0
 
     def run(self, s0: NDArray[np.float64], u: NDArray[np.float64], threads: int = 2) -> NDArray:
         """Carried vectors after N steps, shape (B, n_state), from ``s0`` (B, n_state).
@@ -153,51 +141,18 @@ def cache_directory(cache_dir: str | os.PathLike[str] | None = None) -> Path:
     return path
 
 
-#: Modules whose code is baked into a kernel: a change to any of them changes the key.
-KERNEL_SOURCES: tuple[str, ...] = (
-    "toolbox.plant.model", "toolbox.control.base", "toolbox.control.ops",
-    "toolbox.control.sosmc", "toolbox.control.fosmc", "toolbox.control.pid",
-    "toolbox.sim.compiled.laws", "toolbox.sim.compiled.kernel", "toolbox.sim.compiled.build",
-)  # fmt: skip
+def kernel_path(cache: Path, law_name: str, key: str, cpu: str) -> Path:
+    """``<cache>/closed_loop_<law>_<key>_<cpu>.so``: the library of ``key`` built on ``cpu``."""
+    return cache / f"{FUNCTION_NAME}_{law_name}_{key}_{cpu}.so"
 
 
-@functools.cache
-def source_digest() -> str:
-    """SHA-256 of the source of :data:`KERNEL_SOURCES`: edited code never loads a stale kernel."""
-    h = hashlib.sha256()
-    for name in KERNEL_SOURCES:
-        h.update(inspect.getsource(importlib.import_module(name)).encode())
-    return h.hexdigest()
-
-
-def kernel_key(
-    model: SwayYawModel,
-    law: HeadingLaw,
-    dt: float,
-    hold: int,
-    n_steps: int,
-    compiler: str,
-    flags: tuple[str, ...],
-) -> str:
-    """Hex digest (16 chars) of everything baked into the compiled kernel."""
-    parts = (
-        repr(model), repr(law), law.name, repr(float(dt)), str(hold), str(n_steps),
-        compiler, " ".join(flags), __version__, ca.__version__, source_digest(),
-    )  # fmt: skip
-    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
-
-
-def _compile(fun: ca.Function, target: Path, compiler: str, flags: tuple[str, ...]) -> None:
-    """Generate C for ``fun`` and compile it to ``target`` atomically."""
+def _compile(source: str, target: Path, compiler: str, flags: tuple[str, ...]) -> None:
+    """Compile ``source`` to ``target`` atomically (temporary folder, then rename)."""
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-        src = f"{target.stem}.c"
-        gen = ca.CodeGenerator(src, {"with_header": False})
-        gen.add(fun)
-        gen.generate(tmp + os.sep)
-        with open(Path(tmp) / src, "a") as f:
-            f.write(_DRIVER)
+        src = Path(tmp) / SOURCE_NAME
+        src.write_text(source, encoding="utf-8")
         so = Path(tmp) / target.name
-        cmd = [compiler, *flags, "-fPIC", "-shared", str(Path(tmp) / src), "-o", str(so)]
+        cmd = [compiler, *flags, "-fPIC", "-shared", str(src), "-o", str(so)]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise ToolboxError(f"compiling the kernel failed: {proc.stderr.strip()[:300]}")
@@ -238,23 +193,18 @@ def build_kernel(
     compiler = find_compiler()
     if compiler is None:
         raise CompilerNotFoundError("no C compiler found (set CC or install gcc)")
-    key = kernel_key(model, law, dt, hold, n_steps, compiler, flags)
-    target = cache_directory(cache_dir) / f"{FUNCTION_NAME}_{law.name}_{key}.so"
-    hit = target.exists()
     t0 = time.perf_counter()
-    if not hit:
-        _compile(_named(horizon_function(model, law, dt, hold, n_steps)), target, compiler, flags)
+    source = kernel_source(model, law, dt, hold, n_steps)
+    key = kernel_key(source, compiler, flags)
+    target = kernel_path(cache_directory(cache_dir), law.name, key, cpu_id())
+    hit = target.exists()
     t1 = time.perf_counter()
-    lib = _load(target)
+    if not hit:
+        _compile(source, target, compiler, flags)
     t2 = time.perf_counter()
-    return Kernel(target, state_size(law), hit, 0.0 if hit else t1 - t0, t2 - t1, lib)
-
-
-def _named(fold: ca.Function) -> ca.Function:
-    """The folded kernel under the exported name :data:`FUNCTION_NAME`."""
-    s0 = ca.MX.sym("s0", fold.sparsity_in(0))
-    u = ca.MX.sym("U", fold.sparsity_in(1))
-    return ca.Function(FUNCTION_NAME, [s0, u], [fold(s0, u)], ["s0", "U"], ["s_N"])
+    lib = _load(target)
+    t3 = time.perf_counter()
+    return Kernel(target, state_size(law), hit, 0.0 if hit else t2 - t1, t3 - t2, lib, t1 - t0)
 
 
 def _load(path: Path) -> ctypes.CDLL:

@@ -1,0 +1,140 @@
+"""The kernel's C source and the identity of the build: what the cache key hashes.
+
+:func:`kernel_source` is the generated C (CasADi's code for the folded
+closed-loop step plus a batch driver); :func:`kernel_key` hashes it with the
+compiler (path and version) and the flags; :func:`cpu_id` fingerprints the CPU
+that ``-march=native`` compiles for. See :mod:`toolbox.sim.compiled.build`.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import platform
+import subprocess
+from pathlib import Path
+
+import casadi as ca
+
+from toolbox.control.base import HeadingLaw
+from toolbox.plant.model import SwayYawModel
+from toolbox.sim.compiled.kernel import horizon_function
+
+#: Exported name of the folded kernel function.
+FUNCTION_NAME = "closed_loop"
+#: Name of the generated C file (it prefixes the internal symbols, so it is fixed).
+SOURCE_NAME = "closed_loop_kernel.c"
+#: ``/proc/cpuinfo`` fields of :func:`cpu_fingerprint` (x86 and ARM spellings).
+CPU_FIELDS: tuple[str, ...] = (
+    "vendor_id", "cpu family", "model", "model name", "flags",
+    "CPU implementer", "CPU architecture", "CPU variant", "CPU part", "Features",
+)  # fmt: skip
+#: Most sources kept by the in-process memo of :func:`kernel_source`.
+SOURCE_MEMO_SIZE = 64
+
+
+#: C entry point appended to the generated code: runs ``n`` candidates in a loop.
+_DRIVER = """
+#include <stdlib.h>
+CASADI_SYMBOL_EXPORT int closed_loop_batch(casadi_int n, const casadi_real* s0,
+                                           const casadi_real* u, casadi_real* s_out) {
+  casadi_int sz_arg, sz_res, sz_iw, sz_w, b, ns = closed_loop_sparsity_in(0)[0];
+  int flag = 0;
+  closed_loop_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  const casadi_real** arg = malloc((sz_arg + 1) * sizeof(casadi_real*));
+  casadi_real** res = malloc((sz_res + 1) * sizeof(casadi_real*));
+  casadi_int* iw = malloc((sz_iw + 1) * sizeof(casadi_int));
+  casadi_real* w = malloc((sz_w + 1) * sizeof(casadi_real));
+  if (!arg || !res || !iw || !w) flag = 2;
+  for (b = 0; b < n && !flag; ++b) {
+    arg[0] = s0 + b * ns;
+    arg[1] = u;
+    res[0] = s_out + b * ns;
+    flag = closed_loop(arg, res, iw, w, 0);
+  }
+  free(arg); free(res); free(iw); free(w);
+  return flag;
+}
+"""
+
+
+@functools.cache
+def compiler_version(compiler: str) -> str:
+    """First line of ``compiler --version`` (``"unknown"`` if it cannot be run or is silent)."""
+    try:
+        proc = subprocess.run([compiler, "--version"], capture_output=True, text=True, check=False)
+    except OSError:
+        return "unknown"
+    lines = (proc.stdout or proc.stderr).strip().splitlines()
+    return lines[0].strip() if lines else "unknown"
+
+
+@functools.cache
+def cpu_fingerprint() -> str:
+    """This host's CPU: machine type and the :data:`CPU_FIELDS` of its first processor.
+
+    Read from ``/proc/cpuinfo``; where that is missing, ``platform.processor()``.
+    """
+    try:
+        text = Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        text = ""
+    fields: dict[str, str] = {}
+    for line in text.splitlines():
+        if not line.strip():
+            if fields:
+                break  # the first processor block is enough
+            continue
+        key, _, value = line.partition(":")
+        if key.strip() in CPU_FIELDS:
+            fields.setdefault(key.strip(), " ".join(value.split()))
+    parts = [platform.machine(), *(f"{k}={fields[k]}" for k in CPU_FIELDS if k in fields)]
+    if not fields:
+        parts.append(platform.processor())
+    return "\n".join(parts)
+
+
+def cpu_id() -> str:
+    """Short hex digest (12 chars) of :func:`cpu_fingerprint`, recorded in library names."""
+    return hashlib.sha256(cpu_fingerprint().encode()).hexdigest()[:12]
+
+
+_SOURCE_MEMO: dict[tuple[str, ...], str] = {}
+
+
+def kernel_source(model: SwayYawModel, law: HeadingLaw, dt: float, hold: int, n_steps: int) -> str:
+    """C source of the kernel (CasADi's code plus the batch driver), memoised.
+
+    Parameters as for :func:`build_kernel`. The memo is keyed by
+    ``(repr(model), repr(law), dt, hold, n_steps)``.
+    """
+    memo_key = (repr(model), repr(law), repr(float(dt)), str(hold), str(n_steps))
+    source = _SOURCE_MEMO.get(memo_key)
+    if source is None:
+        gen = ca.CodeGenerator(SOURCE_NAME, {"with_header": False})
+        gen.add(_named(horizon_function(model, law, dt, hold, n_steps)))
+        source = gen.dump() + _DRIVER
+        if len(_SOURCE_MEMO) >= SOURCE_MEMO_SIZE:
+            _SOURCE_MEMO.pop(next(iter(_SOURCE_MEMO)))
+        _SOURCE_MEMO[memo_key] = source
+    return source
+
+
+def clear_source_memo() -> None:
+    """Forget the memoised sources of :func:`kernel_source`."""
+    _SOURCE_MEMO.clear()
+
+
+def kernel_key(source: str, compiler: str, flags: tuple[str, ...]) -> str:
+    """Hex digest (16 chars) of the C source, the compiler (path, version) and the flags."""
+    h = hashlib.sha256(source.encode())
+    for part in (compiler, compiler_version(compiler), " ".join(flags)):
+        h.update(b"\0" + part.encode())
+    return h.hexdigest()[:16]
+
+
+def _named(fold: ca.Function) -> ca.Function:
+    """The folded kernel under the exported name :data:`FUNCTION_NAME`."""
+    s0 = ca.MX.sym("s0", fold.sparsity_in(0))
+    u = ca.MX.sym("U", fold.sparsity_in(1))
+    return ca.Function(FUNCTION_NAME, [s0, u], [fold(s0, u)], ["s0", "U"], ["s_N"])
