@@ -22,7 +22,7 @@ import numpy as np
 
 from toolbox.config import Config
 from toolbox.control.base import Measurement, Reference
-from toolbox.plant.model import rk4_step
+from toolbox.plant.model import rk4
 from toolbox.sim.closed_loop import simulate
 from toolbox.sim.compiled.backend import CompiledSimulator
 from toolbox.sim.compiled.build import DEFAULT_FLAGS, build_kernel
@@ -90,6 +90,8 @@ def compile_times(cl: ClosedLoop, flags: tuple[str, ...] = DEFAULT_FLAGS) -> dic
 def _python_control_system(cl: ClosedLoop, gains: Array) -> Any:
     """One discrete-time ``control.nlsys``: plant RK4 step and controller with ZOH inside.
 
+    The plant step is :func:`toolbox.plant.model.rk4`, the integrator of the other paths.
+
     Inputs per step: psi_d, psi_d_dot, psi_d_ddot, d(t), d(t+dt/2), d(t+dt) and the
     three noise channels; states v, r, psi, delta, controller state, held command.
     """
@@ -100,13 +102,13 @@ def _python_control_system(cl: ClosedLoop, gains: Array) -> Any:
 
     def update(t: float, x: Array, u: Array, params: Any) -> Array:
         k = int(round(t / sig.dt))
-        plant, z, delta_c = x[None, :4], x[None, 4 : 4 + nz], x[4 + nz : 5 + nz]
+        plant, z, delta_c = x[:4, None], x[None, 4 : 4 + nz], x[4 + nz : 5 + nz]
         if k % sig.hold == 0:
-            beta = plant[:, 0] / model.speed + u[8]
-            meas = Measurement(plant[:, 2] + u[6], plant[:, 1] + u[7], beta)
+            beta = plant[0] / model.speed + u[8]
+            meas = Measurement(plant[2] + u[6], plant[1] + u[7], beta)
             delta_c, z, _ = law.step(g, z, meas, Reference(u[0], u[1], u[2]))
-        nxt = rk4_step(model, plant, delta_c, u[3], u[4], u[5], sig.dt)
-        return np.concatenate([nxt[0], z[0], delta_c])
+        nxt = rk4(model, tuple(plant), delta_c, (u[3], u[4], u[5]), sig.dt)
+        return np.concatenate([*nxt, z[0], delta_c])
 
     return control.nlsys(update, None, inputs=9, states=5 + nz, dt=sig.dt)
 
