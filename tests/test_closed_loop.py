@@ -5,16 +5,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 import pytest
 
-from toolbox.config import Config, SimulationSettings
+from toolbox.config import Config, ObjectiveSettings, SimulationSettings
 from toolbox.control.base import HeadingController
 from toolbox.plant.model import rk4_step
-from toolbox.sim.closed_loop import simulate
+from toolbox.sim.closed_loop import DIVERGENCE_RATE, simulate
+from toolbox.sim.compiled import numpy_results
 from toolbox.sim.scenarios import Prefilter, Scenario
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
+from toolbox.tuning.objective import TuningObjective
+from toolbox.tuning.space import make_space
 
 
 @pytest.fixture(scope="module")
@@ -82,14 +86,35 @@ def test_reset_clears_the_integrator() -> None:
     assert first == again and first[0] != first[-1]
 
 
-def test_diverging_candidate_is_flagged_not_nan() -> None:
+def test_diverging_candidates_are_flagged_reset_and_penalised() -> None:
+    """Two candidates really diverge on the numpy path, next to a sane one.
+
+    Candidate 1's gains overflow the command to infinity (a non-finite value);
+    candidate 2 starts spinning at 30 rad/s, where explicit RK4 at dt = 0.01 s is
+    unstable against the quadratic damping and |r| passes DIVERGENCE_RATE at once.
+    """
     loop = build_closed_loop(Config(), "sosmc", ("setpoint1",))
-    gains = np.array([[0.5, 0.5, 1.5, 1.0], [1e3, 1e12, 1e12, 1e6]])
-    tr = simulate(loop.model, loop.law, gains, loop.signals[0])
-    m = loop.metrics([tr])[0]
-    assert not tr.diverged[0]
+    sane = [0.5, 0.5, 1.5, 1.0]
+    gains = np.array([sane, [1.0, 1.0, 1e200, 1e200], sane])
+    x0 = np.zeros((3, 4))
+    x0[2, 1] = 30.0
+    with np.errstate(all="ignore"):
+        tr = simulate(loop.model, loop.law, gains, loop.signals[0], x0)
+        free = rk4_step(loop.model, x0[2:], np.zeros(1), 0.0, 0.0, 0.0, loop.signals[0].dt)
+        m = loop.metrics([tr])[0]
+        settings = ObjectiveSettings()
+        space = make_space(loop.config.tuning, loop.config.controller.sosmc, "full")
+        evaluator = partial(numpy_results, loop, x0=x0)
+        objective = TuningObjective(loop, space, settings, evaluator, "numpy")
+        costs = objective.scenario_costs(gains)
+        J = objective.combine(costs)
+    assert abs(free[0, 1]) > DIVERGENCE_RATE, "the spinning start really blows up"
+    assert tr.diverged.tolist() == [False, True, True]
+    assert costs.diverged.tolist() == [False, True, True]
     assert np.isfinite(tr.final_state).all()
     assert np.isfinite(m["rmse_deg"]).all()
+    assert J[1] == J[2] == settings.penalty
+    assert 0.0 < J[0] < 10.0
 
 
 def test_same_seed_same_result_other_seed_differs() -> None:

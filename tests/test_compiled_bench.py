@@ -1,4 +1,8 @@
-"""``sosmc bench`` on a tiny problem: JSON keys, table, one-line errors."""
+"""``sosmc bench`` on a tiny problem: JSON keys, table, one-line errors.
+
+The JSON run compiles two kernels and times three simulators (several seconds):
+it is marked ``slow`` (``pytest -m slow`` runs it).
+"""
 
 from __future__ import annotations
 
@@ -19,6 +23,7 @@ def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]
     return code, out, err
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 def test_bench_json(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = _run(capsys, *TINY, *TINY_PC, "--json")

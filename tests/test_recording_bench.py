@@ -1,4 +1,7 @@
-"""The logging benchmark script runs end to end on a small sample (all readers exact)."""
+"""The logging benchmark script runs end to end on a small sample (all readers exact).
+
+It takes about 15 s, so it is marked ``slow`` (``pytest -m slow`` runs it).
+"""
 
 from __future__ import annotations
 
@@ -7,9 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_bench_logging_small(tmp_path: Path) -> None:
     done = subprocess.run(
         [

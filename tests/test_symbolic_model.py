@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from toolbox.config import Config
-from toolbox.control.base import NominalModel
+from toolbox.control.base import Measurement, NominalModel, Reference
+from toolbox.control.sosmc import SuperTwisting
 from toolbox.plant.model import SwayYawModel
 from toolbox.symbolic.lyapunov import lyapunov_derivative, phi_max, riccati_solution
 from toolbox.symbolic.model import derive_sliding, plant_expressions
@@ -62,6 +63,32 @@ def test_a_dot_matches_finite_difference_along_the_plant(model: SwayYawModel) ->
     later["d"] = vals["d"] + h * vals["d_dot"]
     fd = (float(a_fun(*later.values())) - float(a_fun(*vals.values()))) / h
     assert float(a_dot_fun(*vals.values())) == pytest.approx(fd, rel=1e-4)
+
+
+@pytest.mark.parametrize("use_beta", [True, False])
+def test_symbolic_u_eq_is_the_laws(model: SwayYawModel, use_beta: bool) -> None:
+    """U_eq, U_st and x of the derivation equal the numpy law's at random points."""
+    nominal = NominalModel.from_paper_form(model.paper_form, (0.9, 1.1, 1.2))
+    der = derive_sliding(model, nominal, use_beta)
+    rng = np.random.default_rng(4)
+    n = 200
+    names = list(der.symbols)
+    args = rng.normal(0.0, 0.2, (len(names), n))
+    law = SuperTwisting(nominal, model.delta_max, use_beta=use_beta)
+    for g in law.gain_names:
+        args[names.index(g)] = 0.1 + rng.random(n)
+    col = dict(zip(names, args, strict=True))
+    gains = np.stack([col[g] for g in law.gain_names], axis=1)
+    meas = Measurement(col["e"], col["r"], col["v"] / model.speed)
+    ref = Reference(0.0, col["psi_d_dot"], col["psi_d_ddot"])
+    _, _, aux = law.step(gains, col["nu"][:, None], meas, ref)
+    for name, key in (("U_eq", "u_eq"), ("U_st", "u_st"), ("x", "x")):
+        sym = np.asarray(der.function(name).map(n)(*args)).ravel()
+        np.testing.assert_allclose(sym, aux[key], rtol=1e-13, atol=1e-15, err_msg=name)
+    e_dot = col["r"] - col["psi_d_dot"]
+    beta_term = nominal.C2h * col["v"] / model.speed if use_beta else 0.0
+    by_hand = col["psi_d_ddot"] - col["lam"] * e_dot - nominal.C1h * col["r"] - beta_term
+    np.testing.assert_allclose(aux["u_eq"], by_hand / nominal.C3h, rtol=1e-12)
 
 
 def test_lyapunov_derivative_negative_when_condition_holds() -> None:
