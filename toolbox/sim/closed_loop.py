@@ -124,7 +124,7 @@ def simulate(
     gains = law.check_gains(gains)
     B, N, U = gains.shape[0], sig.n_steps, model.speed
     start = np.zeros((B, 4)) if x0 is None else np.broadcast_to(x0, (B, 4)).astype(float)
-    x: PlantState = tuple(start.T)  # type: ignore[assignment]
+    x: PlantState = (start[:, 0], start[:, 1], start[:, 2], start[:, 3])
     z = initial_state(law, B)
     out = {name: np.empty((N, B)) for name in TRACE_NAMES}
     diverged = np.zeros(B, dtype=bool)
@@ -142,10 +142,16 @@ def simulate(
         bad = divergence_flag(x, delta_c, tuple(z.T))
         if bad.any():
             diverged |= bad
-            x = tuple(np.where(bad, 0.0, xi) for xi in x)  # type: ignore[assignment]
+            x = _reset(x, bad)
             z[bad] = 0.0
     traces = {name: np.ascontiguousarray(arr.T) for name, arr in out.items()}
     return Trajectories(sig, traces, diverged, np.stack(x, axis=1))
+
+
+def _reset(x: PlantState, bad: NDArray[np.bool_]) -> PlantState:
+    """The state with the ``bad`` candidates set to rest (zero)."""
+    v, r, psi, delta = (np.where(bad, 0.0, xi) for xi in x)
+    return v, r, psi, delta
 
 
 def _record(
