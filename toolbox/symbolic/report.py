@@ -1,18 +1,28 @@
-"""The eq. 15 analysis of one configuration, envelope and gain set, as a plain dict.
+"""The eq. 15 analysis of one configuration, envelope and gain set, as a result object.
 
-Shared by ``sosmc conditions`` and the script that writes ``docs/controller.md``.
+::
+
+    import toolbox
+    rep = toolbox.check_conditions(gains=[2.68, 3.13, 4.70, 4.20])
+    rep.levant["holds"], rep.moreno_osorio["Phi_margin"]
+    rep.to_frame()          # one row per condition
+    rep.to_dict()           # what `sosmc conditions --json` prints
+
+Shared by ``sosmc conditions``, ``sosmc tune`` and the script that writes
+``docs/controller.md``.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from typing import Any
 
-import numpy as np
+import pandas as pd
 from numpy.typing import ArrayLike
 
 from toolbox.config import Config
 from toolbox.control.base import NominalModel
+from toolbox.control.factory import default_gains, make_law
 from toolbox.plant.model import SwayYawModel
 from toolbox.symbolic.conditions import (
     gamma_range,
@@ -21,7 +31,7 @@ from toolbox.symbolic.conditions import (
     sup_a_dot,
     synthesise,
 )
-from toolbox.symbolic.envelope import Envelope
+from toolbox.symbolic.envelope import Envelope, load_envelope
 from toolbox.symbolic.model import SlidingDerivation, derive_sliding
 
 
@@ -35,41 +45,105 @@ def derivation_for(cfg: Config) -> tuple[SwayYawModel, SlidingDerivation]:
     return model, derive_sliding(model, nominal, cfg.controller.use_beta)
 
 
-def analyse(cfg: Config, env: Envelope, gains: ArrayLike) -> dict[str, Any]:
+@dataclass(frozen=True)
+class ConditionsReport:
+    """Phi, the gamma range and both sufficient conditions for one set of gains.
+
+    Attributes
+    ----------
+    gains : dict of str to float
+        ``lam, mu1, mu2, wt`` checked.
+    Phi : float
+        ``sup |a_dot|`` over the envelope found by the multi-start search, rad/s^3.
+    Phi_argmax : dict of str to float
+        Where it is attained (SI units).
+    Phi_sampled : float
+        Largest ``|a_dot|`` of the random samples alone, rad/s^3.
+    nlp_seconds : float
+        Wall time of the search, s.
+    C3, Gamma_m, Gamma_M : float
+        Nominal rudder effectiveness and ``wt C3 (kappa_min, kappa_max)``, 1/s^2.
+    levant, moreno_osorio : dict
+        ``holds`` and the margins of each condition (see :mod:`toolbox.symbolic.conditions`).
+    synthesis : dict
+        The smallest ``mu1, mu2`` meeting Levant's condition, with the safety factor.
+    envelope : dict
+        The envelope's settings.
+    """
+
+    gains: dict[str, float]
+    Phi: float
+    Phi_argmax: dict[str, float]
+    Phi_sampled: float
+    nlp_seconds: float
+    C3: float
+    Gamma_m: float
+    Gamma_M: float
+    levant: dict[str, Any]
+    moreno_osorio: dict[str, Any]
+    synthesis: dict[str, float]
+    envelope: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values, as ``sosmc conditions --json`` prints them."""
+        return asdict(self)
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per condition: ``holds`` and its margins (index ``condition``)."""
+        lv, mo = self.levant, self.moreno_osorio
+        rows = [
+            {"condition": "levant", "holds": lv["holds"], "margin": lv["mu1_margin"],
+             "margin_2": lv["mu2sq_margin"]},
+            {"condition": "moreno_osorio", "holds": mo["holds"], "margin": mo["Phi_margin"],
+             "margin_2": float("nan")},
+        ]  # fmt: skip
+        return pd.DataFrame(rows).set_index("condition")
+
+
+def check_conditions(
+    cfg: Config | None = None,
+    gains: ArrayLike | None = None,
+    envelope: Envelope | str | None = None,
+) -> ConditionsReport:
     """Phi, Gamma_m, Gamma_M, both conditions for ``gains`` and the synthesised gains.
 
     Parameters
     ----------
-    cfg : Config
-        Plant and controller settings (nominal model, ``use_beta``).
-    env : Envelope
-        Operating envelope of the ``sup |a_dot|`` search.
-    gains : array_like, shape (4,)
-        ``(lam, mu1, mu2, wt)``: 1/s, rad/s^2-scaled, -, -.
+    cfg : Config, optional
+        Plant and controller settings (nominal model, ``use_beta``); default built-in.
+    gains : array_like, shape (4,), optional
+        ``(lam, mu1, mu2, wt)``: 1/s, rad/s^2-scaled, -, -; default ``[controller.sosmc]``.
+    envelope : Envelope or path, optional
+        Operating envelope of the ``sup |a_dot|`` search (default: the built-in one).
     """
-    lam, mu1, mu2, wt = (float(g) for g in np.asarray(gains, dtype=float))
+    cfg = cfg or Config()
+    env = envelope if isinstance(envelope, Envelope) else load_envelope(envelope)
     model, der = derivation_for(cfg)
+    law = make_law(cfg.controller, model, "sosmc")
+    g = law.check_gains(default_gains(cfg.controller, "sosmc") if gains is None else gains)
+    lam, mu1, mu2, wt = (float(v) for v in g[0])
     bound = sup_a_dot(der, env, lam)
     Phi = bound.Phi
     Gamma_m, Gamma_M = gamma_range(model.paper_form.C3, wt, env)
     mu1_s, mu2_s = synthesise(Phi, Gamma_m, Gamma_M, env.safety_factor)
-    return {
-        "gains": {"lam": lam, "mu1": mu1, "mu2": mu2, "wt": wt},
-        "Phi": Phi,
-        "Phi_argmax": bound.argmax,
-        "Phi_sampled": bound.sampled_max,
-        "nlp_seconds": bound.seconds,
-        "C3": model.paper_form.C3,
-        "Gamma_m": Gamma_m,
-        "Gamma_M": Gamma_M,
-        "levant": levant_check(Phi, Gamma_m, Gamma_M, mu1, mu2),
-        "moreno_osorio": moreno_osorio_check(Phi, Gamma_m, Gamma_M, mu1, mu2),
-        "synthesis": {
-            "safety_factor": env.safety_factor,
-            "lam": lam,
-            "mu1": mu1_s,
-            "mu2": mu2_s,
-            "wt": wt,
-        },
-        "envelope": asdict(env),
-    }
+    synthesis = {"safety_factor": env.safety_factor, "lam": lam, "mu1": mu1_s, "mu2": mu2_s,
+                 "wt": wt}  # fmt: skip
+    return ConditionsReport(
+        gains={"lam": lam, "mu1": mu1, "mu2": mu2, "wt": wt},
+        Phi=Phi,
+        Phi_argmax=bound.argmax,
+        Phi_sampled=bound.sampled_max,
+        nlp_seconds=bound.seconds,
+        C3=model.paper_form.C3,
+        Gamma_m=Gamma_m,
+        Gamma_M=Gamma_M,
+        levant=levant_check(Phi, Gamma_m, Gamma_M, mu1, mu2),
+        moreno_osorio=moreno_osorio_check(Phi, Gamma_m, Gamma_M, mu1, mu2),
+        synthesis=synthesis,
+        envelope=asdict(env),
+    )
+
+
+def analyse(cfg: Config, env: Envelope, gains: ArrayLike) -> dict[str, Any]:
+    """``check_conditions(cfg, gains, env).to_dict()``."""
+    return check_conditions(cfg, gains, env).to_dict()
