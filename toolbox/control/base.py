@@ -25,6 +25,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops, ssa_numpy
 from toolbox.errors import ConfigError
 from toolbox.plant.model import PaperForm
@@ -128,6 +129,7 @@ class HeadingLaw(Protocol):
     """Protocol of a batch heading-control law (see the module docstring)."""
 
     name: str
+    gain_specs: tuple[GainSpec, ...]
     gain_names: tuple[str, ...]
     n_states: int
     dt: float
@@ -148,13 +150,13 @@ def initial_state(law: HeadingLaw, batch: int) -> Array:
     return np.zeros((batch, law.n_states))
 
 
-def check_gain_matrix(
-    gains: ArrayLike, names: tuple[str, ...], positive: tuple[bool, ...], law_name: str
-) -> Array:
+def check_gain_matrix(gains: ArrayLike, specs: tuple[GainSpec, ...], law_name: str) -> Array:
     """Validate gains of shape (G,) or (B, G): right length, finite, right sign.
 
-    ``positive[i]`` says gain i must be > 0; otherwise it must be >= 0.
+    A gain with ``strictly_positive`` must be > 0; otherwise it must be >= 0.
     """
+    names = names_of(specs)
+    positive = tuple(s.strictly_positive for s in specs)
     g = np.atleast_2d(np.asarray(gains, dtype=float))
     if g.ndim != 2 or g.shape[1] != len(names):
         raise ConfigError(

@@ -26,9 +26,19 @@ from toolbox.control.base import (
     equivalent_control,
     tracking_errors,
 )
+from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
 
 SWITCHING = ("sign", "sat", "tanh")
+#: The one default switching function (the law's and ``[controller.fosmc]``'s).
+DEFAULT_SWITCHING = "sat"
+
+#: The gains of the first-order SMC, in column order.
+FOSMC_GAINS = (
+    GainSpec("lam", "1/s", 0.5, (0.05, 3.0), True, "sliding-surface slope"),
+    GainSpec("k", "rad", 0.3, (0.01, 1.0), True, "switching gain (rudder amplitude)"),
+    GainSpec("phi", "rad/s", 0.05, (0.005, 1.0), True, "boundary-layer width"),
+)
 
 
 @dataclass(frozen=True)
@@ -39,10 +49,11 @@ class FirstOrderSMC:
     delta_max: float
     dt: float = 0.01
     use_beta: bool = True
-    switching: str = "sign"
+    switching: str = DEFAULT_SWITCHING
 
     name = "fosmc"
-    gain_names = ("lam", "k", "phi")
+    gain_specs = FOSMC_GAINS
+    gain_names = names_of(FOSMC_GAINS)
     n_states = 0
 
     def __post_init__(self) -> None:
@@ -55,7 +66,7 @@ class FirstOrderSMC:
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 3); all finite and > 0."""
-        return check_gain_matrix(gains, self.gain_names, (True, True, True), "fosmc")
+        return check_gain_matrix(gains, self.gain_specs, self.name)
 
     def control(
         self, g: Sequence[Any], z0: Any, meas: Measurement, ref: Reference, ops: Ops = NUMPY

@@ -25,7 +25,15 @@ from toolbox.control.base import (
     conditional_integration,
     tracking_errors,
 )
+from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
+
+#: The gains of the PID law, in column order.
+PID_GAINS = (
+    GainSpec("kp", "rad/rad", 1.5, (0.05, 10.0), True, "proportional gain"),
+    GainSpec("ki", "1/s", 0.3, (0.0, 2.0), False, "integral gain"),
+    GainSpec("kd", "s", 2.0, (0.0, 10.0), False, "derivative gain (on the yaw rate)"),
+)
 
 
 @dataclass(frozen=True)
@@ -37,12 +45,13 @@ class PID:
     anti_windup: bool = True
 
     name = "pid"
-    gain_names = ("kp", "ki", "kd")
+    gain_specs = PID_GAINS
+    gain_names = names_of(PID_GAINS)
     n_states = 1
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 3): kp > 0, ki >= 0, kd >= 0, all finite."""
-        return check_gain_matrix(gains, self.gain_names, (True, False, False), "pid")
+        return check_gain_matrix(gains, self.gain_specs, self.name)
 
     def control(
         self, g: Sequence[Any], z0: Any, meas: Measurement, ref: Reference, ops: Ops = NUMPY

@@ -30,7 +30,16 @@ from toolbox.control.base import (
     equivalent_control,
     tracking_errors,
 )
+from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
+
+#: The gains of the super-twisting law, in column order (eqs. 12-16).
+SOSMC_GAINS = (
+    GainSpec("lam", "1/s", 0.5, (0.05, 3.0), True, "sliding-surface slope"),
+    GainSpec("mu1", "rad/s", 0.5, (0.01, 5.0), True, "super-twisting integral gain mu1"),
+    GainSpec("mu2", "rad^0.5 s^0.5", 1.5, (0.01, 5.0), True, "super-twisting root gain mu2"),
+    GainSpec("wt", "1", 1.0, (0.05, 5.0), True, "weight wt of the twisting term"),
+)
 
 
 @dataclass(frozen=True)
@@ -59,12 +68,13 @@ class SuperTwisting:
     anti_windup: bool = True
 
     name = "sosmc"
-    gain_names = ("lam", "mu1", "mu2", "wt")
+    gain_specs = SOSMC_GAINS
+    gain_names = names_of(SOSMC_GAINS)
     n_states = 1
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 4); all must be finite and > 0."""
-        return check_gain_matrix(gains, self.gain_names, (True, True, True, True), "sosmc")
+        return check_gain_matrix(gains, self.gain_specs, self.name)
 
     def control(
         self, g: Sequence[Any], z0: Any, meas: Measurement, ref: Reference, ops: Ops = NUMPY
