@@ -9,11 +9,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from toolbox.config import Config, SimulationSettings
+from toolbox.config import Config
 from toolbox.control.base import HeadingController
 from toolbox.plant.model import rk4_step
 from toolbox.sim.closed_loop import simulate
 from toolbox.sim.scenarios import Prefilter, Scenario
+from toolbox.sim.settings import SimulationSettings
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
 
 

@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 from toolbox.cli import main
-from toolbox.config import Config, SimulationSettings, TuningSettings
+from toolbox.config import Config
 from toolbox.errors import ConfigError
 from toolbox.optim.registry import OPTIMIZERS
 from toolbox.recording.query import load_topic
+from toolbox.sim.settings import SimulationSettings
 from toolbox.tuning.run import make_objective, tune
+from toolbox.tuning.settings import TuningSettings
 from toolbox.tuning.space import make_space
 
 SHORT = Config(simulation=SimulationSettings(scenarios=("setpoint1", "setpoint4")))

@@ -96,7 +96,7 @@ def run_campaign(
 ) -> dict[str, Any]:
     """Run (or resume) a campaign in ``folder``; the summary dict (see ``docs/results.md``)."""
     start = time.perf_counter()
-    s = settings.resolved(cfg, quick)
+    s = settings.resolved(cfg.tuning, quick)
     check_budget(cfg, s)
     cfg_dict = to_dict(cfg)
     chash = config_hash(cfg_dict)

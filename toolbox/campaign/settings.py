@@ -1,18 +1,120 @@
-"""``[campaign]`` settings: the :class:`~toolbox.config.CampaignSettings` section of a
-config file, and the names of the campaign's space choices."""
+"""``[campaign]`` settings: the comparison campaign's size, studies and their ranges,
+and the names of the campaign's space choices."""
 
 from __future__ import annotations
 
-from pathlib import Path
+from dataclasses import dataclass, replace
 
-from toolbox.config import SPACES, CampaignSettings, load_config
+from toolbox.config_io import require
+from toolbox.errors import ConfigError
+from toolbox.optim.registry import OPTIMIZERS
+from toolbox.tuning.settings import SPACES, TuningSettings
 
 #: Campaign spaces by CLI name.
 SPACE_CHOICES: dict[str, tuple[str, ...]] = {"paper": ("paper",), "full": ("full",), "both": SPACES}
 
-__all__ = ["SPACE_CHOICES", "CampaignSettings", "load_campaign_settings"]
+
+@dataclass(frozen=True)
+class CampaignSettings:
+    """The comparison campaign (SPEC 3-4, the paper's Fig. 4).
+
+    Attributes
+    ----------
+    optimizers : tuple of str
+        Optimizers compared (default: all six, SAR first).
+    seeds : int
+        Independent runs per optimizer and space (seeds ``0 .. seeds - 1``).
+    spaces : tuple of str
+        Search spaces (``paper``, ``full``).
+    budget, population : int
+        FEs and population of every run; ``0`` takes the ``[tuning]`` values.
+    workers : int
+        Worker processes of the local pool.
+    robust_draws : int
+        Monte Carlo draws of the robustness study (0 skips it).
+    coef_spread : float
+        Relative spread of the hydrodynamic coefficients, uniform in ``1 +- spread``.
+    speed_range : tuple of float
+        Surge speed range of the draws, m/s.
+    disturbance_scale : tuple of float
+        Range of the factor on the disturbance amplitude.
+    success_error_deg : float
+        A draw succeeds when the largest |e| of the steady window stays below this, deg.
+    chattering : bool
+        Run the chattering comparison (SoSMC vs first-order SMC and PID).
+    quick_seeds, quick_budget, quick_draws : int
+        What ``--quick`` uses instead of ``seeds``, ``budget`` and ``robust_draws``.
+    """
+
+    optimizers: tuple[str, ...] = tuple(OPTIMIZERS)
+    seeds: int = 30
+    spaces: tuple[str, ...] = SPACES
+    budget: int = 0
+    population: int = 0
+    workers: int = 2
+    robust_draws: int = 40
+    coef_spread: float = 0.3
+    speed_range: tuple[float, ...] = (1.0, 2.0)
+    disturbance_scale: tuple[float, ...] = (0.0, 2.0)
+    success_error_deg: float = 2.0
+    chattering: bool = True
+    quick_seeds: int = 3
+    quick_budget: int = 200
+    quick_draws: int = 4
+
+    def __post_init__(self) -> None:
+        allowed = ", ".join(OPTIMIZERS)
+        require(len(self.optimizers) > 0, "campaign.optimizers", self.optimizers, allowed)
+        for name in self.optimizers:
+            if name not in OPTIMIZERS:
+                raise ConfigError(f"unknown optimizer '{name}' (allowed: {allowed})")
+        require(
+            len(set(self.optimizers)) == len(self.optimizers),
+            "campaign.optimizers",
+            self.optimizers,
+            "each name once",
+        )
+        require(self.seeds >= 1, "campaign.seeds", self.seeds, ">= 1")
+        require(len(self.spaces) > 0, "campaign.spaces", self.spaces, ", ".join(SPACES))
+        for s in self.spaces:
+            require(s in SPACES, "campaign.spaces", s, ", ".join(SPACES))
+        require(self.budget >= 0, "campaign.budget", self.budget, ">= 0 (0 = [tuning])")
+        require(self.population >= 0, "campaign.population", self.population, ">= 0")
+        require(self.workers >= 1, "campaign.workers", self.workers, ">= 1")
+        require(self.robust_draws >= 0, "campaign.robust_draws", self.robust_draws, ">= 0")
+        require(
+            0.0 <= self.coef_spread < 1.0,
+            "campaign.coef_spread",
+            self.coef_spread,
+            "0 <= spread < 1",
+        )
+        _check_range("campaign.speed_range", self.speed_range, 0.0)
+        _check_range("campaign.disturbance_scale", self.disturbance_scale, -1e-300)
+        require(
+            self.success_error_deg > 0,
+            "campaign.success_error_deg",
+            self.success_error_deg,
+            "> 0 deg",
+        )
+        for key in ("quick_seeds", "quick_budget"):
+            require(getattr(self, key) >= 1, f"campaign.{key}", getattr(self, key), ">= 1")
+        require(self.quick_draws >= 0, "campaign.quick_draws", self.quick_draws, ">= 0")
+
+    def resolved(self, tuning: TuningSettings, quick: bool = False) -> CampaignSettings:
+        """Budget and population filled from ``[tuning]``; ``quick`` sizes applied."""
+        out = replace(
+            self,
+            budget=self.budget or tuning.budget,
+            population=self.population or tuning.population,
+        )
+        if quick:
+            out = replace(
+                out, seeds=self.quick_seeds, budget=self.quick_budget, robust_draws=self.quick_draws
+            )
+        return out
 
 
-def load_campaign_settings(path: str | Path | None) -> CampaignSettings:
-    """The ``[campaign]`` table of a config file (``None``: the defaults)."""
-    return load_config(path).campaign
+def _check_range(key: str, value: tuple[float, ...], low: float) -> None:
+    """``value`` must be ``[a, b]`` with ``low < a <= b`` (a one-line error otherwise)."""
+    require(len(value) == 2, key, value, "[low, high]")
+    require(low < value[0] <= value[1], key, value, f"{max(low, 0.0)} <= low <= high")

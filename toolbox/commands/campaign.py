@@ -34,10 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def settings_from_args(args: argparse.Namespace) -> Any:
     """The ``[campaign]`` settings with the command-line overrides (validated)."""
-    from toolbox.campaign.settings import SPACE_CHOICES, load_campaign_settings
+    from toolbox.campaign.settings import SPACE_CHOICES
+    from toolbox.commands.common import config_from_args
     from toolbox.errors import ConfigError
 
-    s = load_campaign_settings(args.config)
+    s = config_from_args(args).campaign
     given: dict[str, Any] = {}
     if args.space is not None:
         if args.space not in SPACE_CHOICES:
@@ -57,7 +58,9 @@ def default_folder(cfg: Any, settings: Any, quick: bool) -> Path:
     from toolbox.campaign.tasks import config_hash, stable_id
     from toolbox.config_io import to_dict
 
-    plain = {k: v for k, v in asdict(settings.resolved(cfg, quick)).items() if k != "workers"}
+    plain = {
+        k: v for k, v in asdict(settings.resolved(cfg.tuning, quick)).items() if k != "workers"
+    }
     return (
         Path("logs")
         / "campaigns"

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from toolbox.config import ControllerSettings
 from toolbox.control.base import Array, HeadingLaw, NominalModel
 from toolbox.control.fosmc import FirstOrderSMC
 from toolbox.control.pid import PID
+from toolbox.control.settings import ControllerSettings
 from toolbox.control.sosmc import SuperTwisting
 from toolbox.plant.model import SwayYawModel
 
@@ -26,12 +24,4 @@ def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None
 
 def default_gains(s: ControllerSettings, kind: str | None = None) -> Array:
     """The configured gains of law ``kind`` as a vector in the law's ``gain_names`` order."""
-    kind = kind or s.kind
-    if kind == "sosmc":
-        g = s.sosmc
-        return np.array([g.lam, g.mu1, g.mu2, g.wt])
-    if kind == "fosmc":
-        f = s.fosmc
-        return np.array([f.lam, f.k, f.phi])
-    p = s.pid
-    return np.array([p.kp, p.ki, p.kd])
+    return s.gain_vector(kind)

@@ -15,7 +15,6 @@ from functools import partial
 
 import numpy as np
 
-from toolbox.config import ObjectiveSettings
 from toolbox.errors import ConfigError
 from toolbox.sim.compiled import (
     CompiledSimulator,
@@ -24,6 +23,7 @@ from toolbox.sim.compiled import (
     numpy_results,
 )
 from toolbox.sim.setup import ClosedLoop
+from toolbox.tuning.settings import ObjectiveSettings
 from toolbox.tuning.space import Array, SearchSpace
 
 Evaluator = Callable[[Array], list[ScenarioResult]]

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.config import SoSMCGains, TuningSettings
+from toolbox.control.settings import SoSMCGains
+from toolbox.tuning.settings import TuningSettings
 
 Array = NDArray[np.float64]
 GAIN_NAMES = ("lam", "mu1", "mu2", "wt")

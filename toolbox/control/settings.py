@@ -1,0 +1,107 @@
+"""``[controller]`` settings: which law runs, its sample rate, its nominal model and
+the gains of every law (``[controller.sosmc]``, ``[controller.fosmc]``,
+``[controller.pid]``).
+
+The gain defaults are the ones each law declares in its ``gain_specs`` (one
+default per gain); :data:`LAWS` maps a controller name to its law class.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+from toolbox.config_io import require
+from toolbox.control.base import Array
+from toolbox.control.fosmc import DEFAULT_SWITCHING, FirstOrderSMC
+from toolbox.control.gains import default_values, gains_to_array
+from toolbox.control.pid import PID
+from toolbox.control.sosmc import SuperTwisting
+
+#: Law class by controller name.
+LAWS: dict[str, type[SuperTwisting] | type[FirstOrderSMC] | type[PID]] = {
+    "sosmc": SuperTwisting,
+    "fosmc": FirstOrderSMC,
+    "pid": PID,
+}
+CONTROLLERS = tuple(LAWS)
+
+_SOSMC = default_values(SuperTwisting)
+_FOSMC = default_values(FirstOrderSMC)
+_PID = default_values(PID)
+
+
+@dataclass(frozen=True)
+class SoSMCGains:
+    """Super-twisting gains (eqs. 12-16).
+
+    ``lam`` 1/s, ``mu1`` rad/s, ``mu2`` rad^0.5 s^0.5, ``wt`` dimensionless.
+    """
+
+    lam: float = _SOSMC["lam"]
+    mu1: float = _SOSMC["mu1"]
+    mu2: float = _SOSMC["mu2"]
+    wt: float = _SOSMC["wt"]
+
+
+@dataclass(frozen=True)
+class FoSMCGains:
+    """First-order SMC: ``lam`` 1/s, switching gain ``k`` rad, layer ``phi`` rad/s."""
+
+    lam: float = _FOSMC["lam"]
+    k: float = _FOSMC["k"]
+    phi: float = _FOSMC["phi"]
+    switching: str = DEFAULT_SWITCHING
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """PID: ``kp`` (rad/rad), ``ki`` (1/s), ``kd`` (s)."""
+
+    kp: float = _PID["kp"]
+    ki: float = _PID["ki"]
+    kd: float = _PID["kd"]
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """``[controller]``: which law, its sample rate, and its nominal model.
+
+    ``nominal_scale`` multiplies (C1h, C2h, C3h) of the linearisation, for
+    robustness studies; ``use_beta`` feeds the measured sideslip to U_eq.
+    """
+
+    kind: str = "sosmc"
+    rate_hz: float = 100.0
+    use_beta: bool = True
+    anti_windup: bool = True
+    nominal_scale: tuple[float, ...] = (1.0, 1.0, 1.0)
+    sosmc: SoSMCGains = field(default_factory=SoSMCGains)
+    fosmc: FoSMCGains = field(default_factory=FoSMCGains)
+    pid: PIDGains = field(default_factory=PIDGains)
+
+    def __post_init__(self) -> None:
+        require(self.kind in CONTROLLERS, "controller.kind", self.kind, ", ".join(CONTROLLERS))
+        require(
+            0.0 < self.rate_hz <= 10000.0, "controller.rate_hz", self.rate_hz, "0 < Hz <= 10000"
+        )
+        require(
+            len(self.nominal_scale) == 3,
+            "controller.nominal_scale",
+            self.nominal_scale,
+            "three factors for C1h, C2h, C3h",
+        )
+        require(
+            self.nominal_scale[2] > 0, "controller.nominal_scale[2]", self.nominal_scale[2], "> 0"
+        )
+
+    def gains(self, kind: str | None = None) -> dict[str, float]:
+        """The configured gains of law ``kind`` (default ``self.kind``), by name."""
+        kind = kind or self.kind
+        section = getattr(self, kind)
+        names = LAWS[kind].gain_names
+        return {f.name: getattr(section, f.name) for f in fields(section) if f.name in names}
+
+    def gain_vector(self, kind: str | None = None) -> Array:
+        """The configured gains of law ``kind`` in the law's column order, shape (G,)."""
+        kind = kind or self.kind
+        return gains_to_array(LAWS[kind], self.gains(kind))

@@ -1,0 +1,57 @@
+"""``[simulation]`` settings: integration step, scenarios, prefilter and noise seed.
+
+(The ``[metrics]`` settings live in :mod:`toolbox.sim.metrics`, ``[sensors]`` in
+:mod:`toolbox.sim.signals`.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from toolbox.config_io import require
+from toolbox.sim.scenarios import PAPER_SETPOINTS, Prefilter, Scenario
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """``[simulation]``: step, scenarios, prefilter and seed.
+
+    ``scenarios`` names built-in set points (``setpoint1`` .. ``setpoint4``) or
+    entries of ``custom``; ``seed`` drives all sensor noise.
+    """
+
+    dt: float = 0.01
+    scenarios: tuple[str, ...] = tuple(PAPER_SETPOINTS)
+    seed: int = 0
+    prefilter: Prefilter = field(default_factory=Prefilter)
+    custom: tuple[Scenario, ...] = ()
+
+    def __post_init__(self) -> None:
+        require(0.0 < self.dt <= 0.1, "simulation.dt", self.dt, "0 < dt <= 0.1 s")
+        require(self.seed >= 0, "simulation.seed", self.seed, ">= 0")
+        require(
+            len(self.scenarios) > 0, "simulation.scenarios", self.scenarios, "at least one name"
+        )
+        names = [s.name for s in self.custom]
+        for name in names:
+            require(
+                name not in PAPER_SETPOINTS and names.count(name) == 1,
+                "simulation.custom.name",
+                name,
+                "unique and not a built-in set point name",
+            )
+        for s in self.custom:
+            require(
+                s.duration >= 10 * self.dt,
+                f"scenario '{s.name}'.duration",
+                s.duration,
+                f">= 10 steps of simulation.dt = {self.dt} s",
+            )
+        known = self.available
+        for name in self.scenarios:
+            require(name in known, "simulation.scenarios", name, ", ".join(known))
+
+    @property
+    def available(self) -> dict[str, Scenario]:
+        """Built-in and custom scenarios by name."""
+        return {**PAPER_SETPOINTS, **{s.name: s for s in self.custom}}

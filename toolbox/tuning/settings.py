@@ -1,0 +1,129 @@
+"""``[objective]`` and ``[tuning]`` settings: the cost J and how the gains are searched.
+
+Search bounds default to what each law declares (``GainSpec.bounds``); the
+super-twisting bounds sit directly in ``[tuning]`` (``lam_bounds`` ..
+``wt_bounds``), those of the baselines in ``[tuning.fosmc]`` and ``[tuning.pid]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from toolbox.config_io import require
+from toolbox.control.fosmc import FirstOrderSMC
+from toolbox.control.gains import HasGains, default_bounds
+from toolbox.control.pid import PID
+from toolbox.control.sosmc import SuperTwisting
+from toolbox.optim.registry import BASELINES, OPTIMIZERS
+
+#: Search spaces: ``paper`` (wt alone, super-twisting only) and ``full`` (every gain).
+SPACES = ("paper", "full")
+#: Optimizer names ``[tuning] optimizer`` accepts (the six and the random baseline).
+TUNABLE_OPTIMIZERS = (*OPTIMIZERS, *BASELINES)
+
+_SOSMC = default_bounds(SuperTwisting)
+_FOSMC = default_bounds(FirstOrderSMC)
+_PID = default_bounds(PID)
+
+
+@dataclass(frozen=True)
+class ObjectiveSettings:
+    """``[objective]``: ``J = mean RMSE (deg) + rho * rudder TV rate (deg/s)``.
+
+    A diverged or non-finite candidate costs ``penalty`` (finite, larger than any
+    attainable J: RMSE <= 180 deg and the TV rate is bounded by the rudder).
+    """
+
+    rho: float = 0.0
+    penalty: float = 1.0e6
+
+    def __post_init__(self) -> None:
+        require(0.0 <= self.rho <= 10.0, "objective.rho", self.rho, "0 <= rho <= 10")
+        require(self.penalty >= 1.0e5, "objective.penalty", self.penalty, ">= 1e5")
+
+
+def bounds_of(section: Any, law: HasGains) -> dict[str, tuple[float, float]]:
+    """The ``<gain>_bounds`` of ``section`` for every gain of ``law``, by gain name."""
+    return {s.name: tuple(getattr(section, f"{s.name}_bounds")) for s in law.gain_specs}  # type: ignore[misc]
+
+
+def check_bounds(section: Any, law: HasGains, key: str) -> None:
+    """Every ``<gain>_bounds`` of ``section`` is ``[low, high]`` within the gain's sign rule."""
+    for spec in law.gain_specs:
+        b = getattr(section, f"{spec.name}_bounds")
+        where = f"{key}.{spec.name}_bounds"
+        require(len(b) == 2, where, b, "[low, high]")
+        if spec.strictly_positive:
+            require(0.0 < b[0] < b[1], where, b, "0 < low < high")
+        else:
+            require(0.0 <= b[0] < b[1], where, b, "0 <= low < high")
+
+
+@dataclass(frozen=True)
+class FoSMCBounds:
+    """``[tuning.fosmc]``: search bounds of the first-order SMC gains ``(lam, k, phi)``."""
+
+    lam_bounds: tuple[float, ...] = _FOSMC["lam"]
+    k_bounds: tuple[float, ...] = _FOSMC["k"]
+    phi_bounds: tuple[float, ...] = _FOSMC["phi"]
+
+    def __post_init__(self) -> None:
+        check_bounds(self, FirstOrderSMC, "tuning.fosmc")
+
+
+@dataclass(frozen=True)
+class PIDBounds:
+    """``[tuning.pid]``: search bounds of the PID gains ``(kp, ki, kd)``."""
+
+    kp_bounds: tuple[float, ...] = _PID["kp"]
+    ki_bounds: tuple[float, ...] = _PID["ki"]
+    kd_bounds: tuple[float, ...] = _PID["kd"]
+
+    def __post_init__(self) -> None:
+        check_bounds(self, PID, "tuning.pid")
+
+
+@dataclass(frozen=True)
+class TuningSettings:
+    """``[tuning]``: optimizer, search space, budget and bounds of the gains.
+
+    ``paper`` tunes ``wt`` alone (D = 1) with ``lam, mu1, mu2`` fixed at the
+    ``[controller.sosmc]`` values (super-twisting only); ``full`` tunes every gain
+    of the law (D = 4 for sosmc, 3 for fosmc and pid). The same ``population`` is
+    used by every optimizer (a fair comparison). ``lam_bounds`` .. ``wt_bounds``
+    bound the super-twisting gains; ``fosmc`` and ``pid`` those of the baselines.
+    """
+
+    optimizer: str = "sar"
+    space: str = "full"
+    budget: int = 2000
+    population: int = 20
+    seed: int = 0
+    lam_bounds: tuple[float, ...] = _SOSMC["lam"]
+    mu1_bounds: tuple[float, ...] = _SOSMC["mu1"]
+    mu2_bounds: tuple[float, ...] = _SOSMC["mu2"]
+    wt_bounds: tuple[float, ...] = _SOSMC["wt"]
+    fosmc: FoSMCBounds = field(default_factory=FoSMCBounds)
+    pid: PIDBounds = field(default_factory=PIDBounds)
+
+    def __post_init__(self) -> None:
+        require(
+            self.optimizer in TUNABLE_OPTIMIZERS,
+            "tuning.optimizer",
+            self.optimizer,
+            ", ".join(TUNABLE_OPTIMIZERS),
+        )
+        require(self.space in SPACES, "tuning.space", self.space, ", ".join(SPACES))
+        require(self.budget >= 1, "tuning.budget", self.budget, ">= 1")
+        require(self.population >= 1, "tuning.population", self.population, ">= 1")
+        require(self.seed >= 0, "tuning.seed", self.seed, ">= 0")
+        check_bounds(self, SuperTwisting, "tuning")
+
+    def bounds(self, controller: str = "sosmc") -> dict[str, tuple[float, float]]:
+        """Search bounds of every gain of ``controller``, by gain name."""
+        if controller == "sosmc":
+            return bounds_of(self, SuperTwisting)
+        if controller == "fosmc":
+            return bounds_of(self.fosmc, FirstOrderSMC)
+        return bounds_of(self.pid, PID)
