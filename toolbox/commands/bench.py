@@ -10,7 +10,7 @@ HELP = "benchmark the compiled batch simulator against numpy and python-control"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc bench``."""
-    from toolbox.commands.common import add_config_argument
+    from toolbox.commands.options import add_config_argument
 
     add_config_argument(parser)
     parser.add_argument("--candidates", type=int, default=256, help="batch size B (256)")

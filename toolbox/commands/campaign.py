@@ -14,7 +14,7 @@ HELP = "compare the six optimizers over many seeds (Fig. 4), with statistics and
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc campaign``."""
-    from toolbox.commands.common import add_config_argument
+    from toolbox.commands.options import add_config_argument
 
     add_config_argument(parser)
     add = parser.add_argument

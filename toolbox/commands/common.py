@@ -8,42 +8,23 @@ import math
 import sys
 from collections.abc import Sequence
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
 from toolbox.config import Config, load_config
 from toolbox.errors import ConfigError
 
-
-def add_config_argument(parser: argparse.ArgumentParser) -> None:
-    """``--config FILE`` (default: the built-in defaults = experiments/configs/default.toml)."""
-    parser.add_argument(
-        "--config",
-        metavar="FILE",
-        default=None,
-        help="TOML config file (default: built-in defaults)",
-    )
-
-
-def add_logs_argument(
-    parser: argparse.ArgumentParser, what: str = "folder holding the run folders"
-) -> None:
-    """``--logs DIR`` (default ``logs``), shared by every command that writes or reads runs."""
-    parser.add_argument(
-        "--logs", type=Path, default=Path("logs"), metavar="DIR", help=f"{what} (default: logs)"
-    )
-
-
-def add_plant_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--speed U`` and ``--coefficients NAME|FILE`` overrides of ``[plant]``."""
-    parser.add_argument("--speed", type=float, default=None, help="surge speed U, m/s")
-    parser.add_argument(
-        "--coefficients",
-        default=None,
-        help="coefficient set name (remus100, nomoto_stable) or TOML file",
-    )
+__all__ = [
+    "add_config_argument",
+    "add_logs_argument",
+    "add_plant_arguments",
+    "config_from_args",
+    "format_table",
+    "parse_floats",
+    "print_json",
+]
 
 
 def config_from_args(args: argparse.Namespace) -> Config:

@@ -10,7 +10,7 @@ HELP = "overlay several runs in one Rerun recording (shared plots per scenario)"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc compare-runs``."""
-    from toolbox.commands.common import add_logs_argument
+    from toolbox.commands.options import add_logs_argument
 
     parser.add_argument(
         "runs",

@@ -10,7 +10,7 @@ HELP = "check the super-twisting stability conditions (eq. 15) and synthesise mi
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc conditions``."""
-    from toolbox.commands.common import add_config_argument
+    from toolbox.commands.options import add_config_argument
 
     add_config_argument(parser)
     parser.add_argument(

@@ -10,7 +10,7 @@ HELP = "linearise the plant straight ahead and print its Nomoto model"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc nomoto``."""
-    from toolbox.commands.common import add_config_argument, add_plant_arguments
+    from toolbox.commands.options import add_config_argument, add_plant_arguments
 
     add_config_argument(parser)
     add_plant_arguments(parser)

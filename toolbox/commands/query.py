@@ -10,7 +10,7 @@ HELP = "print or export one recorded topic (filters: runs, scenarios, time windo
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc query``."""
-    from toolbox.commands.common import add_logs_argument
+    from toolbox.commands.options import add_logs_argument
 
     parser.add_argument("--topic", required=True, help="topic, e.g. /controller/state")
     parser.add_argument(

@@ -9,7 +9,7 @@ HELP = "open a recorded run in the Rerun viewer (or print the command that opens
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc replay``."""
-    from toolbox.commands.common import add_logs_argument
+    from toolbox.commands.options import add_logs_argument
 
     parser.add_argument(
         "run", metavar="RUN", help="run id, unique id prefix, 'latest' or run folder"

@@ -22,7 +22,7 @@ _HIDDEN = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc runs``."""
-    from toolbox.commands.common import add_logs_argument
+    from toolbox.commands.options import add_logs_argument
 
     add_logs_argument(parser)
     parser.add_argument(

@@ -10,7 +10,7 @@ HELP = "simulate the closed loop on the paper's set points (or your scenarios)"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc simulate``."""
-    from toolbox.commands.common import add_config_argument, add_logs_argument, add_plant_arguments
+    from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
 
     add_config_argument(parser)
     add_plant_arguments(parser)

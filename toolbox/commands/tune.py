@@ -11,7 +11,7 @@ HELP = "tune the super-twisting gains (SAR, GA, FF, GWO, ABC or GSO) on the set 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc tune``."""
-    from toolbox.commands.common import add_config_argument, add_logs_argument
+    from toolbox.commands.options import add_config_argument, add_logs_argument
 
     add_config_argument(parser)
     parser.add_argument("--optimizer", default=None, help="sar, ga, ff, gwo, abc or gso")

@@ -1,0 +1,48 @@
+"""Import structure: no cycle between the settings of the domains; a light ``--help``."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+#: Modules that a cycle between config, control, sim and tuning would break when
+#: imported first in a fresh interpreter.
+FIRST = (
+    "toolbox.config",
+    "toolbox.control",
+    "toolbox.control.settings",
+    "toolbox.control.factory",
+    "toolbox.sim.settings",
+    "toolbox.sim.setup",
+    "toolbox.tuning.settings",
+    "toolbox.tuning.run",
+    "toolbox.campaign.settings",
+    "toolbox.campaign.runner",
+)
+HEAVY = ("numpy", "scipy", "casadi", "pandas", "matplotlib", "control", "tqdm")
+
+
+def _python(code: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=False, timeout=120
+    )
+
+
+@pytest.mark.parametrize("module", FIRST)
+def test_each_module_imports_first_in_a_fresh_interpreter(module: str) -> None:
+    proc = _python(f"import {module}; import toolbox.config; import toolbox.control.factory")
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_building_the_parser_imports_nothing_heavy() -> None:
+    proc = _python(
+        "import sys\n"
+        "from toolbox.cli import build_parser\n"
+        "build_parser()\n"
+        f"heavy = sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r})\n"
+        "print(','.join(heavy))\n"
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "", f"build_parser imported {proc.stdout.strip()}"

@@ -1,0 +1,42 @@
+"""Command-line options shared by the sub-commands.
+
+Light on purpose: it imports only :mod:`argparse` and :mod:`pathlib`, so that
+building the parser (``sosmc --help``) imports nothing heavy.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+#: Names of the control laws (the same as :data:`toolbox.control.settings.CONTROLLERS`).
+CONTROLLER_NAMES = ("sosmc", "fosmc", "pid")
+
+
+def add_config_argument(parser: argparse.ArgumentParser) -> None:
+    """``--config FILE`` (default: the built-in defaults = experiments/configs/default.toml)."""
+    parser.add_argument(
+        "--config",
+        metavar="FILE",
+        default=None,
+        help="TOML config file (default: built-in defaults)",
+    )
+
+
+def add_logs_argument(
+    parser: argparse.ArgumentParser, what: str = "folder holding the run folders"
+) -> None:
+    """``--logs DIR`` (default ``logs``), shared by every command that writes or reads runs."""
+    parser.add_argument(
+        "--logs", type=Path, default=Path("logs"), metavar="DIR", help=f"{what} (default: logs)"
+    )
+
+
+def add_plant_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--speed U`` and ``--coefficients NAME|FILE`` overrides of ``[plant]``."""
+    parser.add_argument("--speed", type=float, default=None, help="surge speed U, m/s")
+    parser.add_argument(
+        "--coefficients",
+        default=None,
+        help="coefficient set name (remus100, nomoto_stable) or TOML file",
+    )
