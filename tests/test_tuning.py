@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from toolbox.cli import main
-from toolbox.config import Config
+from toolbox.config import Config, load_config
+from toolbox.control.sosmc import SuperTwisting
 from toolbox.errors import ConfigError
 from toolbox.optim.registry import OPTIMIZERS
 from toolbox.recording.query import load_topic
@@ -33,7 +34,8 @@ def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, dict,
 
 def test_paper_space_moves_wt_only() -> None:
     cfg = Config()
-    space = make_space(cfg.tuning, cfg.controller.sosmc, "paper")
+    law = SuperTwisting
+    space = make_space(law, cfg.tuning, cfg.controller.gain_vector("sosmc"), "paper")
     gains = space.to_gains(np.array([[0.3], [2.0]]))
     assert space.dim == 1
     assert np.array_equal(gains[:, :3], np.tile([0.5, 0.5, 1.5], (2, 1)))
@@ -118,7 +120,7 @@ def test_same_seed_same_numbers(capsys: pytest.CaptureFixture[str], tmp_path: Pa
     ("argv", "culprit"),
     [
         (["--optimizer", "pso"], "pso"),
-        (["--budget", "10", "--population", "20"], "budget 10"),
+        (["--budget", "10", "--population", "20"], "budget = 10"),
         (["--population", "1"], "population"),
         (["--space", "half"], "tuning.space"),
     ],
@@ -143,3 +145,70 @@ def test_bounds_low_above_high_in_config(
 def test_tuning_settings_validate() -> None:
     with pytest.raises(ConfigError, match=r"tuning\.budget"):
         replace(TuningSettings(), budget=0)
+
+
+@pytest.mark.parametrize(
+    ("law", "names"), [("fosmc", {"lam", "k", "phi"}), ("pid", {"kp", "ki", "kd"})]
+)
+def test_tune_cli_baseline_laws(
+    law: str, names: set[str], capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    argv = ("tune", "--controller", law, "--budget", "400", "--seed", "1", "--json")
+    _, a, _ = run_json(capsys, *argv, "--logs", str(tmp_path / "a"))
+    _, b, _ = run_json(capsys, *argv, "--logs", str(tmp_path / "b"))
+    assert a["controller"] == law and set(a["best"]) == names
+    assert a["evaluations"] == 400 and a["budget"] == 400
+    assert a["best"] == b["best"] and a["cost"] == b["cost"] and a["rmse_deg"] == b["rmse_deg"]
+    assert a["cost"] <= a["default_cost"] and "conditions" not in a
+    evals = load_topic(a["run_dir"], "/optimizer/evaluations")
+    assert len(evals) == 400 and names <= set(evals.columns)
+    assert not {"lam", "mu1", "wt"} & set(evals.columns) - names
+
+
+def test_paper_space_is_for_the_super_twisting_law_only(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    argv = ("tune", "--controller", "pid", "--space", "paper", "--logs", str(tmp_path))
+    code, _, err = run_json(capsys, *argv)
+    assert code == 2 and "paper space" in err and len(err.strip().splitlines()) == 1
+
+
+def test_tuning_result_to_dict_and_frame() -> None:
+    res = tune(SHORT, "pid", budget=40, population=10, backend="numpy")
+    rep = res.to_dict()
+    assert rep["controller"] == "pid" and list(rep["best"]) == ["kp", "ki", "kd"]
+    assert rep["evaluations"] == 40 and rep["scenarios"] == ["setpoint1", "setpoint4"]
+    assert rep["best"] == dict(zip(("kp", "ki", "kd"), res.best_gains.tolist(), strict=True))
+    frame = res.to_frame()
+    assert list(frame["scenario"]) == ["setpoint1", "setpoint4"]
+    assert np.array_equal(frame["rmse_deg"].to_numpy(), res.rmse_deg)
+    assert frame["gain_kp"].iloc[0] == rep["best"]["kp"]
+    assert res.history()["fes"][-1] == 40
+
+
+def test_bounds_of_a_baseline_law_come_from_the_config(tmp_path: Path) -> None:
+    path = tmp_path / "b.toml"
+    path.write_text("[tuning.pid]\nkp_bounds = [0.5, 2.0]\n")
+    cfg = load_config(path)
+    obj = make_objective(cfg, "pid")
+    assert obj.space.names == ("kp", "ki", "kd")
+    assert obj.space.bounds[0].tolist() == [0.5, 2.0]
+    assert obj.space.bounds[1].tolist() == list(cfg.tuning.pid.ki_bounds)
+
+
+@pytest.mark.parametrize(
+    ("text", "culprit"),
+    [
+        ("[tuning]\noptimizer = 'pso'\n", "tuning.optimizer = 'pso'"),
+        ("[tuning.pid]\nkp_bounds = [0.0, 1.0]\n", "tuning.pid.kp_bounds"),
+        ("[tuning.fosmc]\nk_bounds = [1.0]\n", "tuning.fosmc.k_bounds"),
+        ("[tuning.pid]\nlam_bounds = [0.1, 1.0]\n", "unknown key 'lam_bounds'"),
+    ],
+)
+def test_bad_tuning_config_is_rejected_at_load(tmp_path: Path, text: str, culprit: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    message = str(err.value)
+    assert culprit in message and str(path) in message and "\n" not in message

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from toolbox.config import Config, config_from_dict
+from toolbox.control.gains import gains_to_dict
 from toolbox.plant.coefficients import Coefficients
 from toolbox.sim.compiled import numpy_results
 from toolbox.sim.setup import build_closed_loop
@@ -43,7 +44,7 @@ class RobustDraw:
         A controller succeeds when no scenario diverges and the largest |e| of the
         final ``[metrics] steady_window`` stays below this, deg.
     controllers : tuple of (str, tuple of float)
-        Label and gains ``(lam, mu1, mu2, wt)`` of every controller.
+        Label and super-twisting gains of every controller, in the law's column order.
     config_hash : str
         Hash of the campaign config.
     """
@@ -93,11 +94,12 @@ def draw_config(cfg: Config, draw: RobustDraw, rng: np.random.Generator) -> Conf
 
 
 def eq15(model: Any, law: Any, use_beta: bool, gains: np.ndarray, env: Envelope) -> dict:
-    """Levant and Moreno-Osorio checks of ``gains`` on the true plant of a draw."""
-    lam, mu1, mu2, wt = (float(g) for g in gains)
+    """Levant and Moreno-Osorio checks of super-twisting ``gains`` on the true plant of a draw."""
+    g = gains_to_dict(law, gains)
+    mu1, mu2 = g["mu1"], g["mu2"]
     der = derive_sliding(model, law.nominal, use_beta)
-    Phi = sup_a_dot(der, env, lam).Phi
-    Gm, GM = gamma_range(model.paper_form.C3, wt, env)
+    Phi = sup_a_dot(der, env, g["lam"]).Phi
+    Gm, GM = gamma_range(model.paper_form.C3, g["wt"], env)
     return {
         "levant": levant_check(Phi, Gm, GM, mu1, mu2)["holds"],
         "moreno_osorio": moreno_osorio_check(Phi, Gm, GM, mu1, mu2)["holds"],

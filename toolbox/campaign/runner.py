@@ -25,12 +25,16 @@ from toolbox.campaign.robustness import RobustDraw, summarise_draws
 from toolbox.campaign.settings import CampaignSettings
 from toolbox.campaign.store import CampaignStore, record_results
 from toolbox.campaign.summary import space_summary
-from toolbox.campaign.tasks import config_hash, execute, make_tasks, tuning_objective
+from toolbox.campaign.tasks import config_hash, execute, make_tasks
 from toolbox.config import Config
 from toolbox.config_io import to_dict
+from toolbox.control.gains import gains_to_array
+from toolbox.control.sosmc import SuperTwisting
 from toolbox.errors import ConfigError
 from toolbox.optim.registry import make_optimizer
-from toolbox.tuning.space import GAIN_NAMES
+from toolbox.tuning.objective import TuningObjective
+from toolbox.tuning.run import make_objective
+from toolbox.tuning.space import tuned_gains
 
 Progress = Callable[[str, int, int], None]
 
@@ -57,9 +61,12 @@ def run_phase(
 
 
 def check_budget(cfg: Config, s: CampaignSettings) -> None:
-    """Every optimizer's initial population must fit in the budget (one-line error)."""
+    """Before any task runs: every optimizer's initial population must fit in the budget.
+
+    (Each run checks again in ``Optimizer.minimize``; this only fails early.)
+    """
     for space in s.spaces:
-        dim = 1 if space == "paper" else 4
+        dim = len(tuned_gains(SuperTwisting, space))
         for name in s.optimizers:
             need = make_optimizer(name, population=s.population).initial_size(dim)
             if s.budget < need:
@@ -71,17 +78,21 @@ def check_budget(cfg: Config, s: CampaignSettings) -> None:
 
 def warm_kernel(cfg: Config) -> str:
     """Build (or load) the compiled kernel once here, so workers only load it; the backend."""
-    objective = tuning_objective(cfg, "full")
+    objective: TuningObjective = make_objective(cfg, "sosmc", "full", threads=1)
     objective(objective.space.bounds[:, :1].T)
     return objective.backend
 
 
 def winners(tuning: dict[str, Any]) -> tuple[tuple[str, tuple[float, ...]], ...]:
-    """Median-seed gains of every optimizer on every space, labelled ``optimizer/space``."""
+    """Median-seed gains of every optimizer on every space, labelled ``optimizer/space``.
+
+    Gains are in the super-twisting law's column order, taken by name.
+    """
     out = []
     for space, summ in tuning.items():
         for name, alg in summ["algorithms"].items():
-            out.append((f"{name}/{space}", tuple(float(v) for v in alg["median_gains"].values())))
+            row = gains_to_array(SuperTwisting, alg["median_gains"])
+            out.append((f"{name}/{space}", tuple(row.tolist())))
     return tuple(out)
 
 
@@ -126,7 +137,7 @@ def run_campaign(
     summary["wall_s"] = wall
     summary["task_s"] = float(sum(r["elapsed_s"] for r in results))
     summary["objective_rho"] = cfg.objective.rho
-    summary["bounds"] = {n: list(getattr(cfg.tuning, f"{n}_bounds")) for n in GAIN_NAMES}
+    summary["bounds"] = {n: list(b) for n, b in cfg.tuning.bounds("sosmc").items()}
     summary["run_id"] = record_results(
         store, cfg_dict, results, s.optimizers, headline_metrics(summary), config_path
     )

@@ -10,19 +10,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import time
-from dataclasses import asdict, dataclass, replace
-from functools import partial
+from dataclasses import asdict, dataclass
 from typing import Any
 
-import numpy as np
-
-from toolbox.config import Config, config_from_dict
-from toolbox.optim.registry import make_optimizer
-from toolbox.sim.compiled import CompiledSimulator, compiled_available, numpy_results
-from toolbox.sim.setup import ClosedLoop, build_closed_loop
-from toolbox.tuning.objective import TuningObjective
-from toolbox.tuning.space import GAIN_NAMES, make_space
+from toolbox.config import config_from_dict
+from toolbox.tuning.run import tune
 
 
 def config_hash(cfg_dict: dict[str, Any]) -> str:
@@ -76,23 +68,8 @@ class Task:
         return run_task(self, cfg_dict)
 
 
-def single_thread_evaluator(loop: ClosedLoop) -> tuple[Any, str]:
-    """A batch evaluator of ``loop`` on one thread (compiled when possible) and its name."""
-    if compiled_available(loop):
-        return CompiledSimulator(loop, threads=1).run, "compiled"
-    return partial(numpy_results, loop), "numpy"
-
-
-def tuning_objective(cfg: Config, space: str) -> TuningObjective:
-    """The tuning objective of ``cfg`` on ``space``, single threaded."""
-    loop = build_closed_loop(cfg, "sosmc")
-    evaluator, used = single_thread_evaluator(loop)
-    sp = make_space(cfg.tuning, cfg.controller.sosmc, space)
-    return TuningObjective(loop, sp, cfg.objective, evaluator, used)
-
-
 def run_task(task: Task, cfg_dict: dict[str, Any]) -> dict[str, Any]:
-    """Run one tuning task; a JSON-able result.
+    """Run one tuning task with :func:`~toolbox.tuning.run.tune` (one simulator thread).
 
     Returns
     -------
@@ -101,33 +78,19 @@ def run_task(task: Task, cfg_dict: dict[str, Any]) -> dict[str, Any]:
         (per scenario, deg), ``scenarios``, ``history`` (``fes``, ``best``, ``mean``
         per batch), ``evaluations``, ``backend`` and ``elapsed_s`` (wall time, s).
     """
-    cfg = config_from_dict(cfg_dict)
-    cfg = replace(cfg, tuning=replace(cfg.tuning, space=task.space))
-    objective = tuning_objective(cfg, task.space)
-    opt = make_optimizer(task.optimizer, population=task.population)
-    start = time.perf_counter()
-    res = opt.minimize(
-        objective, objective.space.bounds, task.budget, np.random.default_rng(task.seed)
+    res = tune(
+        config_from_dict(cfg_dict),
+        "sosmc",
+        optimizer=task.optimizer,
+        space=task.space,
+        budget=task.budget,
+        population=task.population,
+        seed=task.seed,
+        threads=1,
     )
-    elapsed = time.perf_counter() - start
-    gains = objective.space.to_gains(res.x)
-    rmse = objective.scenario_costs(gains).rmse_deg[:, 0]
-    h = res.history
-    return {
-        "task": asdict(task),
-        "best": dict(zip(GAIN_NAMES, gains[0].tolist(), strict=True)),
-        "cost": float(res.cost),
-        "rmse_deg": rmse.tolist(),
-        "scenarios": [s.name for s in objective.loop.signals],
-        "history": {
-            "fes": h.n_evaluations.tolist(),
-            "best": h.best.tolist(),
-            "mean": h.mean.tolist(),
-        },
-        "evaluations": int(res.n_evaluations),
-        "backend": objective.backend,
-        "elapsed_s": elapsed,
-    }
+    report = res.to_dict()
+    keep = ("best", "cost", "rmse_deg", "scenarios", "evaluations", "backend", "elapsed_s")
+    return {"task": asdict(task), **{k: report[k] for k in keep}, "history": res.history()}
 
 
 def execute(item: Any, cfg_dict: dict[str, Any]) -> dict[str, Any]:

@@ -1,4 +1,9 @@
-"""``sosmc tune``: tune the super-twisting gains with one of the six optimizers."""
+"""``sosmc tune``: tune the gains of a law with one of the six optimizers.
+
+The work is :func:`toolbox.tuning.run.tune`; this command records the run, adds
+the eq. 15 check of the super-twisting gains and formats
+:meth:`~toolbox.tuning.result.TuningResult.to_dict`.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +11,24 @@ import argparse
 import sys
 from typing import Any
 
-HELP = "tune the super-twisting gains (SAR, GA, FF, GWO, ABC or GSO) on the set points"
+HELP = "tune a law's gains (SAR, GA, FF, GWO, ABC or GSO) on the set points"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc tune``."""
-    from toolbox.commands.options import add_config_argument, add_logs_argument
+    from toolbox.commands.options import CONTROLLER_NAMES, add_config_argument, add_logs_argument
 
     add_config_argument(parser)
+    parser.add_argument(
+        "--controller",
+        default="sosmc",
+        choices=CONTROLLER_NAMES,
+        help="law to tune (default sosmc)",
+    )
     parser.add_argument("--optimizer", default=None, help="sar, ga, ff, gwo, abc or gso")
-    parser.add_argument("--space", default=None, help="paper (wt alone) or full (4 gains)")
+    parser.add_argument(
+        "--space", default=None, help="paper (sosmc: wt alone) or full (every gain of the law)"
+    )
     parser.add_argument("--budget", type=int, default=None, help="function evaluations")
     parser.add_argument("--population", type=int, default=None, help="population size")
     parser.add_argument("--seed", type=int, default=None, help="optimizer seed")
@@ -48,27 +61,21 @@ def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     from toolbox.commands.common import config_from_args
     from toolbox.config_io import to_dict
     from toolbox.recording.recorder import RunRecorder
-    from toolbox.symbolic.envelope import load_envelope
-    from toolbox.symbolic.report import analyse
     from toolbox.tuning.record import TuningLogger, record_winner
     from toolbox.tuning.run import make_objective, resolve, tune
 
-    cfg = resolve(
-        config_from_args(args),
-        optimizer=args.optimizer,
-        space=args.space,
-        budget=args.budget,
-        population=args.population,
-        seed=args.seed,
-    )
+    overrides = {
+        k: getattr(args, k) for k in ("optimizer", "space", "budget", "population", "seed")
+    }
+    cfg = resolve(config_from_args(args), **overrides)
     t = cfg.tuning
-    envelope = load_envelope(args.envelope)
-    space = make_objective(cfg, backend="numpy").space
-    labels = {"optimizer": t.optimizer, "controller": "sosmc", "space": t.space}
+    envelope = _envelope(args)
+    objective = make_objective(cfg, args.controller, backend="numpy")
+    labels = {"optimizer": t.optimizer, "controller": args.controller, "space": t.space}
     with RunRecorder.create(
         args.logs, "tuning", to_dict(cfg), config_path=args.config, seed=t.seed, labels=labels
     ) as rec:
-        logger = TuningLogger(rec, space)
+        logger = TuningLogger(rec, objective.loop.law, objective.space)
         progress = Progress(t.budget, enabled=not args.json and sys.stderr.isatty())
 
         def callback(info: Any) -> None:
@@ -76,37 +83,29 @@ def tune_report(args: argparse.Namespace) -> dict[str, Any]:
             progress(info)
 
         try:
-            res = tune(cfg, callback=callback, backend=args.backend)
+            res = tune(cfg, args.controller, callback=callback, backend=args.backend)
         finally:
             progress.close()
-        report = {
-            "optimizer": res.optimizer,
-            "seed": res.seed,
-            "space": res.space,
-            "best": res.best,
-            "cost": res.cost,
-            "rmse_deg": res.rmse_deg.tolist(),
-            "scenarios": list(res.scenarios),
-            "mean_rmse_deg": float(res.rmse_deg.mean()),
-            "evaluations": res.result.n_evaluations,
-            "budget": t.budget,
-            "population": t.population,
-            "backend": res.backend,
-            "elapsed_s": res.elapsed_s,
-            "default_cost": res.default_cost,
-        }
-        record_winner(
-            rec,
-            res,
-            {
-                "cost": res.cost,
-                "mean_rmse_deg": report["mean_rmse_deg"],
-                **{f"best_{k}": v for k, v in res.best.items()},
-            },
-        )
-        report["conditions"] = analyse(cfg, envelope, res.best_gains)
+        record_winner(rec, res)
+        report = res.to_dict()
+        if envelope is not None:
+            report["conditions"] = _conditions(cfg, envelope, res)
     report.update(run_dir=str(rec.run_dir), mcap=str(rec.mcap_path), rrd=str(rec.rrd_path))
     return report
+
+
+def _envelope(args: argparse.Namespace) -> Any:
+    """The eq. 15 envelope (super-twisting only; ``None`` for the baselines)."""
+    from toolbox.symbolic.envelope import load_envelope
+
+    return load_envelope(args.envelope) if args.controller == "sosmc" else None
+
+
+def _conditions(cfg: Any, envelope: Any, res: Any) -> dict[str, Any]:
+    """The eq. 15 check of the tuned super-twisting gains."""
+    from toolbox.symbolic.report import analyse
+
+    return dict(analyse(cfg, envelope, res.best_gains))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -122,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
         f"{rep['optimizer']} on the {rep['space']} space, seed {rep['seed']}: "
         f"{rep['evaluations']} FEs in {rep['elapsed_s']:.1f} s ({rep['backend']} simulator)"
     )
-    print(f"best gains: {best}")
+    print(f"{rep['controller']} gains: {best}")
     gain = 100.0 * (1.0 - rep["cost"] / rep["default_cost"])
     print(
         f"cost J = {rep['cost']:.5g} deg (default gains: {rep['default_cost']:.5g} deg, "
@@ -133,13 +132,18 @@ def run(args: argparse.Namespace) -> int:
             ["scenario", "RMSE deg"], list(zip(rep["scenarios"], rep["rmse_deg"], strict=True))
         )
     )
-    cond = rep["conditions"]
+    if "conditions" in rep:
+        print(_conditions_line(rep["conditions"]))
+    print(f"\nrun recorded in {rep['run_dir']}")
+    return 0
+
+
+def _conditions_line(cond: dict[str, Any]) -> str:
+    """One paragraph: the eq. 15 check of the tuned super-twisting gains."""
     lev, mo = cond["levant"], cond["moreno_osorio"]
-    print(
+    return (
         f"\neq. 15 check (Phi = {cond['Phi']:.4g}, Gamma in [{cond['Gamma_m']:.4g}, "
         f"{cond['Gamma_M']:.4g}]): Levant {'holds' if lev['holds'] else 'fails'} "
         f"(mu1 margin {lev['mu1_margin']:+.3g}), Moreno-Osorio "
         f"{'holds' if mo['holds'] else 'fails'} (Phi margin {mo['Phi_margin']:+.3g})"
     )
-    print(f"\nrun recorded in {rep['run_dir']}")
-    return 0

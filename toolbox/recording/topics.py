@@ -13,6 +13,9 @@ import math
 import re
 from dataclasses import dataclass
 
+from toolbox.control.fosmc import FOSMC_GAINS
+from toolbox.control.pid import PID_GAINS
+from toolbox.control.sosmc import SOSMC_GAINS
 from toolbox.errors import ToolboxError
 
 #: Fields every message carries before its own fields (protobuf numbers 1 and 2).
@@ -64,10 +67,12 @@ TOPICS: dict[str, dict[str, tuple[str, str]]] = {
     },
     "/optimizer/evaluations": {
         "fe": ("1", "function-evaluation index"),
-        "lambda": ("1/s", "candidate sliding-surface slope"),
-        "mu1": ("1", "candidate super-twisting gain mu1"),
-        "mu2": ("1", "candidate super-twisting gain mu2"),
-        "wt": ("1", "candidate weight wt"),
+        # One field per gain of the tuned law, named as the law names it.
+        **{
+            s.name: (s.unit, f"candidate {s.description}")
+            for specs in (SOSMC_GAINS, FOSMC_GAINS, PID_GAINS)
+            for s in specs
+        },
         "cost": ("cost", "cost of the candidate"),
     },
 }

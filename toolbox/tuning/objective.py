@@ -30,12 +30,28 @@ Evaluator = Callable[[Array], list[ScenarioResult]]
 BACKENDS = ("auto", "compiled", "numpy")
 
 
-def make_evaluator(loop: ClosedLoop, backend: str = "auto") -> tuple[Evaluator, str]:
-    """A batch evaluator of ``loop`` and the name of the backend it uses."""
+def make_evaluator(
+    loop: ClosedLoop, backend: str = "auto", threads: int | None = None
+) -> tuple[Evaluator, str]:
+    """A batch evaluator of ``loop`` and the name of the backend it uses.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        Plant, law and scenario inputs.
+    backend : str
+        ``auto`` (compiled when a C compiler is present), ``compiled`` or ``numpy``.
+    threads : int, optional
+        Threads of the compiled simulator (default: its own default). Results do
+        not depend on it; the campaign uses 1 so that workers do not oversubscribe.
+    """
     if backend not in BACKENDS:
         raise ConfigError(f"backend '{backend}' is unknown (allowed: {', '.join(BACKENDS)})")
+    if threads is not None and threads < 1:
+        raise ConfigError(f"threads = {threads!r} is out of range (allowed: >= 1)")
     if backend == "compiled" or (backend == "auto" and compiled_available(loop)):
-        return CompiledSimulator(loop).run, "compiled"
+        extra = {} if threads is None else {"threads": threads}
+        return CompiledSimulator(loop, **extra).run, "compiled"
     return partial(numpy_results, loop), "numpy"
 
 
@@ -62,7 +78,7 @@ class TuningObjective:
     backend: str
 
     def scenario_costs(self, gains: Array) -> ScenarioCosts:
-        """RMSE and rudder TV rate of every scenario for gain rows (B, 4)."""
+        """RMSE and rudder TV rate of every scenario for gain rows (B, G)."""
         results = self.evaluator(gains)
         rmse = np.array([r.metrics["rmse_deg"] for r in results])
         tv = np.array([r.metrics["rudder_tv_rate_deg_s"] for r in results])

@@ -7,10 +7,11 @@ from typing import Any
 
 import numpy as np
 
+from toolbox.control.gains import HasGains, gain_columns
 from toolbox.optim.result import IterationInfo
 from toolbox.recording.recorder import RunRecorder
 from toolbox.sim.record import record_trajectories
-from toolbox.tuning.run import TuningResult
+from toolbox.tuning.result import TuningResult
 from toolbox.tuning.space import SearchSpace
 
 #: Scenario label of the optimizer topics.
@@ -21,11 +22,13 @@ class TuningLogger:
     """Callback that streams ``/optimizer/iteration`` and ``/optimizer/evaluations``.
 
     Each batch is written as it is evaluated, so an interrupted run keeps its
-    history. Times are wall-clock seconds since the logger was created.
+    history. ``/optimizer/evaluations`` has one field per gain of ``law``, named
+    as the law names it (``lam``, ``mu1`` ..., ``kp`` ...). Times are wall-clock
+    seconds since the logger was created.
     """
 
-    def __init__(self, rec: RunRecorder, space: SearchSpace) -> None:
-        self.rec, self.space = rec, space
+    def __init__(self, rec: RunRecorder, law: HasGains, space: SearchSpace) -> None:
+        self.rec, self.law, self.space = rec, law, space
         self._start = time.perf_counter()
 
     def __call__(self, info: IterationInfo) -> None:
@@ -50,18 +53,24 @@ class TuningLogger:
             np.full(b, t),
             {
                 "fe": np.arange(first, first + b),
-                "lambda": gains[:, 0],
-                "mu1": gains[:, 1],
-                "mu2": gains[:, 2],
-                "wt": gains[:, 3],
+                **gain_columns(self.law, gains),
                 "cost": np.asarray(info.costs),
             },
         )
 
 
-def record_winner(rec: RunRecorder, res: TuningResult, metrics: dict[str, Any]) -> list[Any]:
+def winner_metrics(res: TuningResult) -> dict[str, Any]:
+    """Run metrics of a tuning run: ``cost``, ``mean_rmse_deg`` and ``gain_<name>`` per gain."""
+    return {
+        "cost": res.cost,
+        "mean_rmse_deg": float(res.rmse_deg.mean()),
+        **{f"gain_{k}": v for k, v in res.best.items()},
+    }
+
+
+def record_winner(rec: RunRecorder, res: TuningResult) -> list[Any]:
     """Re-simulate the best gains with full traces, record them and the headline metrics."""
     trajs = res.loop.simulate(res.best_gains[None, :])
     record_trajectories(rec, trajs)
-    rec.set_metrics(metrics)
+    rec.set_metrics(winner_metrics(res))
     return trajs

@@ -4,8 +4,9 @@ Example
 -------
 >>> from toolbox.config import Config
 >>> from toolbox.tuning.run import tune
->>> res = tune(Config(), optimizer="sar", budget=200)        # doctest: +SKIP
+>>> res = tune(Config(), controller="pid", optimizer="sar", budget=200)  # doctest: +SKIP
 >>> res.best, res.cost, res.rmse_deg                          # doctest: +SKIP
+>>> res.to_dict(), res.to_frame()                             # doctest: +SKIP
 >>> trajs = res.loop.simulate(res.best_gains)                 # re-simulate the winner
 """
 
@@ -13,67 +14,18 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from toolbox.config import Config
-from toolbox.errors import ConfigError
 from toolbox.optim.registry import make_optimizer
-from toolbox.optim.result import IterationInfo, OptimizeResult
-from toolbox.sim.setup import ClosedLoop, build_closed_loop
+from toolbox.optim.result import IterationInfo
+from toolbox.sim.setup import build_closed_loop
 from toolbox.tuning.objective import TuningObjective, make_evaluator
-from toolbox.tuning.space import GAIN_NAMES, Array, SearchSpace, make_space
-
-
-@dataclass(frozen=True)
-class TuningResult:
-    """Outcome of :func:`tune`.
-
-    Attributes
-    ----------
-    optimizer, space : str
-        Names of the optimizer and the search space.
-    seed : int
-        Seed of the optimizer's generator.
-    best_gains : ndarray, shape (4,)
-        ``(lam, mu1, mu2, wt)`` of the best candidate.
-    cost : float
-        Its objective value J.
-    rmse_deg : ndarray, shape (S,)
-        Its RMSE per scenario, deg.
-    scenarios : tuple of str
-        Scenario names, in the order of ``rmse_deg``.
-    result : OptimizeResult
-        The optimizer's full result (history, every evaluation).
-    elapsed_s : float
-        Wall time of the optimisation, s.
-    loop : ClosedLoop
-        The closed loop it was tuned on (to re-simulate the winner).
-    backend : str
-        ``compiled`` or ``numpy``: which simulator evaluated the candidates.
-    default_cost : float
-        J of the configured ``[controller.sosmc]`` gains, for comparison.
-    """
-
-    optimizer: str
-    space: str
-    seed: int
-    best_gains: Array
-    cost: float
-    rmse_deg: Array
-    scenarios: tuple[str, ...]
-    result: OptimizeResult
-    elapsed_s: float
-    loop: ClosedLoop
-    backend: str
-    default_cost: float
-
-    @property
-    def best(self) -> dict[str, float]:
-        """Best gains by name."""
-        return dict(zip(GAIN_NAMES, self.best_gains.tolist(), strict=True))
+from toolbox.tuning.result import TuningResult
+from toolbox.tuning.space import make_space
 
 
 def resolve(cfg: Config, **overrides: Any) -> Config:
@@ -83,17 +35,26 @@ def resolve(cfg: Config, **overrides: Any) -> Config:
 
 
 def make_objective(
-    cfg: Config, space: SearchSpace | None = None, backend: str = "auto"
+    cfg: Config,
+    controller: str = "sosmc",
+    space: str | None = None,
+    backend: str = "auto",
+    threads: int | None = None,
 ) -> TuningObjective:
-    """The batch objective of ``cfg`` (super-twisting law, configured scenarios)."""
-    loop = build_closed_loop(cfg, "sosmc")
-    space = space or make_space(cfg.tuning, cfg.controller.sosmc)
-    evaluator, used = make_evaluator(loop, backend)
-    return TuningObjective(loop, space, cfg.objective, evaluator, used)
+    """The batch objective of law ``controller`` on the configured scenarios.
+
+    ``space`` defaults to ``[tuning] space``; the gains it does not tune keep
+    their ``[controller.<law>]`` values.
+    """
+    loop = build_closed_loop(cfg, controller)
+    sp = make_space(loop.law, cfg.tuning, loop.default_gains, space)
+    evaluator, used = make_evaluator(loop, backend, threads)
+    return TuningObjective(loop, sp, cfg.objective, evaluator, used)
 
 
 def tune(
     cfg: Config,
+    controller: str = "sosmc",
     optimizer: str | None = None,
     space: str | None = None,
     budget: int | None = None,
@@ -101,40 +62,46 @@ def tune(
     seed: int | None = None,
     callback: Callable[[IterationInfo], Any] | None = None,
     backend: str = "auto",
+    threads: int | None = None,
 ) -> TuningResult:
-    """Tune the super-twisting gains of ``cfg``; arguments override ``[tuning]``.
+    """Tune the gains of law ``controller`` on ``cfg``; arguments override ``[tuning]``.
 
-    ``backend`` picks the simulator: ``auto`` (compiled when a C compiler is
-    present), ``compiled`` or ``numpy``.
+    Parameters
+    ----------
+    cfg : Config
+        Plant, scenarios, objective and ``[tuning]`` settings.
+    controller : str
+        ``sosmc``, ``fosmc`` or ``pid``; its bounds come from ``[tuning]``.
+    optimizer, space, budget, population, seed
+        Overrides of ``[tuning]`` (``None``: the configured value).
+    callback : callable, optional
+        Called with an :class:`~toolbox.optim.result.IterationInfo` per batch.
+    backend : str
+        ``auto`` (compiled when a C compiler is present), ``compiled`` or ``numpy``.
+    threads : int, optional
+        Threads of the compiled simulator; results do not depend on it.
     """
     cfg = resolve(
         cfg, optimizer=optimizer, space=space, budget=budget, population=population, seed=seed
     )
     t = cfg.tuning
     opt = make_optimizer(t.optimizer, population=t.population)
-    objective = make_objective(cfg, backend=backend)
-    dim = objective.space.dim
-    if t.budget < opt.initial_size(dim):
-        raise ConfigError(
-            f"budget {t.budget} is below {t.optimizer}'s initial population "
-            f"{opt.initial_size(dim)} (allowed: budget >= {opt.initial_size(dim)})"
-        )
+    objective = make_objective(cfg, controller, backend=backend, threads=threads)
     start = time.perf_counter()
     res = opt.minimize(
-        objective,
-        objective.space.bounds,
-        t.budget,
-        np.random.default_rng(t.seed),
-        callback=callback,
+        objective, objective.space.bounds, t.budget, np.random.default_rng(t.seed), callback
     )
     elapsed = time.perf_counter() - start
     best_gains = objective.space.to_gains(res.x)[0]
     costs = objective.scenario_costs(best_gains[None, :])
     default = objective.combine(objective.scenario_costs(objective.space.fixed[None, :]))
     return TuningResult(
+        controller=objective.loop.law.name,
         optimizer=t.optimizer,
         space=t.space,
         seed=t.seed,
+        budget=t.budget,
+        population=t.population,
         best_gains=best_gains,
         cost=float(res.cost),
         rmse_deg=costs.rmse_deg[:, 0],

@@ -1,4 +1,4 @@
-"""Search spaces: which super-twisting gains an optimizer moves, within which bounds."""
+"""Search spaces: which gains of a law an optimizer moves, within which bounds."""
 
 from __future__ import annotations
 
@@ -7,30 +7,36 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.control.settings import SoSMCGains
-from toolbox.tuning.settings import TuningSettings
+from toolbox.control.gains import HasGains, gain_names
+from toolbox.errors import ConfigError
+from toolbox.tuning.settings import SPACES, TuningSettings
 
 Array = NDArray[np.float64]
-GAIN_NAMES = ("lam", "mu1", "mu2", "wt")
+
+#: Gains the ``paper`` space tunes, per law (the paper tunes the super-twisting ``wt`` alone).
+PAPER_GAINS: dict[str, tuple[str, ...]] = {"sosmc": ("wt",)}
 
 
 @dataclass(frozen=True)
 class SearchSpace:
-    """A box over some of the gains ``(lam, mu1, mu2, wt)``; the others stay fixed.
+    """A box over some gains of a law; the others stay fixed.
 
     Attributes
     ----------
     name : str
-        ``paper`` (wt alone, D = 1) or ``full`` (all four, D = 4).
+        ``paper`` (sosmc: wt alone, D = 1) or ``full`` (every gain of the law).
+    law_gains : tuple of str
+        Every gain of the law, in its column order (``law.gain_names``).
     names : tuple of str
         The tuned gains, in the order of a candidate's coordinates.
     bounds : ndarray, shape (D, 2)
         ``(low, high)`` per tuned gain.
-    fixed : ndarray, shape (4,)
+    fixed : ndarray, shape (G,)
         Values of every gain; the tuned ones are overwritten by the candidate.
     """
 
     name: str
+    law_gains: tuple[str, ...]
     names: tuple[str, ...]
     bounds: Array
     fixed: Array
@@ -41,18 +47,37 @@ class SearchSpace:
         return len(self.names)
 
     def to_gains(self, X: Array) -> Array:
-        """Candidates (B, D) -> full gain rows (B, 4) in ``GAIN_NAMES`` order."""
+        """Candidates (B, D) -> full gain rows (B, G) in the law's column order."""
         X = np.atleast_2d(X)
         gains = np.tile(self.fixed, (X.shape[0], 1))
         for j, name in enumerate(self.names):
-            gains[:, GAIN_NAMES.index(name)] = X[:, j]
+            gains[:, self.law_gains.index(name)] = X[:, j]
         return gains
 
 
-def make_space(tuning: TuningSettings, base: SoSMCGains, name: str | None = None) -> SearchSpace:
-    """The ``paper`` or ``full`` space of the ``[tuning]`` settings."""
+def tuned_gains(law: HasGains, space: str) -> tuple[str, ...]:
+    """The gains ``space`` tunes for ``law`` (a one-line error where it does not apply)."""
+    if space not in SPACES:
+        raise ConfigError(f"space '{space}' is unknown (allowed: {', '.join(SPACES)})")
+    if space == "full":
+        return gain_names(law)
+    if law.name not in PAPER_GAINS:
+        raise ConfigError(
+            f"the paper space applies to {', '.join(PAPER_GAINS)} only, not {law.name} "
+            "(allowed: --space full)"
+        )
+    return PAPER_GAINS[law.name]
+
+
+def make_space(
+    law: HasGains, tuning: TuningSettings, fixed: Array, name: str | None = None
+) -> SearchSpace:
+    """The ``paper`` or ``full`` space of ``law`` with the ``[tuning]`` bounds.
+
+    ``fixed`` holds the values (G,) of the gains the space does not tune.
+    """
     name = name or tuning.space
-    names = ("wt",) if name == "paper" else GAIN_NAMES
-    bounds = np.array([getattr(tuning, f"{n}_bounds") for n in names], dtype=float)
-    fixed = np.array([base.lam, base.mu1, base.mu2, base.wt])
-    return SearchSpace(name, names, bounds, fixed)
+    names = tuned_gains(law, name)
+    box = tuning.bounds(law.name)
+    bounds = np.array([box[n] for n in names], dtype=float)
+    return SearchSpace(name, gain_names(law), names, bounds, np.asarray(fixed, dtype=float))

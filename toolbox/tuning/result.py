@@ -1,0 +1,123 @@
+"""The outcome of a tuning run as a library object (what ``sosmc tune`` reports)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from toolbox.control.gains import gains_to_dict
+from toolbox.optim.result import OptimizeResult
+from toolbox.sim.setup import ClosedLoop
+from toolbox.tuning.space import Array
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+@dataclass(frozen=True)
+class TuningResult:
+    """Outcome of :func:`~toolbox.tuning.run.tune`.
+
+    Attributes
+    ----------
+    controller : str
+        The tuned law (``sosmc``, ``fosmc``, ``pid``).
+    optimizer, space : str
+        Names of the optimizer and the search space.
+    seed : int
+        Seed of the optimizer's generator.
+    budget, population : int
+        Function evaluations allowed and population size.
+    best_gains : ndarray, shape (G,)
+        Every gain of the best candidate, in the law's column order.
+    cost : float
+        Its objective value J.
+    rmse_deg : ndarray, shape (S,)
+        Its RMSE per scenario, deg.
+    scenarios : tuple of str
+        Scenario names, in the order of ``rmse_deg``.
+    result : OptimizeResult
+        The optimizer's full result (history, every evaluation).
+    elapsed_s : float
+        Wall time of the optimisation, s.
+    loop : ClosedLoop
+        The closed loop it was tuned on (to re-simulate the winner).
+    backend : str
+        ``compiled`` or ``numpy``: which simulator evaluated the candidates.
+    default_cost : float
+        J of the configured ``[controller.<law>]`` gains, for comparison.
+    """
+
+    controller: str
+    optimizer: str
+    space: str
+    seed: int
+    budget: int
+    population: int
+    best_gains: Array
+    cost: float
+    rmse_deg: Array
+    scenarios: tuple[str, ...]
+    result: OptimizeResult
+    elapsed_s: float
+    loop: ClosedLoop
+    backend: str
+    default_cost: float
+
+    @property
+    def best(self) -> dict[str, float]:
+        """Best gains by the law's gain names."""
+        return gains_to_dict(self.loop.law, self.best_gains)
+
+    def history(self) -> dict[str, list[float]]:
+        """Convergence per batch: ``fes`` (FEs so far), ``best`` (best J so far), ``mean``."""
+        h = self.result.history
+        return {"fes": h.n_evaluations.tolist(), "best": h.best.tolist(), "mean": h.mean.tolist()}
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able report: exactly what ``sosmc tune --json`` prints, without the eq. 15
+        ``conditions`` and the run paths that the command adds.
+
+        Keys: ``controller, optimizer, seed, space, best`` (gains by name), ``cost,
+        rmse_deg, scenarios, mean_rmse_deg, evaluations, budget, population, backend,
+        elapsed_s, default_cost``.
+        """
+        return {
+            "controller": self.controller,
+            "optimizer": self.optimizer,
+            "seed": self.seed,
+            "space": self.space,
+            "best": self.best,
+            "cost": self.cost,
+            "rmse_deg": self.rmse_deg.tolist(),
+            "scenarios": list(self.scenarios),
+            "mean_rmse_deg": float(self.rmse_deg.mean()),
+            "evaluations": int(self.result.n_evaluations),
+            "budget": self.budget,
+            "population": self.population,
+            "backend": self.backend,
+            "elapsed_s": self.elapsed_s,
+            "default_cost": self.default_cost,
+        }
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per scenario: ``scenario``, ``rmse_deg`` and the run's labels
+        (``controller, optimizer, space, seed, cost``) and best gains (``gain_<name>``).
+
+        The convergence history is :meth:`history` (``pandas.DataFrame(res.history())``).
+        """
+        import pandas as pd
+
+        labels = {
+            "controller": self.controller,
+            "optimizer": self.optimizer,
+            "space": self.space,
+            "seed": self.seed,
+            "cost": self.cost,
+            **{f"gain_{k}": v for k, v in self.best.items()},
+        }
+        rows = [
+            {"scenario": name, "rmse_deg": float(r), **labels}
+            for name, r in zip(self.scenarios, self.rmse_deg, strict=True)
+        ]
+        return pd.DataFrame(rows)
