@@ -75,3 +75,19 @@ def test_bad_input_is_a_one_line_error(
     assert main(["campaign", "--out", str(tmp_path), *args]) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1
+
+
+def test_logs_holds_the_campaign_folder_and_its_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "c.toml").write_text(CONFIG + CAMPAIGN.replace('"ga", "gwo"', '"ga"'))
+    logs = tmp_path / "logs"
+    args = ["campaign", "--quick", "--json", "--space", "paper", "--logs", str(logs)]
+    assert main([*args, "--config", str(tmp_path / "c.toml")]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    folder = Path(rep["folder"])
+    assert folder.parent == logs / "campaigns" and (folder / "index.json").is_file()
+    assert (logs / rep["run_id"] / "run.mcap").is_file()
+    assert not (folder / "runs").exists()
+    assert main(["runs", "--logs", str(logs), "--json"]) == 0
+    assert rep["run_id"] in capsys.readouterr().out

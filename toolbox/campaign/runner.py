@@ -104,8 +104,13 @@ def run_campaign(
     quick: bool = False,
     config_path: str | None = None,
     progress: Progress | None = None,
+    logs: str | Path | None = None,
 ) -> dict[str, Any]:
-    """Run (or resume) a campaign in ``folder``; the summary dict (see ``docs/results.md``)."""
+    """Run (or resume) a campaign in ``folder``; the summary dict (see ``docs/results.md``).
+
+    The invocation is recorded as a run (kind ``campaign``) under ``logs``
+    (default ``<folder>/runs``).
+    """
     start = time.perf_counter()
     s = settings.resolved(cfg.tuning, quick)
     check_budget(cfg, s)
@@ -139,7 +144,7 @@ def run_campaign(
     summary["objective_rho"] = cfg.objective.rho
     summary["bounds"] = {n: list(b) for n, b in cfg.tuning.bounds("sosmc").items()}
     summary["run_id"] = record_results(
-        store, cfg_dict, results, s.optimizers, headline_metrics(summary), config_path
+        store, cfg_dict, results, s.optimizers, headline_metrics(summary), config_path, logs
     )
     summary["compute_wall_s"] = _write_index(store, summary, tasks)
     return summary

@@ -4,7 +4,8 @@ Layout::
 
     <folder>/index.json            settings, config hash, tasks, invocations
     <folder>/tasks/<task_id>.json  one finished task (written atomically)
-    <folder>/runs/<run_id>/        one recorded run (kind "campaign") per invocation
+    <folder>/runs/<run_id>/        one recorded run (kind "campaign") per invocation,
+                                   unless the run goes to a logs folder (``--logs``)
     <folder>/report.md, figures/   the report of the last invocation
 
 A task file exists only once the task has finished (temp file + ``os.replace``),
@@ -100,8 +101,10 @@ def record_results(
     optimizers: Sequence[str],
     metrics: dict[str, Any],
     config_path: str | None = None,
+    logs: str | Path | None = None,
 ) -> str:
-    """Record the campaign as a run (kind ``campaign``) under ``<folder>/runs``.
+    """Record the campaign as a run (kind ``campaign``) under ``logs``
+    (default ``<folder>/runs``).
 
     Topic ``/campaign/results`` holds one message per tuning task (scenario =
     space; message time = task number in s): ``optimizer``, ``optimizer_index``
@@ -110,7 +113,7 @@ def record_results(
     """
     labels = {"controller": "sosmc", "optimizer": ",".join(optimizers)}
     with RunRecorder.create(
-        store.runs_dir,
+        store.runs_dir if logs is None else Path(logs),
         "campaign",
         cfg_dict,
         config_path=config_path,

@@ -14,9 +14,10 @@ HELP = "compare the six optimizers over many seeds (Fig. 4), with statistics and
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc campaign``."""
-    from toolbox.commands.options import add_config_argument
+    from toolbox.commands.options import add_config_argument, add_logs_argument
 
     add_config_argument(parser)
+    add_logs_argument(parser, "folder for run output; campaigns go to <logs>/campaigns/<id>")
     add = parser.add_argument
     add("--optimizers", nargs="+", default=None, metavar="NAME", help="subset of the six")
     add("--seeds", type=int, default=None, help="runs per optimizer and space (default 30)")
@@ -27,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add("--workers", type=int, default=None, help="local worker processes (default 2)")
     add("--scheduler", default=None, metavar="ADDRESS", help="run on this Dask scheduler")
     add("--quick", action="store_true", help="3 seeds, budget 200, 4 draws (about half a minute)")
-    add("--out", type=Path, default=None, help="campaign folder (default logs/campaigns/<id>)")
+    add("--out", type=Path, default=None, help="campaign folder (default <logs>/campaigns/<id>)")
     add("--report", type=Path, default=None, help="markdown report (default <out>/report.md)")
     add("--json", action="store_true", help="print one JSON object")
 
@@ -53,8 +54,8 @@ def settings_from_args(args: argparse.Namespace) -> Any:
     return replace(s, **given) if given else s
 
 
-def default_folder(cfg: Any, settings: Any, quick: bool) -> Path:
-    """``logs/campaigns/campaign-<hash>``: the same config and settings give the same folder."""
+def default_folder(cfg: Any, settings: Any, quick: bool, logs: Path = Path("logs")) -> Path:
+    """``<logs>/campaigns/campaign-<hash>``: the same config and settings give the same folder."""
     from toolbox.campaign.tasks import config_hash, stable_id
     from toolbox.config_io import to_dict
 
@@ -62,7 +63,7 @@ def default_folder(cfg: Any, settings: Any, quick: bool) -> Path:
         k: v for k, v in asdict(settings.resolved(cfg.tuning, quick)).items() if k != "workers"
     }
     return (
-        Path("logs")
+        Path(logs)
         / "campaigns"
         / stable_id("campaign", {"config": config_hash(to_dict(cfg)), "settings": plain})
     )
@@ -77,12 +78,14 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = config_from_args(args)
     settings = settings_from_args(args)
-    folder = args.out or default_folder(cfg, settings, args.quick)
+    folder = args.out or default_folder(cfg, settings, args.quick, args.logs)
     executor = make_executor(settings.workers, args.scheduler)
     progress = _progress if not args.json and sys.stderr.isatty() else None
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        summary = run_campaign(cfg, settings, folder, executor, args.quick, args.config, progress)
+        summary = run_campaign(
+            cfg, settings, folder, executor, args.quick, args.config, progress, args.logs
+        )
     finally:
         signal.signal(signal.SIGTERM, previous)
         executor.close()
