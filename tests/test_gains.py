@@ -73,3 +73,14 @@ def test_one_default_switching_function() -> None:
 def test_default_bounds_come_from_the_law(kind: str) -> None:
     law = LAWS[kind]
     assert Config().tuning.bounds(kind) == {s.name: s.bounds for s in law.gain_specs}
+
+
+def test_the_light_option_module_knows_every_law() -> None:
+    from toolbox.commands.options import CONTROLLER_NAMES
+
+    assert tuple(LAWS) == CONTROLLER_NAMES
+
+
+def test_bounds_of_an_unknown_law_are_an_error() -> None:
+    with pytest.raises(ConfigError, match="controller = 'lqr'"):
+        Config().tuning.bounds("lqr")

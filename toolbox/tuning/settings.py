@@ -14,6 +14,7 @@ from toolbox.config_io import require
 from toolbox.control.fosmc import FirstOrderSMC
 from toolbox.control.gains import HasGains, default_bounds
 from toolbox.control.pid import PID
+from toolbox.control.settings import LAWS
 from toolbox.control.sosmc import SuperTwisting
 from toolbox.optim.registry import BASELINES, OPTIMIZERS
 
@@ -122,8 +123,6 @@ class TuningSettings:
 
     def bounds(self, controller: str = "sosmc") -> dict[str, tuple[float, float]]:
         """Search bounds of every gain of ``controller``, by gain name."""
-        if controller == "sosmc":
-            return bounds_of(self, SuperTwisting)
-        if controller == "fosmc":
-            return bounds_of(self.fosmc, FirstOrderSMC)
-        return bounds_of(self.pid, PID)
+        require(controller in LAWS, "controller", controller, ", ".join(LAWS))
+        section = self if controller == "sosmc" else getattr(self, controller)
+        return bounds_of(section, LAWS[controller])
