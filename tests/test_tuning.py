@@ -212,3 +212,14 @@ def test_bad_tuning_config_is_rejected_at_load(tmp_path: Path, text: str, culpri
         load_config(path)
     message = str(err.value)
     assert culprit in message and str(path) in message and "\n" not in message
+
+
+@pytest.mark.parametrize("law", ["fosmc", "pid"])
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_every_optimizer_tunes_the_baselines(law: str, name: str) -> None:
+    a = tune(SHORT, law, optimizer=name, budget=60, population=10, seed=2)
+    b = tune(SHORT, law, optimizer=name, budget=60, population=10, seed=2)
+    assert a.result.n_evaluations == 60 and list(a.best) == list(a.loop.law.gain_names)
+    assert a.to_dict()["best"] == b.to_dict()["best"] and a.cost == b.cost
+    box = SHORT.tuning.bounds(law)
+    assert all(box[k][0] <= v <= box[k][1] for k, v in a.best.items())
