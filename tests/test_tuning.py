@@ -1,4 +1,4 @@
-"""Tuning the super-twisting controller: spaces, objective, CLI, determinism, records."""
+"""Tuning: spaces, objective, CLI, determinism, records; every law (sosmc, fosmc, pid)."""
 
 from __future__ import annotations
 

@@ -1,1 +1,1 @@
-"""Tuning the super-twisting controller with the metaheuristics of :mod:`toolbox.optim`."""
+"""Tuning the gains of any heading-control law with the metaheuristics of :mod:`toolbox.optim`."""
