@@ -10,14 +10,16 @@ from functools import partial
 import numpy as np
 import pytest
 
-from toolbox.config import Config, ObjectiveSettings, SimulationSettings
+from toolbox.config import Config
 from toolbox.control.base import HeadingController
 from toolbox.plant.model import rk4_step
 from toolbox.sim.closed_loop import DIVERGENCE_RATE, simulate
 from toolbox.sim.compiled import numpy_results
 from toolbox.sim.scenarios import Prefilter, Scenario
+from toolbox.sim.settings import SimulationSettings
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
 from toolbox.tuning.objective import TuningObjective
+from toolbox.tuning.settings import ObjectiveSettings
 from toolbox.tuning.space import make_space
 
 
@@ -103,7 +105,7 @@ def test_diverging_candidates_are_flagged_reset_and_penalised() -> None:
         free = rk4_step(loop.model, x0[2:], np.zeros(1), 0.0, 0.0, 0.0, loop.signals[0].dt)
         m = loop.metrics([tr])[0]
         settings = ObjectiveSettings()
-        space = make_space(loop.config.tuning, loop.config.controller.sosmc, "full")
+        space = make_space(loop.law, loop.config.tuning, loop.default_gains, "full")
         evaluator = partial(numpy_results, loop, x0=x0)
         objective = TuningObjective(loop, space, settings, evaluator, "numpy")
         costs = objective.scenario_costs(gains)

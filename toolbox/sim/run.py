@@ -22,7 +22,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
-from toolbox.config import CONTROLLERS, Config
+from toolbox.config import Config
+from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
 from toolbox.sim.closed_loop import Trajectories
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
