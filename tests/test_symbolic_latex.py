@@ -8,17 +8,21 @@ import pytest
 import sympy as sp
 
 from toolbox.config import Config
-from toolbox.symbolic.latex import LATEX_NAMES, latex, to_sympy
+from toolbox.control.base import NominalModel
+from toolbox.symbolic.latex import LATEX_NAMES, PRINCIPAL, latex, to_sympy
+from toolbox.symbolic.model import derive_sliding
 from toolbox.symbolic.report import derivation_for
 
 
 def test_sympy_replay_equals_casadi_at_random_points() -> None:
-    _, der = derivation_for(Config())
+    """The rendered (principal-range) expressions equal the full ones for |e| < pi."""
+    model, full = derivation_for(Config())
+    der = derive_sliding(model, NominalModel.from_paper_form(model.paper_form), ops=PRINCIPAL)
     names = list(der.symbols)
-    x = ca.vertcat(*der.symbols.values())
+    x = ca.vertcat(*full.symbols.values())
     rng = np.random.default_rng(0)
     for key in ("U_eq", "a", "a_dot", "x_dot"):
-        f = ca.Function(key, [x], [der.exprs[key]])
+        f = ca.Function(key, [x], [full.exprs[key]])
         e = to_sympy(der.exprs[key], der.symbols)
         syms = sorted(e.free_symbols, key=str)
         by_name = {s.name: s for s in syms}

@@ -6,17 +6,26 @@ on sympy symbols (:mod:`toolbox.symbolic.sx_replay`), and :func:`latex` prints
 them with the coefficients rounded for reading (the numbers the toolbox computes
 with stay the exact ones)::
 
-    latex(der.exprs["U_eq"], der.symbols)   # '\\frac{...}{...}'
+    latex(der.exprs["U_eq"], der.symbols)   # '0.6266 \\ddot{\\psi}_d + ...'
+
+The angle wrap ``ssa`` (a floored ``fmod``) has no readable form; derive with
+:data:`PRINCIPAL` (``ssa(e) = e``, exact for ``|e| < pi``) to render ``x`` and
+``x_dot``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 
 import casadi as ca
 import sympy as sp
 
+from toolbox.symbolic.ops import CASADI
 from toolbox.symbolic.sx_replay import Program, replay
+
+#: The CasADi bundle with ``ssa`` the identity: the expressions on ``|e| < pi``.
+PRINCIPAL = replace(CASADI, ssa=lambda angle: angle)
 
 #: CasADi operation code -> sympy function.
 SYMPY_OPS = {

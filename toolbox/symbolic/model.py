@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 
 from toolbox.control.base import Measurement, NominalModel, Reference
+from toolbox.control.ops import Ops
 from toolbox.control.sosmc import SuperTwisting
 from toolbox.plant.model import SwayYawModel, rhs
 from toolbox.symbolic.ops import CASADI
@@ -124,7 +125,7 @@ class SlidingDerivation:
 
 
 def derive_sliding(
-    model: SwayYawModel, nominal: NominalModel, use_beta: bool = True
+    model: SwayYawModel, nominal: NominalModel, use_beta: bool = True, ops: Ops = CASADI
 ) -> SlidingDerivation:
     """Derive ``x_dot``, ``a``, ``a_dot``, ``x_ddot`` and ``U_eq`` (SPEC 2.1, eqs. 12-16).
 
@@ -139,6 +140,10 @@ def derive_sliding(
         The controller's ``C1h`` (1/s), ``C2h`` (1/s^2), ``C3h`` (1/s^2).
     use_beta : bool
         Whether ``U_eq`` uses the measured sideslip ``beta = v / U``.
+    ops : Ops
+        The CasADi operation bundle; a variant whose ``ssa`` is the identity gives
+        the same expressions on the principal range ``|e| < pi`` without the angle
+        wrap (what :mod:`toolbox.symbolic.latex` renders).
     """
     names = (*ENVELOPE_VARIABLES, "e", "nu", "lam", "mu1", "mu2", "wt")
     s = {n: ca.SX.sym(n) for n in names}
@@ -147,10 +152,10 @@ def derive_sliding(
     law = SuperTwisting(nominal, model.delta_max, use_beta=use_beta)
     meas = Measurement(s["e"], r, v / model.speed)
     gains = (lam, s["mu1"], s["mu2"], s["wt"])
-    delta_c, _, aux = law.control(gains, s["nu"], meas, Reference(0.0, pd1, pd2), CASADI)
+    delta_c, _, aux = law.control(gains, s["nu"], meas, Reference(0.0, pd1, pd2), ops)
     x, u_eq, u_st = aux["x"], aux["u_eq"], aux["u_st"]
     hull = replace(model, current_speed=0.0)
-    v_dot, r_dot, _, _ = rhs(hull, (v, r, 0.0, kappa * delta), delta, d, CASADI)
+    v_dot, r_dot, _, _ = rhs(hull, (v, r, 0.0, kappa * delta), delta, d, ops)
     x_dot_open = lam * aux["e_dot"] + r_dot - pd2
     a = ca.substitute(x_dot_open, delta, u_eq)
     gamma = ca.jacobian(x_dot_open, delta) * s["wt"]
