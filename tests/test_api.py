@@ -60,3 +60,24 @@ def test_simulate_rejects_bad_requests_in_one_line() -> None:
         toolbox.simulate(scenarios="nope")
     with pytest.raises(toolbox.errors.ConfigError, match="seed = -1"):
         toolbox.simulate(seed=-1)
+
+
+def test_trajectories_to_frame_has_the_traces_by_time() -> None:
+    res = toolbox.simulate(scenarios="setpoint1")
+    tr = res.trajectories[0]
+    frame = tr.to_frame()
+    assert frame.index.name == "t" and len(frame) == tr.signals.n_steps
+    assert {"psi", "r", "delta", "x", "delta_c", "psi_d", "d"} <= set(frame.columns)
+    assert frame["psi"].to_numpy().tolist() == tr.traces["psi"][0].tolist()
+
+
+def test_tune_linearise_and_conditions_through_the_front_door() -> None:
+    res = toolbox.tune(toolbox.Config(), optimizer="gwo", budget=60, seed=3)
+    frame = res.to_frame()
+    assert len(frame) == 4 and frame["cost"].iloc[0] == res.cost == res.to_dict()["cost"]
+    assert set(res.best) == {"lam", "mu1", "mu2", "wt"}
+    lin = toolbox.linearise(toolbox.Config())
+    assert lin.nomoto.T2 < 0  # REMUS 100 is open-loop unstable straight ahead
+    rep = toolbox.check_conditions(gains=res.best_gains)
+    assert rep.to_dict()["gains"] == res.best
+    assert list(rep.to_frame().index) == ["levant", "moreno_osorio"]

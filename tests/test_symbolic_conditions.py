@@ -18,14 +18,14 @@ from toolbox.sim.closed_loop import simulate
 from toolbox.sim.setup import build_closed_loop
 from toolbox.symbolic.conditions import levant_check, moreno_osorio_check, sup_a_dot
 from toolbox.symbolic.envelope import Envelope, load_envelope
-from toolbox.symbolic.report import analyse, derivation_for
+from toolbox.symbolic.report import check_conditions, derivation_for
 
 LAM, WT = 0.5, 1.0
 
 
 @pytest.fixture(scope="module")
 def report() -> dict[str, Any]:
-    return analyse(Config(), Envelope(), [LAM, 0.5, 1.5, WT])
+    return check_conditions(Config(), [LAM, 0.5, 1.5, WT], Envelope()).to_dict()
 
 
 def _checks(rep: dict[str, Any], mu1: float, mu2: float) -> tuple[bool, bool]:

@@ -13,6 +13,7 @@ so ``import toolbox`` is cheap)::
     lin = toolbox.linearise(cfg)                    # Nomoto K, T1, T2, T3, poles
     sim = toolbox.simulate(cfg, scenarios="all")    # step responses; .to_frame()
     res = toolbox.tune(cfg, optimizer="sar", budget=400)   # .best, .to_frame()
+    rep = toolbox.check_conditions(cfg, res.best_gains)    # eq. 15, with margins
     ctrl = toolbox.HeadingController(...)           # one vehicle, in your own loop
     frame = toolbox.load_topic("logs", "/controller/state")
 
@@ -38,6 +39,8 @@ _EXPORTS: dict[str, str] = {
     "SimulationResult": "toolbox.sim.run",
     "tune": "toolbox.tuning.run",
     "TuningResult": "toolbox.tuning.run",
+    "check_conditions": "toolbox.symbolic.report",
+    "ConditionsReport": "toolbox.symbolic.report",
     "HeadingController": "toolbox.control.base",
     "make_optimizer": "toolbox.optim.registry",
     "load_topic": "toolbox.recording.query",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 import types
 import typing
@@ -119,3 +120,19 @@ def require(cond: bool, key: str, value: Any, allowed: str) -> None:
         if isinstance(value, float) and math.isnan(value):
             value = "nan"
         raise ConfigError(f"{key} = {value!r} is out of range (allowed: {allowed})")
+
+
+def require_int(owner: str, key: str, value: Any, low: int) -> None:
+    """:func:`require` that ``value`` is an integer ``>= low`` (``owner: key = ...``)."""
+    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool) and value >= low
+    require(ok, f"{owner}: {key}", value, f"integer >= {low}")
+
+
+def require_real(
+    owner: str, key: str, value: Any, low: float, high: float = math.inf, open_low: bool = False
+) -> None:
+    """:func:`require` that ``value`` is a real number in ``[low, high]`` (``(low, high]``
+    with ``open_low``)."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    ok = ok and (value > low if open_low else value >= low) and value <= high
+    require(ok, f"{owner}: {key}", value, f"{'(' if open_low else '['}{low}, {high}]")

@@ -76,14 +76,17 @@ def print_json(value: Any, indent: int | None = 2, out: TextIO | None = None) ->
         raise SystemExit(141) from None
 
 
-def write_json_atomic(path: Path, value: Any, indent: int | None = 2) -> None:
+def write_json_atomic(
+    path: Path, value: Any, indent: int | None = 2, sort_keys: bool = False
+) -> None:
     """Write ``value`` as JSON to ``path``; readers never see a half-written file.
 
     The text goes to a temporary file in the same folder, which is renamed over
     ``path``; on any failure the temporary file is removed and ``path`` is untouched.
     """
     path = Path(path)
-    text = dumps(value, indent=indent) + "\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = dumps(value, indent=indent, sort_keys=sort_keys) + "\n"
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:

@@ -25,12 +25,13 @@ from toolbox.campaign.robustness import RobustDraw, summarise_draws
 from toolbox.campaign.settings import CampaignSettings
 from toolbox.campaign.store import CampaignStore, record_results
 from toolbox.campaign.summary import space_summary
-from toolbox.campaign.tasks import config_hash, execute, make_tasks
+from toolbox.campaign.tasks import execute, make_tasks
 from toolbox.config import Config
 from toolbox.config_io import to_dict
 from toolbox.control.gains import gains_to_array
 from toolbox.control.sosmc import SuperTwisting
 from toolbox.errors import ConfigError
+from toolbox.jsonio import config_hash
 from toolbox.optim.registry import make_optimizer
 from toolbox.tuning.objective import TuningObjective
 from toolbox.tuning.run import make_objective

@@ -15,30 +15,16 @@ so a killed campaign resumes by skipping the tasks whose files exist.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from toolbox.jsonio import write_json_atomic
 from toolbox.recording.recorder import RunRecorder
 
 RESULTS_TOPIC = "/campaign/results"
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Write ``data`` as JSON to ``path`` via a temp file and ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=1, sort_keys=True)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class CampaignStore:
@@ -75,7 +61,7 @@ class CampaignStore:
 
     def save(self, task_id: str, result: dict[str, Any]) -> None:
         """Store a finished task atomically."""
-        write_json_atomic(self.task_path(task_id), result)
+        write_json_atomic(self.task_path(task_id), result, indent=1, sort_keys=True)
 
     def load(self, task_id: str) -> dict[str, Any]:
         """The stored result of a finished task."""
@@ -91,7 +77,7 @@ class CampaignStore:
 
     def write_index(self, index: dict[str, Any]) -> None:
         """Replace ``index.json`` atomically."""
-        write_json_atomic(self.index_path, index)
+        write_json_atomic(self.index_path, index, indent=1, sort_keys=True)
 
 
 def record_results(

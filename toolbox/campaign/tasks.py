@@ -8,25 +8,17 @@ numbers bit for bit.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import asdict, dataclass
 from typing import Any
 
 from toolbox.config import config_from_dict
+from toolbox.jsonio import config_hash
 from toolbox.tuning.run import tune
-
-
-def config_hash(cfg_dict: dict[str, Any]) -> str:
-    """First 12 hex digits of the SHA-256 of the config as sorted JSON."""
-    text = json.dumps(cfg_dict, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 def stable_id(prefix: str, fields: dict[str, Any]) -> str:
     """``<prefix>-<12 hex digits>``: a deterministic id of ``fields``."""
-    text = json.dumps(fields, sort_keys=True, default=str)
-    return f"{prefix}-{hashlib.sha256(text.encode()).hexdigest()[:12]}"
+    return f"{prefix}-{config_hash(fields)}"
 
 
 @dataclass(frozen=True)
@@ -42,7 +34,7 @@ class Task:
     budget, population : int
         FEs and population size.
     config_hash : str
-        :func:`config_hash` of the config the task runs on.
+        :func:`toolbox.jsonio.config_hash` of the config the task runs on.
     """
 
     optimizer: str

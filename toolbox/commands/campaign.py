@@ -56,8 +56,9 @@ def settings_from_args(args: argparse.Namespace) -> Any:
 
 def default_folder(cfg: Any, settings: Any, quick: bool, logs: Path = Path("logs")) -> Path:
     """``<logs>/campaigns/campaign-<hash>``: the same config and settings give the same folder."""
-    from toolbox.campaign.tasks import config_hash, stable_id
+    from toolbox.campaign.tasks import stable_id
     from toolbox.config_io import to_dict
+    from toolbox.jsonio import config_hash
 
     plain = {
         k: v for k, v in asdict(settings.resolved(cfg.tuning, quick)).items() if k != "workers"

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
@@ -15,6 +13,7 @@ import numpy as np
 from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
 from toolbox.config import Config, load_config
 from toolbox.errors import ConfigError
+from toolbox.jsonio import print_json
 
 __all__ = [
     "add_config_argument",
@@ -48,29 +47,6 @@ def parse_floats(text: str, option: str) -> np.ndarray:
     if values.size == 0:
         raise ConfigError(f"{option} {text!r}: expected at least one number")
     return values
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        value = float(obj)
-        return value if math.isfinite(value) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
-def print_json(obj: Any) -> None:
-    """One JSON object on stdout (NaN and inf become null)."""
-    json.dump(_jsonable(obj), sys.stdout, indent=2, allow_nan=False)
-    sys.stdout.write("\n")
 
 
 def format_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:

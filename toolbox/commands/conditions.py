@@ -31,18 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def conditions_report(args: argparse.Namespace) -> dict[str, Any]:
     """The numbers ``sosmc conditions`` prints, as a dict."""
     from toolbox.commands.common import config_from_args, parse_floats
-    from toolbox.control.factory import default_gains
-    from toolbox.errors import ConfigError
-    from toolbox.symbolic.envelope import load_envelope
-    from toolbox.symbolic.report import analyse
+    from toolbox.symbolic.report import check_conditions
 
-    cfg = config_from_args(args)
-    gains = default_gains(cfg.controller, "sosmc")
-    if args.gains is not None:
-        gains = parse_floats(args.gains, "--gains")
-        if gains.size != 4 or not (gains > 0).all():
-            raise ConfigError(f"--gains {args.gains!r}: expected four positive numbers")
-    return analyse(cfg, load_envelope(args.envelope), gains)
+    gains = None if args.gains is None else parse_floats(args.gains, "--gains")
+    return check_conditions(config_from_args(args), gains, args.envelope).to_dict()
 
 
 def _print_text(rep: dict[str, Any]) -> None:

@@ -103,9 +103,9 @@ def _envelope(args: argparse.Namespace) -> Any:
 
 def _conditions(cfg: Any, envelope: Any, res: Any) -> dict[str, Any]:
     """The eq. 15 check of the tuned super-twisting gains."""
-    from toolbox.symbolic.report import analyse
+    from toolbox.symbolic.report import check_conditions
 
-    return dict(analyse(cfg, envelope, res.best_gains))
+    return check_conditions(cfg, res.best_gains, envelope).to_dict()
 
 
 def run(args: argparse.Namespace) -> int:

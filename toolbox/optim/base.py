@@ -17,7 +17,6 @@ run stops, so ``n_evaluations == budget`` always.
 from __future__ import annotations
 
 import dataclasses
-import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -25,11 +24,15 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from toolbox.config_io import require_int, require_real
 from toolbox.errors import ConfigError
 from toolbox.optim.ask_tell import AskTell, Proposal, Search
 from toolbox.optim.result import FloatArray, IterationInfo, OptimizeResult, Recorder
 
-__all__ = ["AskTell", "Objective", "Optimizer", "Proposal", "Search", "check_bounds"]
+__all__ = [
+    "AskTell", "Objective", "Optimizer", "Proposal", "Search", "check_bounds",
+    "require_int", "require_real",
+]  # fmt: skip
 #: Batch objective: candidates (B, D) -> costs (B,).
 Objective = Callable[[FloatArray], ArrayLike]
 
@@ -118,28 +121,6 @@ def draw_other(rng: np.random.Generator, exclude: NDArray[np.intp], n: int) -> N
     """
     r = rng.integers(0, n - 1, size=len(exclude))
     return r + (r >= exclude)
-
-
-def require_int(owner: str, key: str, value: Any, low: int) -> None:
-    """Raise a one-line ConfigError unless ``value`` is an integer ``>= low``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-        raise ConfigError(f"{owner}: {key} = {value!r} is out of range (allowed: integer >= {low})")
-
-
-def require_real(
-    owner: str, key: str, value: Any, low: float, high: float = np.inf, open_low: bool = False
-) -> None:
-    """Raise a one-line ConfigError unless ``value`` is a real number in the interval.
-
-    The interval is ``[low, high]``, or ``(low, high]`` with ``open_low``.
-    """
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
-    ok = ok and (value > low if open_low else value >= low) and value <= high
-    if not ok:
-        bracket = "(" if open_low else "["
-        raise ConfigError(
-            f"{owner}: {key} = {value!r} is out of range (allowed: {bracket}{low}, {high}])"
-        )
 
 
 @dataclass(frozen=True)

@@ -189,8 +189,16 @@ def straight_ahead(sys: control.NonlinearIOSystem, n_states: int) -> tuple[Array
     return states, np.array(op.inputs, dtype=float)
 
 
-def linearise(model: SwayYawModel) -> LinearAnalysis:
-    """Linearise straight ahead (v = r = 0, delta = 0) at the model's surge speed."""
+def linearise(model: SwayYawModel | Any = None) -> LinearAnalysis:
+    """Linearise straight ahead (v = r = 0, delta = 0) at the model's surge speed.
+
+    ``model`` is a :class:`SwayYawModel`, or a :class:`~toolbox.config.Config` whose
+    ``[plant]`` builds one (``None``: the built-in defaults).
+    """
+    if not isinstance(model, SwayYawModel):
+        from toolbox.config import Config
+
+        model = SwayYawModel.from_settings((model or Config()).plant)
     hull = linear_model(model, _hull_dynamics, hull_nlsys(model))
     plant = linear_model(model, _plant_dynamics, plant_nlsys(model))
     with_servo = _named_ss(

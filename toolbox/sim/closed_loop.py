@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,6 +18,9 @@ from toolbox.control.base import HeadingLaw, Measurement, Reference, initial_sta
 from toolbox.control.ops import NUMPY, Ops
 from toolbox.plant.model import PlantState, SwayYawModel, rk4
 from toolbox.sim.signals import ScenarioSignals
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 Array = NDArray[np.float64]
 
@@ -97,6 +100,16 @@ class Trajectories:
     def batch(self) -> int:
         """Number of candidates B."""
         return int(self.diverged.size)
+
+    def to_frame(self, candidate: int = 0) -> pd.DataFrame:
+        """One candidate's traces as a table: index ``t`` (s), one column per trace
+        (:data:`TRACE_NAMES`, SI units) plus the reference ``psi_d`` and the disturbance ``d``."""
+        import pandas as pd
+
+        sig = self.signals
+        columns = {name: trace[candidate] for name, trace in self.traces.items()}
+        columns.update(psi_d=sig.ref[0], d=sig.dist[0])
+        return pd.DataFrame(columns, index=pd.Index(sig.t, name="t"))
 
 
 def simulate(

@@ -142,8 +142,3 @@ def check_conditions(
         synthesis=synthesis,
         envelope=asdict(env),
     )
-
-
-def analyse(cfg: Config, env: Envelope, gains: ArrayLike) -> dict[str, Any]:
-    """``check_conditions(cfg, gains, env).to_dict()``."""
-    return check_conditions(cfg, gains, env).to_dict()
