@@ -31,19 +31,27 @@ GAINS = {
 TANH_GAINS = [[0.5, 0.3, 0.05], [2.0, 5.0, 0.2], [1.0, 1e308, 1e-300]]
 
 
-def _config(kind: str, switching: str = "sat", rate_hz: float = 100.0, **plant: float) -> Config:
+def _config(
+    kind: str,
+    switching: str = "sat",
+    rate_hz: float = 100.0,
+    discretisation: str = "explicit",
+    **plant: float,
+) -> Config:
     cfg = Config()
     ctrl = replace(
         cfg.controller,
         kind=kind,
         rate_hz=rate_hz,
         fosmc=replace(cfg.controller.fosmc, switching=switching),
+        sosmc=replace(cfg.controller.sosmc, discretisation=discretisation),
     )
     return replace(cfg, controller=ctrl, plant=replace(cfg.plant, **plant))
 
 
 CASES = {
     "sosmc": _config("sosmc"),
+    "sosmc_implicit": _config("sosmc", discretisation="implicit"),
     "sosmc_hold2_rate_limit_current": _config(
         "sosmc", rate_hz=50.0, rudder_rate_max_deg_s=20.0, current_speed=0.3
     ),

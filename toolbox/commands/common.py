@@ -27,14 +27,18 @@ __all__ = [
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
-    """The config file (or defaults) with the plant overrides of the command line."""
+    """The config file (or defaults) with the plant and controller overrides of the
+    command line (``--speed``, ``--coefficients``, ``--discretisation``)."""
     cfg = load_config(getattr(args, "config", None))
     plant = cfg.plant
     if getattr(args, "speed", None) is not None:
         plant = replace(plant, speed=float(args.speed))
     if getattr(args, "coefficients", None) is not None:
         plant = replace(plant, coefficients=args.coefficients)
-    return replace(cfg, plant=plant)
+    ctl = cfg.controller
+    if getattr(args, "discretisation", None) is not None:
+        ctl = replace(ctl, sosmc=replace(ctl.sosmc, discretisation=args.discretisation))
+    return replace(cfg, plant=plant, controller=ctl)
 
 
 def parse_floats(text: str, option: str) -> np.ndarray:

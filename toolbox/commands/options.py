@@ -40,3 +40,13 @@ def add_plant_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="coefficient set name (remus100, nomoto_stable) or TOML file",
     )
+
+
+def add_discretisation_argument(parser: argparse.ArgumentParser) -> None:
+    """``--discretisation explicit|implicit``: override ``[controller.sosmc] discretisation``."""
+    parser.add_argument(
+        "--discretisation",
+        choices=("explicit", "implicit"),
+        default=None,
+        help="super-twisting discretisation (default: config, explicit)",
+    )

@@ -9,7 +9,12 @@ HELP = "simulate the closed loop on the paper's set points (or your scenarios)"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc simulate``."""
-    from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
+    from toolbox.commands.options import (
+        add_config_argument,
+        add_discretisation_argument,
+        add_logs_argument,
+        add_plant_arguments,
+    )
 
     add_config_argument(parser)
     add_plant_arguments(parser)
@@ -23,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--scenario", default=None, help="scenario name or 'all' (default: the config's list)"
     )
     parser.add_argument("--seed", type=int, default=None, help="noise seed (default: config)")
+    add_discretisation_argument(parser)
     add_logs_argument(parser, "folder for run output")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -16,7 +16,12 @@ HELP = "tune a law's gains (SAR, GA, FF, GWO, ABC or GSO) on the set points"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc tune``."""
-    from toolbox.commands.options import CONTROLLER_NAMES, add_config_argument, add_logs_argument
+    from toolbox.commands.options import (
+        CONTROLLER_NAMES,
+        add_config_argument,
+        add_discretisation_argument,
+        add_logs_argument,
+    )
 
     add_config_argument(parser)
     parser.add_argument(
@@ -34,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=None, help="optimizer seed")
     parser.add_argument("--backend", default="auto", help="auto, compiled or numpy")
     parser.add_argument("--envelope", default=None, help="envelope TOML for the eq. 15 check")
+    add_discretisation_argument(parser)
     add_logs_argument(parser, "folder for run output")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -16,7 +16,9 @@ def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None
     dt = 1.0 / s.rate_hz
     nominal = NominalModel.from_paper_form(model.paper_form, s.nominal_scale)  # type: ignore[arg-type]
     if kind == "sosmc":
-        return SuperTwisting(nominal, model.delta_max, dt, s.use_beta, s.anti_windup)
+        return SuperTwisting(
+            nominal, model.delta_max, dt, s.use_beta, s.anti_windup, s.sosmc.discretisation
+        )
     if kind == "fosmc":
         return FirstOrderSMC(nominal, model.delta_max, dt, s.use_beta, s.fosmc.switching)
     return PID(model.delta_max, dt, s.anti_windup)

@@ -15,7 +15,7 @@ from toolbox.control.base import Array
 from toolbox.control.fosmc import DEFAULT_SWITCHING, FirstOrderSMC
 from toolbox.control.gains import default_values, gains_to_array
 from toolbox.control.pid import PID
-from toolbox.control.sosmc import SuperTwisting
+from toolbox.control.sosmc import DISCRETISATIONS, SuperTwisting
 
 #: Law class by controller name.
 LAWS: dict[str, type[SuperTwisting] | type[FirstOrderSMC] | type[PID]] = {
@@ -32,15 +32,25 @@ _PID = default_values(PID)
 
 @dataclass(frozen=True)
 class SoSMCGains:
-    """Super-twisting gains (eqs. 12-16).
+    """Super-twisting gains (eqs. 12-16) and the discretisation of the twisting term.
 
-    ``lam`` 1/s, ``mu1`` rad/s, ``mu2`` rad^0.5 s^0.5, ``wt`` dimensionless.
+    ``lam`` 1/s, ``mu1`` rad/s, ``mu2`` rad^0.5 s^0.5, ``wt`` dimensionless;
+    ``discretisation`` ``explicit`` (the paper's reading, default) or ``implicit``.
     """
 
     lam: float = _SOSMC["lam"]
     mu1: float = _SOSMC["mu1"]
     mu2: float = _SOSMC["mu2"]
     wt: float = _SOSMC["wt"]
+    discretisation: str = "explicit"
+
+    def __post_init__(self) -> None:
+        require(
+            self.discretisation in DISCRETISATIONS,
+            "controller.sosmc.discretisation",
+            self.discretisation,
+            ", ".join(DISCRETISATIONS),
+        )
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,9 @@ from toolbox.control.base import (
 from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
 
+#: Discretisations of the twisting term (``[controller.sosmc] discretisation``).
+DISCRETISATIONS: tuple[str, ...] = ("explicit", "implicit")
+
 #: The gains of the super-twisting law, in column order (eqs. 12-16).
 SOSMC_GAINS = (
     GainSpec("lam", "1/s", 0.5, (0.05, 3.0), True, "sliding-surface slope"),
@@ -59,6 +62,10 @@ class SuperTwisting:
         lumped uncertainty.
     anti_windup : bool
         Conditional integration of ``nu`` while saturated.
+    discretisation : {"explicit", "implicit"}
+        ``explicit``: eq. 12 with ``sign(x_k)`` and forward-Euler ``nu`` (the paper's
+        reading). ``implicit``: the set-valued twisting term solved at the predicted
+        ``x_{k+1}`` (:func:`implicit_twisting`), which removes discretisation chattering.
     """
 
     nominal: NominalModel
@@ -66,6 +73,7 @@ class SuperTwisting:
     dt: float = 0.01
     use_beta: bool = True
     anti_windup: bool = True
+    discretisation: str = "explicit"
 
     name = "sosmc"
     gain_specs = SOSMC_GAINS
@@ -88,8 +96,12 @@ class SuperTwisting:
         e, e_dot = tracking_errors(meas, ref, ops)
         x = lam * e + e_dot
         u_eq = equivalent_control(self.nominal, lam, e_dot, meas, ref, self.use_beta)
-        sgn = ops.sign(x)
-        u_st = -mu2 * ops.sqrt(ops.fabs(x)) * sgn + z0
+        if self.discretisation == "implicit":
+            gamma = wt * self.nominal.C3h
+            sgn, u_st = implicit_twisting(x, z0, mu1, mu2, gamma, self.dt, ops)
+        else:
+            sgn = ops.sign(x)
+            u_st = -mu2 * ops.sqrt(ops.fabs(x)) * sgn + z0
         delta_c = u_eq + wt * u_st
         nu_next = conditional_integration(
             z0, -mu1 * sgn, wt, delta_c, self.delta_max, self.dt, self.anti_windup, ops
@@ -102,3 +114,49 @@ class SuperTwisting:
     ) -> tuple[Array, Array, dict[str, Array]]:
         """One controller sample for a batch (shapes in :mod:`toolbox.control.base`)."""
         return batch_step(self, gains, z, meas, ref)
+
+
+def implicit_twisting(
+    x: Any, nu: Any, mu1: Any, mu2: Any, gamma: Any, h: float, ops: Ops = NUMPY
+) -> tuple[Any, Any]:
+    """Implicitly discretised super-twisting term: ``(sigma, U_st)``.
+
+    With the nominal sliding dynamics ``x_dot = gamma U_st`` (``gamma = wt C3h``,
+    the equivalent control cancels the rest) the implicit Euler scheme of eq. 12::
+
+        x~ = x_k + h gamma U_st,   U_st = -mu2 |x~|^(1/2) sigma + nu_k - h mu1 sigma,
+        sigma in Sgn(x~)   (the set-valued sign: [-1, 1] at 0)
+
+    is a generalised equation in the predicted ``x~ = x_{k+1}``. With
+    ``s = x_k + h gamma nu_k`` and ``t = h^2 gamma mu1`` its unique solution is
+
+    * ``|s| <= t``: ``x~ = 0`` and ``sigma = s / t`` (the sliding variable is
+      predicted to reach zero within the step; no switching);
+    * otherwise ``sigma = sign(s)`` and ``|x~|^(1/2) = y`` with
+      ``y^2 + h gamma mu2 y + t - |s| = 0``, ``y = (-b + sqrt(b^2 + 4 (|s| - t))) / 2``,
+      ``b = h gamma mu2``.
+
+    Then ``U_st = nu_k - (mu2 y + h mu1) sigma`` and ``nu_{k+1} = nu_k - h mu1 sigma``
+    (Acary and Brogliato 2010; Brogliato, Polyakov and Efimov 2020). Written for
+    any :class:`~toolbox.control.ops.Ops` backend, branch-free.
+
+    Parameters
+    ----------
+    x, nu : array or SX
+        Sliding variable ``x_k`` (rad/s) and integral state ``nu_k`` (rad).
+    mu1, mu2 : array or SX
+        Super-twisting gains.
+    gamma : array or SX
+        ``wt C3h``, 1/s^2 (> 0).
+    h : float
+        Controller period, s.
+    """
+    s = x + h * gamma * nu
+    t = h * h * gamma * mu1
+    abs_s = ops.fabs(s)
+    inside = abs_s <= t
+    sigma = ops.where(inside, s / t, ops.sign(s))
+    b = h * gamma * mu2
+    root = ops.sqrt(ops.clip(b * b + 4.0 * (abs_s - t), b * b, float("inf")))
+    y = ops.where(inside, 0.0, 0.5 * (root - b))
+    return sigma, nu - (mu2 * y + h * mu1) * sigma

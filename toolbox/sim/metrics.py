@@ -70,6 +70,7 @@ METRIC_NAMES: tuple[str, ...] = (
     "rudder_rms_rate_deg_s",
     "saturated_fraction",
     "hf_energy_fraction",
+    "final_rudder_p2p_deg",
 )
 
 
@@ -131,8 +132,10 @@ def _first_time(mask: NDArray[np.bool_], dt: float) -> Array:
 
 
 def rudder_metrics(traj: Trajectories, s: MetricSettings, delta_max: float) -> dict[str, Array]:
-    """Rudder activity: total variation, rates, saturation and chattering energy."""
+    """Rudder activity: total variation, rates, saturation and chattering energy, and the
+    rudder's peak-to-peak over the steady window (a limit cycle keeps it large), deg."""
     sig = traj.signals
+    n_steady = max(1, int(round(s.steady_window / sig.dt)))
     delta = np.degrees(traj.traces["delta"])
     d_delta = np.diff(delta, axis=1)
     tv = np.abs(d_delta).sum(axis=1)
@@ -144,6 +147,7 @@ def rudder_metrics(traj: Trajectories, s: MetricSettings, delta_max: float) -> d
         "rudder_rms_rate_deg_s": np.sqrt(np.mean((d_delta / sig.dt) ** 2, axis=1)),
         "saturated_fraction": saturated.mean(axis=1),
         "hf_energy_fraction": hf_energy_fraction(delta, sig.dt, s.hf_cutoff_hz),
+        "final_rudder_p2p_deg": np.ptp(delta[:, -n_steady:], axis=1),
     }
 
 

@@ -18,7 +18,7 @@ from toolbox.sim.signals import ScenarioSignals
 Array = NDArray[np.float64]
 DEG = 180.0 / np.pi
 #: Metrics the compiled path cannot accumulate (they need the full rudder trace).
-TRACE_ONLY_METRICS: tuple[str, ...] = ("hf_energy_fraction",)
+TRACE_ONLY_METRICS: tuple[str, ...] = ("hf_energy_fraction", "final_rudder_p2p_deg")
 
 
 def _windows(n: int, dt: float, s: MetricSettings) -> tuple[Array, Array]:
@@ -93,7 +93,7 @@ def metrics_from_final(
         "rudder_tv_rate_deg_s": tv / (n * dt),
         "rudder_rms_rate_deg_s": np.sqrt(acc["sum_rate2"] / max(1, n - 1)),
         "saturated_fraction": acc["n_sat"] / n,
-        "hf_energy_fraction": np.full(tv.shape, np.nan),
+        **{name: np.full(tv.shape, np.nan) for name in TRACE_ONLY_METRICS},
     }
     diverged = acc["diverged"] > 0.5
     return {k: out[k] for k in METRIC_NAMES}, diverged, np.ascontiguousarray(final[:, :4])
