@@ -96,7 +96,10 @@ def test_metrics_agree_to_1e9(case: tuple[ClosedLoop, np.ndarray, list]) -> None
 def test_cases_cover_divergence_and_saturation(case: tuple[ClosedLoop, np.ndarray, list]) -> None:
     cl, _, compiled = case
     assert not any(res.diverged[0] for res in compiled)
-    if cl.law.name == "sosmc":
+    if cl.law.name == "sosmc" and cl.law.discretisation == "explicit":
         assert all(res.diverged[2] for res in compiled)
+    if cl.law.name == "sosmc" and cl.law.discretisation == "implicit":
+        # the implicit term stays finite for any gains: U_st -> nu - s / (h gamma)
+        assert not any(res.diverged[2] for res in compiled)
     assert max(res.metrics["saturated_fraction"][1] for res in compiled) > 0.1
     assert math.isfinite(float(compiled[0].metrics["rmse_deg"][0]))
