@@ -1,5 +1,15 @@
 """The MCAP side of a run: protobuf channels, zstd chunks, metadata, attachments.
 
+Messages arrive as whole batches (the pieces of :mod:`toolbox.recording.wire`)
+and are laid out into chunks with numpy (:mod:`toolbox.recording.mcap_chunks`);
+the other records (header, schemas, channels, metadata, attachments, summary,
+footer) are written with the ``mcap`` package's record classes. The file is
+the one the ``mcap`` package's ``Writer`` makes for the same messages: every
+sample is one MCAP message, schemas and channels go into the chunk that is
+open when they are registered, every chunk is followed by its message indexes,
+and the summary repeats schemas and channels and holds the statistics and the
+chunk, attachment and metadata indexes.
+
 Durability: every completed chunk is handed to the operating system right away
 (the file object is flushed after each write), and the chunk in progress is
 closed at least every ``flush_interval`` seconds. A process killed with
@@ -10,21 +20,43 @@ closed at least every ``flush_interval`` seconds. A process killed with
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    ChunkIndex,
+    McapRecord,
+    Metadata,
+    MetadataIndex,
+    Schema,
+)
 from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from mcap.writer import LIBRARY_IDENTIFIER, MCAP0_MAGIC
 
 from toolbox import APP_ID, __version__
 from toolbox.errors import ToolboxError
+from toolbox.recording.mcap_chunks import ZSTD_LEVEL, OpenChunk, message_records, split_points
+from toolbox.recording.mcap_summary import Summary, header_record
 from toolbox.recording.schema import TopicSchema
+from toolbox.recording.wire import Piece
 
-#: Default uncompressed chunk size in bytes (about 8,000 messages of 8 doubles).
+#: Default uncompressed chunk size in bytes (about 10,000 messages of 8 doubles).
 DEFAULT_CHUNK_SIZE = 1024 * 1024
 #: Default longest time, in seconds, a chunk stays open while messages arrive.
 DEFAULT_FLUSH_INTERVAL = 1.0
+
+
+def record_bytes(record: McapRecord) -> bytes:
+    """One record serialised with the ``mcap`` package."""
+    builder = RecordBuilder()
+    record.write(builder)
+    return builder.end()
 
 
 class McapRunWriter:
@@ -52,8 +84,12 @@ class McapRunWriter:
         except OSError as exc:
             raise ToolboxError(f"cannot create {path}: {exc.strerror}") from None
         self.path = path
-        self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        self._writer.start(profile="", library=f"{APP_ID}/{__version__} {LIBRARY_IDENTIFIER}")
+        self._chunk_size = chunk_size
+        self._compressor = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+        self._chunk = OpenChunk()
+        self._summary = Summary()
+        library = f"{APP_ID}/{__version__} {LIBRARY_IDENTIFIER}"
+        self._fh.write(MCAP0_MAGIC + record_bytes(header_record(library)))
         self._fh.flush()
         self._flush_interval = flush_interval
         self._last_flush = time.monotonic()
@@ -63,12 +99,27 @@ class McapRunWriter:
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write a metadata record (string keys and values) straight to disk."""
-        self._writer.add_metadata(name, dict(data))
+        offset, length = self._append(Metadata(name=name, metadata=dict(data)))
+        self._summary.metadata.append(MetadataIndex(offset=offset, length=length, name=name))
         self._fh.flush()
 
     def add_attachment(self, name: str, media_type: str, data: bytes, time_ns: int) -> None:
         """Write an attachment record (e.g. the config file) straight to disk."""
-        self._writer.add_attachment(time_ns, time_ns, name, media_type, data)
+        record = Attachment(
+            create_time=time_ns, log_time=time_ns, name=name, media_type=media_type, data=data
+        )
+        offset, length = self._append(record)
+        self._summary.attachments.append(
+            AttachmentIndex(
+                offset=offset,
+                length=length,
+                create_time=time_ns,
+                log_time=time_ns,
+                data_size=len(data),
+                name=name,
+                media_type=media_type,
+            )
+        )
         self._fh.flush()
 
     def register(self, schema: TopicSchema, units: Mapping[str, str]) -> None:
@@ -76,20 +127,30 @@ class McapRunWriter:
 
         ``units`` (field -> unit) become channel metadata keys ``unit.<field>``.
         """
-        schema_id = self._writer.register_schema(
-            name=schema.full_name, encoding=SchemaEncoding.Protobuf, data=schema.schema_data
+        schema_id = len(self._summary.schemas) + 1
+        record = Schema(
+            id=schema_id,
+            name=schema.full_name,
+            encoding=SchemaEncoding.Protobuf,
+            data=schema.schema_data,
         )
-        metadata = {f"unit.{field}": unit for field, unit in units.items() if unit}
-        self._channels[schema.topic] = self._writer.register_channel(
+        self._summary.schemas.append(record)
+        self._add_to_chunk(record)
+        channel_id = len(self._summary.channels) + 1
+        channel = Channel(
+            id=channel_id,
             topic=schema.topic,
             message_encoding=MessageEncoding.Protobuf,
             schema_id=schema_id,
-            metadata=metadata,
+            metadata={f"unit.{field}": unit for field, unit in units.items() if unit},
         )
+        self._summary.channels.append(channel)
+        self._add_to_chunk(channel)
+        self._channels[schema.topic] = channel_id
         self._sequence[schema.topic] = 0
 
-    def write(self, topic: str, t_ns: np.ndarray, messages: list[bytes]) -> None:
-        """Append serialised messages to the channel of ``topic``.
+    def write(self, topic: str, t_ns: np.ndarray, payload: Sequence[Piece]) -> None:
+        """Append one message per sample to the channel of ``topic``.
 
         Parameters
         ----------
@@ -97,31 +158,18 @@ class McapRunWriter:
             A topic registered with :meth:`register`.
         t_ns : ndarray of int64, shape (N,)
             Log and publish time of each message, in nanoseconds.
-        messages : list of bytes, length N
-            Serialised protobuf messages.
+        payload : sequence of Piece
+            The serialised messages, as pieces of N rows.
         """
         channel_id = self._channels[topic]
-        sequence = self._sequence[topic]
-        add = self._writer.add_message
-        for offset, (stamp, data) in enumerate(zip(t_ns.tolist(), messages, strict=True)):
-            add(
-                channel_id=channel_id,
-                log_time=stamp,
-                data=data,
-                publish_time=stamp,
-                sequence=(sequence + offset) & 0xFFFFFFFF,
-            )
-        self._sequence[topic] = sequence + len(messages)
+        pieces, sizes = message_records(channel_id, self._sequence[topic], t_ns, payload)
+        self._summary.count_messages(channel_id, t_ns)
+        for rows, close in split_points(sizes, self._chunk.size, self._chunk_size):
+            self._chunk.add_messages(channel_id, pieces, sizes, t_ns, rows)
+            if close:
+                self._close_chunk()
+        self._sequence[topic] += t_ns.size
         self._flush()
-
-    def _flush(self) -> None:
-        """Hand finished chunks to the OS; close the open chunk when it is old."""
-        now = time.monotonic()
-        if now - self._last_flush >= self._flush_interval:
-            self._writer.flush()
-            self._last_flush = now
-        else:
-            self._fh.flush()
 
     def finish(self) -> None:
         """Write the last chunk, the summary section and the footer, and close."""
@@ -129,6 +177,55 @@ class McapRunWriter:
             return
         self.closed = True
         try:
-            self._writer.finish()
+            self._close_chunk()
+            self._fh.write(self._summary.closing_bytes(self._fh.tell()) + MCAP0_MAGIC)
         finally:
             self._fh.close()
+
+    def _append(self, record: McapRecord) -> tuple[int, int]:
+        """Write a record outside any chunk; return its offset and length in bytes."""
+        data = record_bytes(record)
+        offset = self._fh.tell()
+        self._fh.write(data)
+        return offset, len(data)
+
+    def _add_to_chunk(self, record: Schema | Channel) -> None:
+        """Put a schema or channel record into the open chunk."""
+        self._chunk.add_record(record_bytes(record))
+        if self._chunk.size > self._chunk_size:
+            self._close_chunk()
+
+    def _close_chunk(self) -> None:
+        """Compress and write the open chunk and its message indexes (if it has messages)."""
+        chunk = self._chunk
+        if chunk.messages == 0:
+            return
+        record = chunk.chunk(self._compressor)
+        start, length = self._append(record)
+        index_start = self._fh.tell()
+        offsets = {}
+        for channel_id, data in chunk.index_records():
+            offsets[channel_id] = self._fh.tell()
+            self._fh.write(data)
+        self._summary.chunks.append(
+            ChunkIndex(
+                message_start_time=record.message_start_time,
+                message_end_time=record.message_end_time,
+                chunk_start_offset=start,
+                chunk_length=length,
+                message_index_offsets=offsets,
+                message_index_length=self._fh.tell() - index_start,
+                compression=record.compression,
+                compressed_size=len(record.data),
+                uncompressed_size=record.uncompressed_size,
+            )
+        )
+        self._chunk = OpenChunk()
+
+    def _flush(self) -> None:
+        """Hand finished chunks to the OS; close the open chunk when it is old."""
+        now = time.monotonic()
+        if now - self._last_flush >= self._flush_interval:
+            self._close_chunk()
+            self._last_flush = now
+        self._fh.flush()

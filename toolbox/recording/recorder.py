@@ -206,6 +206,9 @@ class RunRecorder:
     ) -> None:
         """Record a batch of samples: one MCAP message per sample, Rerun columns.
 
+        The batch is encoded as whole columns (protobuf wire format and MCAP
+        records laid out with numpy), not message by message.
+
         Parameters
         ----------
         topic : str
@@ -224,10 +227,10 @@ class RunRecorder:
         if t_ns.size == 0:
             return
         schema = self._schema_for(topic, columns)
-        messages = schema.encode(scenario, t_ns, columns)
+        payload = schema.encode_pieces(scenario, t_ns, columns)
         units = {name: unit_of(topic, name) for name in columns}
         with self._guard.critical():
-            self._mcap.write(topic, t_ns, messages)
+            self._mcap.write(topic, t_ns, payload)
             self._rerun.write_signals(topic, scenario, t_ns, columns, units)
             self._counts[topic] = self._counts.get(topic, 0) + t_ns.size
             if scenario not in self._scenarios:

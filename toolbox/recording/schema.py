@@ -26,6 +26,8 @@ import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
 
 from toolbox.errors import ToolboxError
+from toolbox.recording import wire
+from toolbox.recording.wire import Piece
 
 PACKAGE = "auv_sosmc"
 _FDP = descriptor_pb2.FieldDescriptorProto
@@ -114,6 +116,19 @@ class TopicSchema:
                 setattr(msg, name, value)
             out.append(msg.SerializeToString())
         return out
+
+    def encode_pieces(
+        self, scenario: str, t_ns: np.ndarray, columns: Mapping[str, np.ndarray]
+    ) -> list[Piece]:
+        """The serialised messages of a batch as wire pieces (see :mod:`~toolbox.recording.wire`).
+
+        Batches without string fields are encoded column by column with numpy;
+        others message by message with :meth:`encode`. The bytes are the same.
+        """
+        pieces = wire.message_pieces(self.fields, scenario, t_ns, columns)
+        if pieces is None:
+            pieces = [wire.from_messages(self.encode(scenario, t_ns, columns))]
+        return pieces
 
 
 class SchemaBuilder:
