@@ -34,7 +34,7 @@ def _batches(rng: np.random.Generator) -> list[tuple[TopicSchema, str, np.ndarra
 
 
 def _write_ours(path: Path, batches: list, chunk_size: int) -> None:
-    writer = McapRunWriter(path, chunk_size=chunk_size, flush_interval=1e9)
+    writer = McapRunWriter(path, chunk_size=chunk_size, flush_interval=1e9, compression_level=3)
     writer.add_metadata("run", {"run_id": "x"})
     writer.add_attachment("config.json", "application/json", b"{}", 5)
     seen: set[str] = set()

@@ -4,7 +4,8 @@ Messages arrive as whole batches (the pieces of :mod:`toolbox.recording.wire`)
 and are laid out into chunks with numpy (:mod:`toolbox.recording.mcap_chunks`);
 the other records (header, schemas, channels, metadata, attachments, summary,
 footer) are written with the ``mcap`` package's record classes. The file is
-the one the ``mcap`` package's ``Writer`` makes for the same messages: every
+the one the ``mcap`` package's ``Writer`` makes for the same messages (with
+its zstd level, 3; the default here is a faster level, -1): every
 sample is one MCAP message, schemas and channels go into the chunk that is
 open when they are registered, every chunk is followed by its message indexes,
 and the summary repeats schemas and channels and holds the statistics and the
@@ -70,6 +71,8 @@ class McapRunWriter:
         Uncompressed bytes after which a chunk is compressed and written.
     flush_interval : float
         Seconds after which the open chunk is closed at the next write.
+    compression_level : int
+        zstd level of the chunks (3 is the ``mcap`` package's level).
     """
 
     def __init__(
@@ -78,6 +81,7 @@ class McapRunWriter:
         *,
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         flush_interval: float = DEFAULT_FLUSH_INTERVAL,
+        compression_level: int = ZSTD_LEVEL,
     ) -> None:
         try:
             self._fh = path.open("xb")
@@ -85,7 +89,7 @@ class McapRunWriter:
             raise ToolboxError(f"cannot create {path}: {exc.strerror}") from None
         self.path = path
         self._chunk_size = chunk_size
-        self._compressor = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+        self._compressor = zstandard.ZstdCompressor(level=compression_level)
         self._chunk = OpenChunk()
         self._summary = Summary()
         library = f"{APP_ID}/{__version__} {LIBRARY_IDENTIFIER}"

@@ -162,7 +162,12 @@ def from_messages(messages: Sequence[bytes]) -> Piece:
 
 def total_lengths(pieces: Sequence[Piece]) -> np.ndarray:
     """Bytes of each row over all pieces, shape (N,)."""
-    return np.sum([p.row_lengths() for p in pieces], axis=0, dtype=np.int64)
+    total = np.full(pieces[0].data.shape[0], 0, dtype=np.int64)
+    total += sum(p.data.shape[1] for p in pieces if p.lengths is None)
+    for piece in pieces:
+        if piece.lengths is not None:
+            total += piece.lengths
+    return total
 
 
 def join_rows(pieces: Sequence[Piece], start: int = 0, stop: int | None = None) -> np.ndarray:
