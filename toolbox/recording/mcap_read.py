@@ -1,21 +1,25 @@
 """Low-level MCAP reading: messages to Arrow through rerun-sdk, metadata through ``mcap``.
 
-Messages are decoded by rerun-sdk's MCAP reader (:class:`rerun.chunk.McapReader`,
-Rust), which turns protobuf messages into Arrow struct columns with named
-fields; it is an order of magnitude faster than decoding message by message in
-Python (see ``docs/logging.md``). Topic and time-window filters are handed to
-that reader. Metadata records are read with the ``mcap`` package from the
-summary index (complete files) or by a record scan that skips chunk contents
-(truncated files).
+Messages are decoded as whole columns with numpy or by rerun-sdk's MCAP reader
+(:class:`rerun.chunk.McapReader`, Rust), which turns any protobuf messages into
+Arrow struct columns with named fields; both are an order of magnitude faster
+than decoding message by message in Python (see ``docs/logging.md``). Topic
+and time-window filters are handed to both. Metadata records are read with
+the ``mcap`` package from the summary index (complete files) or by a record
+scan that skips chunk contents (truncated files).
 
 A file without the closing MCAP magic (a run killed before it finished) is
 read in recovery mode up to its last complete chunk, with a
 :class:`TruncatedRunWarning`.
 
-Before decoding, every chunk is decompressed once and checked against its CRC
+Complete files whose messages follow the toolbox's fixed layout are decoded
+without rerun-sdk, in one pass that decompresses every chunk once and checks
+its CRC (:mod:`toolbox.recording.mcap_columns`). Before rerun-sdk's reader is
+used, every chunk is decompressed and checked against its CRC
 (:func:`verify_chunks`): rerun-sdk 0.41's reader does not return on a chunk
 whose compressed bytes are damaged, so damaged files are rejected up front
-with a :class:`~toolbox.errors.LogReadError` naming them.
+with a :class:`~toolbox.errors.LogReadError` naming them. Either check is done
+once per file version (path, size, modification time) in a process.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
 import zstandard
@@ -37,6 +42,7 @@ from mcap.stream_reader import StreamReader, get_chunk_data_stream
 from rerun.chunk import McapReader
 
 from toolbox.errors import LogReadError
+from toolbox.recording.mcap_columns import ALL_CHUNKS, checked_chunks, read_columns, read_summary
 
 MAGIC = b"\x89MCAP0\r\n"
 _RECORD_LIMIT = 1 << 30
@@ -132,7 +138,7 @@ def read_metadata(path: Path) -> tuple[list[tuple[str, dict[str, str]]], bool]:
 
 
 def verify_chunks(path: Path, complete: bool) -> None:
-    """Check that every chunk decompresses and matches its CRC.
+    """Check that every chunk decompresses and matches its CRC (once per file version).
 
     Parameters
     ----------
@@ -142,6 +148,9 @@ def verify_chunks(path: Path, complete: bool) -> None:
         Whether the file has its footer; if not, an unreadable last chunk is the
         truncated tail and is accepted.
     """
+    checked = checked_chunks(path)
+    if ALL_CHUNKS in checked:
+        return
     for index, record, at_end in _iter_records(path, complete):
         if not isinstance(record, Chunk):
             continue
@@ -149,10 +158,11 @@ def verify_chunks(path: Path, complete: bool) -> None:
             get_chunk_data_stream(record, validate_crc=True)
         except (McapError, ValueError, zstandard.ZstdError) as exc:
             if not complete and at_end:
-                return
+                break
             raise LogReadError(
                 f"{path}: corrupt MCAP file (record {index}: {_first_line(exc)})"
             ) from None
+    checked.add(ALL_CHUNKS)
 
 
 def _open_reader(
@@ -196,29 +206,10 @@ def _struct_table(structs: pa.StructArray) -> pa.Table:
     return pa.table({"timestamp": pa.array(seconds * _NS + nanos), **columns})
 
 
-def read_topics(
-    path: Path,
-    topics: list[str] | None = None,
-    start_ns: int | None = None,
-    end_ns: int | None = None,
-) -> dict[str, pa.Table]:
-    """Decode the messages of an MCAP file into one Arrow table per topic.
-
-    Parameters
-    ----------
-    path : Path
-        The MCAP file.
-    topics : list of str, optional
-        Topics to decode (all when None).
-    start_ns, end_ns : int, optional
-        Keep messages with ``start_ns <= log_time < end_ns``.
-
-    Returns
-    -------
-    dict of str to pyarrow.Table
-        Topic -> table with columns ``timestamp`` (int64 ns), ``scenario`` and the
-        topic's fields, in the reader's row order (time-sorted per chunk).
-    """
+def _read_general(
+    path: Path, topics: list[str] | None, start_ns: int | None, end_ns: int | None
+) -> dict[str, pd.DataFrame]:
+    """Decode with rerun-sdk's MCAP reader (any protobuf schema; truncated files)."""
     try:
         chunks = _open_reader(path, topics, start_ns, end_ns).stream().to_chunks()
     except LogReadError:
@@ -231,13 +222,53 @@ def read_topics(
         for index, field in enumerate(batch.schema):
             if field.name.endswith(_MESSAGE_SUFFIX) and pa.types.is_list(field.type):
                 parts.setdefault(chunk.entity_path, []).append(pc.list_flatten(batch.column(index)))
-    return {topic: _struct_table(pa.concat_arrays(arrays)) for topic, arrays in parts.items()}
+    return {
+        topic: _struct_table(pa.concat_arrays(arrays)).to_pandas()
+        for topic, arrays in parts.items()
+    }
+
+
+def read_topics(
+    path: Path,
+    topics: list[str] | None = None,
+    start_ns: int | None = None,
+    end_ns: int | None = None,
+) -> dict[str, pd.DataFrame]:
+    """Decode the messages of an MCAP file into one frame per topic.
+
+    Complete files are read in one pass with numpy where the messages follow
+    the toolbox's fixed layout (:func:`~toolbox.recording.mcap_columns.read_columns`);
+    other topics, and truncated files, go through rerun-sdk's reader.
+
+    Parameters
+    ----------
+    path : Path
+        The MCAP file.
+    topics : list of str, optional
+        Topics to decode (all when None).
+    start_ns, end_ns : int, optional
+        Keep messages with ``start_ns <= log_time < end_ns``.
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        Topic -> frame with columns ``timestamp`` (int64 ns), ``scenario`` and the
+        topic's fields (rows in file order, or time-sorted per chunk).
+    """
+    if not mcap_state(path):
+        return _read_general(path, topics, start_ns, end_ns)
+    frames, rest = read_columns(path, topics, (start_ns, end_ns), checked_chunks(path))
+    if rest:
+        frames.update(_read_general(path, rest, start_ns, end_ns))
+    return frames
 
 
 def recorded_topics(path: Path) -> set[str]:
     """Topics with at least one channel in an MCAP file (empty when unreadable)."""
     try:
         complete = mcap_state(path)
+        if complete:
+            return {channel.topic for channel in read_summary(path).channels.values()}
         verify_chunks(path, complete)
         info = McapReader(path, decoders=["protobuf"], recover=not complete).info()
     except (LogReadError, ValueError, OSError):

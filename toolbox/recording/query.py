@@ -25,7 +25,6 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
 
 from toolbox.errors import LogReadError, ToolboxError
 from toolbox.recording.mcap_read import LogReadWarning, read_topics
@@ -69,15 +68,24 @@ def time_window(start: float | None, end: float | None) -> tuple[int | None, int
     return start_ns, end_ns
 
 
-def _frame(table: pa.Table, info: RunInfo, scenarios: Sequence[str] | None) -> pd.DataFrame:
+def _sorted(df: pd.DataFrame, codes: np.ndarray) -> pd.DataFrame:
+    """Rows sorted by scenario code, then timestamp (stable; no copy when already sorted)."""
+    stamps = df["timestamp"].to_numpy()
+    step_code, step_time = np.diff(codes), np.diff(stamps)
+    if ((step_code > 0) | ((step_code == 0) & (step_time >= 0))).all():
+        return df.reset_index(drop=True)
+    return df.iloc[np.lexsort((stamps, codes))].reset_index(drop=True)
+
+
+def _frame(df: pd.DataFrame, info: RunInfo, scenarios: Sequence[str] | None) -> pd.DataFrame:
     """One topic of one run as a sorted frame with the standard leading columns."""
-    df = table.to_pandas()
     if scenarios is not None:
         df = df[df["scenario"].isin(list(scenarios))]
-    seen = set(df["scenario"].unique())
+    local, uniques = pd.factorize(df["scenario"])
+    seen = set(uniques)
     order = [s for s in info.scenarios if s in seen] + sorted(seen - set(info.scenarios))
-    codes = pd.Categorical(df["scenario"], categories=order).codes
-    df = df.iloc[np.lexsort((df["timestamp"].to_numpy(), codes))].reset_index(drop=True)
+    rank = np.array([order.index(s) for s in uniques], dtype=np.int64)
+    df = _sorted(df, rank[local])
     fields = [c for c in df.columns if c not in FRAME_COLUMNS]
     df["run_id"] = info.run_id
     df["t"] = df["timestamp"].to_numpy() / 1e9
@@ -92,8 +100,8 @@ def _load_file(
 ) -> dict[str, pd.DataFrame]:
     """All requested topics of one MCAP file as frames."""
     info = read_run_info(path)
-    tables = read_topics(path, topics, *window)
-    return {topic: _frame(table, info, scenarios) for topic, table in tables.items()}
+    frames = read_topics(path, topics, *window)
+    return {topic: _frame(frame, info, scenarios) for topic, frame in frames.items()}
 
 
 def _report(exc: LogReadError, errors: OnError) -> None:

@@ -1,0 +1,251 @@
+"""Reading a complete MCAP file's messages as whole columns, in one pass.
+
+The summary section gives the channels, their schemas and the chunk indexes.
+The first read of a file decompresses every chunk and checks its CRC; later
+reads (same file version, same process) only decompress the chunks that hold
+a requested channel in the time window. A chunk's message index gives where
+every message record starts, and the messages of a channel are decoded with
+numpy (:func:`toolbox.recording.wire_decode.decode_messages`). A channel whose
+schema or messages do not follow the fixed layout is left to the general
+decoder (:func:`read_columns` names it in ``rest``).
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import zstandard
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import SeekingReader
+from mcap.records import ChunkIndex
+from mcap.summary import Summary
+
+from toolbox.errors import LogReadError
+from toolbox.recording.wire_decode import Buffer, decode_messages, layout_fields
+
+_RECORD_LIMIT = 1 << 30
+#: Marks, in :func:`checked_chunks`, a file whose every chunk has been checked.
+ALL_CHUNKS = -1
+_CHECKED: dict[tuple[str, int, int, int], set[int]] = {}
+#: Offsets of the fields of a message record (from its opcode byte).
+_CHANNEL_AT, _LOG_TIME_AT, _DATA_AT = 9, 15, 31
+_CHUNK_HEAD = struct.Struct("<BQQQQII")
+
+
+class CorruptChunkError(Exception):
+    """A chunk or its message index does not read back as written."""
+
+
+def check_crc(data: bytes, expected: int) -> None:
+    """Raise :class:`CorruptChunkError` unless ``data`` has the CRC-32 ``expected`` (0: none)."""
+    if expected and zlib.crc32(data) != expected:
+        raise CorruptChunkError("chunk CRC mismatch")
+
+
+@dataclass
+class _Topic:
+    """Columns of one channel, gathered chunk by chunk."""
+
+    fields: tuple[tuple[str, str], ...]
+    scenarios: list[str] = field(default_factory=list)
+    parts: list[dict[str, np.ndarray]] = field(default_factory=list)
+    mismatch: bool = False
+
+    def add(self, names: list[str], columns: dict[str, np.ndarray]) -> None:
+        """Append decoded columns (scenario codes relative to ``names``)."""
+        for name in names:
+            if name not in self.scenarios:
+                self.scenarios.append(name)
+        remap = np.array([self.scenarios.index(n) for n in names], dtype=np.int64)
+        columns["scenario"] = remap[columns["scenario"]]
+        self.parts.append(columns)
+
+    def frame(self) -> pd.DataFrame:
+        """All parts as one frame: ``timestamp``, ``scenario`` (str) and the fields."""
+        names = pa.array(self.scenarios, type=pa.string())
+        scenario = [
+            pa.DictionaryArray.from_arrays(p["scenario"].astype(np.int32), names).cast(pa.string())
+            for p in self.parts
+        ]
+        columns = {"timestamp": pa.chunked_array([p["timestamp"] for p in self.parts])}
+        columns["scenario"] = pa.chunked_array(scenario, type=pa.string())
+        for name, _kind in self.fields:
+            columns[name] = pa.chunked_array([p[name] for p in self.parts])
+        return pa.table(columns).to_pandas()
+
+
+def checked_chunks(path: Path) -> set[int]:
+    """Offsets of the chunks of ``path`` whose CRC was checked in this process.
+
+    The set belongs to the file's current version (size, modification time,
+    inode); add to it when checking more. It holds :data:`ALL_CHUNKS` once
+    every chunk has been checked.
+    """
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns, stat.st_ino)
+    return _CHECKED.setdefault(key, set())
+
+
+def read_summary(path: Path) -> Summary:
+    """The summary section of a complete file (raises :class:`LogReadError`)."""
+    try:
+        with path.open("rb") as fh:
+            summary = SeekingReader(fh, record_size_limit=_RECORD_LIMIT).get_summary()
+    except (McapError, struct.error, ValueError, KeyError) as exc:
+        raise LogReadError(f"{path}: corrupt MCAP file (summary: {exc})") from None
+    if summary is None:
+        raise LogReadError(f"{path}: corrupt MCAP file (no summary section)")
+    return summary
+
+
+def _chunk_bytes(data: memoryview, index: ChunkIndex, checked: set[int]) -> Buffer:
+    """Decompressed records of the chunk at ``index``, CRC checked unless in ``checked``."""
+    at = index.chunk_start_offset
+    opcode, _length, _start, _end, size, crc, name_len = _CHUNK_HEAD.unpack_from(data, at)
+    at += _CHUNK_HEAD.size
+    compression = bytes(data[at : at + name_len]).decode("utf-8", "replace")
+    (stored,) = struct.unpack_from("<Q", data, at + name_len)
+    body = data[at + name_len + 8 : at + name_len + 8 + stored]
+    if opcode != Opcode.CHUNK or size != index.uncompressed_size:
+        raise CorruptChunkError("chunk header does not match its index")
+    if compression == "zstd":
+        raw = zstandard.ZstdDecompressor().decompress(body, max_output_size=size)
+    elif compression == "":
+        raw = bytes(body)
+    else:
+        raise CorruptChunkError(f"unsupported chunk compression {compression!r}")
+    if len(raw) != size:
+        raise CorruptChunkError("chunk size mismatch")
+    if ALL_CHUNKS not in checked and index.chunk_start_offset not in checked:
+        check_crc(raw, crc)
+        checked.add(index.chunk_start_offset)
+    return Buffer(raw)
+
+
+def _message_index(data: memoryview, at: int, channel_id: int) -> np.ndarray:
+    """The ``(log time, offset)`` pairs of a message index record, shape (M, 2)."""
+    opcode, length, channel, size = struct.unpack_from("<BQHI", data, at)
+    if opcode != Opcode.MESSAGE_INDEX or channel != channel_id or length != 6 + size:
+        raise CorruptChunkError("bad message index")
+    return np.frombuffer(data, dtype="<u8", count=size // 8, offset=at + 15).reshape(-1, 2)
+
+
+def _messages(chunk: Buffer, pairs: np.ndarray, channel_id: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end of the data of each indexed message record in ``chunk``."""
+    offsets = pairs[:, 1].astype(np.int64)
+    if offsets.size and (offsets.min() < 0 or offsets.max() + _DATA_AT > chunk.size):
+        raise CorruptChunkError("message index points outside its chunk")
+    lengths = chunk.word(offsets + 1).astype(np.int64)
+    ends = offsets + 9 + lengths
+    bad = (chunk.byte(offsets) != Opcode.MESSAGE) | (
+        chunk.short(offsets + _CHANNEL_AT) != channel_id
+    )
+    bad |= (chunk.word(offsets + _LOG_TIME_AT) != pairs[:, 0]) | (lengths < _DATA_AT - 9)
+    if bad.any() or (ends > chunk.size).any():
+        raise CorruptChunkError("message record does not match its index")
+    return offsets + _DATA_AT, ends
+
+
+def _needed(index: ChunkIndex, channels: set[int], window: tuple[int | None, int | None]) -> bool:
+    """Whether a chunk holds a wanted channel and overlaps ``[start, end)``."""
+    start, end = window
+    if not channels & set(index.message_index_offsets):
+        return False
+    if start is not None and index.message_end_time < start:
+        return False
+    return end is None or index.message_start_time < end
+
+
+def read_columns(
+    path: Path,
+    topics: list[str] | None,
+    window: tuple[int | None, int | None],
+    checked: set[int],
+) -> tuple[dict[str, pd.DataFrame], list[str]]:
+    """Decode the fixed-layout channels of a complete file into frames.
+
+    Parameters
+    ----------
+    path : Path
+        A complete MCAP file (with its summary section).
+    topics : list of str, optional
+        Topics to read (all when None).
+    window : (int or None, int or None)
+        Keep messages with ``start <= log_time < end`` (ns).
+    checked : set of int
+        Offsets of chunks whose CRC needs no check (see :func:`checked_chunks`);
+        the chunks checked here are added.
+
+    Returns
+    -------
+    frames : dict of str to pandas.DataFrame
+        Topic -> ``timestamp``, ``scenario`` and the fields, in file order.
+    rest : list of str
+        Requested topics this reader left to the general decoder.
+    """
+    summary = read_summary(path)
+    wanted, rest = {}, []
+    for channel in summary.channels.values():
+        if topics is not None and channel.topic not in topics:
+            continue
+        schema = summary.schemas.get(channel.schema_id)
+        fields = layout_fields(schema.name, schema.data) if schema else None
+        if fields is None or channel.message_encoding != "protobuf":
+            rest.append(channel.topic)
+        else:
+            wanted[channel.id] = (channel.topic, _Topic(fields))
+    data = memoryview(path.read_bytes())
+    try:
+        for index in summary.chunk_indexes:
+            needed = _needed(index, set(wanted), window)
+            if not needed and (ALL_CHUNKS in checked or index.chunk_start_offset in checked):
+                continue
+            chunk = _chunk_bytes(data, index, checked)
+            for channel_id, at in index.message_index_offsets.items():
+                if needed and channel_id in wanted:
+                    pairs = _message_index(data, at, channel_id)
+                    _decode(chunk, pairs, channel_id, wanted[channel_id][1], window)
+        checked.add(ALL_CHUNKS)
+    except (CorruptChunkError, struct.error, ValueError, zstandard.ZstdError) as exc:
+        raise LogReadError(f"{path}: corrupt MCAP file ({exc})") from None
+    frames = {}
+    for topic, gathered in wanted.values():
+        if gathered.mismatch:
+            rest.append(topic)
+        elif gathered.parts:
+            frames[topic] = gathered.frame()
+    return frames, rest
+
+
+def _decode(
+    chunk: Buffer,
+    pairs: np.ndarray,
+    channel_id: int,
+    topic: _Topic,
+    window: tuple[int | None, int | None],
+) -> None:
+    """Decode one channel's messages of one chunk into ``topic`` (or mark a mismatch)."""
+    if topic.mismatch:
+        return
+    start, end = window
+    keep = np.ones(len(pairs), dtype=bool)
+    if start is not None:
+        keep &= pairs[:, 0] >= start
+    if end is not None:
+        keep &= pairs[:, 0] < end
+    pairs = pairs[keep]
+    if not pairs.size:
+        return
+    begin, stop = _messages(chunk, pairs, channel_id)
+    decoded = decode_messages(chunk, begin, stop, topic.fields)
+    if decoded is None:
+        topic.mismatch, topic.parts = True, []
+    else:
+        topic.add(*decoded)
