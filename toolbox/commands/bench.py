@@ -1,4 +1,7 @@
-"""``sosmc bench``: throughput of the compiled simulator vs numpy and python-control."""
+"""``sosmc bench``: throughput of the compiled simulator vs numpy and python-control.
+
+With ``--logging``: write and read speed of the run recordings instead.
+"""
 
 from __future__ import annotations
 
@@ -23,12 +26,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--pc-steps", type=int, default=500, help="horizon for python-control, steps (500)"
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--logging",
+        action="store_true",
+        help="benchmark writing and reading run recordings (MCAP + RRD) instead",
+    )
+    parser.add_argument(
+        "--samples", type=int, default=1_000_000, help="--logging: samples of 8 fields (1000000)"
+    )
 
 
 def _check(args: argparse.Namespace) -> None:
     from toolbox.errors import ConfigError
 
-    for name, low in (("candidates", 1), ("steps", 2), ("repeats", 1)):
+    for name, low in (("candidates", 1), ("steps", 2), ("repeats", 1), ("samples", 4)):
         value = getattr(args, name)
         if value < low:
             raise ConfigError(f"--{name} = {value}: must be >= {low}")
@@ -53,12 +64,51 @@ def rows(rep: dict[str, Any]) -> list[list[str]]:
     return [[name, g, format_rate(v), f"{v / pc:,.0f}x"] for name, g, v in entries]
 
 
+def logging_rows(rep: dict[str, Any]) -> list[list[str]]:
+    """Table rows of ``--logging``: step, seconds, samples/s, exact."""
+    n = rep["samples"]
+    exact = rep["exact"]
+    entries = (
+        ("write: RunRecorder (MCAP + RRD)", rep["log_write_s"], None),
+        ("write: MCAP part alone", rep["log_write_mcap_s"], None),
+        ("write: Rerun part alone", rep["log_write_rrd_s"], None),
+        ("read: load_topic", rep["log_read_s"], exact["load_topic"]),
+        ("read: rerun-sdk McapReader alone", rep["log_read_rerun_s"], exact["rerun"]),
+        ("read: mcap + mcap_protobuf (pure Python)", rep["log_read_python_s"], exact.get("python")),
+    )
+    return [
+        [name, f"{s:.2f}", f"{n / s:,.0f}", "" if ok is None else ("yes" if ok else "NO")]
+        for name, s, ok in entries
+        if s is not None
+    ]
+
+
+def _run_logging(args: argparse.Namespace) -> int:
+    """``sosmc bench --logging``."""
+    from toolbox.commands.common import format_table, print_json
+    from toolbox.recording.benchmark import run_benchmark
+
+    rep = run_benchmark(args.samples, args.repeats)
+    if args.json:
+        print_json(rep)
+        return 0
+    print(format_table(["step", "seconds", "samples/s", "exact"], logging_rows(rep)))
+    print(
+        f"\n{rep['samples']:,} samples x {rep['fields']} float64 fields, median of "
+        f"{rep['repeats']}; run.mcap {rep['mcap_bytes'] / 1e6:.1f} MB, "
+        f"run.rrd {rep['rrd_bytes'] / 1e6:.1f} MB"
+    )
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Measure and print the benchmark as a table or JSON."""
     from toolbox.commands.common import config_from_args, format_table, print_json
     from toolbox.sim.compiled.benchmark import run_benchmark
 
     _check(args)
+    if args.logging:
+        return _run_logging(args)
     rep = run_benchmark(
         config_from_args(args),
         args.candidates,

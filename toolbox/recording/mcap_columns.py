@@ -93,6 +93,11 @@ def checked_chunks(path: Path) -> set[int]:
     return _CHECKED.setdefault(key, set())
 
 
+def forget_checked() -> None:
+    """Forget which chunks were checked (the next read of any file checks them again)."""
+    _CHECKED.clear()
+
+
 def read_summary(path: Path) -> Summary:
     """The summary section of a complete file (raises :class:`LogReadError`)."""
     try:
