@@ -25,7 +25,7 @@ from toolbox.recording.wire import Piece, constant, join_rows, total_lengths
 #: Bytes of a message record before its data.
 MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8
 #: zstd level of the chunks: a fast level, about 2.5 times faster than the
-#: ``mcap`` package's level 3 for 10 % larger chunks (see ``docs/logging.md``).
+#: ``mcap`` package's level 3 for about 7 % larger chunks (see ``docs/logging.md``).
 ZSTD_LEVEL = -1
 
 
