@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from mcap.writer import IndexType, Writer
 
 from toolbox.recording import load_topic, mcap_columns, mcap_read
 from toolbox.recording.schema import SchemaBuilder
@@ -136,3 +137,22 @@ def test_truncated_files_are_verified_once(tmp_path: Path, monkeypatch: pytest.M
     with pytest.warns(mcap_read.TruncatedRunWarning):
         load_topic(cut, "/sensors")
     assert once > 1 and len(calls) == once
+
+
+def test_files_without_message_indexes_use_the_general_decoder(tmp_path: Path) -> None:
+    schema = SchemaBuilder().build("/auv/state", (("psi", "f"),))
+    t_ns = np.arange(300) * 10_000_000
+    psi = np.linspace(-1.0, 1.0, 300)
+    path = tmp_path / "plain.mcap"
+    with path.open("wb") as fh:
+        writer = Writer(fh, chunk_size=1024, index_types=IndexType.CHUNK)
+        writer.start()
+        schema_id = writer.register_schema(schema.full_name, "protobuf", schema.schema_data)
+        channel = writer.register_channel("/auv/state", "protobuf", schema_id)
+        for stamp, data in zip(t_ns.tolist(), schema.encode("s", t_ns, {"psi": psi}), strict=True):
+            writer.add_message(channel, stamp, data, stamp)
+        writer.finish()
+    assert mcap_columns.read_columns(path, None, (None, None), set()) == ({}, ["/auv/state"])
+    frame = mcap_read.read_topics(path)["/auv/state"]
+    assert frame["psi"].to_numpy().tobytes() == psi.tobytes()
+    assert frame["timestamp"].tolist() == t_ns.tolist()

@@ -6,8 +6,9 @@ reads (same file version, same process) only decompress the chunks that hold
 a requested channel in the time window. A chunk's message index gives where
 every message record starts, and the messages of a channel are decoded with
 numpy (:func:`toolbox.recording.wire_decode.decode_messages`). A channel whose
-schema or messages do not follow the fixed layout is left to the general
-decoder (:func:`read_columns` names it in ``rest``).
+schema or messages do not follow the fixed layout, and every channel of a file
+without chunk and message indexes, is left to the general decoder
+(:func:`read_columns` names it in ``rest``).
 """
 
 from __future__ import annotations
@@ -197,15 +198,20 @@ def read_columns(
     """
     summary = read_summary(path)
     wanted, rest = {}, []
+    indexed = bool(summary.chunk_indexes) and all(
+        index.message_index_offsets for index in summary.chunk_indexes
+    )
     for channel in summary.channels.values():
         if topics is not None and channel.topic not in topics:
             continue
         schema = summary.schemas.get(channel.schema_id)
         fields = layout_fields(schema.name, schema.data) if schema else None
-        if fields is None or channel.message_encoding != "protobuf":
+        if not indexed or fields is None or channel.message_encoding != "protobuf":
             rest.append(channel.topic)
         else:
             wanted[channel.id] = (channel.topic, _Topic(fields))
+    if not wanted:
+        return {}, rest
     data = memoryview(path.read_bytes())
     try:
         for index in summary.chunk_indexes:

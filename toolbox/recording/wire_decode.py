@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from google.protobuf import descriptor_pb2
+from google.protobuf.message import DecodeError
 
 from toolbox.recording.wire import LENGTH_DELIMITED, VARINT, WIRE_TYPES, tag
 
@@ -43,7 +44,7 @@ def layout_fields(schema_name: str, schema_data: bytes) -> tuple[tuple[str, str]
     """
     try:
         files = descriptor_pb2.FileDescriptorSet.FromString(schema_data).file
-    except Exception:  # any parse failure: not a schema this module knows
+    except DecodeError:
         return None
     package, _, name = schema_name.rpartition(".")
     found = [m for f in files if f.package == package for m in f.message_type if m.name == name]
