@@ -29,12 +29,6 @@ MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8
 ZSTD_LEVEL = -1
 
 
-def _column_bytes(values: np.ndarray, dtype: str) -> Piece:
-    """Fixed-width little-endian bytes of each value."""
-    raw = np.ascontiguousarray(values, dtype=dtype)
-    return Piece(raw.view(np.uint8).reshape(values.size, raw.itemsize))
-
-
 def message_records(
     channel_id: int, sequence: int, t_ns: np.ndarray, payload: Sequence[Piece]
 ) -> tuple[list[Piece], np.ndarray]:
@@ -54,12 +48,12 @@ def message_records(
     n = t_ns.size
     data_lengths = total_lengths(payload)
     sequences = (np.arange(n, dtype=np.uint64) + np.uint64(sequence)) & np.uint64(0xFFFFFFFF)
-    times = _column_bytes(t_ns, "<u8")
+    times = Piece.of_numbers(t_ns, "<u8")
     header = [
         constant(bytes([Opcode.MESSAGE]), n),
-        _column_bytes(data_lengths + (MESSAGE_HEADER - 9), "<u8"),
+        Piece.of_numbers(data_lengths + (MESSAGE_HEADER - 9), "<u8"),
         constant(channel_id.to_bytes(2, "little"), n),
-        _column_bytes(sequences, "<u4"),
+        Piece.of_numbers(sequences, "<u4"),
         times,
         times,
     ]

@@ -41,10 +41,20 @@ class Piece:
         Bytes of each row, padded to the width W.
     lengths : ndarray of int64, shape (N,), or None
         Used bytes of each row; None when every row uses all W bytes.
+    values : ndarray, shape (N,), or None
+        The same bytes as one little-endian number per row (W = its item size),
+        when the piece was made from one; copied faster than W single bytes.
     """
 
     data: np.ndarray
     lengths: np.ndarray | None = None
+    values: np.ndarray | None = None
+
+    @classmethod
+    def of_numbers(cls, values: np.ndarray, dtype: str) -> Piece:
+        """Fixed-width little-endian bytes of each value (e.g. ``dtype="<f8"``)."""
+        raw = np.ascontiguousarray(values, dtype=dtype)
+        return cls(raw.view(np.uint8).reshape(raw.size, raw.itemsize), values=raw)
 
     def row_lengths(self) -> np.ndarray:
         """Used bytes of each row, shape (N,)."""
@@ -104,8 +114,7 @@ def field_pieces(number: int, kind: str, values: np.ndarray) -> list[Piece]:
     """A signal field of every row: key and value (``kind`` from :data:`WIRE_TYPES`)."""
     key = tag(number, WIRE_TYPES[kind])
     if kind == "f":
-        raw = np.ascontiguousarray(values, dtype="<f8").view(np.uint8).reshape(-1, 8)
-        return prefixed(key, Piece(raw))
+        return prefixed(key, Piece.of_numbers(values, "<f8"))
     if kind == "b":
         return prefixed(key, Piece(values.astype(np.uint8).reshape(-1, 1)))
     return prefixed(key, varints(values))
@@ -170,23 +179,63 @@ def total_lengths(pieces: Sequence[Piece]) -> np.ndarray:
     return total
 
 
+def _row_dtype(pieces: Sequence[Piece]) -> tuple[np.dtype, np.ndarray]:
+    """A packed record type with one field per piece, and the pieces' byte offsets."""
+    widths = [p.data.shape[1] for p in pieces]
+    edges = np.cumsum([0, *widths])
+    formats = [
+        p.values.dtype if p.values is not None else np.dtype((np.uint8, (w,)))
+        for p, w in zip(pieces, widths, strict=True)
+    ]
+    names = [f"p{k}" for k in range(len(pieces))]
+    spec = {"names": names, "formats": formats, "offsets": edges[:-1].tolist()}
+    return np.dtype({**spec, "itemsize": int(edges[-1])}), edges
+
+
+def _template(pieces: Sequence[Piece], edges: np.ndarray) -> tuple[np.ndarray, list[int]]:
+    """The bytes shared by every row (constant pieces), and the other pieces' indices."""
+    template = np.zeros(int(edges[-1]), dtype=np.uint8)
+    varying = []
+    for k, piece in enumerate(pieces):
+        if piece.data.strides[0] == 0 and piece.lengths is None:
+            template[edges[k] : edges[k + 1]] = piece.data[0]
+        else:
+            varying.append(k)
+    return template, varying
+
+
+def _used(pieces: Sequence[Piece], edges: np.ndarray, rows: slice, n: int) -> np.ndarray | None:
+    """Which bytes of each padded row are used, shape (n, W); None when all are."""
+    mask = None
+    for k, piece in enumerate(pieces):
+        if piece.lengths is not None:
+            if mask is None:
+                mask = np.ones((n, int(edges[-1])), dtype=bool)
+            width = edges[k + 1] - edges[k]
+            mask[:, edges[k] : edges[k + 1]] = np.arange(width) < piece.lengths[rows, None]
+    return mask
+
+
 def join_rows(pieces: Sequence[Piece], start: int = 0, stop: int | None = None) -> np.ndarray:
     """Rows ``start:stop`` laid out one after the other, each row its pieces in order.
+
+    The rows are first written padded, as packed records with one field per
+    piece (numbers copied as numbers), then the unused padding is dropped.
 
     Returns
     -------
     ndarray of uint8
         The concatenated bytes (row ``start`` first).
     """
-    n = len(range(*slice(start, stop).indices(pieces[0].data.shape[0])))
-    widths = [p.data.shape[1] for p in pieces]
-    edges = np.cumsum([0, *widths])
-    matrix = np.empty((n, int(edges[-1])), dtype=np.uint8)
-    mask = None
-    for piece, left, right in zip(pieces, edges[:-1], edges[1:], strict=True):
-        matrix[:, left:right] = piece.data[start:stop]
-        if piece.lengths is not None:
-            if mask is None:
-                mask = np.ones(matrix.shape, dtype=bool)
-            mask[:, left:right] = np.arange(right - left) < piece.lengths[start:stop, None]
+    rows = slice(start, stop)
+    n = len(range(*rows.indices(pieces[0].data.shape[0])))
+    dtype, edges = _row_dtype(pieces)
+    template, varying = _template(pieces, edges)
+    matrix = np.empty((n, dtype.itemsize), dtype=np.uint8)
+    matrix[:] = template
+    records = matrix.view(dtype).reshape(n)
+    for k in varying:
+        piece = pieces[k]
+        records[f"p{k}"] = (piece.data if piece.values is None else piece.values)[rows]
+    mask = _used(pieces, edges, rows, n)
     return matrix.reshape(-1) if mask is None else matrix[mask]
