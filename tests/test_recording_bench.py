@@ -14,6 +14,7 @@ from toolbox.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_bench_logging_script_small(tmp_path: Path) -> None:
     done = subprocess.run(
         [
