@@ -230,8 +230,8 @@ class RunRecorder:
         payload = schema.encode_pieces(scenario, t_ns, columns)
         units = {name: unit_of(topic, name) for name in columns}
         with self._guard.critical():
-            self._mcap.write(topic, t_ns, payload)
             self._rerun.write_signals(topic, scenario, t_ns, columns, units)
+            self._mcap.write(topic, t_ns, payload)
             self._counts[topic] = self._counts.get(topic, 0) + t_ns.size
             if scenario not in self._scenarios:
                 self._mcap.add_metadata(
