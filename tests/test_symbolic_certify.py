@@ -70,3 +70,14 @@ def test_shrinking_the_box_never_increases_the_bound(a_dot: tuple) -> None:
     inner = certify_sup_abs(expr, w, 0.5 * lo, 0.5 * hi)
     assert inner.upper <= full.upper
     assert inner.lower <= full.upper
+
+
+def test_conditions_report_uses_the_certified_bound() -> None:
+    from toolbox.symbolic.report import check_conditions
+
+    rep = check_conditions(gains=[0.5, 20.0, 30.0, 1.0])
+    assert rep.certified and rep.Phi_lower <= rep.Phi_upper <= 1.01 * rep.Phi_lower
+    assert rep.Phi == rep.Phi_upper
+    assert rep.levant["mu1_required"] == pytest.approx(rep.Phi_upper / rep.Gamma_m, rel=1e-15)
+    assert rep.Phi_lower >= rep.Phi_sampled
+    assert rep.discretisation == "explicit"

@@ -43,7 +43,13 @@ def _print_text(rep: dict[str, Any]) -> None:
 
     g, lv, mo, syn = rep["gains"], rep["levant"], rep["moreno_osorio"], rep["synthesis"]
     print("gains " + ", ".join(f"{k} = {v:.4g}" for k, v in g.items()))
-    print(f"Phi = sup |a_dot| = {rep['Phi']:.5g} rad/s^3 (NLP {rep['nlp_seconds']:.2f} s)")
+    state = "certified" if rep["certified"] else "NOT certified (gap above tolerance)"
+    print(
+        f"Phi = sup |a_dot| <= {rep['Phi_upper']:.5g} rad/s^3, the certified upper bound the "
+        f"margins use ({state}; best point {rep['Phi_lower']:.5g}; NLP "
+        f"{rep['nlp_seconds']:.2f} s, interval branch and bound {rep['certify_seconds']:.2f} s, "
+        f"{rep['certify_boxes']} boxes)"
+    )
     print(f"Gamma_m = {rep['Gamma_m']:.5g}, Gamma_M = {rep['Gamma_M']:.5g} 1/s^2\n")
     rows = [
         ["Levant (eq. 15)", "yes" if lv["holds"] else "NO", lv["mu1_margin"], lv["mu2sq_margin"]],
@@ -59,6 +65,10 @@ def _print_text(rep: dict[str, Any]) -> None:
         f"mu1 = {syn['mu1']:.4g}, mu2 = {syn['mu2']:.4g}"
     )
     print("(both conditions are sufficient only: failing designs may still converge)")
+    print(
+        f"(the conditions are continuous-time; the controller runs the {rep['discretisation']} "
+        "discretisation)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -148,7 +148,8 @@ def _conditions_line(cond: dict[str, Any]) -> str:
     """One paragraph: the eq. 15 check of the tuned super-twisting gains."""
     lev, mo = cond["levant"], cond["moreno_osorio"]
     return (
-        f"\neq. 15 check (Phi = {cond['Phi']:.4g}, Gamma in [{cond['Gamma_m']:.4g}, "
+        f"\neq. 15 check, continuous-time (Phi <= {cond['Phi_upper']:.4g} certified, "
+        f"Gamma in [{cond['Gamma_m']:.4g}, "
         f"{cond['Gamma_M']:.4g}]): Levant {'holds' if lev['holds'] else 'fails'} "
         f"(mu1 margin {lev['mu1_margin']:+.3g}), Moreno-Osorio "
         f"{'holds' if mo['holds'] else 'fails'} (Phi margin {mo['Phi_margin']:+.3g})"

@@ -45,6 +45,11 @@ class Envelope:
         Seed of the numpy Generator that draws the samples.
     safety_factor : float
         Factor (> 1) on the minimal gains of the synthesis.
+    certify_tol : float
+        Relative gap between the certified upper bound of Phi (interval branch and
+        bound) and the best sampled value at which the bound counts as certified.
+    certify_max_boxes : int
+        Work limit of the branch and bound (the bound stays valid when it is hit).
     """
 
     v_max: float = 0.12
@@ -62,6 +67,8 @@ class Envelope:
     n_samples: int = 4000
     seed: int = 0
     safety_factor: float = 1.2
+    certify_tol: float = 0.01
+    certify_max_boxes: int = 20000
 
     def __post_init__(self) -> None:
         for key in ("v_max", "r_max_deg_s", "rudder_max_deg", "d_rate_max"):
@@ -79,6 +86,15 @@ class Envelope:
         )
         require(self.seed >= 0, "envelope.seed", self.seed, ">= 0")
         require(self.safety_factor > 1.0, "envelope.safety_factor", self.safety_factor, "> 1")
+        require(
+            0.0 < self.certify_tol <= 1.0, "envelope.certify_tol", self.certify_tol, "0 < tol <= 1"
+        )
+        require(
+            self.certify_max_boxes >= 2,
+            "envelope.certify_max_boxes",
+            self.certify_max_boxes,
+            ">= 2",
+        )
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Lower and upper bounds, SI units, in ``ENVELOPE_VARIABLES`` order."""

@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
+import casadi as ca
+import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
@@ -24,7 +26,9 @@ from toolbox.config import Config
 from toolbox.control.base import NominalModel
 from toolbox.control.factory import default_gains, make_law
 from toolbox.plant.model import SwayYawModel
+from toolbox.symbolic.certify import SupBound, certify_sup_abs
 from toolbox.symbolic.conditions import (
+    PhiBound,
     gamma_range,
     levant_check,
     moreno_osorio_check,
@@ -32,7 +36,7 @@ from toolbox.symbolic.conditions import (
     synthesise,
 )
 from toolbox.symbolic.envelope import Envelope, load_envelope
-from toolbox.symbolic.model import SlidingDerivation, derive_sliding
+from toolbox.symbolic.model import ENVELOPE_VARIABLES, SlidingDerivation, derive_sliding
 
 
 def derivation_for(cfg: Config) -> tuple[SwayYawModel, SlidingDerivation]:
@@ -53,14 +57,27 @@ class ConditionsReport:
     ----------
     gains : dict of str to float
         ``lam, mu1, mu2, wt`` checked.
+    discretisation : str
+        The controller's discretisation (``explicit`` or ``implicit``); the
+        conditions themselves are continuous-time.
     Phi : float
-        ``sup |a_dot|`` over the envelope found by the multi-start search, rad/s^3.
+        The ``Phi`` the margins use: ``Phi_upper``, rad/s^3.
+    Phi_lower : float
+        ``sup |a_dot|`` found at a point (multi-start NLP and the branch and bound's
+        box centres): a lower bound of the supremum, rad/s^3.
+    Phi_upper : float
+        Certified upper bound of ``sup |a_dot|`` over the envelope (interval branch
+        and bound, :mod:`toolbox.symbolic.certify`), rad/s^3.
+    certified : bool
+        ``Phi_upper <= (1 + certify_tol) Phi_lower``.
     Phi_argmax : dict of str to float
-        Where it is attained (SI units).
+        Where ``Phi_lower`` is attained (SI units).
     Phi_sampled : float
         Largest ``|a_dot|`` of the random samples alone, rad/s^3.
-    nlp_seconds : float
-        Wall time of the search, s.
+    nlp_seconds, certify_seconds : float
+        Wall times of the NLP search and of the branch and bound, s.
+    certify_boxes : int
+        Boxes the branch and bound enclosed.
     C3, Gamma_m, Gamma_M : float
         Nominal rudder effectiveness and ``wt C3 (kappa_min, kappa_max)``, 1/s^2.
     levant, moreno_osorio : dict
@@ -72,10 +89,16 @@ class ConditionsReport:
     """
 
     gains: dict[str, float]
+    discretisation: str
     Phi: float
+    Phi_lower: float
+    Phi_upper: float
+    certified: bool
     Phi_argmax: dict[str, float]
     Phi_sampled: float
     nlp_seconds: float
+    certify_seconds: float
+    certify_boxes: int
     C3: float
     Gamma_m: float
     Gamma_M: float
@@ -98,6 +121,16 @@ class ConditionsReport:
              "margin_2": float("nan")},
         ]  # fmt: skip
         return pd.DataFrame(rows).set_index("condition")
+
+
+def certified_phi(der: SlidingDerivation, env: Envelope, lam: float, nlp: PhiBound) -> SupBound:
+    """Certified bounds of ``sup |a_dot|`` over ``env``, started from the NLP's best point."""
+    lo, hi = env.bounds()
+    a_dot = ca.substitute(der.exprs["a_dot"], der.symbols["lam"], lam)
+    start = np.array([nlp.argmax[n] for n in ENVELOPE_VARIABLES])
+    return certify_sup_abs(
+        a_dot, der.w, lo, hi, nlp.Phi, start, env.certify_tol, env.certify_max_boxes
+    )
 
 
 def check_conditions(
@@ -123,17 +156,24 @@ def check_conditions(
     g = law.check_gains(default_gains(cfg.controller, "sosmc") if gains is None else gains)
     lam, mu1, mu2, wt = (float(v) for v in g[0])
     bound = sup_a_dot(der, env, lam)
-    Phi = bound.Phi
+    cert = certified_phi(der, env, lam, bound)
+    Phi = cert.upper
     Gamma_m, Gamma_M = gamma_range(model.paper_form.C3, wt, env)
     mu1_s, mu2_s = synthesise(Phi, Gamma_m, Gamma_M, env.safety_factor)
     synthesis = {"safety_factor": env.safety_factor, "lam": lam, "mu1": mu1_s, "mu2": mu2_s,
                  "wt": wt}  # fmt: skip
     return ConditionsReport(
         gains={"lam": lam, "mu1": mu1, "mu2": mu2, "wt": wt},
+        discretisation=law.discretisation,
         Phi=Phi,
-        Phi_argmax=bound.argmax,
+        Phi_lower=cert.lower,
+        Phi_upper=cert.upper,
+        certified=cert.certified,
+        Phi_argmax=dict(zip(ENVELOPE_VARIABLES, map(float, cert.argmax), strict=True)),
         Phi_sampled=bound.sampled_max,
         nlp_seconds=bound.seconds,
+        certify_seconds=cert.seconds,
+        certify_boxes=cert.boxes,
         C3=model.paper_form.C3,
         Gamma_m=Gamma_m,
         Gamma_M=Gamma_M,
