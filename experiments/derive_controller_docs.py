@@ -11,10 +11,15 @@ from pathlib import Path
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
+import toolbox
 from toolbox.config import Config
+from toolbox.control.base import NominalModel
 from toolbox.symbolic.envelope import load_envelope
+from toolbox.symbolic.latex import PRINCIPAL, latex
 from toolbox.symbolic.lyapunov import lyapunov_derivative
+from toolbox.symbolic.model import derive_sliding
 from toolbox.symbolic.report import check_conditions, derivation_for
 
 OUT = Path("docs/controller.md")
@@ -36,7 +41,7 @@ conditional integration while the command saturates.
 """
 
 NOTES = """\
-## 5. Notes
+## 6. Notes
 
 **Servo lag and chattering.** The derivation takes the rudder equal to its command
 (`delta = delta_c`). The real servo (`T_delta` = {T_delta} s) makes `delta` lag
@@ -55,26 +60,31 @@ the paper's set points.
 """
 
 
-def _expr(name: str, value: ca.SX) -> str:
-    """One derived expression as a fenced block (CasADi's printout)."""
-    return f"`{name}`:\n\n```text\n{value}\n```\n"
+def _expr(name: str, value: ca.SX, symbols: dict[str, ca.SX]) -> str:
+    """One derived expression as display math (rendered from the CasADi expression)."""
+    return f"`{name}`:\n\n$$\n{latex(value, symbols)}\n$$\n"
 
 
 def derivations() -> str:
-    """Section 2: the CasADi expressions."""
-    _, der = derivation_for(Config())
-    _, _, V_dot = lyapunov_derivative()
+    """Section 2: the derived expressions, rendered as formulas."""
+    model, _ = derivation_for(Config())
+    nominal = NominalModel.from_paper_form(model.paper_form)
+    der = derive_sliding(model, nominal, ops=PRINCIPAL)
+    lyap, _, V_dot = lyapunov_derivative()
     parts = [
-        "## 2. Derived expressions (CasADi, default plant and nominal model)\n",
-        "Printed by CasADi (`@k` are shared subexpressions). `kappa` is the rudder",
-        "effectiveness of the true plant (true C3 = kappa C3); `delta` the actual rudder.\n",
+        "## 2. Derived expressions (default plant and nominal model)\n",
+        "Rendered from the CasADi expressions the checks use (`toolbox.symbolic.latex`:",
+        "the SX instruction list replayed on sympy symbols, expanded, numbers rounded to",
+        "four digits; the computations keep the exact ones). `kappa` is the rudder",
+        "effectiveness of the true plant (true C3 = kappa C3), `delta` the actual rudder;",
+        "the heading error is on its principal range (`ssa(e) = e` for `|e| < pi`).\n",
     ]
-    for name in ("x_dot", "x_ddot", "a", "a_dot", "gamma", "U_eq"):
-        parts.append(_expr(name, der.exprs[name]))
+    for name in ("U_eq", "x_dot", "a", "a_dot", "gamma"):
+        parts.append(_expr(name, der.exprs[name], der.symbols))
     parts.append("Moreno-Osorio Lyapunov function `V = zeta^T P zeta`, ")
     parts.append("`zeta = (|x|^(1/2) sign(x), gamma nu + a)`, `k1 = gamma mu2`, `k2 = gamma mu1`,")
-    parts.append("`rho = a_dot`:\n")
-    parts.append(_expr("V_dot", V_dot))
+    parts.append("`rho = a_dot` (for `zeta1 != 0`):\n")
+    parts.append(_expr("V_dot", V_dot, lyap))
     return "\n".join(parts)
 
 
@@ -110,8 +120,13 @@ iff `Phi < Phi_max`, `Phi_max = k2` if `k1^2 >= 4 k2`, else `(k1/4) sqrt(8 k2 - 
 
 Envelope (`{ENVELOPE}`): {env}.
 
-- `Phi` = {_fmt(rep["Phi"])} rad/s^3 (ipopt, {rep["envelope"]["n_starts"]} starts;
-  best random sample {_fmt(rep["Phi_sampled"])}), attained at {arg}
+- `Phi` <= {_fmt(rep["Phi_upper"])} rad/s^3: the **certified upper bound** the margins
+  use (interval branch and bound over the envelope box, {rep["certify_boxes"]} boxes,
+  {rep["certify_seconds"]:.1f} s; certified = {rep["certified"]}, i.e. within
+  {100 * rep["envelope"]["certify_tol"]:g} % of the best point found)
+- best point found `Phi_lower` = {_fmt(rep["Phi_lower"])} rad/s^3 (ipopt,
+  {rep["envelope"]["n_starts"]} starts, and the branch and bound's box centres; best random sample
+  {_fmt(rep["Phi_sampled"])}), attained at {arg}
 - `C3` = {_fmt(rep["C3"])} 1/s^2, `Gamma_m` = {_fmt(rep["Gamma_m"])},
   `Gamma_M` = {_fmt(rep["Gamma_M"])} 1/s^2
 
@@ -128,6 +143,89 @@ safety factor {syn["safety_factor"]} (they also meet Moreno-Osorio):
 """
 
 
+IMPLICIT = """\
+## 5. Implicit discretisation (`[controller.sosmc] discretisation = "implicit"`)
+
+At 100 Hz the explicit law (`sign(x_k)`, forward-Euler `nu`) limit-cycles with the
+servo lag. The implicit discretisation (Acary and Brogliato 2010; Brogliato, Polyakov
+and Efimov 2020 for the super-twisting algorithm) evaluates the set-valued twisting
+term at the *predicted* sliding variable instead. With the equivalent control
+cancelling the nominal dynamics, `x_dot = gamma U_st` with `gamma = wt C3h`, and the
+implicit Euler step of eq. 12 is the generalised equation
+
+$$
+\\tilde x = x_k + h \\gamma U_{{st}}, \\quad
+U_{{st}} = \\nu_k - \\left(\\mu_2 |\\tilde x|^{{1/2}} + h \\mu_1\\right) \\sigma,
+\\quad \\sigma \\in \\operatorname{{Sgn}}(\\tilde x)
+$$
+
+(`Sgn` the set-valued sign, `[-1, 1]` at 0). With `s = x_k + h gamma nu_k` and
+`t = h^2 gamma mu1` its unique solution is: if `|s| <= t`, `x~ = 0` and `sigma = s / t`
+(the surface is reached within the step and the term takes its equivalent value, no
+switching); otherwise `sigma = sign(s)` and `y = |x~|^(1/2)` solves
+`y^2 + b y + t - |s| = 0`, `b = h gamma mu2`, so `y = (sqrt(b^2 + 4 (|s| - t)) - b) / 2`.
+Then `U_st = nu_k - (mu2 y + h mu1) sigma` and `nu_(k+1) = nu_k - h mu1 sigma` (with the
+same conditional integration). The law is written branch-free on the operation bundle
+(`toolbox.control.sosmc.implicit_twisting`), so the numpy simulator, the compiled
+kernel, the step API and tuning all run it. Its command stays finite for any gains.
+The eq. 15 conditions of section 3 are continuous-time; they are the same for both
+discretisations, and the reports say which one the controller runs.
+
+Measured with the README's SAR-tuned gains (lam, mu1, mu2, wt) = {gains}, the four set
+points, rudder peak-to-peak over the last 10 s (`final_rudder_p2p_deg`) and rudder
+travel (`rudder_tv_deg`), per set point:
+
+| sensor noise | disturbance | law | RMSE deg | rudder p2p last 10 s, deg | rudder travel, deg |
+|---|---|---|---|---|---|
+{rows}
+
+Without noise and with the constant part of the disturbance alone, the implicit law's
+rudder comes to rest (p2p below 0.01 deg against about 15 deg); with the default sine
+disturbance it moves only as much as rejecting the sine needs (about 1.9 deg), an
+eight-fold reduction of the peak-to-peak and a fifteen-fold one of the travel, for the
+same RMSE. Sensor noise moves the measured sliding variable by more than the implicit
+law's band `t = h^2 gamma mu1` (about 0.002 rad/s here), so with noise the rudder
+chatters again with either law; a noise-aware filter or a larger band is then needed.
+"""
+
+
+def _implicit_rows(gains: list[float]) -> str:
+    """Table rows: explicit vs implicit, with and without noise, constant and sine disturbance."""
+    from dataclasses import replace
+
+    from toolbox.sim.signals import SensorSettings
+
+    rows = []
+    for noise in (False, True):
+        for amplitude in (0.0, 0.05):
+            for disc in ("explicit", "implicit"):
+                cfg = Config()
+                sosmc = replace(cfg.controller.sosmc, discretisation=disc)
+                cfg = replace(
+                    cfg,
+                    controller=replace(cfg.controller, sosmc=sosmc),
+                    disturbance=replace(cfg.disturbance, amplitude=amplitude),
+                    sensors=cfg.sensors if noise else SensorSettings(0.0, 0.0, 0.0),
+                )
+                f = toolbox.simulate(cfg, gains=gains).to_frame()
+                cells = [
+                    "default" if noise else "none",
+                    "bias + sine" if amplitude else "bias only",
+                    disc,
+                    ", ".join(f"{v:.3f}" for v in f["rmse_deg"]),
+                    ", ".join(f"{v:.3g}" for v in f["final_rudder_p2p_deg"]),
+                    ", ".join(f"{v:.0f}" for v in np.round(f["rudder_tv_deg"])),
+                ]
+                rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def implicit_section() -> str:
+    """Section 5: the implicit discretisation and its measured effect."""
+    gains = [2.682, 3.132, 4.702, 4.196]
+    return IMPLICIT.format(gains=", ".join(map(str, gains)), rows=_implicit_rows(gains))
+
+
 def main() -> None:
     """Derive, evaluate and write the document."""
     cfg = Config()
@@ -135,7 +233,8 @@ def main() -> None:
     head = "# Super-twisting heading controller\n\n"
     head += "Generated by `experiments/derive_controller_docs.py`; do not edit by hand.\n\n"
     notes = NOTES.format(T_delta=cfg.plant.rudder_time_constant)
-    OUT.write_text(head + "\n".join([LAW, derivations(), conditions(rep), notes]))
+    parts = [LAW, derivations(), conditions(rep), implicit_section(), notes]
+    OUT.write_text(head + "\n".join(parts))
     print(f"wrote {OUT}")
 
 

@@ -70,8 +70,16 @@ def to_sympy(expr: ca.SX, symbols: Mapping[str, ca.SX]) -> sp.Expr:
 
 def latex(expr: ca.SX, symbols: Mapping[str, ca.SX], digits: int = 4) -> str:
     """LaTeX of ``expr`` with its numbers rounded to ``digits`` significant digits."""
-    e = sp.expand(to_sympy(expr, symbols))
+    e = _fold_signs(sp.expand(to_sympy(expr, symbols)))
     return sp.latex(e.xreplace({n: _rounded(float(n), digits) for n in e.atoms(sp.Float)}))
+
+
+def _fold_signs(e: sp.Expr) -> sp.Expr:
+    """``|s| sign(s) = s`` and ``s sign(s) = |s|`` for every symbol (exact identities)."""
+    for s in sorted(e.free_symbols, key=str):
+        e = sp.expand(e.subs(sp.Abs(s) * sp.sign(s), s))
+        e = sp.expand(e.subs(s * sp.sign(s), sp.Abs(s)))
+    return e
 
 
 def _rounded(value: float, digits: int) -> sp.Number:
