@@ -28,6 +28,11 @@ def test_shipped_default_config_equals_builtin_defaults() -> None:
         ("[[simulation.custom]]\nname = 'setpoint1'\n", "simulation.custom.name"),
         ("[[simulation.custom]]\nname = 'x'\nduration = 0.001\n", "duration"),
         ("[simulation]\ndt = -0.01\n", "bad.toml: simulation.dt"),
+        ("[tuning]\noptimizer = 'pso'\n", "tuning.optimizer = 'pso'"),
+        ("[tuning.pid]\nkp_bounds = [0.0, 1.0]\n", "tuning.pid.kp_bounds"),
+        ("[tuning.fosmc]\nk_bounds = [1.0]\n", "tuning.fosmc.k_bounds"),
+        ("[tuning.pid]\nlam_bounds = [0.1, 1.0]\n", "unknown key 'lam_bounds'"),
+        ("[controller.sosmc]\ndiscretisation = 'semi'\n", "controller.sosmc.discretisation"),
     ],
 )
 def test_bad_values_name_the_file_and_key(tmp_path: Path, text: str, culprit: str) -> None:

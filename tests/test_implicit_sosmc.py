@@ -9,9 +9,7 @@ import numpy as np
 import pytest
 
 import toolbox
-from toolbox.config import config_from_dict
 from toolbox.control.sosmc import implicit_twisting
-from toolbox.errors import ConfigError
 from toolbox.sim.signals import SensorSettings
 
 #: The README's SAR-tuned gains (they limit-cycle with the explicit law).
@@ -58,7 +56,3 @@ def test_implicit_law_stops_the_limit_cycle_for_the_same_rmse(amplitude: float) 
         assert (implicit["final_rudder_p2p_deg"] < 2.0).all()
     assert (implicit["rudder_tv_deg"] < 0.1 * explicit["rudder_tv_deg"]).all()
 
-
-def test_unknown_discretisation_is_rejected() -> None:
-    with pytest.raises(ConfigError, match=r"controller\.sosmc\.discretisation = 'semi'"):
-        config_from_dict({"controller": {"sosmc": {"discretisation": "semi"}}})

@@ -196,24 +196,6 @@ def test_bounds_of_a_baseline_law_come_from_the_config(tmp_path: Path) -> None:
     assert obj.space.bounds[1].tolist() == list(cfg.tuning.pid.ki_bounds)
 
 
-@pytest.mark.parametrize(
-    ("text", "culprit"),
-    [
-        ("[tuning]\noptimizer = 'pso'\n", "tuning.optimizer = 'pso'"),
-        ("[tuning.pid]\nkp_bounds = [0.0, 1.0]\n", "tuning.pid.kp_bounds"),
-        ("[tuning.fosmc]\nk_bounds = [1.0]\n", "tuning.fosmc.k_bounds"),
-        ("[tuning.pid]\nlam_bounds = [0.1, 1.0]\n", "unknown key 'lam_bounds'"),
-    ],
-)
-def test_bad_tuning_config_is_rejected_at_load(tmp_path: Path, text: str, culprit: str) -> None:
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
-    with pytest.raises(ConfigError) as err:
-        load_config(path)
-    message = str(err.value)
-    assert culprit in message and str(path) in message and "\n" not in message
-
-
 @pytest.mark.parametrize("law", ["fosmc", "pid"])
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
 def test_every_optimizer_tunes_the_baselines(law: str, name: str) -> None:
