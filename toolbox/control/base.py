@@ -51,14 +51,19 @@ class Reference(NamedTuple):
 
 @dataclass(frozen=True)
 class NominalModel:
-    """The controller's model ``r_dot = C1h r + C2h beta + C3h delta`` (eq. 6 without f, d)."""
+    """The controller's model ``r_dot = C1h r + C2h beta + C3h delta`` (eq. 6 without f, d).
+
+    The fields are floats; arrays of shape (B,) (one model per candidate) or
+    CasADi symbols (run-time kernel inputs) are accepted too, and only a float
+    ``C3h`` is checked.
+    """
 
     C1h: float
     C2h: float
     C3h: float
 
     def __post_init__(self) -> None:
-        if not self.C3h > 0.0:
+        if isinstance(self.C3h, (int, float)) and not self.C3h > 0.0:
             raise ConfigError(f"nominal C3h = {self.C3h!r} must be > 0 (Statement 2)")
 
     @classmethod

@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 
 from toolbox.control.ops import NUMPY, Ops
 from toolbox.plant.coefficients import Coefficients, load_coefficients
+from toolbox.plant.parameters import PlantParameters
 from toolbox.plant.params import PlantSettings
 
 Array = NDArray[np.float64]
@@ -152,48 +153,22 @@ class SwayYawModel:
             b_b=float(B[0] / U),
         )
 
-    # ------------------------------------------------- generic (numpy or CasADi)
-    def hull_forces(
-        self, v_r: Any, r: Any, delta: Any, d: Any, ops: Ops = NUMPY
-    ) -> tuple[Any, Any]:
-        """Sway force Y (N) and yaw moment N (N m), right-hand sides of the EoM.
-
-        Element-wise on numpy arrays of shape (B,), scalars or CasADi symbols
-        (``ops``); ``v_r`` is the relative sway velocity (m/s), ``r`` the yaw rate
-        (rad/s), ``delta`` the rudder (rad), ``d`` the disturbance (rad/s^2).
-        """
-        c, U, fabs = self.coefficients, self.speed, ops.fabs
-        Y = (
-            c.Yvv * v_r * fabs(v_r)
-            + c.Yrr * r * fabs(r)
-            + c.Yuv * U * v_r
-            + (c.Yur - c.m) * U * r
-            - c.Yuu_delta * U**2 * delta
-        )
-        N = (
-            c.Nvv * v_r * fabs(v_r)
-            + c.Nrr * r * fabs(r)
-            + c.Nuv * U * v_r
-            + c.Nur * U * r
-            - c.Nuu_delta * U**2 * delta
-            + (c.Izz - c.Nrdot) * d
-        )
-        return Y, N
-
-    def hull_accelerations(
-        self, v_r: Any, r: Any, delta: Any, d: Any, ops: Ops = NUMPY
-    ) -> tuple[Any, Any]:
-        """(v_dot m/s^2, r_dot rad/s^2) = M^-1 [Y; N]; element-wise (see :meth:`hull_forces`)."""
-        Y, N = self.hull_forces(v_r, r, delta, d, ops)
+    @cached_property
+    def parameters(self) -> PlantParameters:
+        """The numbers :func:`rhs` reads, as Python floats (see :class:`PlantParameters`)."""
+        c, U = self.coefficients, self.speed
         (m00, m01), (m10, m11) = self.mass_inverse.tolist()
-        return m00 * Y + m01 * N, m10 * Y + m11 * N
-
-    def servo_rate(self, delta: Any, delta_c_sat: Any, ops: Ops = NUMPY) -> Any:
-        """Rudder rate, rad/s, for an already saturated command (rate limit via ``ops.clip``)."""
-        rate = (delta_c_sat - delta) / self.rudder_time_constant
-        if math.isinf(self.rate_max):
-            return rate
-        return ops.clip(rate, -self.rate_max, self.rate_max)
+        limited, drift = not math.isinf(self.rate_max), bool(self.current_speed)
+        return PlantParameters(
+            Yvv=c.Yvv, Yrr=c.Yrr, Yuv_U=c.Yuv * U, Yur_m_U=(c.Yur - c.m) * U,
+            Yuu_delta_U2=c.Yuu_delta * U**2, Nvv=c.Nvv, Nrr=c.Nrr, Nuv_U=c.Nuv * U,
+            Nur_U=c.Nur * U, Nuu_delta_U2=c.Nuu_delta * U**2, Izz_Nrdot=c.Izz - c.Nrdot,
+            m00=m00, m01=m01, m10=m10, m11=m11, speed=U,
+            rudder_time_constant=self.rudder_time_constant, delta_max=self.delta_max,
+            rate_max=self.rate_max if limited else None,
+            current_speed=self.current_speed if drift else None,
+            current_direction=self.current_direction,
+        )  # fmt: skip
 
     # ----------------------------------------------------------------- batch numpy
     def derivatives(self, x: Array, delta_c: Array, d: Array | float) -> Array:
@@ -217,7 +192,11 @@ class SwayYawModel:
 
 
 def rhs(
-    model: SwayYawModel, x: Sequence[Any], delta_c: Any, d: Any, ops: Ops = NUMPY
+    model: SwayYawModel | PlantParameters,
+    x: Sequence[Any],
+    delta_c: Any,
+    d: Any,
+    ops: Ops = NUMPY,
 ) -> PlantState:
     """The plant's right-hand side ``x_dot = F(x, delta_c, d)`` (module equations).
 
@@ -226,8 +205,8 @@ def rhs(
 
     Parameters
     ----------
-    model : SwayYawModel
-        The plant.
+    model : SwayYawModel or PlantParameters
+        The plant, or its parameters (one plant per candidate, or symbols).
     x : sequence of 4
         ``(v, r, psi, delta)`` in m/s, rad/s, rad, rad: numpy arrays of shape (B,),
         scalars, or CasADi symbols (with ``ops``).
@@ -243,18 +222,19 @@ def rhs(
     tuple of 4
         ``(v_dot, r_dot, psi_dot, delta_dot)``.
     """
+    p = model.parameters if isinstance(model, SwayYawModel) else model
     v, r, psi, delta = x
-    if model.current_speed:
-        v_r = v - model.current_speed * ops.sin(model.current_direction - psi)
+    if p.current_speed is not None:
+        v_r = v - p.current_speed * ops.sin(p.current_direction - psi)
     else:
         v_r = v
-    v_dot, r_dot = model.hull_accelerations(v_r, r, delta, d, ops)
-    delta_c_sat = ops.clip(delta_c, -model.delta_max, model.delta_max)
-    return v_dot, r_dot, r, model.servo_rate(delta, delta_c_sat, ops)
+    v_dot, r_dot = p.hull_accelerations(v_r, r, delta, d, ops)
+    delta_c_sat = ops.clip(delta_c, -p.delta_max, p.delta_max)
+    return v_dot, r_dot, r, p.servo_rate(delta, delta_c_sat, ops)
 
 
 def rk4(
-    model: SwayYawModel,
+    model: SwayYawModel | PlantParameters,
     x: Sequence[Any],
     delta_c: Any,
     d: tuple[Any, Any, Any],

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from toolbox.control.base import HeadingLaw, Measurement, Reference, initial_state
 from toolbox.control.ops import NUMPY, Ops
 from toolbox.plant.model import PlantState, SwayYawModel, rk4
+from toolbox.plant.parameters import PlantParameters
 from toolbox.sim.signals import ScenarioSignals
 
 if TYPE_CHECKING:
@@ -113,26 +114,31 @@ class Trajectories:
 
 
 def simulate(
-    model: SwayYawModel,
+    model: SwayYawModel | PlantParameters,
     law: HeadingLaw,
     gains: Array,
     sig: ScenarioSignals,
     x0: Array | None = None,
+    disturbance_scale: Array | None = None,
 ) -> Trajectories:
     """Simulate B candidates over one scenario.
 
     Parameters
     ----------
-    model : SwayYawModel
-        The plant.
+    model : SwayYawModel or PlantParameters
+        The plant; parameters whose fields are (B,) arrays give every candidate
+        its own plant (see :func:`toolbox.sim.compiled.plants.stacked_plant`).
     law : HeadingLaw
-        The controller law (its ``dt`` must equal ``sig.dt * sig.hold``).
+        The controller law (its ``dt`` must equal ``sig.dt * sig.hold``); its
+        nominal model and rudder limit may be (B,) arrays too.
     gains : ndarray, shape (B, G)
         One row of gains per candidate.
     sig : ScenarioSignals
         Reference, disturbance and noise, shared by all candidates.
     x0 : ndarray, shape (B, 4) or (4,), optional
         Initial state; default at rest on heading 0.
+    disturbance_scale : ndarray, shape (B,), optional
+        Per-candidate factor on the disturbance ``sig.dist``; default none (1).
     """
     gains = law.check_gains(gains)
     B, N, U = gains.shape[0], sig.n_steps, model.speed
@@ -151,7 +157,7 @@ def simulate(
             ref = Reference(sig.ref[0, k], sig.ref[1, k], sig.ref[2, k])
             delta_c, z, aux = law.step(gains, z, meas, ref)
         _record(out, k, x, meas, aux, delta_c, model.delta_max, U)
-        x = rk4(model, x, delta_c, (sig.dist[0, k], sig.dist[1, k], sig.dist[2, k]), sig.dt)
+        x = rk4(model, x, delta_c, _disturbance(sig, k, disturbance_scale), sig.dt)
         bad = divergence_flag(x, delta_c, tuple(z.T))
         if bad.any():
             diverged |= bad
@@ -159,6 +165,14 @@ def simulate(
             z[bad] = 0.0
     traces = {name: np.ascontiguousarray(arr.T) for name, arr in out.items()}
     return Trajectories(sig, traces, diverged, np.stack(x, axis=1))
+
+
+def _disturbance(sig: ScenarioSignals, k: int, scale: Array | None) -> tuple[Any, Any, Any]:
+    """``d`` at t_k, t_k + dt/2 and t_k+1 (rad/s^2), times the per-candidate ``scale`` if given."""
+    d0, d_mid, d1 = sig.dist[0, k], sig.dist[1, k], sig.dist[2, k]
+    if scale is None:
+        return d0, d_mid, d1
+    return scale * d0, scale * d_mid, scale * d1
 
 
 def _reset(x: PlantState, bad: NDArray[np.bool_]) -> PlantState:
@@ -174,8 +188,8 @@ def _record(
     meas: Measurement,
     aux: dict[str, Array],
     delta_c: Array,
-    delta_max: float,
-    U: float,
+    delta_max: Any,
+    U: Any,
 ) -> None:
     out["v"][k], out["r"][k], out["psi"][k], out["delta"][k] = x
     out["beta"][k] = x[0] / U

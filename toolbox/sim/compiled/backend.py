@@ -7,6 +7,10 @@ with the numpy reference path as fallback.
     results = evaluate(closed_loop, gains)            # backend="auto"
     rmse = [res.metrics["rmse_deg"] for res in results]
 
+Every candidate may run on its own plant (``plants``: one
+:class:`~toolbox.sim.compiled.plants.PlantCase` per candidate); the kernel is the
+same for every plant of one structure, and the numpy path takes the same cases.
+
 ``backend="auto"`` uses the compiled kernel when a C compiler is found (see
 :func:`~toolbox.sim.compiled.build.find_compiler`) and the law rounds like numpy
 (all but fosmc with ``tanh`` switching), the numpy path otherwise; ``"compiled"``
@@ -16,6 +20,7 @@ insists on the kernel, ``"numpy"`` never compiles.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,6 +31,15 @@ from toolbox.sim.closed_loop import simulate
 from toolbox.sim.compiled.build import DEFAULT_FLAGS, Kernel, build_kernel, find_compiler
 from toolbox.sim.compiled.inputs import initial_states, metrics_from_final, step_inputs
 from toolbox.sim.compiled.laws import COMPILED_LAWS, matches_numpy_bitwise
+from toolbox.sim.compiled.plants import (
+    PlantCase,
+    PlantStructure,
+    case_matrix,
+    disturbance_scales,
+    resolve_cases,
+    stacked_law,
+    stacked_plant,
+)
 from toolbox.sim.metrics import compute_metrics
 from toolbox.sim.setup import ClosedLoop
 
@@ -58,7 +72,7 @@ class ScenarioResult:
 
 @dataclass
 class CompiledSimulator:
-    """The compiled kernels of one closed loop (one per distinct horizon N), loaded once.
+    """The compiled kernels of one closed loop (one per horizon N and plant structure), loaded once.
 
     Parameters
     ----------
@@ -76,27 +90,48 @@ class CompiledSimulator:
     cache_dir: str | os.PathLike[str] | None = None
     threads: int = 2
     flags: tuple[str, ...] = DEFAULT_FLAGS
-    kernels: dict[int, Kernel] = field(default_factory=dict, init=False)
+    kernels: dict[tuple[int, PlantStructure], Kernel] = field(default_factory=dict, init=False)
 
-    def kernel(self, n_steps: int) -> Kernel:
-        """The kernel for horizon ``n_steps``, built or loaded on first use."""
-        if n_steps not in self.kernels:
-            cl, sig = self.closed_loop, self.closed_loop.signals[0]
-            self.kernels[n_steps] = build_kernel(
-                cl.model, cl.law, sig.dt, sig.hold, n_steps, self.cache_dir, self.flags
+    def kernel(self, n_steps: int, structure: PlantStructure | None = None) -> Kernel:
+        """The kernel for horizon ``n_steps`` and plant ``structure`` (default: the
+        closed loop's), built or loaded on first use."""
+        cl, sig = self.closed_loop, self.closed_loop.signals[0]
+        key = (n_steps, structure or PlantStructure.of(cl.model))
+        if key not in self.kernels:
+            self.kernels[key] = build_kernel(
+                key[1], cl.law, sig.dt, sig.hold, n_steps, self.cache_dir, self.flags
             )
-        return self.kernels[n_steps]
+        return self.kernels[key]
 
-    def run(self, gains: ArrayLike, x0: ArrayLike | None = None) -> list[ScenarioResult]:
-        """Simulate a batch of gains (B, G) over every scenario of the closed loop."""
+    def run(
+        self,
+        gains: ArrayLike,
+        x0: ArrayLike | None = None,
+        plants: Sequence[PlantCase] | None = None,
+    ) -> list[ScenarioResult]:
+        """Simulate a batch of gains (B, G) over every scenario of the closed loop.
+
+        Parameters
+        ----------
+        gains : array_like, shape (B, G) or (G,)
+            One row of gains per candidate.
+        x0 : array_like, shape (B, 4) or (4,), optional
+            Initial plant state; default at rest on heading 0.
+        plants : sequence of PlantCase, optional
+            One plant per candidate (length B); default the closed loop's plant
+            and law for every candidate.
+        """
         cl = self.closed_loop
         g = cl.law.check_gains(gains)
         x = _initial_plant_state(x0, g.shape[0])
-        ms = cl.config.metrics
+        cases = resolve_cases(cl.law, cl.model, plants, g.shape[0])
+        structure = PlantStructure.of(*(c.model for c in cases))
+        ms, matrix = cl.config.metrics, case_matrix(cases)
         results = []
         for sig in cl.signals:
-            s0 = initial_states(cl.law, g, x, sig, ms)
-            final = self.kernel(sig.n_steps).run(s0, step_inputs(sig, ms), self.threads)
+            s0 = initial_states(cl.law, g, x, sig, ms, matrix)
+            kernel = self.kernel(sig.n_steps, structure)
+            final = kernel.run(s0, step_inputs(sig, ms), self.threads)
             metrics, diverged, state = metrics_from_final(final, cl.law, sig, x, ms)
             results.append(ScenarioResult(metrics, diverged, state, "compiled"))
         return results
@@ -110,16 +145,28 @@ def _initial_plant_state(x0: ArrayLike | None, batch: int) -> Array:
 
 
 def numpy_results(
-    closed_loop: ClosedLoop, gains: ArrayLike, x0: ArrayLike | None = None
+    closed_loop: ClosedLoop,
+    gains: ArrayLike,
+    x0: ArrayLike | None = None,
+    plants: Sequence[PlantCase] | None = None,
 ) -> list[ScenarioResult]:
-    """The reference path: :func:`~toolbox.sim.closed_loop.simulate` and full metrics."""
+    """The reference path: :func:`~toolbox.sim.closed_loop.simulate` and full metrics.
+
+    Arguments as for :meth:`CompiledSimulator.run`; with ``plants`` the plant,
+    the laws' nominal models and rudder limits are (B,) arrays.
+    """
     cl = closed_loop
     g = cl.law.check_gains(gains)
     x = _initial_plant_state(x0, g.shape[0])
+    model, law, scale, delta_max = cl.model, cl.law, None, cl.model.delta_max
+    if plants is not None:
+        cases = resolve_cases(cl.law, cl.model, plants, g.shape[0])
+        model, law, scale = stacked_plant(cases), stacked_law(cases), disturbance_scales(cases)
+        delta_max = model.delta_max[:, None]
     out = []
     for sig in cl.signals:
-        tr = simulate(cl.model, cl.law, g, sig, x)
-        metrics = compute_metrics(tr, cl.config.metrics, cl.model.delta_max)
+        tr = simulate(model, law, g, sig, x, scale)
+        metrics = compute_metrics(tr, cl.config.metrics, delta_max)
         out.append(ScenarioResult(metrics, tr.diverged, tr.final_state, "numpy"))
     return out
 
@@ -142,6 +189,7 @@ def evaluate(
     backend: str = "auto",
     cache_dir: str | os.PathLike[str] | None = None,
     threads: int = 2,
+    plants: Sequence[PlantCase] | None = None,
 ) -> list[ScenarioResult]:
     """Metrics of a batch of gains (B, G) for every scenario, on the chosen backend.
 
@@ -157,10 +205,12 @@ def evaluate(
         Kernel cache directory.
     threads : int
         Threads for the compiled path.
+    plants : sequence of PlantCase, optional
+        One plant per candidate (see :meth:`CompiledSimulator.run`).
     """
     if backend not in BACKENDS:
         raise ConfigError(f"backend {backend!r}: expected one of {', '.join(BACKENDS)}")
     use_compiled = backend == "compiled" or (backend == "auto" and compiled_available(closed_loop))
     if not use_compiled:
-        return numpy_results(closed_loop, gains)
-    return CompiledSimulator(closed_loop, cache_dir, threads).run(gains)
+        return numpy_results(closed_loop, gains, plants=plants)
+    return CompiledSimulator(closed_loop, cache_dir, threads).run(gains, plants=plants)

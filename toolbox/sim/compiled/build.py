@@ -1,19 +1,21 @@
 """Generate C for the closed-loop kernel, compile it once and cache it on disk.
 
-The cache key is what the library is made of: the SHA-256 of the generated C
-source itself (so any change to the plant, the laws, the divergence rule or a
-constant they bake in gives a new key, with no list of modules to keep up to
-date), the compiler's path and version string and the flags. Because the flags
-include ``-march=native`` and the cache may sit in a home folder shared by hosts
-with other CPUs, the library's name also records a fingerprint of this host's CPU
-(:func:`cpu_id`): a library built for another CPU is never loaded, it is rebuilt
-under its own name. Libraries are written to a temporary file in the cache
-directory and renamed into place, so concurrent builds never leave a half-written
-library and a second process simply loads it.
+The cache key is what the library is made of: the SHA-256 of the generated C source
+itself (so any change to the plant's equations, the laws, the divergence rule or a
+constant they bake in gives a new key, with no list of modules to keep up to date;
+the plant's numbers and the controller's nominal model are run-time inputs, so they
+do not enter it: one library per law and structure), the compiler's path and version
+string and the flags. Because the flags include ``-march=native`` and the cache may
+sit in a home folder shared by hosts with other CPUs, the library's name also
+records a fingerprint of this host's CPU (:func:`cpu_id`): a library built for
+another CPU is never loaded, it is rebuilt under its own name. Libraries are written
+to a temporary file in the cache directory and renamed into place, so concurrent
+builds never leave a half-written library and a second process simply loads it.
 
-Generating the C source takes tens of milliseconds, so the source of each
-``(model, law, dt, hold, N)`` is memoised in the process (code does not change
-within a process; :func:`~toolbox.sim.compiled.source.clear_source_memo` empties it).
+Generating the C source takes tens of milliseconds, so the source of each ``(plant
+structure, law structure, dt, hold, N)`` is memoised in the process (code does not
+change within a process; :func:`~toolbox.sim.compiled.source.clear_source_memo`
+empties it).
 
 Cache directory: the ``cache_dir`` argument, else ``$SOSMC_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/auv-sosmc-toolbox``, else ``~/.cache/auv-sosmc-toolbox``.
@@ -40,6 +42,7 @@ from toolbox.control.base import HeadingLaw
 from toolbox.errors import ToolboxError
 from toolbox.plant.model import SwayYawModel
 from toolbox.sim.compiled.kernel import state_size
+from toolbox.sim.compiled.plants import PlantStructure
 from toolbox.sim.compiled.source import (
     FUNCTION_NAME,
     SOURCE_NAME,
@@ -160,7 +163,7 @@ def _compile(source: str, target: Path, compiler: str, flags: tuple[str, ...]) -
 
 
 def build_kernel(
-    model: SwayYawModel,
+    plant: SwayYawModel | PlantStructure,
     law: HeadingLaw,
     dt: float,
     hold: int,
@@ -172,8 +175,12 @@ def build_kernel(
 
     Parameters
     ----------
-    model, law : SwayYawModel, HeadingLaw
-        Plant and controller law baked into the kernel.
+    plant : SwayYawModel or PlantStructure
+        A plant of the structure to compile (rate limit and current present or
+        not); its numbers are run-time inputs and do not matter.
+    law : HeadingLaw
+        Controller law; its kind and discrete settings are compiled in, its
+        nominal model and rudder limit are run-time inputs.
     dt : float
         Integration step, s.
     hold : int
@@ -194,7 +201,7 @@ def build_kernel(
     if compiler is None:
         raise CompilerNotFoundError("no C compiler found (set CC or install gcc)")
     t0 = time.perf_counter()
-    source = kernel_source(model, law, dt, hold, n_steps)
+    source = kernel_source(plant, law, dt, hold, n_steps)
     key = kernel_key(source, compiler, flags)
     target = kernel_path(cache_directory(cache_dir), law.name, key, cpu_id())
     hit = target.exists()

@@ -51,13 +51,19 @@ def step_inputs(sig: ScenarioSignals, s: MetricSettings) -> Array:
 
 
 def initial_states(
-    law: HeadingLaw, gains: Array, x0: Array, sig: ScenarioSignals, s: MetricSettings
+    law: HeadingLaw,
+    gains: Array,
+    x0: Array,
+    sig: ScenarioSignals,
+    s: MetricSettings,
+    cases: Array,
 ) -> Array:
     """Carried vectors at t_0, shape (B, state_size).
 
     Plant states ``x0`` (B, 4), zero controller state and held command, the
     accumulator start values, then the gains (B, G), the step size, start heading
-    and settling band (deg).
+    and settling band (deg) and the per-candidate plants ``cases``
+    (B, len(CASE_PARAMS), see :func:`~toolbox.sim.compiled.plants.case_matrix`).
     """
     B = x0.shape[0]
     nz = max(1, law.n_states)
@@ -66,6 +72,7 @@ def initial_states(
     step = sig.command_deg - psi0
     band = np.maximum(s.settle_fraction * np.abs(step), s.settle_floor_deg)
     cols = [x0, np.zeros((B, nz + 1)), start, gains, step[:, None], psi0[:, None], band[:, None]]
+    cols.append(cases)
     return np.ascontiguousarray(np.hstack(cols))
 
 

@@ -8,7 +8,11 @@ integrators reset to zero) and the metric accumulators of :data:`ACCUMULATORS`.
 
 Per-step input rows (:data:`INPUT_ROWS`) come from
 :class:`~toolbox.sim.signals.ScenarioSignals`; the per-candidate parameters (the
-gains, then :data:`EXTRA_PARAMS`) ride, unchanged, at the end of the carried vector.
+gains, then :data:`EXTRA_PARAMS`, then the plant, the controller's nominal model
+and the disturbance factor of :data:`~toolbox.sim.compiled.plants.CASE_PARAMS`)
+ride, unchanged, at the end of the carried vector. Only the structure of the plant
+(:class:`~toolbox.sim.compiled.plants.PlantStructure`) and of the law is compiled
+in, so one kernel serves any plant.
 """
 
 from __future__ import annotations
@@ -18,9 +22,18 @@ import math
 import casadi as ca
 
 from toolbox.control.base import HeadingLaw
-from toolbox.plant.model import SwayYawModel, rk4
+from toolbox.plant.model import rk4
+from toolbox.plant.parameters import PlantParameters
 from toolbox.sim.closed_loop import divergence_flag
 from toolbox.sim.compiled.laws import law_step_sx
+from toolbox.sim.compiled.plants import (
+    CASE_PARAMS,
+    LAW_PARAMS,
+    PLANT_PARAMS,
+    PlantStructure,
+    symbolic_plant,
+    with_law_values,
+)
 from toolbox.symbolic.ops import CASADI, ssa_sx
 
 SX = ca.SX
@@ -47,16 +60,17 @@ ACCUMULATOR_START: tuple[float, ...] = (
 
 def state_size(law: HeadingLaw) -> int:
     """Length of the carried vector: 4 plant, controller, held command, accumulators,
-    then the gains and :data:`EXTRA_PARAMS` (constant)."""
-    n_acc = len(ACCUMULATORS) + len(law.gain_names) + len(EXTRA_PARAMS)
-    return 4 + max(1, law.n_states) + 1 + n_acc
+    then the gains, :data:`EXTRA_PARAMS` and ``CASE_PARAMS`` (constant)."""
+    n_params = len(law.gain_names) + len(EXTRA_PARAMS) + len(CASE_PARAMS)
+    return 4 + max(1, law.n_states) + 1 + len(ACCUMULATORS) + n_params
 
 
-def _control(model: SwayYawModel, law: HeadingLaw, hold: int, g: SX, s: SX, u: SX) -> tuple[SX, SX]:
+def _control(
+    plant: PlantParameters, law: HeadingLaw, hold: int, g: SX, s: SX, u: SX
+) -> tuple[SX, SX]:
     """Held command and controller state after the (optional) sample of this step."""
     nz = max(1, law.n_states)
-    U = model.speed
-    meas = (s[2] + u[6], s[1] + u[7], s[0] / U + u[8])
+    meas = (s[2] + u[6], s[1] + u[7], s[0] / plant.speed + u[8])
     delta_c, z_next = law_step_sx(law, g, s[4 : 4 + nz], meas, (u[0], u[1], u[2]))
     if hold == 1:
         return delta_c, z_next
@@ -70,7 +84,7 @@ def _errors_deg(s: SX, u: SX) -> SX:
 
 
 def _accumulate(
-    model: SwayYawModel, dt: float, s: SX, a: SX, u: SX, p: SX, delta_c: SX, x_next: list[SX]
+    plant: PlantParameters, dt: float, s: SX, a: SX, u: SX, p: SX, delta_c: SX, x_next: list[SX]
 ) -> list[SX]:
     """Accumulators after step k, from the values recorded at t_k.
 
@@ -93,7 +107,7 @@ def _accumulate(
         ca.if_else(w_steady, ca.fmax(a[5], abs_err), a[5]),
         a[6] + ca.fabs(d_delta) * w_diff,
         a[7] + (d_delta / dt) * (d_delta / dt) * w_diff,
-        a[8] + ca.if_else(ca.fabs(delta_c) >= model.delta_max, 1.0, 0.0),
+        a[8] + ca.if_else(ca.fabs(delta_c) >= plant.delta_max, 1.0, 0.0),
         ca.fmax(a[9], progress),
         ca.if_else(ca.logic_and(a[10] < 0, progress >= 0.1), k, a[10]),
         ca.if_else(ca.logic_and(a[11] < 0, progress >= 0.9), k, a[11]),
@@ -101,15 +115,16 @@ def _accumulate(
     ]
 
 
-def step_function(model: SwayYawModel, law: HeadingLaw, dt: float, hold: int) -> ca.Function:
+def step_function(structure: PlantStructure, law: HeadingLaw, dt: float, hold: int) -> ca.Function:
     """``step(s, u) -> s_next`` for one candidate and one integration step.
 
     Parameters
     ----------
-    model : SwayYawModel
-        The plant (its force functions are evaluated on SX symbols).
+    structure : PlantStructure
+        Whether the rate-limit and current terms are compiled in.
     law : HeadingLaw
-        Controller law (see :func:`~toolbox.sim.compiled.laws.law_step_sx`).
+        Controller law (see :func:`~toolbox.sim.compiled.laws.law_step_sx`); its
+        nominal model and rudder limit are replaced by run-time inputs.
     dt : float
         Integration step, s.
     hold : int
@@ -123,26 +138,32 @@ def step_function(model: SwayYawModel, law: HeadingLaw, dt: float, hold: int) ->
     """
     n_s, nz, n_g = state_size(law), max(1, law.n_states), len(law.gain_names)
     s, u = SX.sym("s", n_s), SX.sym("u", len(INPUT_ROWS))
-    p = s[n_s - n_g - len(EXTRA_PARAMS) :]
-    delta_c, z = _control(model, law, hold, p[:n_g], s, u)
+    p = s[n_s - n_g - len(EXTRA_PARAMS) - len(CASE_PARAMS) :]
+    case = [p[n_g + len(EXTRA_PARAMS) + i] for i in range(len(CASE_PARAMS))]
+    plant = symbolic_plant(structure, case[: len(PLANT_PARAMS)])
+    n_plant = len(PLANT_PARAMS)
+    law_sx = with_law_values(law, case[n_plant : n_plant + len(LAW_PARAMS)])
+    delta_c, z = _control(plant, law_sx, hold, p[:n_g], s, u)
     x = (s[0], s[1], s[2], s[3])
-    x_new = rk4(model, x, delta_c, (u[3], u[4], u[5]), dt, CASADI)
+    d = (case[-1] * u[3], case[-1] * u[4], case[-1] * u[5])
+    x_new = rk4(plant, x, delta_c, d, dt, CASADI)
     bad = divergence_flag(x_new, delta_c, [z[i] for i in range(nz)], CASADI)
     x_next = [ca.if_else(bad, 0.0, xi) for xi in x_new]
     z_next = ca.if_else(bad, 0.0, z)
     acc = s[4 + nz + 1 :]
     diverged = ca.if_else(ca.logic_or(acc[0] > 0.5, bad), 1.0, 0.0)
-    stats = _accumulate(model, dt, s, acc, u, p[n_g:], delta_c, x_next)
+    extra = p[n_g : n_g + len(EXTRA_PARAMS)]
+    stats = _accumulate(plant, dt, s, acc, u, extra, delta_c, x_next)
     out = ca.vertcat(*x_next, z_next, delta_c, diverged, *stats, p)
     return ca.Function("closed_loop_step", [s, u], [out], ["s", "u"], ["s_next"])
 
 
 def horizon_function(
-    model: SwayYawModel, law: HeadingLaw, dt: float, hold: int, n_steps: int
+    structure: PlantStructure, law: HeadingLaw, dt: float, hold: int, n_steps: int
 ) -> ca.Function:
     """``closed_loop(s0, U) -> s_N``: the step folded over ``n_steps`` (a C loop).
 
     ``U`` has shape (len(INPUT_ROWS), n_steps); ``s0`` and ``s_N`` as for
     :func:`step_function`.
     """
-    return step_function(model, law, dt, hold).fold(n_steps)
+    return step_function(structure, law, dt, hold).fold(n_steps)

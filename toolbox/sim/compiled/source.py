@@ -19,6 +19,7 @@ import casadi as ca
 from toolbox.control.base import HeadingLaw
 from toolbox.plant.model import SwayYawModel
 from toolbox.sim.compiled.kernel import horizon_function
+from toolbox.sim.compiled.plants import PlantStructure, law_structure
 
 #: Exported name of the folded kernel function.
 FUNCTION_NAME = "closed_loop"
@@ -102,17 +103,23 @@ def cpu_id() -> str:
 _SOURCE_MEMO: dict[tuple[str, ...], str] = {}
 
 
-def kernel_source(model: SwayYawModel, law: HeadingLaw, dt: float, hold: int, n_steps: int) -> str:
+def kernel_source(
+    plant: SwayYawModel | PlantStructure, law: HeadingLaw, dt: float, hold: int, n_steps: int
+) -> str:
     """C source of the kernel (CasADi's code plus the batch driver), memoised.
 
-    Parameters as for :func:`build_kernel`. The memo is keyed by
-    ``(repr(model), repr(law), dt, hold, n_steps)``.
+    Parameters as for :func:`~toolbox.sim.compiled.build.build_kernel`; only the
+    structure of ``plant`` and ``law`` enters (their numbers are run-time inputs),
+    so every plant of one structure gives the same source. The memo is keyed by
+    ``(structure, law structure, dt, hold, n_steps)``.
     """
-    memo_key = (repr(model), repr(law), repr(float(dt)), str(hold), str(n_steps))
+    structure = plant if isinstance(plant, PlantStructure) else PlantStructure.of(plant)
+    template = law_structure(law)
+    memo_key = (repr(structure), repr(template), repr(float(dt)), str(hold), str(n_steps))
     source = _SOURCE_MEMO.get(memo_key)
     if source is None:
         gen = ca.CodeGenerator(SOURCE_NAME, {"with_header": False})
-        gen.add(_named(horizon_function(model, law, dt, hold, n_steps)))
+        gen.add(_named(horizon_function(structure, law, dt, hold, n_steps)))
         source = gen.dump() + _DRIVER
         if len(_SOURCE_MEMO) >= SOURCE_MEMO_SIZE:
             _SOURCE_MEMO.pop(next(iter(_SOURCE_MEMO)))
