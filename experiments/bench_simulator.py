@@ -55,6 +55,11 @@ def markdown(rep: dict, flags: dict[str, float], load: float) -> str:
     pc_grid = f"{rep['python_control_candidates']} x {rep['python_control_steps']}"
     rows = [
         ("compiled, 2 threads", grid, rep["compiled_candidate_steps_per_s"]),
+        (
+            "compiled, 2 threads, a plant per candidate",
+            grid,
+            rep["compiled_ensemble_candidate_steps_per_s"],
+        ),
         ("compiled, 1 thread", grid, rep["compiled_one_thread_candidate_steps_per_s"]),
         ("numpy batch (reference)", grid, rep["numpy_candidate_steps_per_s"]),
         ("python-control loop", pc_grid, pc),
@@ -67,7 +72,9 @@ def markdown(rep: dict, flags: dict[str, float], load: float) -> str:
         "|---|---|---|---|",
         *[f"| {n} | {g} | {format_rate(v)} | {v / pc:,.0f}x |" for n, g, v in rows],
         "",
-        f"Compiled / numpy: {rep['compiled_over_numpy']:.1f}x. First compile "
+        f"Compiled / numpy: {rep['compiled_over_numpy']:.1f}x. A plant per candidate / "
+        f"nominal plant: {rep['ensemble_over_nominal']:.2f}x, "
+        f"{rep['compiled_kernels']} kernel compiled for both. First compile "
         f"{rep['first_compile_s']:.2f} s, cached load {rep['cached_load_s'] * 1e3:.2f} ms. "
         f"Compiled per CPU-second (one core's worth): "
         f"{format_rate(rep['compiled_candidate_steps_per_cpu_s'])}.",

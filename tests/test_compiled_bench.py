@@ -31,6 +31,7 @@ def test_bench_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 0
     for key in (
         "compiled_candidate_steps_per_s",
+        "compiled_ensemble_candidate_steps_per_s",
         "numpy_candidate_steps_per_s",
         "python_control_steps_per_s",
         "compiled_over_python_control",
@@ -39,12 +40,14 @@ def test_bench_json(capsys: pytest.CaptureFixture[str]) -> None:
     ):
         assert rep[key] > 0, key
     assert rep["candidates"] == 3 and rep["steps"] == 40
+    assert rep["compiled_kernels"] == 1  # the nominal plant and the ensemble share it
 
 
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 def test_bench_table(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = _run(capsys, *TINY, *TINY_PC)
     assert code == 0 and "python-control loop" in out and "first compile" in out
+    assert "a plant per candidate" in out
 
 
 def test_bench_rejects_bad_sizes(capsys: pytest.CaptureFixture[str]) -> None:

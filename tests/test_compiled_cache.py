@@ -79,6 +79,16 @@ def test_key_follows_a_constant_baked_into_the_kernel(
     assert _key(loop) == base
 
 
+def test_key_ignores_the_plant_numbers_but_not_its_structure(loop: ClosedLoop) -> None:
+    """Plant and nominal model are run-time inputs; only rate limit and current are compiled."""
+    base = _key(loop)
+    cfg = loop.config
+    other = replace(cfg.plant, speed=1.1, coefficients="nomoto_stable", rudder_max_deg=20.0)
+    assert _key(build_closed_loop(replace(cfg, plant=other), scenarios=("setpoint2",))) == base
+    limited = replace(cfg.plant, rudder_rate_max_deg_s=20.0)
+    assert _key(build_closed_loop(replace(cfg, plant=limited), scenarios=("setpoint2",))) != base
+
+
 def test_key_follows_compiler_and_flags(loop: ClosedLoop, monkeypatch: pytest.MonkeyPatch) -> None:
     base = _key(loop)
     assert _key(loop, flags=("-O3",)) != base

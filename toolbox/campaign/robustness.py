@@ -6,6 +6,11 @@ the surge speed uniform in ``speed_range`` (m/s) and the disturbance amplitude
 by a factor uniform in ``disturbance_scale``. The controllers keep their nominal
 model (the unperturbed coefficients at the drawn speed: the speed is measured,
 the coefficients are not). A draw is a pure function of its fields.
+
+Draws run on the compiled kernel when a C compiler is present (one kernel for
+every draw: the plant is a run-time input), else on the numpy reference path;
+the two agree to rounding. :func:`ensemble_plants` draws plants the same way,
+one per candidate, for batches in which every candidate has its own plant.
 """
 
 from __future__ import annotations
@@ -16,9 +21,11 @@ from typing import Any
 import numpy as np
 
 from toolbox.config import Config, config_from_dict
+from toolbox.control.factory import make_law
 from toolbox.control.gains import gains_to_dict
 from toolbox.plant.coefficients import Coefficients
-from toolbox.sim.compiled import numpy_results
+from toolbox.plant.model import SwayYawModel
+from toolbox.sim.compiled import PlantCase, evaluate
 from toolbox.sim.setup import build_closed_loop
 from toolbox.symbolic.conditions import gamma_range, levant_check, moreno_osorio_check, sup_a_dot
 from toolbox.symbolic.envelope import Envelope
@@ -26,6 +33,8 @@ from toolbox.symbolic.model import derive_sliding
 
 #: Coefficients kept exact in the draws (rigid-body mass and inertia).
 RIGID = ("name", "description", "m", "Izz")
+#: Threads of the compiled path per draw (draws already run in parallel workers).
+DRAW_THREADS = 1
 
 
 @dataclass(frozen=True)
@@ -83,14 +92,40 @@ def perturb(coef: Coefficients, rng: np.random.Generator, spread: float) -> Coef
 
 def draw_config(cfg: Config, draw: RobustDraw, rng: np.random.Generator) -> Config:
     """The config of a draw: drawn speed, scaled disturbance, its own noise seed."""
-    speed = float(rng.uniform(*draw.speed_range))
-    scale = float(rng.uniform(*draw.disturbance_scale))
+    speed, scale = _speed_and_scale(rng, draw.speed_range, draw.disturbance_scale)
     return replace(
         cfg,
         plant=replace(cfg.plant, speed=speed),
         disturbance=replace(cfg.disturbance, amplitude=cfg.disturbance.amplitude * scale),
         simulation=replace(cfg.simulation, seed=cfg.simulation.seed + 1 + draw.index),
     )
+
+
+def _speed_and_scale(
+    rng: np.random.Generator, speed_range: tuple[float, ...], scale_range: tuple[float, ...]
+) -> tuple[float, float]:
+    """Surge speed (m/s) and disturbance factor of one draw, in this order from ``rng``."""
+    return float(rng.uniform(*speed_range)), float(rng.uniform(*scale_range))
+
+
+def ensemble_plants(cfg: Config, batch: int, seed: int = 0) -> list[PlantCase]:
+    """``batch`` plants drawn like the robustness draws, one per candidate.
+
+    Member ``i`` draws from ``np.random.default_rng([seed, i, 2])``: the speed in
+    ``[campaign] speed_range``, the disturbance factor in ``disturbance_scale``
+    (here on the whole scenario disturbance, see :class:`PlantCase`) and the
+    coefficient factors in ``1 +- coef_spread``. Each member's controller is the
+    configured super-twisting law on the nominal model at the drawn speed.
+    """
+    c, out = cfg.campaign, []
+    for i in range(batch):
+        rng = np.random.default_rng([seed, i, 2])
+        speed, scale = _speed_and_scale(rng, c.speed_range, c.disturbance_scale)
+        model = SwayYawModel.from_settings(replace(cfg.plant, speed=speed))
+        law = make_law(cfg.controller, model, "sosmc")
+        true = replace(model, coefficients=perturb(model.coefficients, rng, c.coef_spread))
+        out.append(PlantCase(true, law, scale))
+    return out
 
 
 def eq15(model: Any, law: Any, use_beta: bool, gains: np.ndarray, env: Envelope) -> dict:
@@ -107,8 +142,11 @@ def eq15(model: Any, law: Any, use_beta: bool, gains: np.ndarray, env: Envelope)
     }
 
 
-def run_draw(draw: RobustDraw, cfg_dict: dict[str, Any]) -> dict[str, Any]:
+def run_draw(draw: RobustDraw, cfg_dict: dict[str, Any], backend: str = "auto") -> dict[str, Any]:
     """Simulate every controller on one draw; a JSON-able result.
+
+    ``backend`` as for :func:`toolbox.sim.compiled.evaluate` (``auto``: compiled
+    when a C compiler is present).
 
     Returns
     -------
@@ -124,7 +162,7 @@ def run_draw(draw: RobustDraw, cfg_dict: dict[str, Any]) -> dict[str, Any]:
     true = replace(loop.model, coefficients=perturb(loop.model.coefficients, rng, draw.coef_spread))
     loop = replace(loop, model=true)
     gains = np.array([g for _, g in draw.controllers], dtype=float)
-    res = numpy_results(loop, gains)
+    res = evaluate(loop, gains, backend, threads=DRAW_THREADS)
     rmse = np.array([r.metrics["rmse_deg"] for r in res])
     steady = np.array([r.metrics["max_abs_error_steady_deg"] for r in res])
     diverged = np.any([r.diverged for r in res], axis=0)

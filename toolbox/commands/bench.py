@@ -46,6 +46,7 @@ def rows(rep: dict[str, Any]) -> list[list[str]]:
     pc_grid = f"{rep['python_control_candidates']} x {rep['python_control_steps']}"
     entries = (
         ("compiled (2 threads)", grid, rep["compiled_candidate_steps_per_s"]),
+        ("compiled, a plant per candidate", grid, rep["compiled_ensemble_candidate_steps_per_s"]),
         ("compiled (1 thread)", grid, rep["compiled_one_thread_candidate_steps_per_s"]),
         ("numpy batch", grid, rep["numpy_candidate_steps_per_s"]),
         ("python-control loop", pc_grid, pc),
@@ -74,7 +75,8 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(header, rows(rep)))
     print(
         f"\nfirst compile {rep['first_compile_s']:.2f} s, cached load "
-        f"{rep['cached_load_s'] * 1e3:.2f} ms; flags {rep['flags']}"
+        f"{rep['cached_load_s'] * 1e3:.2f} ms; flags {rep['flags']}; "
+        f"{rep['compiled_kernels']} kernel for both plant settings"
     )
     per_cpu = rep["compiled_candidate_steps_per_cpu_s"]
     print(f"compiled per CPU-second (one core's worth): {per_cpu / 1e6:.3g} M")

@@ -6,7 +6,10 @@ disturbance and noise) with the same super-twisting law and gains drawn from the
 integration steps / wall time; best of ``repeats``); the compiled path is also
 given per CPU-second, which other processes on the machine do not distort.
 python-control is timed on a few candidates and a shorter horizon and scaled per
-candidate-step.
+candidate-step. The compiled path is timed twice, interleaved: every candidate
+on the nominal plant, and every candidate on its own plant drawn like the
+robustness draws (:func:`toolbox.campaign.robustness.ensemble_plants`); both
+use one kernel.
 """
 
 from __future__ import annotations
@@ -16,10 +19,12 @@ import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from toolbox.campaign.robustness import ensemble_plants
 from toolbox.config import Config
 from toolbox.control.base import Measurement, Reference
 from toolbox.plant.model import rk4
@@ -48,6 +53,20 @@ def bench_gains(batch: int, seed: int = 0) -> Array:
     """Super-twisting gains (lam, mu1, mu2, wt), shape (batch, 4), uniform in a wide box."""
     rng = np.random.default_rng(seed)
     return rng.uniform([0.1, 0.05, 0.1, 0.1], [3.0, 5.0, 5.0, 3.0], (batch, 4))
+
+
+def interleaved_best_times(fns: list[Callable[[], Any]], repeats: int) -> list[float]:
+    """Smallest wall time of each of ``fns``, s, timed in turn ``repeats`` times.
+
+    Alternating the calls exposes them to the same load from other processes.
+    """
+    best = [math.inf] * len(fns)
+    for _ in range(max(1, repeats)):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best
 
 
 def best_time(fn: Callable[[], Any], repeats: int) -> float:
@@ -142,10 +161,15 @@ def run_benchmark(
     cl = bench_loop(cfg, steps)
     gains = bench_gains(candidates)
     times = compile_times(cl, flags)
+    plants = ensemble_plants(cfg, candidates)
     with tempfile.TemporaryDirectory() as cache:
         fast = CompiledSimulator(cl, cache, flags=flags)
         fast.run(gains)  # build and warm up
-        t_fast = best_time(lambda: fast.run(gains), repeats)
+        fast.run(gains, plants=plants)
+        n_kernels = len(list(Path(cache).glob("*.so")))
+        t_fast, t_ensemble = interleaved_best_times(
+            [lambda: fast.run(gains), lambda: fast.run(gains, plants=plants)], repeats
+        )
         single = replace(fast, threads=1)
         single.kernels.update(fast.kernels)
         t_single = best_time(lambda: single.run(gains), repeats)
@@ -162,6 +186,9 @@ def run_benchmark(
         "python_control_steps": pc_steps,
         "flags": " ".join(flags),
         "compiled_candidate_steps_per_s": compiled_rate,
+        "compiled_ensemble_candidate_steps_per_s": candidates * steps / t_ensemble,
+        "ensemble_over_nominal": t_fast / t_ensemble,
+        "compiled_kernels": n_kernels,
         "compiled_one_thread_candidate_steps_per_s": candidates * steps / t_single,
         "compiled_candidate_steps_per_cpu_s": candidates * steps / cpu,
         "numpy_candidate_steps_per_s": numpy_rate,
