@@ -28,6 +28,9 @@ hydrodynamic (damping and lift) terms; inertia acts on ``v``.
 (:class:`~toolbox.control.ops.Ops`), so the same code evaluates numpy arrays and
 CasADi symbols: one source of truth for the numpy simulator, the compiled kernel,
 the linearisation, the python-control system and the symbolic stability checks.
+It reads the plant's numbers from :class:`~toolbox.plant.parameters.PlantParameters`
+(:attr:`SwayYawModel.parameters`), which may also hold one plant per candidate or
+the compiled kernel's run-time inputs.
 """
 
 from __future__ import annotations
