@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 from typing import NoReturn
 
@@ -72,5 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         # 128 + signal number, the shell's convention (SIGINT 130, SIGTERM 143).
         signum = getattr(exc, "signum", 2)
-        print(f"error: {exc or 'interrupted'}", file=sys.stderr)
+        for sig in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C must not cut the exit
+            signal.signal(sig, signal.SIG_IGN)
+        print(f"error: {str(exc) or 'interrupted by SIGINT'}", file=sys.stderr)
         return 128 + signum

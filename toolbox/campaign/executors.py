@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -61,7 +62,7 @@ class LocalPool:
         if self._pool is None:
             ctx = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(
-                self.workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)
+                self.workers, mp_context=ctx, initializer=pool_worker_init, initargs=(os.getpid(),)
             )
         pending: dict[Future[dict[str, Any]], Any] = {
             self._pool.submit(fn, item, cfg_dict): item for item in items
@@ -72,14 +73,36 @@ class LocalPool:
                 for fut in done:
                     yield pending.pop(fut), fut.result()
         except BaseException:
-            self.close()
+            self.close(terminate=True)
             raise
 
-    def close(self) -> None:
-        """Shut the pool down, cancelling tasks not yet started."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    def close(self, terminate: bool = False) -> None:
+        """Shut the pool down, cancelling tasks not yet started.
+
+        Parameters
+        ----------
+        terminate : bool
+            Also stop the running tasks (SIGTERM to the workers) instead of
+            waiting for them: their results would not be stored anyway.
+        """
+        if self._pool is None:
+            return
+        if terminate:
+            # ProcessPoolExecutor (before Python 3.14) has no public way to stop its workers.
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
+
+
+def pool_worker_init(parent: int) -> None:
+    """Pool-worker initializer: ignore SIGINT and exit when ``parent`` is gone.
+
+    Ctrl-C reaches every process of the terminal's process group; the campaign
+    process alone decides what to do with it (it stops the workers).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(parent)
 
 
 def exit_with_parent(parent: int, period_s: float = 1.0) -> None:

@@ -110,14 +110,30 @@ def run_campaign(
     """Run (or resume) a campaign in ``folder``; the summary dict (see ``docs/results.md``).
 
     The invocation is recorded as a run (kind ``campaign``) under ``logs``
-    (default ``<folder>/runs``).
+    (default ``<folder>/runs``). The folder is locked while the campaign runs
+    (a second campaign on it stops with a :class:`~toolbox.errors.ToolboxError`).
     """
     start = time.perf_counter()
     s = settings.resolved(cfg.tuning, quick)
     check_budget(cfg, s)
+    with CampaignStore(folder) as store:
+        return _run(cfg, s, store, executor, quick, config_path, progress, logs, start)
+
+
+def _run(
+    cfg: Config,
+    s: CampaignSettings,
+    store: CampaignStore,
+    executor: Executor,
+    quick: bool,
+    config_path: str | None,
+    progress: Progress | None,
+    logs: str | Path | None,
+    start: float,
+) -> dict[str, Any]:
+    """The body of :func:`run_campaign` on an open (locked) store."""
     cfg_dict = to_dict(cfg)
     chash = config_hash(cfg_dict)
-    store = CampaignStore(folder)
     backend = warm_kernel(cfg)
     tasks = make_tasks(s.optimizers, s.spaces, s.seeds, s.budget, s.population, chash)
     results, ran = run_phase(store, executor, execute, tasks, cfg_dict, progress, "tuning")

@@ -8,27 +8,46 @@ Layout::
                                    unless the run goes to a logs folder (``--logs``)
     <folder>/report.md, figures/   the report of the last invocation
 
+    <folder>/.lock                 held (``flock``) by the campaign using the folder
+
 A task file exists only once the task has finished (temp file + ``os.replace``),
-so a killed campaign resumes by skipping the tasks whose files exist.
+so a killed campaign resumes by skipping the tasks whose files exist. A task
+file that does not read back (e.g. written by hand, or damaged) is redone,
+with a :class:`DamagedTaskWarning`. One campaign at a time uses a folder: a
+second one started on it stops with a one-line error, while a killed campaign
+leaves no stale lock (the operating system releases it with the process).
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from types import TracebackType
+from typing import Any, Self
 
 import numpy as np
 
+from toolbox.errors import ToolboxError
 from toolbox.jsonio import write_json_atomic
 from toolbox.recording.recorder import RunRecorder
 
 RESULTS_TOPIC = "/campaign/results"
+LOCK_NAME = ".lock"
+
+
+class DamagedTaskWarning(UserWarning):
+    """A stored task file could not be read; the task is run again."""
 
 
 class CampaignStore:
     """Reads and writes one campaign folder.
+
+    Use it as a context manager (or call :meth:`close`): while open, it holds
+    the folder's lock.
 
     Parameters
     ----------
@@ -39,7 +58,28 @@ class CampaignStore:
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
         self.tasks_dir = self.folder / "tasks"
-        self.tasks_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            self.tasks_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ToolboxError(f"cannot create campaign folder {folder}: {exc.strerror}") from None
+        self._lock: int | None = _lock_folder(self.folder / LOCK_NAME)
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the folder's lock (idempotent)."""
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
 
     @property
     def index_path(self) -> Path:
@@ -56,8 +96,26 @@ class CampaignStore:
         return self.tasks_dir / f"{task_id}.json"
 
     def has(self, task_id: str) -> bool:
-        """True when the task has finished."""
-        return self.task_path(task_id).is_file()
+        """True when the task has finished and its file reads back.
+
+        A file that exists but does not read back as a JSON object is removed,
+        with a :class:`DamagedTaskWarning`, so that the task runs again.
+        """
+        path = self.task_path(task_id)
+        if not path.is_file():
+            return False
+        try:
+            if isinstance(self.load(task_id), dict):
+                return True
+            problem = "not a JSON object"
+        except (OSError, ValueError) as exc:
+            problem = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        warnings.warn(
+            DamagedTaskWarning(f"{path}: unreadable task file ({problem}); running it again"),
+            stacklevel=2,
+        )
+        path.unlink(missing_ok=True)
+        return False
 
     def save(self, task_id: str, result: dict[str, Any]) -> None:
         """Store a finished task atomically."""
@@ -78,6 +136,26 @@ class CampaignStore:
     def write_index(self, index: dict[str, Any]) -> None:
         """Replace ``index.json`` atomically."""
         write_json_atomic(self.index_path, index, indent=1, sort_keys=True)
+
+
+def _lock_folder(path: Path) -> int:
+    """Take the exclusive lock ``path`` (non-blocking); its file descriptor.
+
+    The lock file holds the pid of the holder, for the error message.
+    """
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "?"
+        os.close(fd)
+        raise ToolboxError(
+            f"campaign folder {path.parent} is in use by another campaign (pid {holder}); "
+            "wait for it to finish or choose another --out"
+        ) from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+    return fd
 
 
 def record_results(

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -27,7 +26,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add("--draws", type=int, default=None, help="robustness Monte Carlo draws (default 40)")
     add("--workers", type=int, default=None, help="local worker processes (default 2)")
     add("--scheduler", default=None, metavar="ADDRESS", help="run on this Dask scheduler")
-    add("--quick", action="store_true", help="3 seeds, budget 200, 4 draws (about half a minute)")
+    add(
+        "--quick",
+        action="store_true",
+        help="3 seeds, budget 200, 4 draws (about half a minute); an explicit "
+        "--seeds, --budget or --draws wins",
+    )
     add("--out", type=Path, default=None, help="campaign folder (default <logs>/campaigns/<id>)")
     add("--report", type=Path, default=None, help="markdown report (default <out>/report.md)")
     add("--json", action="store_true", help="print one JSON object")
@@ -51,7 +55,20 @@ def settings_from_args(args: argparse.Namespace) -> Any:
                       ("robust_draws", "draws"), ("workers", "workers")):  # fmt: skip
         if getattr(args, attr) is not None:
             given[key] = getattr(args, attr)
-    return replace(s, **given) if given else s
+    return replace(s, **given, **_explicit_quick(given)) if given else s
+
+
+def _explicit_quick(given: dict[str, Any]) -> dict[str, Any]:
+    """``quick_*`` sizes equal to the explicit ``--seeds``, ``--budget``, ``--draws``.
+
+    An explicit size wins over ``--quick`` (a budget of 0, the ``[tuning]``
+    budget, leaves the quick budget as it is).
+    """
+    pairs = (("seeds", "quick_seeds"), ("budget", "quick_budget"), ("robust_draws", "quick_draws"))
+    out = {quick: given[key] for key, quick in pairs if key in given}
+    if out.get("quick_budget") == 0:
+        del out["quick_budget"]
+    return out
 
 
 def default_folder(cfg: Any, settings: Any, quick: bool, logs: Path = Path("logs")) -> Path:
@@ -76,31 +93,31 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.campaign.report import write_report
     from toolbox.campaign.runner import run_campaign
     from toolbox.commands.common import config_from_args, print_json
+    from toolbox.recording.cli_output import warnings_to_stderr
+    from toolbox.recording.interrupts import InterruptGuard
 
     cfg = config_from_args(args)
     settings = settings_from_args(args)
     folder = args.out or default_folder(cfg, settings, args.quick, args.logs)
     executor = make_executor(settings.workers, args.scheduler)
     progress = _progress if not args.json and sys.stderr.isatty() else None
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    guard = InterruptGuard(once=True)
+    guard.install()
     try:
-        summary = run_campaign(
-            cfg, settings, folder, executor, args.quick, args.config, progress, args.logs
-        )
+        with warnings_to_stderr():
+            summary = run_campaign(
+                cfg, settings, folder, executor, args.quick, args.config, progress, args.logs
+            )
     finally:
-        signal.signal(signal.SIGTERM, previous)
         executor.close()
+        if guard.received is None:  # once stopped by a signal, ignore more until the exit
+            guard.restore()
     report = write_report(summary, args.report or Path(folder) / "report.md", folder)
     if args.json:
         print_json(compact(summary, folder, report))
         return 0
     print(text_summary(summary, folder, report))
     return 0
-
-
-def _interrupt(signum: int, frame: Any) -> None:
-    """SIGTERM -> KeyboardInterrupt, so that the pool shuts down and finished tasks stay."""
-    raise KeyboardInterrupt(f"signal {signum}")
 
 
 def _progress(phase: str, done: int, total: int) -> None:

@@ -5,6 +5,10 @@ While a :class:`InterruptGuard` is installed, SIGINT and SIGTERM raise
 and the recorder's ``__exit__`` finishes the files. A signal that arrives while
 a batch is being written is held until the batch is complete, so files never
 hold half a batch. The previous handlers are restored on exit.
+
+With ``once=True`` only the first signal raises; later ones are noted and
+ignored until the handlers are restored, so that a second Ctrl-C cannot cut
+short the clean-up the first one started.
 """
 
 from __future__ import annotations
@@ -36,12 +40,19 @@ class RunInterrupted(KeyboardInterrupt):
 
 
 class InterruptGuard:
-    """Turns SIGINT/SIGTERM into :class:`RunInterrupted`, deferring them in critical parts."""
+    """Turns SIGINT/SIGTERM into :class:`RunInterrupted`, deferring them in critical parts.
 
-    def __init__(self) -> None:
+    Parameters
+    ----------
+    once : bool
+        Raise only on the first signal; ignore the later ones (see the module docstring).
+    """
+
+    def __init__(self, *, once: bool = False) -> None:
         self._previous: dict[signal.Signals, Any] = {}
         self._depth = 0
         self._pending: int | None = None
+        self._once = once
         self.received: str | None = None
 
     def install(self) -> None:
@@ -59,6 +70,8 @@ class InterruptGuard:
 
     def _handle(self, signum: int, _frame: FrameType | None) -> None:
         """Signal handler: raise now, or hold the signal inside a critical part."""
+        if self._once and self.received is not None:
+            return
         self.received = signal.Signals(signum).name
         if self._depth:
             self._pending = signum

@@ -15,11 +15,16 @@ Durability: every completed chunk is handed to the operating system right away
 (the file object is flushed after each write), and the chunk in progress is
 closed at least every ``flush_interval`` seconds. A process killed with
 ``kill -9`` therefore loses at most the last, unfinished chunk; the readers in
-:mod:`toolbox.recording.mcap_read` recover everything before it.
+:mod:`toolbox.recording.mcap_read` recover everything before it. The writer
+holds an exclusive ``flock`` on the file while it is open: a reader that can
+take the lock knows no live process writes the file (:func:`writer_alive`),
+whatever process ids have been reused since.
 """
 
 from __future__ import annotations
 
+import fcntl
+import os
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -60,6 +65,23 @@ def record_bytes(record: McapRecord) -> bytes:
     return builder.end()
 
 
+def writer_alive(path: Path) -> bool:
+    """Whether a live process holds the writer's lock on the MCAP file ``path``."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
+    return False
+
+
 class McapRunWriter:
     """Write one run's MCAP file.
 
@@ -87,6 +109,8 @@ class McapRunWriter:
             self._fh = path.open("xb")
         except OSError as exc:
             raise ToolboxError(f"cannot create {path}: {exc.strerror}") from None
+        # Held until the file is closed (or the process dies): tells readers the writer lives.
+        fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         self.path = path
         self._chunk_size = chunk_size
         self._compressor = zstandard.ZstdCompressor(level=compression_level)

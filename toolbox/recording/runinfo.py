@@ -4,8 +4,8 @@ Status of a run:
 
 * ``complete``, ``interrupted`` or ``failed``: from the ``run_end`` record of a
   finished file;
-* ``running``: no ``run_end`` yet, and ``summary.json`` names a live process on
-  this host;
+* ``running``: no ``run_end`` yet, ``summary.json`` names this host, and a live
+  process holds the writer's lock on ``run.mcap``;
 * ``incomplete``: no footer or no ``run_end`` and no live writer (e.g. the
   process was killed with ``kill -9``); the data reads up to the last chunk;
 * ``unreadable``: not an MCAP file, or corrupt (see the ``error`` column).
@@ -14,7 +14,6 @@ Status of a run:
 from __future__ import annotations
 
 import json
-import os
 import socket
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,8 +21,9 @@ from typing import Any
 
 from toolbox.errors import LogReadError
 from toolbox.recording.mcap_read import read_metadata
+from toolbox.recording.mcap_writer import writer_alive
 from toolbox.recording.metadata import LABEL_COLUMNS
-from toolbox.recording.run_folder import SUMMARY_NAME
+from toolbox.recording.run_folder import MCAP_NAME, SUMMARY_NAME
 
 
 def _json(text: str | None) -> Any:
@@ -107,18 +107,18 @@ class RunInfo:
 
 
 def _writer_alive(run_dir: Path) -> bool:
-    """Whether ``summary.json`` says ``running`` for a live process on this host."""
+    """Whether ``summary.json`` says ``running`` and a live process holds the MCAP lock.
+
+    The lock, not the pid, decides: a killed writer's pid may belong to another
+    process by now.
+    """
     try:
         summary = json.loads((run_dir / SUMMARY_NAME).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return False
     if summary.get("status") != "running" or summary.get("host") != socket.gethostname():
         return False
-    try:
-        os.kill(int(summary.get("pid")), 0)
-    except (OSError, TypeError, ValueError):
-        return False
-    return True
+    return writer_alive(run_dir / MCAP_NAME)
 
 
 def _status(records: dict[str, dict[str, str]], complete: bool, run_dir: Path) -> str:
