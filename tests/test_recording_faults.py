@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from toolbox.errors import LogReadError
 from toolbox.recording import (
+    DamagedRunWarning,
     LogReadWarning,
     RunRecorder,
     TruncatedRunWarning,
@@ -139,15 +139,20 @@ def test_bad_files_are_named_and_other_runs_still_load(logs_with_bad_files: Path
     for name in ("not-mcap", "damaged", "garbage"):
         assert str(logs / name / "run.mcap") in messages
     assert "not an MCAP file" in messages and "corrupt MCAP file" in messages
-    assert frames["/auv/state"]["run_id"].nunique() == 2
-    with pytest.raises(LogReadError, match=r"damaged/run\.mcap: corrupt MCAP file"):
-        load_run(logs / "damaged")
+    assert "damaged MCAP file" in messages and "skipped" in messages
+    assert frames["/auv/state"]["run_id"].nunique() == 2  # "damaged" is a copy of run 1
+    with pytest.warns(DamagedRunWarning, match=r"damaged/run\.mcap: damaged MCAP file; chunk"):
+        part = load_run(logs / "damaged")
+    original = load_run(logs / part["/auv/state"]["run_id"].iloc[0])  # "damaged" copies it
+    assert 0 < sum(map(len, part.values())) < sum(map(len, original.values()))
     with pytest.warns(LogReadWarning):
         table = runs_table(logs).set_index("path")
     assert table.loc[str(logs / "not-mcap"), "status"] == "unreadable"
     assert table.loc[str(logs / "garbage"), "status"] == "unreadable"
     assert "not an MCAP file" in table.loc[str(logs / "not-mcap"), "error"]
-    assert (table["status"] == "complete").sum() == 3  # damaged chunk data: found on reading
+    assert table.loc[str(logs / "damaged"), "status"] == "damaged"
+    assert "skipped" in table.loc[str(logs / "damaged"), "error"]
+    assert (table["status"] == "complete").sum() == 2
 
 
 def test_exception_marks_failed_and_propagates(tmp_path: Path) -> None:

@@ -29,11 +29,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Open ``<run>/run.rrd``."""
+    """Open ``<run>/run.rrd`` (a damaged or truncated file is a one-line error)."""
+    from toolbox.recording.integrity import require_intact_rrd
     from toolbox.recording.run_folder import RRD_NAME, resolve_run
     from toolbox.recording.viewer import open_recording, viewer_command
 
     rrd = resolve_run(args.logs, args.run) / RRD_NAME
+    require_intact_rrd(rrd)
     if args.print_only:
         print(" ".join(viewer_command(rrd, web=args.web)))
         return 0

@@ -25,6 +25,7 @@ from typing import Any
 #: Public name -> module that defines it (imported on first use, so that
 #: ``from toolbox.recording import RunRecorder`` does not load pandas).
 _EXPORTS: dict[str, str] = {
+    "DamagedRunWarning": "mcap_read",
     "LogReadWarning": "mcap_read",
     "PLOTS": "topics",
     "RunInfo": "runinfo",

@@ -8,7 +8,9 @@ every message record starts, and the messages of a channel are decoded with
 numpy (:func:`toolbox.recording.wire_decode.decode_messages`). A channel whose
 schema or messages do not follow the fixed layout, and every channel of a file
 without chunk and message indexes, is left to the general decoder
-(:func:`read_columns` names it in ``rest``).
+(:func:`read_columns` names it in ``rest``). A damaged chunk is skipped and
+reported, the others are read; a damaged summary section is replaced by a
+linear scan of the data section (:mod:`toolbox.recording.mcap_scan`).
 """
 
 from __future__ import annotations
@@ -22,16 +24,14 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import zstandard
-from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.reader import SeekingReader
 from mcap.records import ChunkIndex
 from mcap.summary import Summary
 
-from toolbox.errors import LogReadError
+from toolbox.recording.mcap_scan import file_summary
+from toolbox.recording.mcap_scan import read_summary as read_summary  # re-exported
 from toolbox.recording.wire_decode import Buffer, decode_messages, layout_fields
 
-_RECORD_LIMIT = 1 << 30
 #: Marks, in :func:`checked_chunks`, a file whose every chunk has been checked.
 ALL_CHUNKS = -1
 _CHECKED: dict[tuple[str, int, int, int], set[int]] = {}
@@ -99,16 +99,13 @@ def forget_checked() -> None:
     _CHECKED.clear()
 
 
-def read_summary(path: Path) -> Summary:
-    """The summary section of a complete file (raises :class:`LogReadError`)."""
-    try:
-        with path.open("rb") as fh:
-            summary = SeekingReader(fh, record_size_limit=_RECORD_LIMIT).get_summary()
-    except (McapError, struct.error, ValueError, KeyError) as exc:
-        raise LogReadError(f"{path}: corrupt MCAP file (summary: {exc})") from None
-    if summary is None:
-        raise LogReadError(f"{path}: corrupt MCAP file (no summary section)")
-    return summary
+def _chunk_note(index: ChunkIndex, number: int, total: int, exc: BaseException) -> str:
+    """One line on a skipped chunk: which, where, why and which log times it held."""
+    start, end = index.message_start_time / 1e9, index.message_end_time / 1e9
+    return (
+        f"chunk {number} of {total} (byte {index.chunk_start_offset}) skipped: "
+        f"{exc or type(exc).__name__}; it held log times {start:g} to {end:g} s"
+    )
 
 
 def _chunk_bytes(data: memoryview, index: ChunkIndex, checked: set[int]) -> Buffer:
@@ -174,8 +171,14 @@ def read_columns(
     topics: list[str] | None,
     window: tuple[int | None, int | None],
     checked: set[int],
+    damage: list[str] | None = None,
 ) -> tuple[dict[str, pd.DataFrame], list[str]]:
     """Decode the fixed-layout channels of a complete file into frames.
+
+    A chunk that does not read back (CRC, compression or index damage) is
+    skipped and the others are read; a damaged summary section is replaced by
+    a linear scan (:func:`file_summary`). What was skipped is appended to
+    ``damage``.
 
     Parameters
     ----------
@@ -188,6 +191,8 @@ def read_columns(
     checked : set of int
         Offsets of chunks whose CRC needs no check (see :func:`checked_chunks`);
         the chunks checked here are added.
+    damage : list of str, optional
+        Receives one line per damaged part of the file.
 
     Returns
     -------
@@ -196,7 +201,33 @@ def read_columns(
     rest : list of str
         Requested topics this reader left to the general decoder.
     """
-    summary = read_summary(path)
+    data = memoryview(path.read_bytes())
+    summary, notes = file_summary(path, data)
+    wanted, rest = _wanted(summary, topics)
+    if wanted:
+        notes += _read_chunks(data, summary, wanted, window, checked)
+    if damage is not None:
+        damage.extend(notes)
+    frames = {}
+    for topic, gathered in wanted.values():
+        if gathered.mismatch:
+            rest.append(topic)
+        elif gathered.parts:
+            frames[topic] = gathered.frame()
+    return frames, rest
+
+
+def chunk_damage(path: Path, checked: set[int]) -> list[str]:
+    """Damage of a complete file: its summary section and every chunk not yet checked."""
+    data = memoryview(path.read_bytes())
+    summary, notes = file_summary(path, data)
+    return notes + _read_chunks(data, summary, {}, (None, None), checked)
+
+
+def _wanted(
+    summary: Summary, topics: list[str] | None
+) -> tuple[dict[int, tuple[str, _Topic]], list[str]]:
+    """Channel id -> (topic, gathered columns) for the fixed-layout channels; the rest."""
     wanted, rest = {}, []
     indexed = bool(summary.chunk_indexes) and all(
         index.message_index_offsets for index in summary.chunk_indexes
@@ -210,29 +241,36 @@ def read_columns(
             rest.append(channel.topic)
         else:
             wanted[channel.id] = (channel.topic, _Topic(fields))
-    if not wanted:
-        return {}, rest
-    data = memoryview(path.read_bytes())
-    try:
-        for index in summary.chunk_indexes:
-            needed = _needed(index, set(wanted), window)
-            if not needed and (ALL_CHUNKS in checked or index.chunk_start_offset in checked):
-                continue
+    return wanted, rest
+
+
+def _read_chunks(
+    data: memoryview,
+    summary: Summary,
+    wanted: dict[int, tuple[str, _Topic]],
+    window: tuple[int | None, int | None],
+    checked: set[int],
+) -> list[str]:
+    """Decode the wanted channels chunk by chunk; one line per skipped chunk."""
+    skipped = []
+    for number, index in enumerate(summary.chunk_indexes, 1):
+        needed = _needed(index, set(wanted), window)
+        if not needed and (ALL_CHUNKS in checked or index.chunk_start_offset in checked):
+            continue
+        marks = {cid: len(topic.parts) for cid, (_, topic) in wanted.items()}
+        try:
             chunk = _chunk_bytes(data, index, checked)
             for channel_id, at in index.message_index_offsets.items():
                 if needed and channel_id in wanted:
                     pairs = _message_index(data, at, channel_id)
                     _decode(chunk, pairs, channel_id, wanted[channel_id][1], window)
+        except (CorruptChunkError, struct.error, ValueError, zstandard.ZstdError) as exc:
+            for cid, mark in marks.items():
+                del wanted[cid][1].parts[mark:]  # nothing of a skipped chunk is kept
+            skipped.append(_chunk_note(index, number, len(summary.chunk_indexes), exc))
+    if not skipped:
         checked.add(ALL_CHUNKS)
-    except (CorruptChunkError, struct.error, ValueError, zstandard.ZstdError) as exc:
-        raise LogReadError(f"{path}: corrupt MCAP file ({exc})") from None
-    frames = {}
-    for topic, gathered in wanted.values():
-        if gathered.mismatch:
-            rest.append(topic)
-        elif gathered.parts:
-            frames[topic] = gathered.frame()
-    return frames, rest
+    return skipped
 
 
 def _decode(

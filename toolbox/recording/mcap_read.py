@@ -20,6 +20,10 @@ used, every chunk is decompressed and checked against its CRC
 whose compressed bytes are damaged, so damaged files are rejected up front
 with a :class:`~toolbox.errors.LogReadError` naming them. Either check is done
 once per file version (path, size, modification time) in a process.
+
+A finished file with damaged chunks is read without them, with a
+:class:`DamagedRunWarning` naming what was skipped; one whose summary section
+is damaged is read by a linear scan (:mod:`toolbox.recording.mcap_scan`).
 """
 
 from __future__ import annotations
@@ -42,7 +46,8 @@ from mcap.stream_reader import StreamReader, get_chunk_data_stream
 from rerun.chunk import McapReader
 
 from toolbox.errors import LogReadError
-from toolbox.recording.mcap_columns import ALL_CHUNKS, checked_chunks, read_columns, read_summary
+from toolbox.recording.mcap_columns import ALL_CHUNKS, checked_chunks, read_columns
+from toolbox.recording.mcap_scan import file_summary, scan
 
 MAGIC = b"\x89MCAP0\r\n"
 _RECORD_LIMIT = 1 << 30
@@ -56,6 +61,10 @@ class LogReadWarning(UserWarning):
 
 class TruncatedRunWarning(LogReadWarning):
     """An MCAP file has no footer (the run was killed); read up to its last chunk."""
+
+
+class DamagedRunWarning(LogReadWarning):
+    """Parts of an MCAP file are damaged; the readable chunks were read, the others skipped."""
 
 
 def _first_line(exc: BaseException) -> str:
@@ -118,6 +127,8 @@ def _scan_metadata(path: Path) -> list[Metadata]:
 def read_metadata(path: Path) -> tuple[list[tuple[str, dict[str, str]]], bool]:
     """All metadata records of an MCAP file, in file order.
 
+    A finished file whose summary section is damaged is read by a linear scan.
+
     Returns
     -------
     records : list of (str, dict)
@@ -132,9 +143,31 @@ def read_metadata(path: Path) -> tuple[list[tuple[str, dict[str, str]]], bool]:
         with path.open("rb") as fh:
             reader = SeekingReader(fh, record_size_limit=_RECORD_LIMIT)
             records = [(r.name, dict(r.metadata)) for r in reader.iter_metadata()]
-    except (McapError, struct.error, ValueError) as exc:
-        raise LogReadError(f"{path}: corrupt MCAP file ({_first_line(exc)})") from None
+    except (McapError, struct.error, ValueError):
+        return scan(memoryview(path.read_bytes())).metadata, True
     return records, True
+
+
+def stream_damage(path: Path, complete: bool) -> list[str]:
+    """Chunks that do not decompress or match their CRC, found by a record scan.
+
+    The unreadable last chunk of a file without footer is its truncated tail,
+    not damage.
+    """
+    damage = []
+    try:
+        for index, record, at_end in _iter_records(path, complete):
+            if not isinstance(record, Chunk):
+                continue
+            try:
+                get_chunk_data_stream(record, validate_crc=True)
+            except (McapError, ValueError, zstandard.ZstdError) as exc:
+                if not complete and at_end:
+                    break
+                damage.append(f"record {index}: {_first_line(exc)}")
+    except LogReadError as exc:
+        damage.append(str(exc).split(": corrupt MCAP file ", 1)[-1].strip("()"))
+    return damage
 
 
 def verify_chunks(path: Path, complete: bool) -> None:
@@ -151,17 +184,9 @@ def verify_chunks(path: Path, complete: bool) -> None:
     checked = checked_chunks(path)
     if ALL_CHUNKS in checked:
         return
-    for index, record, at_end in _iter_records(path, complete):
-        if not isinstance(record, Chunk):
-            continue
-        try:
-            get_chunk_data_stream(record, validate_crc=True)
-        except (McapError, ValueError, zstandard.ZstdError) as exc:
-            if not complete and at_end:
-                break
-            raise LogReadError(
-                f"{path}: corrupt MCAP file (record {index}: {_first_line(exc)})"
-            ) from None
+    damage = stream_damage(path, complete)
+    if damage:
+        raise LogReadError(f"{path}: corrupt MCAP file ({damage[0]})")
     checked.add(ALL_CHUNKS)
 
 
@@ -257,7 +282,11 @@ def read_topics(
     """
     if not mcap_state(path):
         return _read_general(path, topics, start_ns, end_ns)
-    frames, rest = read_columns(path, topics, (start_ns, end_ns), checked_chunks(path))
+    damage: list[str] = []
+    frames, rest = read_columns(path, topics, (start_ns, end_ns), checked_chunks(path), damage)
+    if damage:
+        note = f"{path}: damaged MCAP file; {'; '.join(damage)}"
+        warnings.warn(DamagedRunWarning(note), stacklevel=3)
     if rest:
         frames.update(_read_general(path, rest, start_ns, end_ns))
     return frames
@@ -268,7 +297,7 @@ def recorded_topics(path: Path) -> set[str]:
     try:
         complete = mcap_state(path)
         if complete:
-            return {channel.topic for channel in read_summary(path).channels.values()}
+            return {channel.topic for channel in file_summary(path)[0].channels.values()}
         verify_chunks(path, complete)
         info = McapReader(path, decoders=["protobuf"], recover=not complete).info()
     except (LogReadError, ValueError, OSError):

@@ -8,6 +8,9 @@ Status of a run:
   process holds the writer's lock on ``run.mcap``;
 * ``incomplete``: no footer or no ``run_end`` and no live writer (e.g. the
   process was killed with ``kill -9``); the data reads up to the last chunk;
+* ``damaged``: readable in part: chunks that fail their CRC, a damaged summary
+  section, or (for a finished run) a damaged ``run.rrd``; the ``error`` column
+  says what, and how the run ended. The good chunks still load;
 * ``unreadable``: not an MCAP file, or corrupt (see the ``error`` column).
 """
 
@@ -20,10 +23,11 @@ from pathlib import Path
 from typing import Any
 
 from toolbox.errors import LogReadError
+from toolbox.recording.integrity import mcap_damage, rrd_damage
 from toolbox.recording.mcap_read import read_metadata
 from toolbox.recording.mcap_writer import writer_alive
 from toolbox.recording.metadata import LABEL_COLUMNS
-from toolbox.recording.run_folder import MCAP_NAME, SUMMARY_NAME
+from toolbox.recording.run_folder import MCAP_NAME, RRD_NAME, SUMMARY_NAME
 
 
 def _json(text: str | None) -> Any:
@@ -129,6 +133,15 @@ def _status(records: dict[str, dict[str, str]], complete: bool, run_dir: Path) -
     return "running" if _writer_alive(run_dir) else "incomplete"
 
 
+def _damage(path: Path, status: str) -> list[str]:
+    """What is damaged in the run's files; ``run.rrd`` only once the run has ended."""
+    damage = mcap_damage(path)
+    if status in ("complete", "interrupted", "failed"):
+        rrd = rrd_damage(path.parent / RRD_NAME)
+        damage += [rrd] if rrd else []
+    return damage
+
+
 def read_run_info(mcap_path: Path) -> RunInfo:
     """Read a run's metadata records into a :class:`RunInfo` (raises :class:`LogReadError`)."""
     path = Path(mcap_path)
@@ -140,11 +153,14 @@ def read_run_info(mcap_path: Path) -> RunInfo:
         (int(d.get("index", 0)), d.get("name", "")) for n, d in found if n == "scenario"
     )
     run, end = records.get("run", {}), records.get("run_end", {})
+    status = _status(records, complete, path.parent)
+    damage = _damage(path, status)
     return RunInfo(
         run_id=run.get("run_id") or path.parent.name,
         path=path,
         kind=run.get("kind"),
-        status=_status(records, complete, path.parent),
+        status="damaged" if damage else status,
+        error=f"{'; '.join(damage)} (run {status})" if damage else None,
         start_time=run.get("start_time"),
         end_time=end.get("end_time"),
         duration_s=_json(end.get("duration_s")),
