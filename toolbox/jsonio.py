@@ -10,6 +10,7 @@ stays distinguishable from a missing value). Importing this module is cheap
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import math
@@ -77,16 +78,42 @@ def print_json(value: Any, indent: int | None = 2, out: TextIO | None = None) ->
 
 
 def write_json_atomic(
-    path: Path, value: Any, indent: int | None = 2, sort_keys: bool = False
+    path: Path,
+    value: Any,
+    indent: int | None = 2,
+    sort_keys: bool = False,
+    *,
+    in_place_when_full: bool = False,
 ) -> None:
     """Write ``value`` as JSON to ``path``; readers never see a half-written file.
 
     The text goes to a temporary file in the same folder, which is renamed over
     ``path``; on any failure the temporary file is removed and ``path`` is untouched.
+
+    With ``in_place_when_full``, a full disk (no room for the temporary file)
+    makes ``path``, when it exists, be overwritten in place instead: the new
+    text fits in the blocks the old file holds when it is not much longer, and
+    a last status is worth more than atomicity then.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     text = dumps(value, indent=indent, sort_keys=sort_keys) + "\n"
+    try:
+        _replace_with(path, text)
+    except OSError as exc:
+        if not (in_place_when_full and exc.errno in _FULL and path.is_file()):
+            raise
+        with path.open("r+", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.truncate()
+
+
+#: ``errno`` values of a full disk or an exhausted quota.
+_FULL = (errno.ENOSPC, errno.EDQUOT)
+
+
+def _replace_with(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path`` and rename it over ``path``."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:

@@ -23,11 +23,14 @@ whatever process ids have been reused since.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
+import functools
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import BinaryIO, Concatenate, ParamSpec, TypeVar
 
 import numpy as np
 import zstandard
@@ -52,6 +55,9 @@ from toolbox.recording.mcap_summary import Summary, header_record
 from toolbox.recording.schema import TopicSchema
 from toolbox.recording.wire import Piece
 
+P = ParamSpec("P")
+R = TypeVar("R")
+
 #: Default uncompressed chunk size in bytes (about 10,000 messages of 8 doubles).
 DEFAULT_CHUNK_SIZE = 1024 * 1024
 #: Default longest time, in seconds, a chunk stays open while messages arrive.
@@ -63,6 +69,11 @@ def record_bytes(record: McapRecord) -> bytes:
     builder = RecordBuilder()
     record.write(builder)
     return builder.end()
+
+
+def open_new(path: Path) -> BinaryIO:
+    """Create ``path`` for writing (an existing file is an error)."""
+    return path.open("xb")
 
 
 def writer_alive(path: Path) -> bool:
@@ -80,6 +91,28 @@ def writer_alive(path: Path) -> bool:
     finally:
         os.close(fd)
     return False
+
+
+def _disk_write(
+    method: Callable[Concatenate[McapRunWriter, P], R],
+) -> Callable[Concatenate[McapRunWriter, P], R]:
+    """A writer method whose failed writes (e.g. a full disk) become one-line errors.
+
+    The first ``OSError`` abandons the file (:meth:`McapRunWriter._abandon`);
+    every later call raises the same :class:`~toolbox.errors.ToolboxError`.
+    """
+
+    @functools.wraps(method)
+    def wrapper(self: McapRunWriter, *args: P.args, **kwargs: P.kwargs) -> R:
+        if self.failed is not None:
+            raise ToolboxError(self.failed)
+        try:
+            return method(self, *args, **kwargs)
+        except OSError as exc:
+            self._abandon(f"cannot write {self.path}: {exc.strerror or exc}")
+            raise ToolboxError(self.failed) from None
+
+    return wrapper
 
 
 class McapRunWriter:
@@ -106,7 +139,7 @@ class McapRunWriter:
         compression_level: int = ZSTD_LEVEL,
     ) -> None:
         try:
-            self._fh = path.open("xb")
+            self._fh = open_new(path)
         except OSError as exc:
             raise ToolboxError(f"cannot create {path}: {exc.strerror}") from None
         # Held until the file is closed (or the process dies): tells readers the writer lives.
@@ -116,21 +149,39 @@ class McapRunWriter:
         self._compressor = zstandard.ZstdCompressor(level=compression_level)
         self._chunk = OpenChunk()
         self._summary = Summary()
-        library = f"{APP_ID}/{__version__} {LIBRARY_IDENTIFIER}"
-        self._fh.write(MCAP0_MAGIC + record_bytes(header_record(library)))
-        self._fh.flush()
         self._flush_interval = flush_interval
         self._last_flush = time.monotonic()
         self._channels: dict[str, int] = {}
         self._sequence: dict[str, int] = {}
         self.closed = False
+        #: Why writing stopped (one line), once an operating-system write failed.
+        self.failed: str | None = None
+        self._start(f"{APP_ID}/{__version__} {LIBRARY_IDENTIFIER}")
 
+    @_disk_write
+    def _start(self, library: str) -> None:
+        """Write the magic and the header record."""
+        self._fh.write(MCAP0_MAGIC + record_bytes(header_record(library)))
+        self._fh.flush()
+
+    def _abandon(self, problem: str) -> None:
+        """Stop writing after a failed write: close the file as it is (the tail may be cut).
+
+        Nothing more is appended, so the file reads back like the file of a
+        killed run: everything up to the last complete chunk.
+        """
+        self.failed, self.closed = problem, True
+        with contextlib.suppress(OSError):  # the buffered tail could not be written either
+            self._fh.close()
+
+    @_disk_write
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write a metadata record (string keys and values) straight to disk."""
         offset, length = self._append(Metadata(name=name, metadata=dict(data)))
         self._summary.metadata.append(MetadataIndex(offset=offset, length=length, name=name))
         self._fh.flush()
 
+    @_disk_write
     def add_attachment(self, name: str, media_type: str, data: bytes, time_ns: int) -> None:
         """Write an attachment record (e.g. the config file) straight to disk."""
         record = Attachment(
@@ -177,6 +228,7 @@ class McapRunWriter:
         self._channels[schema.topic] = channel_id
         self._sequence[schema.topic] = 0
 
+    @_disk_write
     def write(self, topic: str, t_ns: np.ndarray, payload: Sequence[Piece]) -> None:
         """Append one message per sample to the channel of ``topic``.
 
@@ -199,6 +251,7 @@ class McapRunWriter:
         self._sequence[topic] += t_ns.size
         self._flush()
 
+    @_disk_write
     def finish(self) -> None:
         """Write the last chunk, the summary section and the footer, and close."""
         if self.closed:

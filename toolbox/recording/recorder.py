@@ -246,7 +246,15 @@ class RunRecorder:
         self._metrics.update(md.jsonable(dict(metrics), "metrics"))
 
     def close(self, status: str = "complete", reason: str | None = None) -> None:
-        """Finish the files and write the final ``summary.json`` (idempotent)."""
+        """Finish the files and write the final ``summary.json`` (idempotent).
+
+        A file that cannot be finished (e.g. a full disk) marks the run
+        ``failed`` in ``summary.json`` where that can still be written (see
+        :func:`~toolbox.jsonio.write_json_atomic`); the MCAP file then reads
+        like that of a killed run. On a clean close this raises one
+        :class:`~toolbox.errors.ToolboxError`; when closing after an exception
+        it does not, so that the first error is the one that propagates.
+        """
         if self._status != "running":
             return
         if status not in _END_STATUSES:
@@ -254,11 +262,16 @@ class RunRecorder:
             raise ToolboxError(f"invalid run status {status!r} (allowed: {allowed})")
         with self._guard.critical(raise_pending=False):
             self._status, self._reason, self._end_ns = status, reason, time.time_ns()
-            try:
-                self._finish_files()
-            finally:
-                self._write_summary()
+            problem = self._finish_files()
+            if problem is not None:
+                self._status = "failed"
+                known = [] if status == "complete" or not reason else [reason]
+                news = [part for part in problem.split("; ") if not any(part in k for k in known)]
+                self._reason = "; ".join(known + news)
+            problem = self._write_summary(final=True) or problem
         self._guard.restore()
+        if problem is not None and status == "complete":
+            raise ToolboxError(problem)
 
     def _check_open(self) -> None:
         """Raise unless the recorder still accepts data."""
@@ -301,8 +314,11 @@ class RunRecorder:
         self._mcap.add_metadata("versions", info["versions"])
         self._mcap.add_attachment(*attachment, info["start_ns"])
 
-    def _finish_files(self) -> None:
-        """Write the ``run_end`` record, close the MCAP and the Rerun recording."""
+    def _finish_files(self) -> str | None:
+        """Write the ``run_end`` record, close the MCAP and the Rerun recording.
+
+        Returns why the files could not be finished (one line), or None.
+        """
         end = {
             "status": self._status,
             "reason": self._reason or "",
@@ -311,13 +327,18 @@ class RunRecorder:
             "duration_s": md.to_json(self._duration()),
             **{f"metric.{k}": md.to_json(v) for k, v in self._metrics.items()},
         }
+        problems = []
+        for finish in (lambda: self._mcap.add_metadata("run_end", end), self._mcap.finish):
+            try:
+                finish()
+            except ToolboxError as exc:
+                problems.append(str(exc))
+                break
         try:
-            self._mcap.add_metadata("run_end", end)
-            self._mcap.finish()
-        except OSError as exc:
-            raise ToolboxError(f"cannot finish {self.mcap_path}: {exc.strerror}") from None
-        finally:
             self._rerun.close()
+        except ToolboxError as exc:
+            problems.append(str(exc))
+        return "; ".join(problems) or None
 
     def _duration(self) -> float | None:
         """Wall-clock seconds from start to end, once ended."""
@@ -325,31 +346,42 @@ class RunRecorder:
             return None
         return round((self._end_ns - self._info["start_ns"]) / 1e9, 6)
 
-    def _write_summary(self) -> None:
-        """Write ``summary.json`` for the current state."""
+    def _write_summary(self, final: bool = False) -> str | None:
+        """Write ``summary.json`` for the current state.
+
+        The final summary, on a full disk, overwrites the old one in place;
+        returns why it could not be written at all (one line), or None.
+        """
+        try:
+            write_json_atomic(self.summary_path, self._summary(), in_place_when_full=final)
+        except OSError as exc:
+            if not final:
+                raise ToolboxError(f"cannot write {self.summary_path}: {exc.strerror}") from None
+            return f"cannot write {self.summary_path}: {exc.strerror}"
+        return None
+
+    def _summary(self) -> dict[str, Any]:
+        """The content of ``summary.json``."""
         info = self._info
-        write_json_atomic(
-            self.summary_path,
-            {
-                "run_id": self.run_id,
-                "kind": info["kind"],
-                "status": self._status,
-                "reason": self._reason,
-                "app_id": APP_ID,
-                "start_time": md.iso_utc(info["start_ns"]),
-                "end_time": md.iso_utc(self._end_ns) if self._end_ns else None,
-                "duration_s": self._duration(),
-                "seed": info["seed"],
-                "labels": info["labels"],
-                "metrics": self._metrics,
-                "scenarios": self._scenarios,
-                "topics": dict(self._counts),
-                "config_hash": info["config_hash"],
-                "config_file": info["config_file"],
-                "files": {"mcap": MCAP_NAME, "rrd": RRD_NAME},
-                "code_revision": info["code_revision"],
-                "versions": info["versions"],
-                "host": socket.gethostname(),
-                "pid": os.getpid(),
-            },
-        )
+        return {
+            "run_id": self.run_id,
+            "kind": info["kind"],
+            "status": self._status,
+            "reason": self._reason,
+            "app_id": APP_ID,
+            "start_time": md.iso_utc(info["start_ns"]),
+            "end_time": md.iso_utc(self._end_ns) if self._end_ns else None,
+            "duration_s": self._duration(),
+            "seed": info["seed"],
+            "labels": info["labels"],
+            "metrics": self._metrics,
+            "scenarios": self._scenarios,
+            "topics": dict(self._counts),
+            "config_hash": info["config_hash"],
+            "config_file": info["config_file"],
+            "files": {"mcap": MCAP_NAME, "rrd": RRD_NAME},
+            "code_revision": info["code_revision"],
+            "versions": info["versions"],
+            "host": socket.gethostname(),
+            "pid": os.getpid(),
+        }

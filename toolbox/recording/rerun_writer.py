@@ -14,6 +14,7 @@ import numpy as np
 import rerun as rr
 
 from toolbox import APP_ID
+from toolbox.errors import ToolboxError
 from toolbox.recording.blueprint import TIMELINE, build_blueprint, plot_path, signal_path
 from toolbox.recording.topics import plot_series_for
 
@@ -41,6 +42,7 @@ class RerunWriter:
     def __init__(
         self, path: object, recording_id: str, properties: Mapping[str, str], start_ns: int
     ) -> None:
+        self.path = path
         self._rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
         self._rec.save(str(path))
         self._rec.send_recording_name(recording_id)
@@ -146,12 +148,20 @@ class RerunWriter:
                 )
 
     def close(self) -> None:
-        """Send the default blueprint, flush and close the file."""
+        """Send the default blueprint, flush and close the file.
+
+        A file that could not be written (e.g. a full disk: rerun-sdk's writer
+        thread stops) raises one :class:`~toolbox.errors.ToolboxError`.
+        """
         if self.closed:
             return
         self.closed = True
         self._rec.send_blueprint(
             build_blueprint(self.plots, self.topics), make_active=True, make_default=True
         )
-        self._rec.flush()
-        self._rec.disconnect()
+        try:
+            self._rec.flush()
+        except RuntimeError as exc:
+            raise ToolboxError(f"cannot write {self.path}: {exc}") from None
+        finally:
+            self._rec.disconnect()

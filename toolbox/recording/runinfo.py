@@ -8,6 +8,8 @@ Status of a run:
   process holds the writer's lock on ``run.mcap``;
 * ``incomplete``: no footer or no ``run_end`` and no live writer (e.g. the
   process was killed with ``kill -9``); the data reads up to the last chunk;
+  ``failed`` or ``interrupted`` instead when ``summary.json`` says so (the
+  MCAP file could not be finished, e.g. on a full disk);
 * ``damaged``: readable in part: chunks that fail their CRC, a damaged summary
   section, or (for a finished run) a damaged ``run.rrd``; the ``error`` column
   says what, and how the run ended. The good chunks still load;
@@ -110,33 +112,42 @@ class RunInfo:
         return row | labels | self.metrics
 
 
-def _writer_alive(run_dir: Path) -> bool:
-    """Whether ``summary.json`` says ``running`` and a live process holds the MCAP lock.
-
-    The lock, not the pid, decides: a killed writer's pid may belong to another
-    process by now.
-    """
+def _read_summary(run_dir: Path) -> dict[str, Any]:
+    """``summary.json`` of a run folder (empty when missing or unreadable)."""
     try:
         summary = json.loads((run_dir / SUMMARY_NAME).read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        return False
-    if summary.get("status") != "running" or summary.get("host") != socket.gethostname():
-        return False
-    return writer_alive(run_dir / MCAP_NAME)
+        return {}
+    return summary if isinstance(summary, dict) else {}
 
 
-def _status(records: dict[str, dict[str, str]], complete: bool, run_dir: Path) -> str:
-    """The run's status from its end record, file state and writer."""
+def _status(
+    records: dict[str, dict[str, str]], complete: bool, run_dir: Path
+) -> tuple[str, str | None]:
+    """The run's status from its end record, file state and writer; and the reason.
+
+    Without an end record, ``running`` needs ``summary.json`` to say so for
+    this host and a live process holding the writer's lock on ``run.mcap``
+    (a killed writer's pid may belong to another process by now); a run whose
+    MCAP file could not be finished (e.g. a full disk) is ``failed`` when its
+    ``summary.json`` says so.
+    """
     end = records.get("run_end")
     if end is not None and complete:
-        return end.get("status", "incomplete")
-    return "running" if _writer_alive(run_dir) else "incomplete"
+        return end.get("status", "incomplete"), end.get("reason") or None
+    summary = _read_summary(run_dir)
+    said = summary.get("status")
+    if said == "running" and summary.get("host") == socket.gethostname():
+        return ("running" if writer_alive(run_dir / MCAP_NAME) else "incomplete"), None
+    if said in ("interrupted", "failed"):
+        return said, summary.get("reason")
+    return "incomplete", None
 
 
-def _damage(path: Path, status: str) -> list[str]:
-    """What is damaged in the run's files; ``run.rrd`` only once the run has ended."""
+def _damage(path: Path, finished: bool) -> list[str]:
+    """What is damaged in the run's files; ``run.rrd`` only when the MCAP file is finished."""
     damage = mcap_damage(path)
-    if status in ("complete", "interrupted", "failed"):
+    if finished:
         rrd = rrd_damage(path.parent / RRD_NAME)
         damage += [rrd] if rrd else []
     return damage
@@ -153,8 +164,8 @@ def read_run_info(mcap_path: Path) -> RunInfo:
         (int(d.get("index", 0)), d.get("name", "")) for n, d in found if n == "scenario"
     )
     run, end = records.get("run", {}), records.get("run_end", {})
-    status = _status(records, complete, path.parent)
-    damage = _damage(path, status)
+    status, reason = _status(records, complete, path.parent)
+    damage = _damage(path, complete and "run_end" in records)
     return RunInfo(
         run_id=run.get("run_id") or path.parent.name,
         path=path,
@@ -172,7 +183,7 @@ def read_run_info(mcap_path: Path) -> RunInfo:
         versions=records.get("versions", {}),
         config_hash=run.get("config_hash"),
         code_revision=run.get("code_revision") or None,
-        reason=end.get("reason") or None,
+        reason=reason,
     )
 
 
