@@ -55,4 +55,3 @@ def test_implicit_law_stops_the_limit_cycle_for_the_same_rmse(amplitude: float) 
     else:  # a sine disturbance: the rudder follows it, nothing more
         assert (implicit["final_rudder_p2p_deg"] < 2.0).all()
     assert (implicit["rudder_tv_deg"] < 0.1 * explicit["rudder_tv_deg"]).all()
-
