@@ -20,10 +20,11 @@ from typing import Any
 import numpy as np
 
 from toolbox.config import Config
+from toolbox.errors import ConfigError, ToolboxError
 from toolbox.optim.registry import make_optimizer
 from toolbox.optim.result import IterationInfo
 from toolbox.sim.setup import build_closed_loop
-from toolbox.tuning.objective import TuningObjective, make_evaluator
+from toolbox.tuning.objective import BACKENDS, ScenarioCosts, TuningObjective, make_evaluator
 from toolbox.tuning.result import TuningResult
 from toolbox.tuning.space import make_space
 
@@ -50,6 +51,32 @@ def make_objective(
     sp = make_space(loop.law, cfg.tuning, loop.default_gains, space)
     evaluator, used = make_evaluator(loop, backend, threads)
     return TuningObjective(loop, sp, cfg.objective, evaluator, used)
+
+
+def check_tuning(cfg: Config, controller: str = "sosmc", backend: str = "auto") -> TuningObjective:
+    """Validate a tuning run before anything runs or is written; its numpy objective.
+
+    Checks the optimizer and its population, the backend name, the search space
+    of ``controller`` and the configured gains the space keeps fixed.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the culprit.
+    """
+    if backend not in BACKENDS:
+        raise ConfigError(f"backend '{backend}' is unknown (allowed: {', '.join(BACKENDS)})")
+    make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
+    objective = make_objective(cfg, controller, backend="numpy")
+    objective.loop.law.check_gains(objective.space.fixed)
+    return objective
+
+
+def is_real(costs: ScenarioCosts) -> bool:
+    """True when the single candidate of ``costs`` was simulated to a finite,
+    non-diverged cost (not a penalty)."""
+    finite = np.isfinite(costs.rmse_deg).all() and np.isfinite(costs.tv_rate_deg_s).all()
+    return bool(finite and not costs.diverged.any())
 
 
 def tune(
@@ -80,11 +107,19 @@ def tune(
         ``auto`` (compiled when a C compiler is present), ``compiled`` or ``numpy``.
     threads : int, optional
         Threads of the compiled simulator; results do not depend on it.
+
+    Raises
+    ------
+    ConfigError
+        An invalid setting (see :func:`check_tuning`), before anything runs.
+    ToolboxError
+        No candidate was a real (finite, non-diverged) evaluation.
     """
     cfg = resolve(
         cfg, optimizer=optimizer, space=space, budget=budget, population=population, seed=seed
     )
     t = cfg.tuning
+    check_tuning(cfg, controller, backend)
     opt = make_optimizer(t.optimizer, population=t.population)
     objective = make_objective(cfg, controller, backend=backend, threads=threads)
     start = time.perf_counter()
@@ -94,6 +129,12 @@ def tune(
     elapsed = time.perf_counter() - start
     best_gains = objective.space.to_gains(res.x)[0]
     costs = objective.scenario_costs(best_gains[None, :])
+    if not is_real(costs):
+        raise ToolboxError(
+            f"tuning found no finite, non-diverged candidate in {res.n_evaluations} "
+            f"evaluations (best J = {res.cost:.4g} is the penalty); narrow the "
+            f"[tuning] bounds of {objective.loop.law.name} or check the config"
+        )
     default = objective.combine(objective.scenario_costs(objective.space.fixed[None, :]))
     return TuningResult(
         controller=objective.loop.law.name,
