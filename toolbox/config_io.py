@@ -8,11 +8,13 @@ errors, types are checked, and each dataclass validates its own ranges in
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import numbers
 import tomllib
 import types
 import typing
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -103,6 +105,58 @@ def from_dict(cls: type[T], data: dict[str, Any], where: str = "config", nested:
             raise
         # Range checks name the full key (``simulation.dt``); add the file once.
         raise ConfigError(f"{where}: {exc}") from None
+
+
+def dumps_toml(data: Mapping[str, Any]) -> str:
+    """TOML text of a nested mapping, such that :func:`tomllib.loads` gives it back.
+
+    Scalars (bool, int, float including ``inf``/``nan``, str) and lists of them
+    or of tables; sub-tables become ``[section]`` headers, lists of tables inline
+    tables. ``None`` values are left out (TOML has no null); numpy scalars and
+    paths are written as their Python values.
+    """
+    lines: list[str] = []
+    _emit_table(data, (), lines)
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def _emit_table(table: Mapping[str, Any], keys: tuple[str, ...], lines: list[str]) -> None:
+    """Append ``table``'s scalar keys under its header, then its sub-tables."""
+    subs = {k: v for k, v in table.items() if isinstance(v, Mapping)}
+    if keys and (len(subs) < len(table) or not subs):
+        lines.append(f"\n[{'.'.join(_toml_key(k) for k in keys)}]")
+    for k, v in table.items():
+        if k not in subs and v is not None:
+            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+    for k, v in subs.items():
+        _emit_table(v, (*keys, str(k)), lines)
+
+
+def _toml_key(key: Any) -> str:
+    """A bare key when possible, else a quoted one."""
+    text = str(key)
+    bare = text and all(c.isascii() and (c.isalnum() or c in "-_") for c in text)
+    return text if bare else json.dumps(text)
+
+
+def _toml_value(value: Any) -> str:
+    """One TOML value (inline)."""
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
+        value = value.tolist()  # numpy scalars and arrays
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        return ("inf" if value > 0 else "-inf") if math.isinf(value) else repr(value)
+    if isinstance(value, Mapping):
+        items = (f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items() if v is not None)
+        return "{" + ", ".join(items) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return json.dumps(str(value), ensure_ascii=False)
 
 
 def to_dict(obj: Any) -> Any:

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from toolbox.commands.checks import check_logs
 from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
 from toolbox.config import Config, load_config
 from toolbox.errors import ConfigError
@@ -19,6 +20,7 @@ __all__ = [
     "add_config_argument",
     "add_logs_argument",
     "add_plant_arguments",
+    "check_logs",
     "config_from_args",
     "format_table",
     "parse_floats",
@@ -28,7 +30,11 @@ __all__ = [
 
 def config_from_args(args: argparse.Namespace) -> Config:
     """The config file (or defaults) with the plant and controller overrides of the
-    command line (``--speed``, ``--coefficients``, ``--discretisation``)."""
+    command line (``--speed``, ``--coefficients``, ``--discretisation``, ``--controller``).
+
+    Every configured gain table is checked too, so that each command accepts and
+    rejects the same configs (:func:`check_config_gains`).
+    """
     cfg = load_config(getattr(args, "config", None))
     plant = cfg.plant
     if getattr(args, "speed", None) is not None:
@@ -38,7 +44,24 @@ def config_from_args(args: argparse.Namespace) -> Config:
     ctl = cfg.controller
     if getattr(args, "discretisation", None) is not None:
         ctl = replace(ctl, sosmc=replace(ctl.sosmc, discretisation=args.discretisation))
-    return replace(cfg, plant=plant, controller=ctl)
+    if getattr(args, "controller", None) is not None:
+        ctl = replace(ctl, kind=args.controller)
+    cfg = replace(cfg, plant=plant, controller=ctl)
+    check_config_gains(cfg)
+    return cfg
+
+
+def check_config_gains(cfg: Config) -> None:
+    """The one gain check of every command: each law's configured gains are finite
+    and of the right sign (the rule of :func:`~toolbox.control.base.check_gain_matrix`)."""
+    from toolbox.control.base import check_gain_matrix
+    from toolbox.control.settings import LAWS
+
+    for kind, law in LAWS.items():
+        try:
+            check_gain_matrix(cfg.controller.gain_vector(kind), law.gain_specs, kind)
+        except ConfigError as exc:
+            raise ConfigError(f"[controller.{kind}]: {exc}") from None
 
 
 def parse_floats(text: str, option: str) -> np.ndarray:

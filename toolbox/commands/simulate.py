@@ -10,6 +10,7 @@ HELP = "simulate the closed loop on the paper's set points (or your scenarios)"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc simulate``."""
     from toolbox.commands.options import (
+        CONTROLLER_NAMES,
         add_config_argument,
         add_discretisation_argument,
         add_logs_argument,
@@ -18,7 +19,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     add_config_argument(parser)
     add_plant_arguments(parser)
-    parser.add_argument("--controller", default=None, help="sosmc, fosmc or pid (default: config)")
+    parser.add_argument(
+        "--controller",
+        default=None,
+        choices=CONTROLLER_NAMES,
+        help="sosmc, fosmc or pid (default: config)",
+    )
     parser.add_argument(
         "--gains",
         default=None,
@@ -47,11 +53,18 @@ TABLE = {
 
 def run(args: argparse.Namespace) -> int:
     """Simulate, record the run, print a table or JSON."""
-    from toolbox.commands.common import config_from_args, format_table, parse_floats, print_json
+    from toolbox.commands.common import (
+        check_logs,
+        config_from_args,
+        format_table,
+        parse_floats,
+        print_json,
+    )
     from toolbox.sim.run import simulate
 
+    check_logs(args.logs)
     gains = None if args.gains is None else parse_floats(args.gains, "--gains")
-    res = simulate(config_from_args(args), args.controller, gains, args.scenario, args.seed)
+    res = simulate(config_from_args(args), None, gains, args.scenario, args.seed)
     report = res.to_dict()
     report.update(res.record(args.logs, args.config))
     if args.json:

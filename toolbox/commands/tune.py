@@ -26,9 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_argument(parser)
     parser.add_argument(
         "--controller",
-        default="sosmc",
+        default=None,
         choices=CONTROLLER_NAMES,
-        help="law to tune (default sosmc)",
+        help="law to tune (default: the config's [controller] kind, sosmc)",
     )
     parser.add_argument("--optimizer", default=None, help="sar, ga, ff, gwo, abc or gso")
     parser.add_argument(
@@ -64,20 +64,22 @@ class Progress:
 
 def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     """Run, record and check one tuning run; the report dict."""
-    from toolbox.commands.common import config_from_args
+    from toolbox.commands.common import check_logs, config_from_args
     from toolbox.config_io import to_dict
     from toolbox.recording.recorder import RunRecorder
     from toolbox.tuning.record import TuningLogger, record_winner
-    from toolbox.tuning.run import make_objective, resolve, tune
+    from toolbox.tuning.run import check_tuning, resolve, tune
 
+    # Every check happens here, before the run folder exists.
+    check_logs(args.logs)
     overrides = {
         k: getattr(args, k) for k in ("optimizer", "space", "budget", "population", "seed")
     }
     cfg = resolve(config_from_args(args), **overrides)
-    t = cfg.tuning
-    envelope = _envelope(args)
-    objective = make_objective(cfg, args.controller, backend="numpy")
-    labels = {"optimizer": t.optimizer, "controller": args.controller, "space": t.space}
+    envelope = _envelope(cfg, args)
+    t, controller = cfg.tuning, cfg.controller.kind
+    objective = check_tuning(cfg, controller, args.backend)
+    labels = {"optimizer": t.optimizer, "controller": controller, "space": t.space}
     with RunRecorder.create(
         args.logs, "tuning", to_dict(cfg), config_path=args.config, seed=t.seed, labels=labels
     ) as rec:
@@ -89,7 +91,7 @@ def tune_report(args: argparse.Namespace) -> dict[str, Any]:
             progress(info)
 
         try:
-            res = tune(cfg, args.controller, callback=callback, backend=args.backend)
+            res = tune(cfg, controller, callback=callback, backend=args.backend)
         finally:
             progress.close()
         record_winner(rec, res)
@@ -100,11 +102,11 @@ def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     return report
 
 
-def _envelope(args: argparse.Namespace) -> Any:
+def _envelope(cfg: Any, args: argparse.Namespace) -> Any:
     """The eq. 15 envelope (super-twisting only; ``None`` for the baselines)."""
     from toolbox.symbolic.envelope import load_envelope
 
-    return load_envelope(args.envelope) if args.controller == "sosmc" else None
+    return load_envelope(args.envelope) if cfg.controller.kind == "sosmc" else None
 
 
 def _conditions(cfg: Any, envelope: Any, res: Any) -> dict[str, Any]:

@@ -15,6 +15,7 @@ KeyboardInterrupt) or ``failed`` (any other exception, which still propagates).
 from __future__ import annotations
 
 import os
+import shutil
 import socket
 import time
 from collections.abc import Mapping
@@ -27,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from toolbox import APP_ID
+from toolbox.config_io import dumps_toml
 from toolbox.errors import ToolboxError
 from toolbox.jsonio import config_hash, write_json_atomic
 from toolbox.recording import metadata as md
@@ -46,6 +48,9 @@ from toolbox.recording.schema import SchemaBuilder, TopicSchema, field_kind
 from toolbox.recording.topics import check_scenario, check_topic, unit_of
 
 _END_STATUSES = ("complete", "interrupted", "failed")
+
+#: The effective configuration of a run, as TOML, in its folder.
+CONFIG_NAME = "config.toml"
 
 
 class RunRecorder:
@@ -113,10 +118,13 @@ class RunRecorder:
         kind : {"simulation", "tuning", "campaign"}
             What the run is.
         config : mapping
-            The run's full configuration (JSON-like values; tuples, numpy scalars,
-            paths and non-finite floats are converted). Its hash names the run.
+            The run's full, effective configuration (every override applied;
+            JSON-like values; tuples, numpy scalars, paths and non-finite floats
+            are converted). Its hash names the run, and it is written as
+            ``<run_dir>/config.toml``, which reproduces the run (``--config``).
         config_path : str or Path, optional
-            The config file, stored as an MCAP attachment (else the config as JSON).
+            The source config file, stored as given as an MCAP attachment (else
+            the config as JSON).
         seed : int, optional
             Random seed of the run.
         labels : mapping of str to str, optional
@@ -143,6 +151,7 @@ class RunRecorder:
         if not all(isinstance(v, str) for v in labels.values()):
             raise ToolboxError("label values must be strings")
         plain = md.jsonable(dict(config), "config")
+        toml_text = dumps_toml(config)
         start_ns = time.time_ns()
         digest = config_hash(plain)
         base = make_run_id(kind, digest, datetime.fromtimestamp(start_ns / 1e9, tz=UTC))
@@ -160,7 +169,16 @@ class RunRecorder:
             "versions": md.package_versions(),
         }
         options = {"chunk_size": chunk_size, "flush_interval": flush_interval}
-        return cls(run_id, run_dir, info, plain, attachment, options, handle_signals)
+        try:
+            (run_dir / CONFIG_NAME).write_text(toml_text, encoding="utf-8")
+            return cls(run_id, run_dir, info, plain, attachment, options, handle_signals)
+        except KeyboardInterrupt:
+            # Interrupted before the run existed: leave no half-made folder behind.
+            shutil.rmtree(run_dir, ignore_errors=True)
+            raise
+        except OSError as exc:
+            shutil.rmtree(run_dir, ignore_errors=True)
+            raise ToolboxError(f"cannot write {run_dir / CONFIG_NAME}: {exc.strerror}") from None
 
     @property
     def mcap_path(self) -> Path:

@@ -152,18 +152,12 @@ def simulate(
     seed : int, optional
         Noise seed (default: ``[simulation] seed``).
     """
-    cfg = cfg or Config()
-    if controller is not None and controller not in CONTROLLERS:
-        raise ConfigError(f"unknown controller '{controller}' (allowed: {', '.join(CONTROLLERS)})")
-    if seed is not None:
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ConfigError(f"seed = {seed!r} is out of range (allowed: integer >= 0)")
-        cfg = replace(cfg, simulation=replace(cfg.simulation, seed=seed))
-    names = select_scenarios(cfg.simulation.available, cfg.simulation.scenarios, scenarios)
-    loop = build_closed_loop(cfg, controller, names)
+    cfg = effective_config(cfg or Config(), controller, scenarios, seed)
+    loop = build_closed_loop(cfg)
     g = loop.law.check_gains(loop.default_gains if gains is None else gains)
     if g.shape[0] != 1:
         raise ConfigError(f"{loop.law.name}: simulate takes one set of gains, got {g.shape[0]}")
+    loop = replace(loop, config=with_gains(cfg, loop.law.name, loop.law.gain_names, g[0]))
     trajs = loop.simulate(g)
     rows = []
     for tr, metrics in zip(trajs, loop.metrics(trajs), strict=True):
@@ -176,3 +170,27 @@ def simulate(
         rows.append(row)
     named = dict(zip(loop.law.gain_names, g[0].tolist(), strict=True))
     return SimulationResult(loop.law.name, named, cfg.simulation.seed, tuple(rows), trajs, loop)
+
+
+def effective_config(
+    cfg: Config, controller: str | None, scenarios: str | None, seed: int | None
+) -> Config:
+    """``cfg`` with the controller, scenario choice and noise seed of a simulation
+    written into it (``[controller] kind``, ``[simulation] scenarios``, ``seed``)."""
+    if controller is not None and controller not in CONTROLLERS:
+        raise ConfigError(f"unknown controller '{controller}' (allowed: {', '.join(CONTROLLERS)})")
+    sim = cfg.simulation
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ConfigError(f"seed = {seed!r} is out of range (allowed: integer >= 0)")
+        sim = replace(sim, seed=seed)
+    sim = replace(sim, scenarios=select_scenarios(sim.available, sim.scenarios, scenarios))
+    ctl = cfg.controller if controller is None else replace(cfg.controller, kind=controller)
+    return replace(cfg, simulation=sim, controller=ctl)
+
+
+def with_gains(cfg: Config, kind: str, names: tuple[str, ...], values: np.ndarray) -> Config:
+    """``cfg`` whose ``[controller.<kind>]`` table holds ``values`` (in ``names`` order)."""
+    table = getattr(cfg.controller, kind)
+    named = {n: float(v) for n, v in zip(names, values, strict=True)}
+    return replace(cfg, controller=replace(cfg.controller, **{kind: replace(table, **named)}))

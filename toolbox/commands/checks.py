@@ -1,0 +1,124 @@
+"""Checks of command-line inputs, run before any work starts or any file is made.
+
+One helper per family of bad input, shared by every command: output folders and
+files (kind, parents, name lengths), number options at the edges of the float
+range, and requests whose memory estimate exceeds what the machine has. Each
+raises a one-line :class:`~toolbox.errors.ConfigError` naming the option and value.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+from toolbox.errors import ConfigError
+
+#: Fraction of the physical memory one request may take.
+MEMORY_FRACTION = 0.5
+
+
+def _limits(path: Path) -> tuple[int, int]:
+    """Longest file name and path the file system holding ``path`` accepts."""
+    probe = next((p for p in (path, *path.parents) if p.exists()), Path("."))
+    try:
+        return os.pathconf(probe, "PC_NAME_MAX"), os.pathconf(probe, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        return 255, 4096
+
+
+def check_path_length(path: Path, option: str) -> None:
+    """Refuse a path with a name or total length the file system cannot hold."""
+    name_max, path_max = _limits(path)
+    if len(os.fsencode(path.absolute())) >= path_max:
+        raise ConfigError(f"{option} {_short(path)}: path too long (limit {path_max} bytes)")
+    for part in path.parts:
+        if len(os.fsencode(part)) > name_max:
+            raise ConfigError(
+                f"{option} {_short(path)}: name '{_short(Path(part))}' too long "
+                f"(limit {name_max} bytes)"
+            )
+
+
+def _short(path: Path, width: int = 60) -> str:
+    """``path`` as text, cut in the middle when long."""
+    text = str(path)
+    return text if len(text) <= width else f"{text[:28]}...{text[-28:]}"
+
+
+def _check_parents(path: Path, option: str) -> None:
+    """Every existing ancestor of ``path`` is a folder (so the path can be created)."""
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"{option} {_short(path)}: {_short(parent)} is not a folder")
+            return
+
+
+def check_output_dir(path: Path, option: str) -> None:
+    """A folder to create or reuse: not a file, and creatable (no file on the way)."""
+    path = Path(path)
+    check_path_length(path, option)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{option} {_short(path)}: exists and is not a folder")
+    _check_parents(path, option)
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """A file to write: not a folder, and its folder exists."""
+    path = Path(path)
+    check_path_length(path, option)
+    if path.is_dir() or str(path).endswith(os.sep):
+        raise ConfigError(f"{option} {_short(path)}: is a folder, expected a file name")
+    parent = path.parent
+    if not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise ConfigError(f"{option} {_short(path)}: folder {_short(parent)} {what}")
+
+
+def check_logs(path: Path) -> None:
+    """``--logs``: a folder to write run folders into."""
+    check_output_dir(path, "--logs")
+
+
+def check_real(
+    value: float | None, option: str, low: float, high: float, open_low: bool = False
+) -> None:
+    """A number option in ``[low, high]`` (``(low, high]`` with ``open_low``); ``None`` passes."""
+    if value is None:
+        return
+    ok = math.isfinite(value) and (value > low if open_low else value >= low) and value <= high
+    if not ok:
+        bracket = "(" if open_low else "["
+        raise ConfigError(
+            f"{option} = {value!r} is out of range (allowed: {bracket}{low}, {high}])"
+        )
+
+
+def physical_memory() -> int:
+    """Bytes of physical memory (a large fallback when the system does not say)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (OSError, ValueError, AttributeError):
+        return 1 << 40
+
+
+def check_memory(estimate: float, what: str) -> None:
+    """Refuse up front a request whose memory ``estimate`` (bytes) is too large."""
+    limit = MEMORY_FRACTION * physical_memory()
+    if not math.isfinite(estimate) or estimate > limit:
+        raise ConfigError(
+            f"{what} needs about {_bytes(estimate)} of memory, more than the "
+            f"{_bytes(limit)} allowed ({MEMORY_FRACTION:.0%} of this machine's memory)"
+        )
+
+
+def _bytes(n: float) -> str:
+    """``n`` bytes in a readable unit."""
+    if not math.isfinite(n):
+        return "unbounded"
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} PB"
