@@ -23,16 +23,33 @@ from toolbox.errors import ConfigError
 T = TypeVar("T")
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file, turning every failure into a one-line :class:`ConfigError`."""
+def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """Read a TOML file, turning every failure into a one-line :class:`ConfigError`.
+
+    ``what`` names the file in messages (``config file``, ``coefficient file``,
+    ``envelope file``): missing, a folder, unreadable, too long a name, not
+    UTF-8 text or not valid TOML.
+    """
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"config file not found: {p}")
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{what} not found: {p}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{what} {p}: is a folder, expected a TOML file") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what} {_short(p)}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{what} {p}: not UTF-8 text (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: invalid TOML ({exc})") from None
+
+
+def _short(path: Path, width: int = 60) -> str:
+    """``path`` as text, cut in the middle when long."""
+    text = str(path)
+    return text if len(text) <= width else f"{text[:28]}...{text[-28:]}"
 
 
 def _check_value(value: Any, tp: Any, where: str) -> Any:

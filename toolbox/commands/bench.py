@@ -37,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
+    """Ranges of the counts and, up front, the memory the request would take."""
+    from toolbox.commands.checks import check_memory
     from toolbox.errors import ConfigError
 
     for name, low in (("candidates", 1), ("steps", 2), ("repeats", 1), ("samples", 4)):
@@ -46,6 +48,9 @@ def _check(args: argparse.Namespace) -> None:
     for name in ("pc_candidates", "pc_steps"):
         if getattr(args, name) < 1:
             raise ConfigError(f"--{name.replace('_', '-')} must be >= 1")
+    if args.logging:
+        # The samples, their encoded MCAP and Rerun copies and the read-back frames.
+        check_memory(8.0 * 8 * args.samples * 6, f"--samples {args.samples}")
 
 
 def rows(rep: dict[str, Any]) -> list[list[str]]:
@@ -103,14 +108,22 @@ def _run_logging(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Measure and print the benchmark as a table or JSON."""
-    from toolbox.commands.common import config_from_args, format_table, print_json
+    from toolbox.commands.common import (
+        check_trace_memory,
+        config_from_args,
+        format_table,
+        print_json,
+    )
     from toolbox.sim.compiled.benchmark import run_benchmark
 
     _check(args)
     if args.logging:
         return _run_logging(args)
+    cfg = config_from_args(args)
+    check_trace_memory(cfg, args.candidates, args.steps)
+    check_trace_memory(cfg, args.pc_candidates, args.pc_steps)
     rep = run_benchmark(
-        config_from_args(args),
+        cfg,
         args.candidates,
         args.steps,
         args.repeats,

@@ -75,8 +75,14 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.campaign.executors import make_executor
     from toolbox.campaign.report import write_report
     from toolbox.campaign.runner import run_campaign
+    from toolbox.commands.checks import check_logs, check_output_dir, check_output_file
     from toolbox.commands.common import config_from_args, print_json
 
+    check_logs(args.logs)
+    if args.out is not None:
+        check_output_dir(args.out, "--out")
+    if args.report is not None:
+        check_output_file(args.report, "--report", create_parents=True)
     cfg = config_from_args(args)
     settings = settings_from_args(args)
     folder = args.out or default_folder(cfg, settings, args.quick, args.logs)

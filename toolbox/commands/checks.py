@@ -64,16 +64,20 @@ def check_output_dir(path: Path, option: str) -> None:
     _check_parents(path, option)
 
 
-def check_output_file(path: Path, option: str) -> None:
-    """A file to write: not a folder, and its folder exists."""
+def check_output_file(path: Path, option: str, create_parents: bool = False) -> None:
+    """A file to write: not a folder, and its folder exists (or, with
+    ``create_parents``, can be created)."""
     path = Path(path)
     check_path_length(path, option)
     if path.is_dir() or str(path).endswith(os.sep):
         raise ConfigError(f"{option} {_short(path)}: is a folder, expected a file name")
+    if create_parents:
+        _check_parents(path, option)
+        return
     parent = path.parent
     if not parent.is_dir():
         what = "is not a folder" if parent.exists() else "does not exist"
-        raise ConfigError(f"{option} {_short(path)}: folder {_short(parent)} {what}")
+        raise ConfigError(f"{option} {_short(path)}: {_short(parent)} {what}")
 
 
 def check_logs(path: Path) -> None:

@@ -10,11 +10,16 @@ from typing import Any
 
 import numpy as np
 
-from toolbox.commands.checks import check_logs
+from toolbox.commands.checks import check_logs, check_memory, check_real
 from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
 from toolbox.config import Config, load_config
 from toolbox.errors import ConfigError
 from toolbox.jsonio import print_json
+
+#: Slowest surge speed the commands accept, m/s (the linearisation degenerates at 0).
+SPEED_MIN = 1e-3
+#: Range of a non-zero gain (1/s, rad/s ... whatever the gain's unit).
+GAIN_MIN, GAIN_MAX = 1e-6, 1e6
 
 __all__ = [
     "add_config_argument",
@@ -24,6 +29,7 @@ __all__ = [
     "config_from_args",
     "format_table",
     "parse_floats",
+    "parse_gains",
     "print_json",
 ]
 
@@ -47,21 +53,59 @@ def config_from_args(args: argparse.Namespace) -> Config:
     if getattr(args, "controller", None) is not None:
         ctl = replace(ctl, kind=args.controller)
     cfg = replace(cfg, plant=plant, controller=ctl)
+    check_real(cfg.plant.speed, "plant.speed (--speed)", SPEED_MIN, math.inf)
     check_config_gains(cfg)
+    check_trace_memory(cfg, 1)
     return cfg
 
 
+def check_trace_memory(cfg: Config, batch: int, steps: int | None = None) -> None:
+    """Refuse up front a simulation whose traces would not fit in memory.
+
+    The estimate is ``batch`` candidates x ``steps`` (default: the longest
+    scenario of ``cfg`` over ``simulation.dt``) x every trace, float64.
+    """
+    from toolbox.sim.closed_loop import TRACE_NAMES
+
+    sim = cfg.simulation
+    if steps is None:
+        steps = max(math.ceil(sc.duration / sim.dt) for sc in sim.available.values())
+    estimate = 8.0 * batch * steps * (len(TRACE_NAMES) + 4)
+    check_memory(estimate, f"{batch} candidate(s) x {steps:.3g} steps (simulation.dt = {sim.dt!r})")
+
+
 def check_config_gains(cfg: Config) -> None:
-    """The one gain check of every command: each law's configured gains are finite
-    and of the right sign (the rule of :func:`~toolbox.control.base.check_gain_matrix`)."""
+    """The one gain check of every command, on each law's configured gains."""
+    from toolbox.control.settings import CONTROLLERS
+
+    for kind in CONTROLLERS:
+        check_gains(kind, cfg.controller.gain_vector(kind), f"[controller.{kind}]")
+
+
+def check_gains(kind: str, values: Any, where: str) -> np.ndarray:
+    """Gains of law ``kind`` from the command line or a config: the law's rule
+    (count, finite, sign; :func:`~toolbox.control.base.check_gain_matrix`) and
+    each non-zero gain within ``[GAIN_MIN, GAIN_MAX]``, where the simulators and
+    the eq. 15 check stay inside the float range."""
     from toolbox.control.base import check_gain_matrix
     from toolbox.control.settings import LAWS
 
-    for kind, law in LAWS.items():
-        try:
-            check_gain_matrix(cfg.controller.gain_vector(kind), law.gain_specs, kind)
-        except ConfigError as exc:
-            raise ConfigError(f"[controller.{kind}]: {exc}") from None
+    try:
+        g = check_gain_matrix(values, LAWS[kind].gain_specs, kind)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    for name, v in zip(LAWS[kind].gain_names, g[0], strict=True):
+        if v != 0.0 and not GAIN_MIN <= v <= GAIN_MAX:
+            raise ConfigError(
+                f"{where}: {kind} gain {name} = {float(v)!r} is out of range "
+                f"(allowed: 0 where the law allows it, or [{GAIN_MIN:g}, {GAIN_MAX:g}])"
+            )
+    return g[0]
+
+
+def parse_gains(text: str, kind: str) -> np.ndarray:
+    """``--gains`` of law ``kind``: numbers checked by :func:`check_gains`."""
+    return check_gains(kind, parse_floats(text, "--gains"), "--gains")
 
 
 def parse_floats(text: str, option: str) -> np.ndarray:

@@ -30,10 +30,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def conditions_report(args: argparse.Namespace) -> dict[str, Any]:
     """The numbers ``sosmc conditions`` prints, as a dict."""
-    from toolbox.commands.common import config_from_args, parse_floats
+    from toolbox.commands.common import config_from_args, parse_gains
     from toolbox.symbolic.report import check_conditions
 
-    gains = None if args.gains is None else parse_floats(args.gains, "--gains")
+    gains = None if args.gains is None else parse_gains(args.gains, "sosmc")
     return check_conditions(config_from_args(args), gains, args.envelope).to_dict()
 
 

@@ -50,16 +50,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load ``args.topic`` from the selected runs and print or write it."""
+    from toolbox.commands.checks import check_output_file
     from toolbox.recording.cli_output import frame_records, print_json, warnings_to_stderr
     from toolbox.recording.mcap_read import require_topic
-    from toolbox.recording.query import find_mcap_files, load_topic
+    from toolbox.recording.query import check_scenarios, find_mcap_files, load_topic, time_window
     from toolbox.recording.run_folder import resolve_run
     from toolbox.recording.topics import check_topic
 
     check_topic(args.topic)
+    time_window(args.start, args.end)
+    if args.csv is not None:
+        check_output_file(args.csv, "--csv")
     with warnings_to_stderr():
         if args.run:
             sources = [resolve_run(args.logs, ref) for ref in args.run]
+            check_scenarios(sources, args.scenario)
             frame = load_topic(
                 sources,
                 args.topic,
@@ -70,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
             )
         else:
             sources = [args.logs]
+            check_scenarios(sources, args.scenario)
             frame = load_topic(
                 args.logs, args.topic, scenarios=args.scenario, start=args.start, end=args.end
             )

@@ -43,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
     if table.empty:
         print(f"no runs in {args.logs}")
         return 0
+    # A column with missing seeds is float in pandas; seeds are integers.
+    table["seed"] = table["seed"].astype("Int64")
     extra = [c for c in table.columns if c not in _SHOWN and c not in _HIDDEN]
     shown = table[[*_SHOWN, *extra]].astype(object).where(table[[*_SHOWN, *extra]].notna(), "-")
     print(shown.to_string(index=False))

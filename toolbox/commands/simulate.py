@@ -57,14 +57,15 @@ def run(args: argparse.Namespace) -> int:
         check_logs,
         config_from_args,
         format_table,
-        parse_floats,
+        parse_gains,
         print_json,
     )
     from toolbox.sim.run import simulate
 
     check_logs(args.logs)
-    gains = None if args.gains is None else parse_floats(args.gains, "--gains")
-    res = simulate(config_from_args(args), None, gains, args.scenario, args.seed)
+    cfg = config_from_args(args)
+    gains = None if args.gains is None else parse_gains(args.gains, cfg.controller.kind)
+    res = simulate(cfg, None, gains, args.scenario, args.seed)
     report = res.to_dict()
     report.update(res.record(args.logs, args.config))
     if args.json:

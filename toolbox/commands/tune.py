@@ -64,7 +64,7 @@ class Progress:
 
 def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     """Run, record and check one tuning run; the report dict."""
-    from toolbox.commands.common import check_logs, config_from_args
+    from toolbox.commands.common import check_logs, check_trace_memory, config_from_args
     from toolbox.config_io import to_dict
     from toolbox.recording.recorder import RunRecorder
     from toolbox.tuning.record import TuningLogger, record_winner
@@ -78,6 +78,7 @@ def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     cfg = resolve(config_from_args(args), **overrides)
     envelope = _envelope(cfg, args)
     t, controller = cfg.tuning, cfg.controller.kind
+    check_trace_memory(cfg, t.population)
     objective = check_tuning(cfg, controller, args.backend)
     labels = {"optimizer": t.optimizer, "controller": controller, "space": t.space}
     with RunRecorder.create(

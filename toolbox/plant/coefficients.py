@@ -80,11 +80,19 @@ def available_sets() -> list[str]:
     return sorted(p.name.removesuffix(".toml") for p in files if p.name.endswith(".toml"))
 
 
+def _exists(path: Path) -> bool:
+    """``path.exists()``, False for a name the file system cannot hold."""
+    try:
+        return path.exists()
+    except OSError:
+        return False
+
+
 def load_coefficients(name_or_path: str) -> Coefficients:
     """Load a shipped set by name (``remus100``) or a user TOML file by path."""
     path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        data = read_toml(path)
+    if path.suffix == ".toml" or _exists(path):
+        data = read_toml(path, "coefficient file")
         where = str(path)
     else:
         if name_or_path not in available_sets():

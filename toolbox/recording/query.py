@@ -56,11 +56,31 @@ def find_mcap_files(sources: Sources) -> list[Path]:
     return list(dict.fromkeys(found))
 
 
+#: Largest time a window may name, s (int64 nanoseconds, the recorded time stamps).
+MAX_TIME_S = 9.2e9
+
+
+def check_scenarios(sources: Sources, scenarios: Sequence[str] | None) -> None:
+    """Raise unless every name of ``scenarios`` was recorded in one of the runs."""
+    if not scenarios:
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LogReadWarning)  # the load itself reports them
+        infos = run_infos(sources)
+    recorded = dict.fromkeys(s for info in infos for s in info.scenarios)
+    unknown = [s for s in scenarios if s not in recorded]
+    if unknown:
+        names = ", ".join(recorded) or "none"
+        raise ToolboxError(f"scenario '{unknown[0]}' was not recorded (recorded: {names})")
+
+
 def time_window(start: float | None, end: float | None) -> tuple[int | None, int | None]:
     """Seconds ``[start, end)`` -> nanoseconds for the reader (None = open)."""
     for name, value in (("start", start), ("end", end)):
-        if value is not None and not math.isfinite(value):
-            raise ToolboxError(f"{name} = {value!r}: expected a finite time in seconds")
+        if value is not None and not (math.isfinite(value) and abs(value) <= MAX_TIME_S):
+            raise ToolboxError(
+                f"{name} = {value!r}: expected a time in seconds within +-{MAX_TIME_S:.3g}"
+            )
     if start is not None and end is not None and end <= start:
         raise ToolboxError(f"time window [{start}, {end}) is empty (end must exceed start)")
     start_ns = None if start is None else max(round(start * 1e9), 0)

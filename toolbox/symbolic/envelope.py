@@ -126,4 +126,4 @@ def load_envelope(path: str | Path | None) -> Envelope:
     """The envelope of a TOML file (``None``: the documented defaults)."""
     if path is None:
         return Envelope()
-    return from_dict(Envelope, read_toml(path), str(path))
+    return from_dict(Envelope, read_toml(path, "envelope file"), str(path))
