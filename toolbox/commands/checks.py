@@ -18,9 +18,17 @@ from toolbox.errors import ConfigError
 MEMORY_FRACTION = 0.5
 
 
+def _kind(path: Path) -> str | None:
+    """``"folder"``, ``"file"`` or ``None`` (missing, or a name the system refuses)."""
+    try:
+        return "folder" if path.is_dir() else ("file" if path.exists() else None)
+    except OSError:
+        return None
+
+
 def _limits(path: Path) -> tuple[int, int]:
     """Longest file name and path the file system holding ``path`` accepts."""
-    probe = next((p for p in (path, *path.parents) if p.exists()), Path("."))
+    probe = next((p for p in (path, *path.parents) if _kind(p)), Path("."))
     try:
         return os.pathconf(probe, "PC_NAME_MAX"), os.pathconf(probe, "PC_PATH_MAX")
     except (OSError, ValueError):
@@ -49,8 +57,8 @@ def _short(path: Path, width: int = 60) -> str:
 def _check_parents(path: Path, option: str) -> None:
     """Every existing ancestor of ``path`` is a folder (so the path can be created)."""
     for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
+        if _kind(parent):
+            if _kind(parent) != "folder":
                 raise ConfigError(f"{option} {_short(path)}: {_short(parent)} is not a folder")
             return
 
@@ -59,7 +67,7 @@ def check_output_dir(path: Path, option: str) -> None:
     """A folder to create or reuse: not a file, and creatable (no file on the way)."""
     path = Path(path)
     check_path_length(path, option)
-    if path.exists() and not path.is_dir():
+    if _kind(path) == "file":
         raise ConfigError(f"{option} {_short(path)}: exists and is not a folder")
     _check_parents(path, option)
 
@@ -69,14 +77,14 @@ def check_output_file(path: Path, option: str, create_parents: bool = False) -> 
     ``create_parents``, can be created)."""
     path = Path(path)
     check_path_length(path, option)
-    if path.is_dir() or str(path).endswith(os.sep):
+    if _kind(path) == "folder" or str(path).endswith(os.sep):
         raise ConfigError(f"{option} {_short(path)}: is a folder, expected a file name")
     if create_parents:
         _check_parents(path, option)
         return
     parent = path.parent
-    if not parent.is_dir():
-        what = "is not a folder" if parent.exists() else "does not exist"
+    if _kind(parent) != "folder":
+        what = "is not a folder" if _kind(parent) else "does not exist"
         raise ConfigError(f"{option} {_short(path)}: {_short(parent)} {what}")
 
 
