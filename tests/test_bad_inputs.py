@@ -162,3 +162,19 @@ def test_every_family_has_cases() -> None:
     families = {f for f, _ in CASES}
     assert {"binary config", "long name", "float edge", "output path", "memory"} <= families
     assert {"tune validation", "consistency"} <= families
+
+
+def test_native_warn_lines_become_one_plain_line() -> None:
+    from toolbox.commands.native_stderr import summarise
+
+    caught = (
+        "\x1b[2m2026-01-01T00:00:00.1Z\x1b[0m \x1b[33m WARN\x1b[0m \x1b[2mre_mcap::recover"
+        "\x1b[0m\x1b[2m:\x1b[0m MCAP file appears truncated\n"
+        "2026-01-01T00:00:00.2Z  WARN re_mcap::recover: Dropping 1 chunk\n"
+        "warning: run.mcap: MCAP file is truncated\n"
+    )
+    assert summarise(caught) == [
+        "warning: run.mcap: MCAP file is truncated",
+        "warning: Rerun reader: MCAP file appears truncated (and 1 more)",
+    ]
+    assert summarise("") == []

@@ -42,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the comparison recording and say where it is."""
     from toolbox.commands.checks import check_output_file
+    from toolbox.commands.native_stderr import plain_native_warnings
     from toolbox.recording.cli_output import print_json, warnings_to_stderr
     from toolbox.recording.compare import default_output, write_comparison
     from toolbox.recording.query import check_scenarios
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     run_dirs = [resolve_run(args.logs, ref) for ref in args.runs]
     check_scenarios(run_dirs, args.scenario)
     out = args.out or default_output(args.logs, [d.name for d in run_dirs])
-    with warnings_to_stderr():
+    with plain_native_warnings(), warnings_to_stderr():
         result = write_comparison(run_dirs, out, args.scenario)
     if args.json:
         print_json(
