@@ -42,6 +42,10 @@ CASES: list[tuple[str, list[str]]] = [
     ("long name", ["tune", "--logs", f"{{tmp}}/{LONG}"]),
     ("long name", ["query", "--topic", "/controller/state", "--csv", f"{{tmp}}/{LONG}.csv"]),
     ("long name", ["campaign", "--quick", "--out", f"{{tmp}}/{LONG}"]),
+    ("long name", ["replay", LONG]),
+    ("long name", ["query", "--topic", "/controller/state", "--run", LONG]),
+    ("long name", ["compare-runs", LONG, "{run1}"]),
+    ("long name", ["runs", "--logs", LONG]),
     ("long path", ["simulate", "--logs", "{tmp}/" + "/".join(["y" * 200] * 30)]),
     # numbers at the edges of the float range that pass the option's range check
     ("float edge", ["simulate", "--speed", "1e-300"]),
@@ -74,6 +78,9 @@ CASES: list[tuple[str, list[str]]] = [
     ("memory", ["tune", "--config", "{tmp}/tiny_dt.toml"]),
     ("memory", ["conditions", "--config", "{tmp}/tiny_dt.toml"]),
     ("memory", ["bench", "--candidates", str(10**12)]),
+    ("memory", ["campaign", "--seeds", str(10**12)]),
+    ("memory", ["campaign", "--workers", str(10**6)]),
+    ("memory", ["campaign", "--draws", str(10**12)]),
     ("memory", ["bench", "--steps", str(10**12)]),
     ("memory", ["bench", "--logging", "--samples", str(10**13)]),
     # tuning inputs that fail validation leave no run folder
@@ -102,7 +109,7 @@ CASES: list[tuple[str, list[str]]] = [
 ]
 
 #: Commands that read runs: ``--logs`` is the recorded runs, left untouched.
-READERS = ("query", "compare-runs")
+READERS = ("query", "compare-runs", "replay", "runs")
 #: Commands without ``--logs``.
 NO_LOGS = ("nomoto", "conditions", "bench")
 

@@ -85,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.report, "--report", create_parents=True)
     cfg = config_from_args(args)
     settings = settings_from_args(args)
+    _check_size(cfg, settings.resolved(cfg.tuning, args.quick))
     folder = args.out or default_folder(cfg, settings, args.quick, args.logs)
     executor = make_executor(settings.workers, args.scheduler)
     progress = _progress if not args.json and sys.stderr.isatty() else None
@@ -102,6 +103,22 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(text_summary(summary, folder, report))
     return 0
+
+
+#: Rough memory of one worker process and of one task's stored result, bytes.
+WORKER_BYTES, TASK_BYTES = 200e6, 4096.0
+
+
+def _check_size(cfg: Any, s: Any) -> None:
+    """Refuse up front a campaign whose workers, tasks or draws would exhaust memory."""
+    from toolbox.commands.checks import check_memory
+    from toolbox.commands.common import check_trace_memory
+
+    check_memory(s.workers * WORKER_BYTES, f"--workers {s.workers}")
+    tasks = len(s.optimizers) * len(s.spaces) * s.seeds
+    check_memory(tasks * (TASK_BYTES + 16.0 * s.budget), f"{tasks} tuning tasks")
+    check_trace_memory(cfg, s.population)
+    check_trace_memory(cfg, s.robust_draws)
 
 
 def _interrupt(signum: int, frame: Any) -> None:

@@ -93,6 +93,13 @@ def check_logs(path: Path) -> None:
     check_output_dir(path, "--logs")
 
 
+def check_run_refs(logs: Path, refs: list[str] | tuple[str, ...]) -> None:
+    """Runs to read: ``--logs`` and each run reference hold names the system accepts."""
+    check_path_length(Path(logs), "--logs")
+    for ref in refs:
+        check_path_length(Path(ref), "run")
+
+
 def check_real(
     value: float | None, option: str, low: float, high: float, open_low: bool = False
 ) -> None:

@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write the comparison recording and say where it is."""
-    from toolbox.commands.checks import check_output_file
+    from toolbox.commands.checks import check_output_file, check_run_refs
     from toolbox.commands.native_stderr import plain_native_warnings
     from toolbox.recording.cli_output import print_json, warnings_to_stderr
     from toolbox.recording.compare import default_output, write_comparison
@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is not None:
         check_output_file(args.out, "--out")
+    check_run_refs(args.logs, args.runs)
     run_dirs = [resolve_run(args.logs, ref) for ref in args.runs]
     check_scenarios(run_dirs, args.scenario)
     out = args.out or default_output(args.logs, [d.name for d in run_dirs])

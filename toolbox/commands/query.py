@@ -50,7 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load ``args.topic`` from the selected runs and print or write it."""
-    from toolbox.commands.checks import check_output_file
+    from toolbox.commands.checks import check_output_file, check_run_refs
+    from toolbox.commands.native_stderr import plain_native_warnings
+    from toolbox.errors import ToolboxError
     from toolbox.recording.cli_output import frame_records, print_json, warnings_to_stderr
     from toolbox.recording.mcap_read import require_topic
     from toolbox.recording.query import check_scenarios, find_mcap_files, load_topic, time_window
@@ -59,9 +61,10 @@ def run(args: argparse.Namespace) -> int:
 
     check_topic(args.topic)
     time_window(args.start, args.end)
+    check_run_refs(args.logs, args.run or [])
     if args.csv is not None:
         check_output_file(args.csv, "--csv")
-    with warnings_to_stderr():
+    with plain_native_warnings(), warnings_to_stderr():
         if args.run:
             sources = [resolve_run(args.logs, ref) for ref in args.run]
             check_scenarios(sources, args.scenario)
@@ -84,7 +87,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(frame_records(frame))
     elif args.csv is not None:
-        frame.to_csv(args.csv, index=False, float_format="%.17g")
+        try:
+            frame.to_csv(args.csv, index=False, float_format="%.17g")
+        except OSError as exc:
+            raise ToolboxError(f"cannot write --csv {args.csv}: {exc.strerror}") from None
         print(f"wrote {len(frame)} rows of {args.topic} to {args.csv}")
     else:
         print(frame.to_string(index=False, max_rows=20))

@@ -30,9 +30,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Open ``<run>/run.rrd``."""
+    from toolbox.commands.checks import check_run_refs
     from toolbox.recording.run_folder import RRD_NAME, resolve_run
     from toolbox.recording.viewer import open_recording, viewer_command
 
+    check_run_refs(args.logs, [args.run])
     rrd = resolve_run(args.logs, args.run) / RRD_NAME
     if args.print_only:
         print(" ".join(viewer_command(rrd, web=args.web)))

@@ -32,10 +32,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """List the runs under ``args.logs``."""
+    from toolbox.commands.checks import check_run_refs
+    from toolbox.commands.native_stderr import plain_native_warnings
     from toolbox.recording.cli_output import frame_records, print_json, warnings_to_stderr
     from toolbox.recording.query import runs_table
 
-    with warnings_to_stderr():
+    check_run_refs(args.logs, [])
+    with plain_native_warnings(), warnings_to_stderr():
         table = runs_table(args.logs)
     if args.json:
         print_json(frame_records(table), indent=1)
