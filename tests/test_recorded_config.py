@@ -88,6 +88,16 @@ def test_simulate_records_the_discretisation(
     assert cfg.controller.sosmc.discretisation == "implicit"
 
 
+def test_simulate_from_run_reproduces_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    first = _run_json(capsys, "simulate", "--controller", "fosmc", "--seed", "2",
+                      "--logs", str(tmp_path))  # fmt: skip
+    run_id = Path(first["run_dir"]).name
+    again = _run_json(capsys, "simulate", "--from-run", run_id, "--logs", str(tmp_path))
+    assert _results(again) == _results(first)
+
+
 def test_tune_records_every_override(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     argv = ("tune", "--controller", "fosmc", "--optimizer", "ga", "--budget", "30",
             "--population", "10", "--seed", "5")  # fmt: skip

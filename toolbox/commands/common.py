@@ -27,6 +27,7 @@ __all__ = [
     "add_plant_arguments",
     "check_logs",
     "config_from_args",
+    "config_path",
     "format_table",
     "parse_floats",
     "parse_gains",
@@ -41,7 +42,7 @@ def config_from_args(args: argparse.Namespace) -> Config:
     Every configured gain table is checked too, so that each command accepts and
     rejects the same configs (:func:`check_config_gains`).
     """
-    cfg = load_config(getattr(args, "config", None))
+    cfg = load_config(config_path(args))
     plant = cfg.plant
     if getattr(args, "speed", None) is not None:
         plant = replace(plant, speed=float(args.speed))
@@ -57,6 +58,24 @@ def config_from_args(args: argparse.Namespace) -> Config:
     check_config_gains(cfg)
     check_trace_memory(cfg, 1)
     return cfg
+
+
+def config_path(args: argparse.Namespace) -> str | None:
+    """The config file of a command: ``--config``, or ``--from-run``'s ``config.toml``."""
+    ref = getattr(args, "from_run", None)
+    if ref is None:
+        return getattr(args, "config", None)
+    if getattr(args, "config", None) is not None:
+        raise ConfigError("--config and --from-run exclude each other")
+    from toolbox.commands.checks import check_run_refs
+    from toolbox.recording.recorder import CONFIG_NAME
+    from toolbox.recording.run_folder import resolve_run
+
+    check_run_refs(args.logs, [ref])
+    path = resolve_run(args.logs, ref) / CONFIG_NAME
+    if not path.is_file():
+        raise ConfigError(f"--from-run {ref}: the run recorded no {CONFIG_NAME}")
+    return str(path)
 
 
 def check_trace_memory(cfg: Config, batch: int, steps: int | None = None) -> None:

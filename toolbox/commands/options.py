@@ -23,6 +23,16 @@ def add_config_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_from_run_argument(parser: argparse.ArgumentParser) -> None:
+    """``--from-run RUN``: the effective config recorded by a run (instead of ``--config``)."""
+    parser.add_argument(
+        "--from-run",
+        metavar="RUN",
+        default=None,
+        help="use the config recorded by this run (id, prefix, 'latest' or folder in --logs)",
+    )
+
+
 def add_logs_argument(
     parser: argparse.ArgumentParser, what: str = "folder holding the run folders"
 ) -> None:

@@ -13,11 +13,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         CONTROLLER_NAMES,
         add_config_argument,
         add_discretisation_argument,
+        add_from_run_argument,
         add_logs_argument,
         add_plant_arguments,
     )
 
     add_config_argument(parser)
+    add_from_run_argument(parser)
     add_plant_arguments(parser)
     parser.add_argument(
         "--controller",
@@ -56,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.commands.common import (
         check_logs,
         config_from_args,
+        config_path,
         format_table,
         parse_gains,
         print_json,
@@ -67,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     gains = None if args.gains is None else parse_gains(args.gains, cfg.controller.kind)
     res = simulate(cfg, None, gains, args.scenario, args.seed)
     report = res.to_dict()
-    report.update(res.record(args.logs, args.config))
+    report.update(res.record(args.logs, config_path(args)))
     if args.json:
         print_json(report)
         return 0

@@ -20,10 +20,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         CONTROLLER_NAMES,
         add_config_argument,
         add_discretisation_argument,
+        add_from_run_argument,
         add_logs_argument,
     )
 
     add_config_argument(parser)
+    add_from_run_argument(parser)
     parser.add_argument(
         "--controller",
         default=None,
@@ -64,7 +66,12 @@ class Progress:
 
 def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     """Run, record and check one tuning run; the report dict."""
-    from toolbox.commands.common import check_logs, check_trace_memory, config_from_args
+    from toolbox.commands.common import (
+        check_logs,
+        check_trace_memory,
+        config_from_args,
+        config_path,
+    )
     from toolbox.config_io import to_dict
     from toolbox.recording.recorder import RunRecorder
     from toolbox.tuning.record import TuningLogger, record_winner
@@ -82,7 +89,7 @@ def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     objective = check_tuning(cfg, controller, args.backend)
     labels = {"optimizer": t.optimizer, "controller": controller, "space": t.space}
     with RunRecorder.create(
-        args.logs, "tuning", to_dict(cfg), config_path=args.config, seed=t.seed, labels=labels
+        args.logs, "tuning", to_dict(cfg), config_path=config_path(args), seed=t.seed, labels=labels
     ) as rec:
         logger = TuningLogger(rec, objective.loop.law, objective.space)
         progress = Progress(t.budget, enabled=not args.json and sys.stderr.isatty())
