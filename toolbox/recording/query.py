@@ -79,7 +79,7 @@ def time_window(start: float | None, end: float | None) -> tuple[int | None, int
     for name, value in (("start", start), ("end", end)):
         if value is not None and not (math.isfinite(value) and abs(value) <= MAX_TIME_S):
             raise ToolboxError(
-                f"{name} = {value!r}: expected a time in seconds within +-{MAX_TIME_S:.3g}"
+                f"{name} = {value!r}: expected a finite time in seconds within +-{MAX_TIME_S:.3g}"
             )
     if start is not None and end is not None and end <= start:
         raise ToolboxError(f"time window [{start}, {end}) is empty (end must exceed start)")
