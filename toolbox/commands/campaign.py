@@ -92,12 +92,19 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.campaign.executors import make_executor
     from toolbox.campaign.report import write_report
     from toolbox.campaign.runner import run_campaign
+    from toolbox.commands.checks import check_logs, check_output_dir, check_output_file
     from toolbox.commands.common import config_from_args, print_json
     from toolbox.recording.cli_output import warnings_to_stderr
     from toolbox.recording.interrupts import InterruptGuard
 
+    check_logs(args.logs)
+    if args.out is not None:
+        check_output_dir(args.out, "--out")
+    if args.report is not None:
+        check_output_file(args.report, "--report", create_parents=True)
     cfg = config_from_args(args)
     settings = settings_from_args(args)
+    _check_size(cfg, settings.resolved(cfg.tuning, args.quick))
     folder = args.out or default_folder(cfg, settings, args.quick, args.logs)
     executor = make_executor(settings.workers, args.scheduler)
     progress = _progress if not args.json and sys.stderr.isatty() else None
@@ -118,6 +125,22 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(text_summary(summary, folder, report))
     return 0
+
+
+#: Rough memory of one worker process and of one task's stored result, bytes.
+WORKER_BYTES, TASK_BYTES = 200e6, 4096.0
+
+
+def _check_size(cfg: Any, s: Any) -> None:
+    """Refuse up front a campaign whose workers, tasks or draws would exhaust memory."""
+    from toolbox.commands.checks import check_memory
+    from toolbox.commands.common import check_trace_memory
+
+    check_memory(s.workers * WORKER_BYTES, f"--workers {s.workers}")
+    tasks = len(s.optimizers) * len(s.spaces) * s.seeds
+    check_memory(tasks * (TASK_BYTES + 16.0 * s.budget), f"{tasks} tuning tasks")
+    check_trace_memory(cfg, s.population)
+    check_trace_memory(cfg, s.robust_draws)
 
 
 def _progress(phase: str, done: int, total: int) -> None:

@@ -50,16 +50,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load ``args.topic`` from the selected runs and print or write it."""
+    from toolbox.commands.checks import check_output_file, check_run_refs
+    from toolbox.commands.native_stderr import plain_native_warnings
+    from toolbox.errors import ToolboxError
     from toolbox.recording.cli_output import frame_records, print_json, warnings_to_stderr
     from toolbox.recording.mcap_read import require_topic
-    from toolbox.recording.query import find_mcap_files, load_topic
+    from toolbox.recording.query import check_scenarios, find_mcap_files, load_topic, time_window
     from toolbox.recording.run_folder import resolve_run
     from toolbox.recording.topics import check_topic
 
     check_topic(args.topic)
-    with warnings_to_stderr():
+    time_window(args.start, args.end)
+    check_run_refs(args.logs, args.run or [])
+    if args.csv is not None:
+        check_output_file(args.csv, "--csv")
+    with plain_native_warnings(), warnings_to_stderr():
         if args.run:
             sources = [resolve_run(args.logs, ref) for ref in args.run]
+            check_scenarios(sources, args.scenario)
             frame = load_topic(
                 sources,
                 args.topic,
@@ -70,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
             )
         else:
             sources = [args.logs]
+            check_scenarios(sources, args.scenario)
             frame = load_topic(
                 args.logs, args.topic, scenarios=args.scenario, start=args.start, end=args.end
             )
@@ -78,7 +87,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(frame_records(frame))
     elif args.csv is not None:
-        frame.to_csv(args.csv, index=False, float_format="%.17g")
+        try:
+            frame.to_csv(args.csv, index=False, float_format="%.17g")
+        except OSError as exc:
+            raise ToolboxError(f"cannot write --csv {args.csv}: {exc.strerror}") from None
         print(f"wrote {len(frame)} rows of {args.topic} to {args.csv}")
     else:
         print(frame.to_string(index=False, max_rows=20))

@@ -30,10 +30,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Open ``<run>/run.rrd`` (a damaged or truncated file is a one-line error)."""
+    from toolbox.commands.checks import check_run_refs
     from toolbox.recording.integrity import require_intact_rrd
     from toolbox.recording.run_folder import RRD_NAME, resolve_run
     from toolbox.recording.viewer import open_recording, viewer_command
 
+    check_run_refs(args.logs, [args.run])
     rrd = resolve_run(args.logs, args.run) / RRD_NAME
     require_intact_rrd(rrd)
     if args.print_only:
