@@ -101,7 +101,7 @@ def test_simulate_from_run_reproduces_it(
 def test_tune_records_every_override(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     argv = ("tune", "--controller", "fosmc", "--optimizer", "ga", "--budget", "30",
             "--population", "10", "--seed", "5")  # fmt: skip
-    first = _round_trip(capsys, tmp_path, *argv, keep=("--backend", "numpy"))
+    first = _round_trip(capsys, tmp_path, *argv)
     t = load_config(Path(first["run_dir"]) / CONFIG_NAME).tuning
     assert (t.optimizer, t.budget, t.population, t.seed) == ("ga", 30, 10, 5)
     assert first["controller"] == "fosmc"
