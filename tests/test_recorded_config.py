@@ -162,3 +162,33 @@ def test_interrupt_while_creating_a_run_leaves_no_folder(
     with pytest.raises(KeyboardInterrupt):
         RunRecorder.create(tmp_path, "simulation", {"a": 1})
     assert list(tmp_path.iterdir()) == []
+
+
+def test_campaign_records_its_effective_config(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    logs = tmp_path / "logs"
+    argv = ("campaign", "--quick", "--seeds", "1", "--budget", "40", "--optimizers", "sar", "ga",
+            "--space", "paper", "--draws", "0", "--workers", "1")  # fmt: skip
+    first = _run_json(capsys, *argv, "--out", str(tmp_path / "a"), "--logs", str(logs))
+    recorded = logs / first["run_id"] / CONFIG_NAME
+    cfg = load_config(recorded)
+    c = cfg.campaign
+    expected = (1, 0, ("sar", "ga"), ("paper",), 40)  # explicit sizes win over --quick
+    assert (c.seeds, c.robust_draws, c.optimizers, c.spaces, c.budget) == expected
+    assert _summary(str(logs / first["run_id"]))["config_hash"] == config_hash(to_dict(cfg))
+    again = _run_json(
+        capsys, "campaign", "--config", str(recorded), "--out", str(tmp_path / "b"),
+        "--logs", str(logs),
+    )  # fmt: skip
+    assert _without_times(again["tuning"]) == _without_times(first["tuning"])
+    assert again["settings"] == first["settings"]
+
+
+def _without_times(obj: Any) -> Any:
+    """``obj`` without its wall-time entries (``elapsed_s``), at any depth."""
+    if isinstance(obj, dict):
+        return {k: _without_times(v) for k, v in obj.items() if k != "elapsed_s"}
+    if isinstance(obj, list):
+        return [_without_times(v) for v in obj]
+    return obj

@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -160,8 +160,11 @@ def _run(
     summary["task_s"] = float(sum(r["elapsed_s"] for r in results))
     summary["objective_rho"] = cfg.objective.rho
     summary["bounds"] = {n: list(b) for n, b in cfg.tuning.bounds("sosmc").items()}
+    # The recorded config is the effective one: [campaign] as this run resolved it
+    # (command-line sizes and --quick applied), so `--config <run>/config.toml` reruns it.
+    effective = to_dict(replace(cfg, campaign=s))
     summary["run_id"] = record_results(
-        store, cfg_dict, results, s.optimizers, headline_metrics(summary), config_path, logs
+        store, effective, results, s.optimizers, headline_metrics(summary), config_path, logs
     )
     summary["compute_wall_s"] = _write_index(store, summary, tasks)
     return summary
