@@ -49,6 +49,8 @@ CASES: list[tuple[str, list[str]]] = [
     ("long path", ["simulate", "--logs", "{tmp}/" + "/".join(["y" * 200] * 30)]),
     # numbers at the edges of the float range that pass the option's range check
     ("float edge", ["simulate", "--speed", "1e-300"]),
+    ("float edge", ["simulate", "--config", "{tmp}/slow_rate.toml"]),
+    ("float edge", ["bench", "--repeats", "1000000000"]),
     ("float edge", ["nomoto", "--speed", "1e-300"]),
     ("float edge", ["simulate", "--speed", "1e300"]),
     ("float edge", ["simulate", "--gains", "1e-300,0.5,1.5,1"]),
@@ -121,6 +123,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (root / "binary.toml").write_bytes(b"\xff\xfe\x00\x81 = 1\n")
     (root / "invalid.toml").write_text("[plant\n")
     (root / "tiny_dt.toml").write_text("[simulation]\ndt = 1e-300\n")
+    (root / "slow_rate.toml").write_text("[controller]\nrate_hz = 1e-300\n")
     (root / "bad_gain.toml").write_text("[controller.pid]\nkp = -1.0\n")
     (root / "inf_gain.toml").write_text("[controller.sosmc]\nlam = inf\n")
     (root / "file").write_text("a file\n")

@@ -36,6 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: More timed repeats than this only lengthens the run: the best of N settles early.
+MAX_REPEATS = 100
+
+
 def _check(args: argparse.Namespace) -> None:
     """Ranges of the counts and, up front, the memory the request would take."""
     from toolbox.commands.checks import check_memory
@@ -45,6 +49,8 @@ def _check(args: argparse.Namespace) -> None:
         value = getattr(args, name)
         if value < low:
             raise ConfigError(f"--{name} = {value}: must be >= {low}")
+    if args.repeats > MAX_REPEATS:
+        raise ConfigError(f"--repeats = {args.repeats}: must be <= {MAX_REPEATS} (best of N)")
     for name in ("pc_candidates", "pc_steps"):
         if getattr(args, name) < 1:
             raise ConfigError(f"--{name.replace('_', '-')} must be >= 1")

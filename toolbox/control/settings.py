@@ -92,7 +92,10 @@ class ControllerSettings:
     def __post_init__(self) -> None:
         require(self.kind in CONTROLLERS, "controller.kind", self.kind, ", ".join(CONTROLLERS))
         require(
-            0.0 < self.rate_hz <= 10000.0, "controller.rate_hz", self.rate_hz, "0 < Hz <= 10000"
+            0.01 <= self.rate_hz <= 10000.0,
+            "controller.rate_hz",
+            self.rate_hz,
+            "0.01 <= Hz <= 10000",
         )
         require(
             len(self.nominal_scale) == 3,
