@@ -82,16 +82,25 @@ class SearchContext:
         The run's only source of randomness.
     recorder : Recorder
         Read for :attr:`n_evaluations` (e.g. GWO's schedule of ``a``).
+    initial : ndarray of float, shape (K, D), optional
+        Points that take the place of the first ``K`` rows of the first
+        :meth:`uniform` batch (the initial population); None: none.
     """
 
     def __init__(
-        self, low: FloatArray, high: FloatArray, rng: np.random.Generator, recorder: Recorder
+        self,
+        low: FloatArray,
+        high: FloatArray,
+        rng: np.random.Generator,
+        recorder: Recorder,
+        initial: FloatArray | None = None,
     ) -> None:
         self.low, self.high, self.rng = low, high, rng
         self.span = high - low
         self.dim = len(low)
         self.budget = recorder.budget
         self._recorder = recorder
+        self._initial = initial
 
     @property
     def n_evaluations(self) -> int:
@@ -99,12 +108,37 @@ class SearchContext:
         return self._recorder.n_evaluations
 
     def uniform(self, n: int) -> FloatArray:
-        """``n`` points drawn uniformly in the box, shape (n, D)."""
-        return self.low + self.rng.random((n, self.dim)) * self.span
+        """``n`` points drawn uniformly in the box, shape (n, D).
+
+        The first call is the initial population: its first rows are the
+        ``initial`` points, if any. The random block is drawn in full either
+        way, so the generator's stream does not depend on them.
+        """
+        X = self.low + self.rng.random((n, self.dim)) * self.span
+        if self._initial is not None:
+            k = min(n, len(self._initial))
+            X[:k], self._initial = self._initial[:k], None
+        return X
 
     def clip(self, X: FloatArray) -> FloatArray:
         """Project onto the box (element-wise), same shape as ``X``."""
         return np.clip(X, self.low, self.high)
+
+
+def check_initial(initial: ArrayLike, low: FloatArray, high: FloatArray) -> FloatArray:
+    """Warm-start points as a (K, D) float array projected onto the box.
+
+    Raises
+    ------
+    ConfigError
+        Not of shape (K, D) or a non-finite value.
+    """
+    x0 = np.array(initial, dtype=float)
+    if x0.ndim != 2 or x0.shape[1] != len(low) or not np.isfinite(x0).all():
+        raise ConfigError(
+            f"initial: expected finite points of shape (K, {len(low)}), got {x0.shape}"
+        )
+    return np.clip(x0, low, high)
 
 
 def draw_other(rng: np.random.Generator, exclude: NDArray[np.intp], n: int) -> NDArray[np.intp]:
@@ -178,7 +212,12 @@ class Optimizer:
             )
 
     def start(
-        self, bounds: ArrayLike, budget: int, rng: np.random.Generator, history_limit: int = 0
+        self,
+        bounds: ArrayLike,
+        budget: int,
+        rng: np.random.Generator,
+        history_limit: int = 0,
+        initial: ArrayLike | None = None,
     ) -> AskTell:
         """Begin a run to drive with ``ask()``/``tell()`` (see :mod:`toolbox.optim.ask_tell`).
 
@@ -189,8 +228,10 @@ class Optimizer:
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         self.check_budget(budget, len(low))
+        x0 = None if initial is None else check_initial(initial, low, high)
         recorder = Recorder(self.name, int(budget), len(low), int(history_limit))
-        return AskTell(self._search(SearchContext(low, high, rng, recorder)), recorder, len(low))
+        ctx = SearchContext(low, high, rng, recorder, x0)
+        return AskTell(self._search(ctx), recorder, len(low))
 
     def minimize(
         self,
@@ -200,6 +241,7 @@ class Optimizer:
         rng: np.random.Generator,
         callback: Callable[[IterationInfo], Any] | None = None,
         history_limit: int = 0,
+        initial: ArrayLike | None = None,
     ) -> OptimizeResult:
         """Minimise ``fun`` over the box with exactly ``budget`` function evaluations.
 
@@ -222,12 +264,17 @@ class Optimizer:
         history_limit : int
             Evaluated candidates kept in the result (the first ones); 0 keeps all
             (see :class:`~toolbox.optim.result.Recorder`). The run is the same either way.
+        initial : array_like, shape (K, D), optional
+            Warm start: these points (projected onto the box) replace the first
+            ``K`` random points of the initial population (rows beyond its size
+            are ignored); they are evaluated and counted like the others. None
+            (default): a plain run.
 
         Returns
         -------
         OptimizeResult
         """
-        run = self.start(bounds, budget, rng, history_limit)
+        run = self.start(bounds, budget, rng, history_limit, initial)
         while not run.done:
             out = fun(run.ask())
             info = run.tell(*out) if isinstance(out, Scored) else run.tell(out)
