@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -13,9 +14,11 @@ from toolbox.cli import main
 from toolbox.config import Config
 from toolbox.control.gains import gains_to_dict
 from toolbox.sim.settings import SimulationSettings
+from toolbox.tuning.objective import TuningObjective
 from toolbox.tuning.pareto import ParetoResult, effort_grid, eps_violation, pareto, run_seeds
 from toolbox.tuning.pareto_result import ParetoPoint, non_dominated, select
 from toolbox.tuning.run import tune
+from toolbox.tuning.sweep import Logged, feasible_range, ranking, warm_start
 
 ONE = Config(simulation=SimulationSettings(scenarios=("setpoint1",)))
 SMALL = {"points": 3, "budget": 30, "population": 10, "seed": 0}
@@ -82,6 +85,26 @@ def test_effort_limit_violation_is_the_normalised_excess() -> None:
     assert eps_violation(np.array([0.0, 3.0]), 0.0).tolist() == [0.0, 3.0]
 
 
+def logged(cost, effort, req, constrained=True) -> Logged:
+    n = len(cost)
+    x = np.arange(n, dtype=float)[:, None]
+    return Logged(x, x, *map(np.array, (cost, effort, np.zeros(n), req)), constrained=constrained)
+
+
+def test_archive_ranks_designs_by_each_runs_rules() -> None:
+    a = logged([3.0, 1.0, 2.0, 0.5, 1e6], [5.0, 9.0, 4.0, 1.0, 1.0], [0.0, 0.0, 0.0, 0.2, 0.0])
+    # feasible by J (the penalty too), then the infeasible by violation (Deb's rules)
+    assert ranking(a, math.inf, False, 1e6).tolist() == [1, 2, 0, 4, 3]
+    assert ranking(a, 6.0, False, 1e6).tolist() == [2, 0, 4, 3, 1]  # 1 breaks E <= 6 by 0.5
+    assert ranking(a, math.inf, True, 1e6).tolist() == [2, 0, 1, 4, 3]  # by effort
+    assert warm_start(a, 2, 6.0, False, 1e6).tolist() == [[2.0], [0.0]]
+    assert len(warm_start(a, 9, 6.0, False, 1e6)) == 5
+    # E_lo: the least effort met (4); E_hi: the effort of the least J met (9); 4 breaks req.
+    assert feasible_range(a, 1e6) == (4.0, 9.0)
+    assert feasible_range(logged([1.0], [2.0], [0.1]), 1e6) is None
+    assert logged([1.0], [2.0], [0.0], constrained=False).scored(math.inf, False, 1e6)[1] is None
+
+
 @pytest.fixture(scope="module")
 def sweep() -> ParetoResult:
     return pareto(ONE, **SMALL)
@@ -91,9 +114,10 @@ def test_small_sweep_front_respects_each_eps(sweep: ParetoResult) -> None:
     rep = sweep.to_dict()
     winners = [p for p in rep["points"] if p["source"] == "winner"]
     assert [p["kind"] for p in winners] == ["min_cost", "min_effort", "eps", "eps", "eps"]
-    lo, hi = winners[1]["effort"], winners[0]["effort"]
-    assert rep["eps"] == pytest.approx(effort_grid(lo, hi, 3)) and lo < hi
-    assert winners[0]["cost"] <= min(p["cost"] for p in winners)  # the cost end is the best J
+    assert [p["eps"] for p in winners[2:]] == rep["eps"]
+    assert rep["settings"]["eps_basis"] == ["feasible"] * 3  # nothing enforced: all feasible
+    # warm-started from run 0, the low-effort end is at least as low as run 0's winner
+    assert winners[1]["effort"] <= winners[0]["effort"]
     assert rep["non_dominated"], "a sweep has a front"
     F = np.array([(p["effort"], p["cost"]) for p in rep["points"]])
     for i in rep["non_dominated"]:
@@ -102,8 +126,10 @@ def test_small_sweep_front_respects_each_eps(sweep: ParetoResult) -> None:
         feasible = [j for j, q in enumerate(rep["points"]) if q["feasible"]]
         dominated = (F[feasible] <= F[i]).all(axis=1) & (F[feasible] < F[i]).any(axis=1)
         assert not dominated.any()
-    for p in winners[2:]:  # an eps winner is feasible exactly when it keeps its limit
-        assert p["feasible"] == (p["effort"] <= p["eps"])
+    # each limit lies in the range found feasible, whose best designs seed the run: met
+    assert all(p["feasible"] and p["effort"] <= p["eps"] for p in winners[2:])
+    front = sweep.front()
+    assert min(rep["eps"]) >= front[0].effort  # no limit below the least feasible effort
     assert rep["evaluations"] == 5 * SMALL["budget"] and set(rep["points"][0]["gains"]) == {
         "lam",
         "mu1",
@@ -112,15 +138,29 @@ def test_small_sweep_front_respects_each_eps(sweep: ParetoResult) -> None:
     }
 
 
+def test_sweep_simulates_exactly_its_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    simulated = []
+    costs = TuningObjective.scenario_costs
+
+    def counting(self: TuningObjective, gains: np.ndarray) -> object:
+        simulated.append(len(gains))
+        return costs(self, gains)
+
+    monkeypatch.setattr(TuningObjective, "scenario_costs", counting)
+    rep = pareto(ONE, **{**SMALL, "points": 2}).to_dict()
+    assert sum(simulated) == rep["evaluations"] == 4 * SMALL["budget"]
+
+
 def test_sweep_is_deterministic_and_candidates_extend_the_front(sweep: ParetoResult) -> None:
-    again = pareto(ONE, candidates=True, **SMALL).to_dict()
+    only = pareto(ONE, candidates=False, **SMALL).to_dict()
     first = sweep.to_dict()
-    n = len(first["points"])
-    assert again["points"][:n] == first["points"]  # the winners, bit for bit
-    assert again["settings"]["run_seeds"] == first["settings"]["run_seeds"]
-    extra = again["points"][n:]
+    n = len(only["points"])
+    assert first["points"][:n] == only["points"]  # the winners, bit for bit
+    assert first["settings"]["run_seeds"] == only["settings"]["run_seeds"]
+    assert first["settings"]["candidates"] and not only["settings"]["candidates"]
+    extra = first["points"][n:]
     assert extra and all(p["source"] == "candidate" and p["feasible"] for p in extra)
-    assert all(n <= i or again["points"][i]["source"] == "winner" for i in again["non_dominated"])
+    assert len(first["non_dominated"]) > len(only["non_dominated"])
 
 
 def test_sweep_with_enforced_requirements_combines_the_constraints() -> None:
@@ -139,15 +179,16 @@ def test_cli_json_and_figure(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     png = tmp_path / "fig" / "curve.png"
     code, out, err = run_cli(
         capsys,
-        *("pareto", "--config", str(cfg), "--points", "2", "--candidates", "--json"),
+        *("pareto", "--config", str(cfg), "--points", "2", "--no-candidates", "--json"),
         *("--png", str(png)),
     )
     assert code == 0, err
     rep = json.loads(out)
     assert {"points", "non_dominated", "settings", "eps", "elapsed_s"} <= set(rep)
     assert rep["png"] == str(png) and png.stat().st_size > 1000
-    assert len(rep["eps"]) == 2 and rep["budget"] == 20 and rep["settings"]["candidates"]
-    assert [p["source"] for p in rep["points"][:4]] == ["winner"] * 4
+    assert len(rep["eps"]) == 2 and rep["budget"] == 20 and not rep["settings"]["candidates"]
+    assert [p["source"] for p in rep["points"]] == ["winner"] * 4
+    assert rep["evaluations"] == 4 * 20 and rep["settings"]["budget_rule"] == "per run"
 
 
 @pytest.mark.parametrize(

@@ -34,14 +34,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--optimizer", default=None, help="sar, ga, ff, gwo, abc or gso")
     parser.add_argument("--points", type=int, default=6, help="effort limits (default: 6)")
     parser.add_argument(
-        "--budget", type=int, default=None, help="FEs per run (points + 2 runs; default: config)"
+        "--budget",
+        type=int,
+        default=None,
+        help="FEs per run; the sweep spends points + 2 times this (default: config)",
     )
     parser.add_argument("--population", type=int, default=None, help="population size")
     parser.add_argument("--seed", type=int, default=None, help="seed every run's seed comes from")
     parser.add_argument(
         "--candidates",
-        action="store_true",
-        help="offer every evaluated candidate meeting the requirements to the front",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="offer every evaluated design meeting the requirements to the front, not only "
+        "the run winners (default: yes)",
     )
     parser.add_argument("--backend", default="auto", help="auto, compiled or numpy")
     add_logs_argument(parser, "folder of the figure when --png is not given")
@@ -98,8 +103,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     st = rep["settings"]
     print(
-        f"{rep['controller']} tuned by {rep['optimizer']}: {st['points'] + 2} runs of "
-        f"{rep['budget']} FEs in {rep['elapsed_s']:.1f} s ({rep['backend']} simulator); "
+        f"{rep['controller']} tuned by {rep['optimizer']}: {st['runs']} runs of "
+        f"{rep['budget']} FEs ({rep['evaluations']} in all) in {rep['elapsed_s']:.1f} s "
+        f"({rep['backend']} simulator); "
         f"effort = worst RMS rudder rate, requirements {st['requirements_mode']}"
     )
     front = set(rep["non_dominated"])

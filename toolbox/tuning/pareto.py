@@ -17,45 +17,63 @@ The two objectives, both minimised, of a design (gains) are
   the **worst** over every scenario x plant (as the requirements take it: a
   design must hold on each set point and each plant).
 
-The sweep runs ``points + 2`` tunings of ``budget`` FEs each, every one with its
-own seed ``SeedSequence(seed).generate_state(points + 2)[k]``:
+The sweep runs ``points + 2`` tunings of ``budget`` FEs each (``budget`` is per
+run; the sweep spends ``budget (points + 2)`` FEs and no other simulation), run
+``k`` with its own seed ``SeedSequence(seed).generate_state(points + 2)[k]``:
 
-0. minimise ``J`` (effort free): the high-effort end, effort ``E_0``;
-1. minimise ``E``: the low-effort end, effort ``E_1``;
-2. ... minimise ``J`` subject to ``E <= eps_k``,
-   ``eps_k = E_lo + (E_hi - E_lo) k / points``, k = 0 .. points - 1, with
-   ``E_lo, E_hi = min, max(E_1, E_0)`` (``E_1 > E_0`` only when run 1 met no
-   enforced requirement: infeasible candidates compare by violation, not effort).
+0. ``min_cost``: minimise ``J`` (effort free), from scratch: exactly ``sosmc tune``
+   with that seed;
+1. ``min_effort``: minimise ``E``;
+2. ... ``eps``: minimise ``J`` subject to ``E <= eps``, the limits taken in
+   decreasing order (continuation: each run tightens the last one's bound),
+   ``eps_k = E_lo + (E_hi - E_lo) k / points``, k = points - 1 .. 0, where
+   ``E_lo`` is the least effort of a design meeting the enforced requirements
+   found by runs 0 and 1 and ``E_hi`` the effort of the one of least ``J``
+   (without such a design: the smaller and the larger effort of the two winners).
 
-The effort constraint adds ``max(0, E - eps) / eps`` (the normalised excess the
-requirements use) to the total violation of the ``[requirements]`` when they are
-enforced, so every run handles both by the feasibility rules
+Every run subject to the enforced ``[requirements]``: the effort limit adds
+``max(0, E - eps) / eps`` (the normalised excess the requirements use) to their
+total violation, and the optimizer compares candidates by the feasibility rules
 (:mod:`toolbox.optim.feasibility`); with the requirements only reported, the
-effort constraint is the only one. A point is ``feasible`` when it meets its
-run's constraint (enforced requirements and ``E <= eps``); the non-dominated set
-is taken over the feasible points.
+effort limit is the only constraint.
+
+**Warm start.** Every run but the first starts from the archive of all designs the
+runs before it evaluated (:mod:`toolbox.tuning.sweep`): the best half of its
+initial population are the archive's best distinct designs by that run's own
+rules (feasible by its objective, then the least violating), the rest is random
+as usual. A sweep therefore keeps what it learnt: a run that did not reach the
+feasible region hands its least violating designs on to the next.
+
+**The front.** A point is ``feasible`` when it meets its run's constraint. The
+non-dominated set is taken over the feasible winners and, with ``candidates``
+(the default), over every evaluated design that meets the enforced requirements
+(whatever run found it: any such design is a valid point of the trade-off).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field, fields, replace
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
 from toolbox.config import Config
 from toolbox.control.gains import gains_to_dict
 from toolbox.errors import ConfigError
-from toolbox.optim.feasibility import Scored
-from toolbox.tuning.objective import ScenarioCosts, TuningObjective
-from toolbox.tuning.pareto_result import EFFORT, ParetoPoint, ParetoResult, select
-from toolbox.tuning.run import check_tuning, resolve, tune
-from toolbox.tuning.space import Array
+from toolbox.optim.registry import make_optimizer
+from toolbox.tuning.objective import TuningObjective
+from toolbox.tuning.pareto_result import EFFORT, ParetoPoint, ParetoResult, non_dominated, select
+from toolbox.tuning.run import check_tuning, resolve
+from toolbox.tuning.sweep import (
+    Logged,
+    eps_violation,
+    feasible_range,
+    sweep_objective,
+    warm_start,
+)
 
-__all__ = ["ParetoPoint", "ParetoResult", "pareto"]
+__all__ = ["ParetoPoint", "ParetoResult", "eps_violation", "pareto"]
 
 #: Fewest points of a sweep.
 MIN_POINTS = 2
@@ -71,66 +89,6 @@ def effort_grid(lo: float, hi: float, points: int) -> list[float]:
     return [lo + (hi - lo) * k / points for k in range(points)]
 
 
-@dataclass(frozen=True)
-class Logged:
-    """Candidates' gains (N, G), ``J``, effort, mean RMSE and the violation of the
-    enforced requirements alone (each (N,))."""
-
-    gains: Array
-    cost: Array
-    effort: Array
-    rmse: Array
-    req_violation: Array
-
-
-@dataclass(frozen=True)
-class SweepObjective(TuningObjective):
-    """The tuning objective of one sweep run: cost ``J`` or the effort, the effort limit
-    ``eps`` added to the requirement constraint, every evaluation logged."""
-
-    eps: float = math.inf
-    minimise_effort: bool = False
-    log: list[Logged] = field(default_factory=list, compare=False)
-
-    def effort(self, c: ScenarioCosts) -> Array:
-        """Worst RMS rudder rate over the scenarios x plants (B,), deg/s."""
-        return np.max([m[EFFORT] for m in self.case_metrics(c)], axis=0)
-
-    def measure(self, gains: Array) -> Logged:
-        """``J``, effort, mean RMSE and requirement violation of gain rows (B, G)."""
-        c = self.scenario_costs(gains)
-        base = self.violation(c)
-        req = np.zeros(len(gains)) if base is None else base
-        rmse = self.scenario_rmse(c).mean(axis=0)
-        return Logged(np.array(gains, dtype=float), self.combine(c), self.effort(c), rmse, req)
-
-    def evaluate(self, X: Array) -> Scored:
-        """Costs and violations of candidates ``X`` (B, D), logged."""
-        m = self.measure(self.space.to_gains(X))
-        self.log.append(m)
-        cv = None  # unconstrained: exactly the plain tuning run
-        if self.constraint is not None or not math.isinf(self.eps):
-            cv = m.req_violation + eps_violation(m.effort, self.eps)
-        bad = (m.cost >= self.settings.penalty) | ~np.isfinite(m.effort)
-        cost = np.where(bad, self.settings.penalty, m.effort) if self.minimise_effort else m.cost
-        return Scored(cost, cv)
-
-
-def sweep_objective(base: TuningObjective, **options: Any) -> SweepObjective:
-    """``base`` as a :class:`SweepObjective` with ``options`` (``eps``, ``minimise_effort``)."""
-    return SweepObjective(**{f.name: getattr(base, f.name) for f in fields(base)}, **options)
-
-
-def eps_violation(effort: Array, eps: float) -> Array:
-    """``max(0, E - eps) / eps`` (``max(0, E)`` for ``eps = 0``, 0 for ``eps = inf``, ``inf``
-    where ``E`` is not finite), shape (B,)."""
-    if math.isinf(eps):
-        return np.zeros(len(effort))
-    with np.errstate(invalid="ignore"):
-        excess = np.maximum(effort - eps, 0.0) / (eps if eps > 0.0 else 1.0)
-    return np.where(np.isfinite(effort), excess, math.inf)
-
-
 def check_sweep(cfg: Config, points: int) -> None:
     """Refuse a sweep of fewer than :data:`MIN_POINTS` points or runs below one population."""
     if points < MIN_POINTS:
@@ -143,6 +101,93 @@ def check_sweep(cfg: Config, points: int) -> None:
         )
 
 
+@dataclass(frozen=True)
+class Run:
+    """One run of the sweep: its index, kind, seed, effort limit and what it evaluated."""
+
+    index: int
+    kind: str
+    seed: int
+    eps: float
+    log: Logged
+    winner: int  # row of ``log`` the optimizer returned
+
+
+class Sweep:
+    """The runs of one sweep and their shared archive (mutable while it runs).
+
+    Parameters
+    ----------
+    cfg : Config
+        The resolved problem; ``[tuning]`` gives optimizer, budget, population.
+    base : TuningObjective
+        What :func:`~toolbox.tuning.run.check_tuning` built for it.
+    seeds : list of int
+        The optimizer seed of each run.
+    """
+
+    def __init__(self, cfg: Config, base: TuningObjective, seeds: list[int]) -> None:
+        self.cfg, self.base, self.seeds = cfg, base, seeds
+        self.optimizer = make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
+        dim = len(base.space.bounds)
+        self.warm = self.optimizer.initial_size(dim)
+        self.runs: list[Run] = []
+        self._dims = dim, len(base.space.fixed)
+
+    def archive(self) -> Logged:
+        """Every design evaluated so far, in evaluation order."""
+        return Logged.concat([r.log for r in self.runs], *self._dims)
+
+    def run(self, kind: str, eps: float = math.inf) -> Run:
+        """Tune once with effort limit ``eps`` (``min_effort``: minimise the effort),
+        warm-started from the archive; the run is appended to :attr:`runs`."""
+        k, t, penalty = len(self.runs), self.cfg.tuning, self.base.settings.penalty
+        minimise_effort = kind == "min_effort"
+        x0 = warm_start(self.archive(), self.warm, eps, minimise_effort, penalty)
+        log: list[Logged] = []
+        obj = sweep_objective(self.base, log, eps=eps, minimise_effort=minimise_effort)
+        res = self.optimizer.minimize(
+            obj.evaluate,
+            obj.space.bounds,
+            t.budget,
+            np.random.default_rng(self.seeds[k]),
+            history_limit=t.history_limit,
+            initial=x0 if len(x0) else None,
+        )
+        mine = Logged.concat(log, *self._dims)
+        winner = int(np.flatnonzero((mine.x == res.x).all(axis=1))[0])
+        self.runs.append(Run(k, kind, self.seeds[k], eps, mine, winner))
+        return self.runs[-1]
+
+    def point(self, run: Run, i: int, source: str) -> ParetoPoint:
+        """Row ``i`` of ``run``'s log as a point; a winner is judged by its run's limit,
+        a candidate by the enforced requirements alone."""
+        s = run.log
+        eps = run.eps if source == "winner" else math.inf
+        violation = s.req_violation[i] + eps_violation(s.effort[i : i + 1], eps)[0]
+        return ParetoPoint(
+            run=run.index,
+            kind=run.kind,
+            source=source,
+            seed=run.seed,
+            eps=None if math.isinf(eps) else eps,
+            cost=float(s.cost[i]),
+            mean_rmse_deg=float(s.rmse[i]),
+            effort=float(s.effort[i]),
+            violation=float(violation),
+            gains=gains_to_dict(self.base.loop.law, s.gains[i]),
+        )
+
+    def candidates(self) -> list[ParetoPoint]:
+        """The evaluated designs meeting the enforced requirements (real cost, finite
+        effort) that no other such design dominates, in evaluation order."""
+        rows = [(r, i) for r in self.runs for i in range(len(r.log.cost))]
+        a, penalty = self.archive(), self.base.settings.penalty
+        ok = np.flatnonzero(a.real(penalty) & (a.req_violation == 0.0))
+        front = ok[non_dominated(np.column_stack([a.effort[ok], a.cost[ok]]))]
+        return [self.point(*rows[j], "candidate") for j in front]
+
+
 def pareto(
     cfg: Config,
     controller: str = "sosmc",
@@ -151,7 +196,7 @@ def pareto(
     budget: int | None = None,
     population: int | None = None,
     seed: int | None = None,
-    candidates: bool = False,
+    candidates: bool = True,
     backend: str = "auto",
     threads: int | None = None,
 ) -> ParetoResult:
@@ -168,8 +213,9 @@ def pareto(
     points : int
         Effort limits of the sweep, >= 2.
     candidates : bool
-        Also offer every evaluated candidate that meets the enforced requirements
-        to the non-dominated set (those on it are added to ``points``).
+        Offer every evaluated design that meets the enforced requirements to the
+        non-dominated set (those on it are added to ``points``); False: the run
+        winners alone.
     backend, threads
         As for :func:`~toolbox.tuning.run.tune`.
 
@@ -181,42 +227,33 @@ def pareto(
     """
     cfg = resolve(cfg, optimizer=optimizer, budget=budget, population=population, seed=seed)
     check_sweep(cfg, points)
-    cfg = replace(cfg, robust=replace(cfg.robust, oos_noise_seeds=0))  # no held-out scores
     base = check_tuning(cfg, controller, backend, threads)
-    t, seeds = cfg.tuning, run_seeds(cfg.tuning.seed, points + 2)
-    start = time.perf_counter()
-
-    def run(k: int, eps: float, minimise_effort: bool = False) -> tuple[Array, SweepObjective]:
-        obj = sweep_objective(base, eps=eps, minimise_effort=minimise_effort)
-        res = tune(cfg, controller, seed=seeds[k], backend=backend, threads=threads, objective=obj)
-        return res.best_gains, obj
-
-    runs = [run(0, math.inf), run(1, math.inf, minimise_effort=True)]
-    probe = sweep_objective(base)
-    ends = probe.measure(np.array([g for g, _ in runs]))
-    lo, hi = sorted(float(e) for e in ends.effort)
-    grid = effort_grid(lo, hi, points)
-    runs += [run(2 + k, eps) for k, eps in enumerate(grid)]
-    limits = [math.inf, math.inf, *grid]
-    kinds = ["min_cost", "min_effort", *["eps"] * points]
-    winners = probe.measure(np.array([g for g, _ in runs]))
-    pts = [
-        _point(base, winners, k, k, kinds[k], "winner", seeds[k], limits[k])
-        for k in range(len(runs))
-    ]
-    if candidates:
-        pts += _candidates(base, [obj for _, obj in runs], kinds, seeds)
-    pts, nd_idx = select(pts)
+    t, start = cfg.tuning, time.perf_counter()
+    sweep = Sweep(cfg, base, run_seeds(t.seed, points + 2))
+    ends = [sweep.run("min_cost"), sweep.run("min_effort")]
+    fallback = tuple(sorted(float(r.log.effort[r.winner]) for r in ends))
+    grid, basis = [], []
+    for level in reversed(range(points)):
+        span = feasible_range(sweep.archive(), base.settings.penalty)
+        grid.append(effort_grid(*(span or fallback), points)[level])
+        basis.append("feasible" if span else "winners")
+        sweep.run("eps", grid[-1])
+    pts = [sweep.point(r, r.winner, "winner") for r in sweep.runs]
+    pts, nd_idx = select(pts + sweep.candidates() if candidates else pts)
     r = cfg.robust
     settings = {
         "points": points,
+        "runs": points + 2,
         "effort_metric": EFFORT,
         "effort_rule": "worst",
         "aggregate": r.aggregate if r.members else "nominal",
         "members": r.members,
         "requirements_mode": cfg.requirements.mode,
         "candidates": candidates,
-        "run_seeds": seeds,
+        "warm_start": sweep.warm,
+        "eps_basis": basis,
+        "budget_rule": "per run",
+        "run_seeds": sweep.seeds,
     }
     return ParetoResult(
         controller=base.loop.law.name,
@@ -230,49 +267,6 @@ def pareto(
         eps=tuple(grid),
         points=tuple(pts),
         non_dominated=nd_idx,
-        evaluations=t.budget * len(runs),
+        evaluations=sum(len(r.log.cost) for r in sweep.runs),
         elapsed_s=time.perf_counter() - start,
     )
-
-
-def _point(
-    base: TuningObjective,
-    scores: Logged,
-    i: int,
-    run: int,
-    kind: str,
-    source: str,
-    seed: int,
-    eps: float,
-) -> ParetoPoint:
-    """Row ``i`` of ``scores`` as a point of run ``run`` with effort limit ``eps``."""
-    violation = scores.req_violation[i] + eps_violation(scores.effort[i : i + 1], eps)[0]
-    return ParetoPoint(
-        run=run,
-        kind=kind,
-        source=source,
-        seed=seed,
-        eps=None if math.isinf(eps) else eps,
-        cost=float(scores.cost[i]),
-        mean_rmse_deg=float(scores.rmse[i]),
-        effort=float(scores.effort[i]),
-        violation=float(violation),
-        gains=gains_to_dict(base.loop.law, scores.gains[i]),
-    )
-
-
-def _candidates(
-    base: TuningObjective,
-    objectives: Sequence[SweepObjective],
-    kinds: Sequence[str],
-    seeds: Sequence[int],
-) -> list[ParetoPoint]:
-    """Every evaluated candidate meeting the enforced requirements with a real cost
-    (no effort limit: any such design is a valid point of the trade-off)."""
-    out = []
-    for k, obj in enumerate(objectives):
-        for logged in obj.log:
-            real = (logged.cost < base.settings.penalty) & np.isfinite(logged.effort)
-            for i in np.flatnonzero(real & (logged.req_violation == 0.0)):
-                out.append(_point(base, logged, i, k, kinds[k], "candidate", seeds[k], math.inf))
-    return out
