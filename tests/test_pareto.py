@@ -18,7 +18,7 @@ from toolbox.tuning.objective import TuningObjective
 from toolbox.tuning.pareto import ParetoResult, effort_grid, eps_violation, pareto, run_seeds
 from toolbox.tuning.pareto_result import ParetoPoint, non_dominated, select
 from toolbox.tuning.run import tune
-from toolbox.tuning.sweep import Logged, feasible_range, ranking, warm_start
+from toolbox.tuning.sweep import Logged, effort_span, feasible_range, ranking, warm_start
 
 ONE = Config(simulation=SimulationSettings(scenarios=("setpoint1",)))
 SMALL = {"points": 3, "budget": 30, "population": 10, "seed": 0}
@@ -76,6 +76,7 @@ def test_seeds_and_grid() -> None:
     assert run_seeds(3, 4) == run_seeds(3, 4) and len(set(run_seeds(3, 4))) == 4
     assert run_seeds(3, 4)[:2] != run_seeds(4, 4)[:2]
     assert effort_grid(2.0, 10.0, 4) == [2.0, 4.0, 6.0, 8.0]
+    assert effort_grid(3.0, 3.0, 2) == [3.0, 3.0] and effort_grid(np.inf, np.inf, 2)[1] == np.inf
 
 
 def test_effort_limit_violation_is_the_normalised_excess() -> None:
@@ -102,6 +103,9 @@ def test_archive_ranks_designs_by_each_runs_rules() -> None:
     # E_lo: the least effort met (4); E_hi: the effort of the least J met (9); 4 breaks req.
     assert feasible_range(a, 1e6) == (4.0, 9.0)
     assert feasible_range(logged([1.0], [2.0], [0.1]), 1e6) is None
+    assert effort_span(a, 1e6) == ((4.0, 9.0), "feasible")
+    none_met = logged([1.0, 2.0], [2.0, 3.0], [0.1, 0.05])  # the least violating needs 3
+    assert effort_span(none_met, 1e6) == ((3.0, 3.0), "least_violating")
     assert logged([1.0], [2.0], [0.0], constrained=False).scored(math.inf, False, 1e6)[1] is None
 
 
@@ -113,11 +117,11 @@ def sweep() -> ParetoResult:
 def test_small_sweep_front_respects_each_eps(sweep: ParetoResult) -> None:
     rep = sweep.to_dict()
     winners = [p for p in rep["points"] if p["source"] == "winner"]
-    assert [p["kind"] for p in winners] == ["min_cost", "min_effort", "eps", "eps", "eps"]
-    assert [p["eps"] for p in winners[2:]] == rep["eps"]
+    assert [p["kind"] for p in winners] == ["min_cost", "eps", "eps", "eps", "min_effort"]
+    assert [p["eps"] for p in winners[1:-1]] == rep["eps"]
     assert rep["settings"]["eps_basis"] == ["feasible"] * 3  # nothing enforced: all feasible
-    # warm-started from run 0, the low-effort end is at least as low as run 0's winner
-    assert winners[1]["effort"] <= winners[0]["effort"]
+    # warm-started from every run before it, the low-effort end is the lowest winner
+    assert winners[-1]["effort"] == min(p["effort"] for p in winners)
     assert rep["non_dominated"], "a sweep has a front"
     F = np.array([(p["effort"], p["cost"]) for p in rep["points"]])
     for i in rep["non_dominated"]:
@@ -127,7 +131,7 @@ def test_small_sweep_front_respects_each_eps(sweep: ParetoResult) -> None:
         dominated = (F[feasible] <= F[i]).all(axis=1) & (F[feasible] < F[i]).any(axis=1)
         assert not dominated.any()
     # each limit lies in the range found feasible, whose best designs seed the run: met
-    assert all(p["feasible"] and p["effort"] <= p["eps"] for p in winners[2:])
+    assert all(p["feasible"] and p["effort"] <= p["eps"] for p in winners[1:-1])
     front = sweep.front()
     assert min(rep["eps"]) >= front[0].effort  # no limit below the least feasible effort
     assert rep["evaluations"] == 5 * SMALL["budget"] and set(rep["points"][0]["gains"]) == {

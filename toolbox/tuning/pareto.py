@@ -21,15 +21,15 @@ The sweep runs ``points + 2`` tunings of ``budget`` FEs each (``budget`` is per
 run; the sweep spends ``budget (points + 2)`` FEs and no other simulation), run
 ``k`` with its own seed ``SeedSequence(seed).generate_state(points + 2)[k]``:
 
-0. ``min_cost``: minimise ``J`` (effort free), from scratch: exactly ``sosmc tune``
-   with that seed;
-1. ``min_effort``: minimise ``E``;
-2. ... ``eps``: minimise ``J`` subject to ``E <= eps``, the limits taken in
-   decreasing order (continuation: each run tightens the last one's bound),
-   ``eps_k = E_lo + (E_hi - E_lo) k / points``, k = points - 1 .. 0, where
-   ``E_lo`` is the least effort of a design meeting the enforced requirements
-   found by runs 0 and 1 and ``E_hi`` the effort of the one of least ``J``
-   (without such a design: the smaller and the larger effort of the two winners).
+- run 0, ``min_cost``: minimise ``J`` (effort free), from scratch: exactly
+  ``sosmc tune`` with that seed;
+- runs 1 .. ``points``, ``eps``: minimise ``J`` subject to ``E <= eps``, the limit
+  tightened from run to run (continuation), each set just before its run from
+  the archive: ``eps = E_lo + (E_hi - E_lo) level / points``, level =
+  ``points - 1`` .. 0, with ``E_lo`` the least effort of a design meeting the
+  enforced requirements and ``E_hi`` the effort of the one of least ``J``
+  (without such a design yet: the effort of the least violating design);
+- run ``points + 1``, ``min_effort``: minimise ``E``, the low-effort end.
 
 Every run subject to the enforced ``[requirements]``: the effort limit adds
 ``max(0, E - eps) / eps`` (the normalised excess the requirements use) to their
@@ -38,11 +38,12 @@ total violation, and the optimizer compares candidates by the feasibility rules
 effort limit is the only constraint.
 
 **Warm start.** Every run but the first starts from the archive of all designs the
-runs before it evaluated (:mod:`toolbox.tuning.sweep`): the best half of its
-initial population are the archive's best distinct designs by that run's own
-rules (feasible by its objective, then the least violating), the rest is random
-as usual. A sweep therefore keeps what it learnt: a run that did not reach the
-feasible region hands its least violating designs on to the next.
+runs before it evaluated (:mod:`toolbox.tuning.sweep`): its initial population
+is the archive's best distinct designs by that run's own rules (feasible by its
+objective, then the least violating), topped up at random while the archive is
+smaller. A sweep therefore keeps what it learnt: a run that did not reach the
+feasible region hands its least violating designs on to the next, and an
+``eps`` run starts from the best designs already under its limit.
 
 **The front.** A point is ``feasible`` when it meets its run's constraint. The
 non-dominated set is taken over the feasible winners and, with ``candidates``
@@ -65,13 +66,7 @@ from toolbox.optim.registry import make_optimizer
 from toolbox.tuning.objective import TuningObjective
 from toolbox.tuning.pareto_result import EFFORT, ParetoPoint, ParetoResult, non_dominated, select
 from toolbox.tuning.run import check_tuning, resolve
-from toolbox.tuning.sweep import (
-    Logged,
-    eps_violation,
-    feasible_range,
-    sweep_objective,
-    warm_start,
-)
+from toolbox.tuning.sweep import Logged, effort_span, eps_violation, sweep_objective, warm_start
 
 __all__ = ["ParetoPoint", "ParetoResult", "eps_violation", "pareto"]
 
@@ -85,7 +80,10 @@ def run_seeds(seed: int, runs: int) -> list[int]:
 
 
 def effort_grid(lo: float, hi: float, points: int) -> list[float]:
-    """``eps_k = lo + (hi - lo) k / points``, k = 0 .. points - 1 (the top is run 0's)."""
+    """``eps_k = lo + (hi - lo) k / points``, k = 0 .. points - 1 (the top is run 0's);
+    ``points`` times ``lo`` when ``hi == lo`` (also for ``inf``)."""
+    if hi == lo:
+        return [lo] * points
     return [lo + (hi - lo) * k / points for k in range(points)]
 
 
@@ -230,14 +228,15 @@ def pareto(
     base = check_tuning(cfg, controller, backend, threads)
     t, start = cfg.tuning, time.perf_counter()
     sweep = Sweep(cfg, base, run_seeds(t.seed, points + 2))
-    ends = [sweep.run("min_cost"), sweep.run("min_effort")]
-    fallback = tuple(sorted(float(r.log.effort[r.winner]) for r in ends))
-    grid, basis = [], []
+    sweep.run("min_cost")
+    grid: list[float] = []
+    basis: list[str] = []
     for level in reversed(range(points)):
-        span = feasible_range(sweep.archive(), base.settings.penalty)
-        grid.append(effort_grid(*(span or fallback), points)[level])
-        basis.append("feasible" if span else "winners")
+        span, why = effort_span(sweep.archive(), base.settings.penalty)
+        grid.append(effort_grid(*span, points)[level])
+        basis.append(why)
         sweep.run("eps", grid[-1])
+    sweep.run("min_effort")
     pts = [sweep.point(r, r.winner, "winner") for r in sweep.runs]
     pts, nd_idx = select(pts + sweep.candidates() if candidates else pts)
     r = cfg.robust

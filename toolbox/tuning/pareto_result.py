@@ -41,9 +41,11 @@ def non_dominated(objectives: ArrayLike, chunk: int = 1024) -> NDArray[np.int64]
 class ParetoPoint:
     """One design of the sweep: a run's winner or a feasible evaluated candidate.
 
-    ``cost`` is ``J`` (deg), ``mean_rmse_deg`` the mean RMSE over the set points and
-    members, ``effort`` the worst RMS rudder rate (deg/s), ``eps`` the run's effort
-    limit (None: free), ``violation`` the total violation of the run's constraint.
+    ``run``, ``kind`` and ``seed`` name the run that evaluated it. ``cost`` is ``J``
+    (deg), ``mean_rmse_deg`` the mean RMSE over the set points and members,
+    ``effort`` the worst RMS rudder rate (deg/s), ``eps`` the effort limit it is
+    judged by (a winner: its run's; None: free, as for every candidate),
+    ``violation`` the total violation of the enforced requirements and that limit.
     """
 
     run: int
@@ -75,7 +77,9 @@ class ParetoResult:
 
     ``points`` holds the winners of the runs (run order), then, with
     ``candidates=True``, the evaluated candidates on the front; ``non_dominated``
-    indexes ``points``; ``eps`` is the effort grid; ``elapsed_s`` the wall time, s.
+    indexes ``points``; ``eps`` the effort limits of the ``eps`` runs (run order);
+    ``budget`` is per run and ``evaluations`` the FEs of all runs; ``elapsed_s``
+    the wall time, s.
     """
 
     controller: str

@@ -8,7 +8,7 @@ the sweep's archive. Because ``J``, ``E`` and the requirement violation of a
 design do not depend on the run, the archive can be re-ranked for any run's
 settings (:meth:`Logged.scored`, the very scores that run's optimizer sees) to
 warm-start the next run (:func:`warm_start`) and to read the feasible effort
-range (:func:`feasible_range`).
+range (:func:`effort_span`).
 """
 
 from __future__ import annotations
@@ -165,3 +165,19 @@ def feasible_range(archive: Logged, penalty: float) -> tuple[float, float] | Non
         return None
     best = ok[np.argmin(archive.cost[ok])]
     return float(archive.effort[ok].min()), float(archive.effort[best])
+
+
+def effort_span(archive: Logged, penalty: float) -> tuple[tuple[float, float], str]:
+    """The effort range the next limit is taken in, and its basis.
+
+    :func:`feasible_range` (basis ``"feasible"``) when a design of ``archive``
+    meets the enforced requirements; else ``(E, E)`` with ``E`` the effort of the
+    least violating design (basis ``"least_violating"``: no limit above what the
+    best design so far needs; ``inf`` when that effort is not finite).
+    """
+    span = feasible_range(archive, penalty)
+    if span is not None:
+        return span, "feasible"
+    e = float(archive.effort[ranking(archive, math.inf, False, penalty)[0]])
+    e = e if math.isfinite(e) else math.inf
+    return (e, e), "least_violating"
