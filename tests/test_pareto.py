@@ -103,9 +103,10 @@ def test_archive_ranks_designs_by_each_runs_rules() -> None:
     # E_lo: the least effort met (4); E_hi: the effort of the least J met (9); 4 breaks req.
     assert feasible_range(a, 1e6) == (4.0, 9.0)
     assert feasible_range(logged([1.0], [2.0], [0.1]), 1e6) is None
-    assert effort_span(a, 1e6) == ((4.0, 9.0), "feasible")
-    none_met = logged([1.0, 2.0], [2.0, 3.0], [0.1, 0.05])  # the least violating needs 3
-    assert effort_span(none_met, 1e6) == ((3.0, 3.0), "least_violating")
+    assert effort_span(a, 1e6, 7.0) == ((4.0, 9.0), "feasible")
+    none_met = logged([1.0, 2.0], [2.0, 3.0], [0.1, 0.05])  # no design met: the cost end's
+    assert effort_span(none_met, 1e6, 7.0) == ((7.0, 7.0), "min_cost")
+    assert effort_span(none_met, 1e6, np.nan) == ((np.inf, np.inf), "min_cost")
     assert logged([1.0], [2.0], [0.0], constrained=False).scored(math.inf, False, 1e6)[1] is None
 
 

@@ -28,7 +28,7 @@ run; the sweep spends ``budget (points + 2)`` FEs and no other simulation), run
   the archive: ``eps = E_lo + (E_hi - E_lo) level / points``, level =
   ``points - 1`` .. 0, with ``E_lo`` the least effort of a design meeting the
   enforced requirements and ``E_hi`` the effort of the one of least ``J``
-  (without such a design yet: the effort of the least violating design);
+  (without such a design yet: the effort of run 0's winner);
 - run ``points + 1``, ``min_effort``: minimise ``E``, the low-effort end.
 
 Every run subject to the enforced ``[requirements]``: the effort limit adds
@@ -228,11 +228,12 @@ def pareto(
     base = check_tuning(cfg, controller, backend, threads)
     t, start = cfg.tuning, time.perf_counter()
     sweep = Sweep(cfg, base, run_seeds(t.seed, points + 2))
-    sweep.run("min_cost")
+    first = sweep.run("min_cost")
+    cost_end = float(first.log.effort[first.winner])
     grid: list[float] = []
     basis: list[str] = []
     for level in reversed(range(points)):
-        span, why = effort_span(sweep.archive(), base.settings.penalty)
+        span, why = effort_span(sweep.archive(), base.settings.penalty, cost_end)
         grid.append(effort_grid(*span, points)[level])
         basis.append(why)
         sweep.run("eps", grid[-1])

@@ -167,17 +167,18 @@ def feasible_range(archive: Logged, penalty: float) -> tuple[float, float] | Non
     return float(archive.effort[ok].min()), float(archive.effort[best])
 
 
-def effort_span(archive: Logged, penalty: float) -> tuple[tuple[float, float], str]:
+def effort_span(
+    archive: Logged, penalty: float, cost_end: float
+) -> tuple[tuple[float, float], str]:
     """The effort range the next limit is taken in, and its basis.
 
     :func:`feasible_range` (basis ``"feasible"``) when a design of ``archive``
-    meets the enforced requirements; else ``(E, E)`` with ``E`` the effort of the
-    least violating design (basis ``"least_violating"``: no limit above what the
-    best design so far needs; ``inf`` when that effort is not finite).
+    meets the enforced requirements; else ``(cost_end, cost_end)``, the effort of
+    the ``min_cost`` run's winner (basis ``"min_cost"``: while looking for the
+    feasible region the limit stays at the cost end; ``inf`` if not finite).
     """
     span = feasible_range(archive, penalty)
     if span is not None:
         return span, "feasible"
-    e = float(archive.effort[ranking(archive, math.inf, False, penalty)[0]])
-    e = e if math.isfinite(e) else math.inf
-    return (e, e), "least_violating"
+    e = cost_end if math.isfinite(cost_end) else math.inf
+    return (e, e), "min_cost"
