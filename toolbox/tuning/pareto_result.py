@@ -167,7 +167,11 @@ class ParetoResult:
             f"{st['aggregate']} over {st['members']} plants" if st["members"] else "nominal plant"
         )
         ax.set_ylabel(f"cost J ({where}), deg")
-        ax.set_title(f"{self.controller} tuned by {self.optimizer}, {self.budget} FEs per run")
+        runs = self.evaluations // self.budget
+        ax.set_title(
+            f"{self.controller} tuned by {self.optimizer}: {runs} warm-started runs "
+            f"x {self.budget} FEs"
+        )
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
         path.parent.mkdir(parents=True, exist_ok=True)
