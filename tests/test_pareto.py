@@ -13,6 +13,7 @@ import pytest
 from toolbox.cli import main
 from toolbox.config import Config
 from toolbox.control.gains import gains_to_dict
+from toolbox.profiles import load_profile
 from toolbox.sim.settings import SimulationSettings
 from toolbox.tuning.objective import TuningObjective
 from toolbox.tuning.pareto import ParetoResult, effort_grid, eps_violation, pareto, run_seeds
@@ -218,3 +219,13 @@ def test_unconstrained_cost_end_is_the_plain_tuning_run(sweep: ParetoResult) -> 
     res = tune(ONE, budget=SMALL["budget"], population=SMALL["population"], seed=seed)
     assert sweep.points[0].gains == gains_to_dict(res.loop.law, res.best_gains)
     assert sweep.points[0].cost == res.cost
+
+
+@pytest.mark.slow
+def test_engineering_sweep_at_400_fes_finds_a_front() -> None:
+    res = pareto(load_profile("engineering"), points=6, budget=400, seed=0)
+    front = res.front()
+    assert len({tuple(p.gains.values()) for p in front}) >= 4
+    assert all(p.violation == 0.0 for p in front) and res.evaluations == 8 * 400
+    cost = [p.cost for p in front]  # by increasing effort: J falls
+    assert cost == sorted(cost, reverse=True) and front[0].effort < front[-1].effort
