@@ -226,30 +226,37 @@ The eq. 15 conditions of section 3 are continuous-time; they are the same for bo
 discretisations, and the reports say which one the controller runs.
 
 Measured with the README's SAR-tuned gains (lam, mu1, mu2, wt) = {gains}, the four set
-points, rudder peak-to-peak over the last 10 s (`final_rudder_p2p_deg`) and rudder
-travel (`rudder_tv_deg`), per set point:
+points (`sosmc simulate --json`, per scenario): rudder peak-to-peak over the last 10 s
+(`final_rudder_p2p_deg`), the part of it beyond what holding the heading against the
+disturbance needs (`final_rudder_p2p_excess_deg`; the need, `holding_rudder_p2p_deg`,
+is {need:.3f} deg for the default sine and 0 for the bias alone,
+`toolbox.requirements.holding_p2p`) and rudder travel (`rudder_tv_deg`):
 
-| sensor noise | disturbance | law | RMSE deg | rudder p2p last 10 s, deg | rudder travel, deg |
-|---|---|---|---|---|---|
+| noise | disturbance | law | RMSE deg | rudder p2p, deg | p2p beyond need, deg | travel, deg |
+|---|---|---|---|---|---|---|
 {rows}
 
 Without noise and with the constant part of the disturbance alone, the implicit law's
-rudder comes to rest (p2p below 0.01 deg against about 15 deg); with the default sine
-disturbance it moves only as much as rejecting the sine needs (about 1.9 deg), an
-eight-fold reduction of the peak-to-peak and a fifteen-fold one of the travel, for the
-same RMSE. Sensor noise moves the measured sliding variable by more than the implicit
+rudder comes to rest: its peak-to-peak is more than 10^{bias_decades} times smaller than
+the explicit law's. With the default sine disturbance the rudder must follow the sine, so
+the total peak-to-peak cannot fall below the need: the implicit law moves
+{sine_implicit:.2f} deg against the explicit law's {sine_explicit:.1f} deg (at least
+{sine_ratio:.1f} times smaller), and the part beyond the need, the chattering, is at
+least {excess_ratio:.0f} times smaller; the travel is at least {tv_ratio:.0f} times smaller,
+for the same RMSE. Sensor noise moves the measured sliding variable by more than the implicit
 law's band `t = h^2 gamma mu1` (about 0.002 rad/s here), so with noise the rudder
 chatters again with either law; a noise-aware filter or a larger band is then needed.
 """
 
 
-def _implicit_rows(gains: list[float]) -> str:
-    """Table rows: explicit vs implicit, with and without noise, constant and sine disturbance."""
+def _implicit_frames(gains: list[float]) -> dict[tuple[bool, str, str], Any]:
+    """``simulate`` frames by (noise, disturbance, law): explicit vs implicit, with and
+    without noise, constant and sine disturbance."""
     from dataclasses import replace
 
     from toolbox.sim.signals import SensorSettings
 
-    rows = []
+    frames = {}
     for noise in (False, True):
         for amplitude in (0.0, 0.05):
             for disc in ("explicit", "implicit"):
@@ -261,23 +268,51 @@ def _implicit_rows(gains: list[float]) -> str:
                     disturbance=replace(cfg.disturbance, amplitude=amplitude),
                     sensors=cfg.sensors if noise else SensorSettings(0.0, 0.0, 0.0),
                 )
-                f = toolbox.simulate(cfg, gains=gains).to_frame()
-                cells = [
-                    "default" if noise else "none",
-                    "bias + sine" if amplitude else "bias only",
-                    disc,
-                    ", ".join(f"{v:.3f}" for v in f["rmse_deg"]),
-                    ", ".join(f"{v:.3g}" for v in f["final_rudder_p2p_deg"]),
-                    ", ".join(f"{v:.0f}" for v in np.round(f["rudder_tv_deg"])),
-                ]
-                rows.append("| " + " | ".join(cells) + " |")
+                dist = "bias + sine" if amplitude else "bias only"
+                frames[noise, dist, disc] = toolbox.simulate(cfg, gains=gains).to_frame()
+    return frames
+
+
+def _implicit_rows(frames: dict[tuple[bool, str, str], Any]) -> str:
+    """Table rows of :func:`_implicit_frames`."""
+    rows = []
+    for (noise, dist, disc), f in frames.items():
+        cells = [
+            "default" if noise else "none",
+            dist,
+            disc,
+            ", ".join(f"{v:.3f}" for v in f["rmse_deg"]),
+            ", ".join(f"{v:.3g}" for v in f["final_rudder_p2p_deg"]),
+            ", ".join(f"{v:.3g}" for v in f["final_rudder_p2p_excess_deg"]),
+            ", ".join(f"{v:.0f}" for v in np.round(f["rudder_tv_deg"])),
+        ]
+        rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
+
+
+def _ratio(frames: dict[tuple[bool, str, str], Any], dist: str, column: str) -> float:
+    """Smallest explicit / implicit ratio of ``column`` over the set points, without noise."""
+    explicit, implicit = frames[False, dist, "explicit"], frames[False, dist, "implicit"]
+    return float(np.min(explicit[column].to_numpy() / np.abs(implicit[column].to_numpy())))
 
 
 def implicit_section() -> str:
     """Section 5: the implicit discretisation and its measured effect."""
     gains = [2.682, 3.132, 4.702, 4.196]
-    return IMPLICIT.format(gains=", ".join(map(str, gains)), rows=_implicit_rows(gains))
+    frames = _implicit_frames(gains)
+    sine = "bias + sine"
+    p2p = "final_rudder_p2p_deg"
+    return IMPLICIT.format(
+        gains=", ".join(map(str, gains)),
+        rows=_implicit_rows(frames),
+        need=float(frames[False, sine, "implicit"]["holding_rudder_p2p_deg"].iloc[0]),
+        bias_decades=math.floor(math.log10(_ratio(frames, "bias only", p2p))),
+        sine_implicit=float(frames[False, sine, "implicit"][p2p].max()),
+        sine_explicit=float(frames[False, sine, "explicit"][p2p].min()),
+        sine_ratio=_ratio(frames, sine, p2p),
+        excess_ratio=_ratio(frames, sine, "final_rudder_p2p_excess_deg"),
+        tv_ratio=min(_ratio(frames, d, "rudder_tv_deg") for d in ("bias only", sine)),
+    )
 
 
 def main() -> None:

@@ -54,4 +54,11 @@ def test_implicit_law_stops_the_limit_cycle_for_the_same_rmse(amplitude: float) 
         assert (implicit["final_rudder_p2p_deg"] < 0.01).all()
     else:  # a sine disturbance: the rudder follows it, nothing more
         assert (implicit["final_rudder_p2p_deg"] < 2.0).all()
+        # what it moves is what holding the heading needs (linear estimate within 10 %)
+        np.testing.assert_allclose(
+            implicit["final_rudder_p2p_deg"], implicit["holding_rudder_p2p_deg"], rtol=0.1
+        )
+    # the limit-cycle part, beyond the holding need, shrinks by far more than 10x
+    excess = "final_rudder_p2p_excess_deg"
+    assert (np.abs(implicit[excess]) < 0.01 * explicit[excess]).all()
     assert (implicit["rudder_tv_deg"] < 0.1 * explicit["rudder_tv_deg"]).all()

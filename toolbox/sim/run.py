@@ -25,7 +25,13 @@ from numpy.typing import ArrayLike
 from toolbox.config import Config
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
-from toolbox.requirements import REQUIREMENTS, RequirementReport, evaluate_on_plant, summary
+from toolbox.requirements import (
+    REQUIREMENTS,
+    RequirementReport,
+    evaluate_on_plant,
+    holding_p2p,
+    summary,
+)
 from toolbox.sim.closed_loop import Trajectories
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
 from toolbox.sim.stacked import simulate_scenarios
@@ -60,8 +66,13 @@ class SimulationResult:
     seed : int
         Seed of the sensor noise.
     rows : tuple of dict
-        Per scenario: ``name``, ``command_deg``, ``diverged`` and every metric of
-        :data:`toolbox.sim.metrics.METRIC_NAMES` (deg, s, %).
+        Per scenario: ``name``, ``command_deg``, ``diverged``, every metric of
+        :data:`toolbox.sim.metrics.METRIC_NAMES` (deg, s, %), and the rudder's
+        ``holding_rudder_p2p_deg`` (the peak-to-peak holding the heading against the
+        disturbance needs, :func:`toolbox.requirements.holding_p2p`) and
+        ``final_rudder_p2p_excess_deg`` (``final_rudder_p2p_deg`` minus it: the
+        limit-cycle and noise part; negative when the rudder moves less than the
+        disturbance needs).
     trajectories : list of Trajectories
         The traces, one per scenario (batch of one candidate).
     loop : ClosedLoop
@@ -220,6 +231,7 @@ def simulate(
         raise ConfigError(f"{loop.law.name}: simulate takes one set of gains, got {g.shape[0]}")
     loop = replace(loop, config=with_gains(cfg, loop.law.name, loop.law.gain_names, g[0]))
     trajs = simulate_scenarios(loop, g)
+    holding = holding_p2p(loop.model, cfg.disturbance)
     rows = []
     for tr, metrics in zip(trajs, loop.metrics(trajs), strict=True):
         row: dict[str, Any] = {
@@ -228,6 +240,8 @@ def simulate(
             "diverged": bool(tr.diverged[0]),
         }
         row.update({k: float(v[0]) for k, v in metrics.items()})
+        row["holding_rudder_p2p_deg"] = holding
+        row["final_rudder_p2p_excess_deg"] = row["final_rudder_p2p_deg"] - holding
         rows.append(row)
     named = dict(zip(loop.law.gain_names, g[0].tolist(), strict=True))
     return SimulationResult(loop.law.name, named, cfg.simulation.seed, tuple(rows), trajs, loop)
