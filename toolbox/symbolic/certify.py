@@ -13,13 +13,18 @@ extension and, where ``f`` is smooth on the box, the mean-value form
 ``f(c) + sum_j G_j (X_j - c_j)`` with ``G`` the interval gradient. Where the
 gradient of ``s f`` (s = +1 for the maximum of f, -1 for its minimum) has one
 sign in a coordinate, the maximum lies on that face and the coordinate is
-fixed there (the monotonicity test). A box whose kinked operations straddle
-their kink (``|v|``, ``sign(r)``) is split at zero first. Otherwise a box is
-bisected along its widest side (relative to the initial box) or, for boxes with
-many dimensions of unequal influence (the uncertainty box of
-:mod:`toolbox.symbolic.box_report`), along the coordinate with the largest
-contribution ``max |G_j| width_j`` to the mean-value form's width. The same search
-bounds ``sup f`` or ``sup (-f) = -inf f`` alone (``signs``).
+fixed there (the monotonicity test; :mod:`toolbox.symbolic.enclosure`). A box
+whose kinked operations straddle their kink (``|v|``, ``sign(r)``) is split at
+zero first. Otherwise a box is bisected along its widest side (relative to the
+initial box) or, for boxes with many dimensions of unequal influence (the
+uncertainty box of :mod:`toolbox.symbolic.box_report`), along the coordinate with
+the largest contribution ``max |G_j| width_j`` to the mean-value form's width.
+The same search bounds ``sup f`` or ``sup (-f) = -inf f`` alone (``signs``).
+
+The search is best first, in batches: the ``batch`` boxes with the largest
+bounds are bisected together and their halves enclosed in one replay of the
+instruction lists on end-point arrays
+(:data:`~toolbox.symbolic.interval_float.FLOAT`, binary64 rounded outward).
 
 Every box ever discarded has an enclosure below the incumbent, so the largest
 enclosure left in the queue is a valid upper bound whenever the search stops,
@@ -31,13 +36,12 @@ from __future__ import annotations
 import heapq
 import time
 from dataclasses import dataclass
-from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.symbolic.interval import IntervalFunction, box_of
+from toolbox.symbolic.enclosure import Encloser, Enclosure
 
 Array = NDArray[np.float64]
 
@@ -73,95 +77,6 @@ class SupBound:
     def gap(self) -> float:
         """Relative gap ``upper / lower - 1``."""
         return self.upper / self.lower - 1.0 if self.lower > 0 else float("inf")
-
-
-class _Problem:
-    """``f``, its gradient and their interval forms, for boxes given as (lo, hi) arrays."""
-
-    def __init__(self, expr: ca.SX, x: ca.SX, optimal_centre: bool = False) -> None:
-        self.optimal_centre = optimal_centre
-        self.f = ca.Function("f", [x], [expr])
-        grad = ca.densify(ca.jacobian(expr, x))
-        self.F = IntervalFunction(self.f)
-        self.G = IntervalFunction(ca.Function("g", [x], [grad]))
-
-    def value(self, point: Array) -> float:
-        return float(self.f(point))
-
-    def enclose(self, lo: Array, hi: Array, sign: float) -> Enclosure:
-        """Upper bound of ``sign * f`` on the box, after the monotonicity reduction."""
-        X = box_of(lo, hi)
-        natural = self.F(X)
-        if not natural.smooth:
-            inf = np.full(lo.size, np.inf)
-            return Enclosure(_upper(natural.values[0], sign), lo, hi, inf, False)
-        grad = self.G(X).values
-        lo, hi = lo.copy(), hi.copy()
-        for j, g in enumerate(grad):
-            if lo[j] < hi[j] and sign * g.a > 0:
-                lo[j] = hi[j]
-            elif lo[j] < hi[j] and sign * g.b < 0:
-                hi[j] = lo[j]
-        reduced = natural if _same(X, lo, hi) else self.F(box_of(lo, hi))
-        X = box_of(lo, hi)
-        c = _centre(lo, hi, grad, sign) if self.optimal_centre else 0.5 * (lo + hi)
-        mean_value = self.F(box_of(c, c)).values[0]
-        for j, g in enumerate(grad):
-            if lo[j] < hi[j]:
-                mean_value = mean_value + g * (X[j] - float(c[j]))
-        bound = min(_upper(reduced.values[0], sign), _upper(mean_value, sign))
-        magnitude = np.array([float(max(abs(g.a), abs(g.b))) for g in grad])
-        return Enclosure(bound, lo, hi, magnitude * (hi - lo), reduced.smooth)
-
-
-def _centre(lo: Array, hi: Array, grad: list[Any], sign: float) -> Array:
-    """Baumann's centre of the mean-value form for the upper bound of ``sign * f``.
-
-    Per coordinate, ``c_j`` balances ``g+ (hi_j - c_j) = g- (c_j - lo_j)`` with
-    ``[-g-, g+]`` the enclosure of ``sign * df/dx_j``: the smallest upper bound of
-    ``sign G_j (X_j - c_j)`` (Baumann 1988, optimal centred forms). Any centre in
-    the box gives a valid enclosure; this one is the tightest.
-    """
-    c = 0.5 * (lo + hi)
-    for j, g in enumerate(grad):
-        up, down = (float(g.b), -float(g.a)) if sign > 0 else (-float(g.a), float(g.b))
-        if lo[j] < hi[j] and up > 0 and down > 0 and np.isfinite(up + down):
-            c[j] = min(max((up * hi[j] + down * lo[j]) / (up + down), lo[j]), hi[j])
-    return c
-
-
-class Enclosure(NamedTuple):
-    """An upper bound of ``sign * f`` on a box, with what the bisection needs.
-
-    Attributes
-    ----------
-    bound : float
-        Upper bound of ``sign * f`` on the box.
-    lo, hi : ndarray, shape (n,)
-        The box after the monotonicity reduction.
-    contribution : ndarray, shape (n,)
-        Each coordinate's share of the mean-value form's width,
-        ``max |G_j| (hi_j - lo_j)`` (``inf`` where ``f`` is not smooth on the box).
-    smooth : bool
-        Whether ``f`` is smooth on the reduced box.
-    """
-
-    bound: float
-    lo: Array
-    hi: Array
-    contribution: Array
-    smooth: bool
-
-
-def _same(X: list[Any], lo: Array, hi: Array) -> bool:
-    """Whether the intervals ``X`` are the box ``[lo, hi]`` (no coordinate was fixed)."""
-    return all(x.a == a and x.b == b for x, a, b in zip(X, lo, hi, strict=True))
-
-
-def _upper(x: object, sign: float) -> float:
-    """Upper end of ``sign * x`` as a float, rounded up."""
-    end = x.b if sign > 0 else -x.a  # type: ignore[attr-defined]
-    return float(end) if float(end) >= end else float(np.nextafter(float(end), np.inf))
 
 
 #: Rules for the coordinate a box is bisected along (:func:`certify_sup_abs`).
@@ -207,6 +122,7 @@ def certify_sup_abs(
     signs: tuple[float, ...] = (1.0, -1.0),
     split: str = "widest",
     optimal_centre: bool = False,
+    batch: int = 32,
 ) -> SupBound:
     """Certified bounds of ``sup |expr|`` for ``x`` in the box ``[lo, hi]``.
 
@@ -235,46 +151,56 @@ def certify_sup_abs(
         (for boxes with many dimensions of unequal influence).
     optimal_centre : bool
         Centre the mean-value form at Baumann's optimal point instead of the
-        box's midpoint (:func:`_centre`).
+        box's midpoint (:func:`~toolbox.symbolic.enclosure.centre`).
+    batch : int
+        Boxes bisected per step: their ``2 batch`` halves are enclosed in one
+        replay (the work of a box is shared by the batch; a larger batch may
+        bisect a few boxes a one-at-a-time search would have discarded).
     """
     if split not in SPLIT_RULES:
         raise ValueError(f"split = {split!r}: expected one of {SPLIT_RULES}")
     t0 = time.perf_counter()
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    prob = _Problem(expr, x, optimal_centre)
-
-    def value_at(point: Array) -> float:
-        f = prob.value(point)
-        return max(s * f for s in signs)
-
+    enc = Encloser(expr, x, optimal_centre)
+    sign_of = np.array(signs, dtype=float)
     best_x = 0.5 * (lo + hi) if argmax is None else np.asarray(argmax, dtype=float)
-    best = max(lower, value_at(best_x))
+    best = max(lower, float(np.max(sign_of * enc.value(best_x))))
     scale = np.where(hi > lo, hi - lo, 1.0)
     by_contribution = split == "contribution"
     queue: list[tuple[float, int, float, Enclosure]] = []
-    count, pruned = 0, -np.inf  # pruned: the largest bound of a discarded box
-    for sign in signs:
-        box = prob.enclose(lo, hi, sign)
+    roots = enc.enclose(np.tile(lo, (len(signs), 1)), np.tile(hi, (len(signs), 1)), sign_of)
+    for count, (sign, box) in enumerate(zip(signs, roots, strict=True)):
         queue.append((-box.bound, count, sign, box))
-        count += 1
+    count, pruned = len(signs), -np.inf  # pruned: the largest bound of a discarded box
     heapq.heapify(queue)
     while queue and -queue[0][0] > _threshold(best, tol) and count < max_boxes:
-        _, _, sign, box = heapq.heappop(queue)
-        l_, h_ = box.lo, box.hi
-        j, cut = _split(l_, h_, scale, box.smooth, box.contribution if by_contribution else None)
-        for part_lo, part_hi in ((l_[j], cut), (cut, h_[j])):
-            a, b = l_.copy(), h_.copy()
-            a[j], b[j] = part_lo, part_hi
-            part = prob.enclose(a, b, sign)
+        room = max(1, min(batch, (max_boxes - count) // 2))
+        taken = []
+        while queue and -queue[0][0] > _threshold(best, tol) and len(taken) < room:
+            taken.append(heapq.heappop(queue))
+        parts = [_halves(box, scale, by_contribution) for _, _, _, box in taken]
+        a = np.array([h for pair in parts for h in pair[0]])
+        b = np.array([h for pair in parts for h in pair[1]])
+        sign = np.repeat([t[2] for t in taken], 2)
+        for s, part in zip(sign, enc.enclose(a, b, sign), strict=True):
             count += 1
             centre = 0.5 * (part.lo + part.hi)
-            value = value_at(centre)
+            value = float(np.max(sign_of * enc.value(centre)))
             if value > best:
                 best, best_x = value, centre
             if part.bound > _threshold(best, tol):
-                heapq.heappush(queue, (-part.bound, count, sign, part))
+                heapq.heappush(queue, (-part.bound, count, float(s), part))
             else:
                 pruned = max(pruned, part.bound)
     upper = max(-queue[0][0] if queue else -np.inf, pruned, best)
     certified = upper <= _threshold(best, tol)
     return SupBound(best, upper, certified, best_x, count, time.perf_counter() - t0)
+
+
+def _halves(box: Enclosure, scale: Array, by_contribution: bool) -> tuple[list, list]:
+    """The two halves ``([lo1, lo2], [hi1, hi2])`` of a box (:func:`_split`)."""
+    l_, h_ = box.lo, box.hi
+    j, cut = _split(l_, h_, scale, box.smooth, box.contribution if by_contribution else None)
+    a1, b1, a2, b2 = l_.copy(), h_.copy(), l_.copy(), h_.copy()
+    b1[j], a2[j] = cut, cut
+    return [a1, a2], [b1, b2]

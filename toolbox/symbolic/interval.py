@@ -1,17 +1,25 @@
-"""Interval evaluation of CasADi expressions with ``mpmath.iv`` (outward-rounded intervals).
+"""Interval evaluation of CasADi expressions with a maintained interval library.
 
 :class:`IntervalFunction` runs the instruction list of an SX :class:`casadi.Function`
-operation by operation on :mod:`mpmath` intervals, so any expression the toolbox
-derives from its model code (the plant, the sliding dynamics, ``a_dot``) can be
-enclosed over a box without a second, hand-typed copy of the model::
+operation by operation on the intervals of an :class:`IntervalBackend`, so any
+expression the toolbox derives from its model code (the plant, the sliding
+dynamics, ``a_dot``) can be enclosed over a box without a second, hand-typed copy
+of the model::
 
-    F = IntervalFunction(casadi_function)
-    out = F([iv.mpf([-0.1, 0.1]), ...])     # intervals containing every value over the box
+    F = IntervalFunction(casadi_function)            # or backend=ARB
+    out = F(F.backend.box(lo, hi))                   # intervals containing every value
 
-:data:`IV_OPS` is the interval operation bundle: one entry per CasADi operation
-code. Every entry returns an interval that contains the operation's value for
-every point of its argument intervals (``mpmath.iv`` rounds outward; ``sign`` and
-``fmin``/``fmax`` are monotone and act on the end points exactly). The
+Two backends implement the same operation bundle (one entry per CasADi operation
+code; every entry returns an interval that contains the operation's value for
+every point of its arguments):
+
+* :data:`MPMATH` (this module): ``mpmath.iv`` endpoint intervals, rounded outward
+  at 53 bits; pure Python, about 10 us per operation.
+* :data:`~toolbox.symbolic.interval_arb.ARB` (:mod:`toolbox.symbolic.interval_arb`):
+  ``python-flint``'s ``arb`` midpoint-radius balls (Arb, in C); every operation's
+  ball contains the exact result, a few times faster per operation.
+
+``sign`` and ``fmin``/``fmax`` are monotone and act on the end points exactly. The
 non-smooth operations (``fabs``, ``sign``, ``fmin``, ``fmax``) also report when
 the box straddles their kink, so that a caller knows whether derivative-based
 enclosures (mean-value form, monotonicity) are valid on the box.
@@ -19,7 +27,8 @@ enclosures (mean-value form, monotonicity) are valid on the box.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,7 +37,44 @@ from mpmath import iv
 
 from toolbox.symbolic.sx_replay import Program, replay
 
-Interval = Any  # mpmath.iv.mpf
+Interval = Any  # one backend's interval type (mpmath.iv.mpf, flint.arb)
+#: Operations with a kink where their argument (or the argument difference) is zero.
+KINKED: frozenset[int] = frozenset({ca.OP_FABS, ca.OP_SIGN, ca.OP_FMIN, ca.OP_FMAX})
+
+
+@dataclass(frozen=True)
+class IntervalBackend:
+    """An interval type with the operation bundle the replay needs.
+
+    Attributes
+    ----------
+    name : str
+        ``"mpmath"`` or ``"arb"``.
+    ops : mapping of int to callable
+        CasADi operation code -> interval function.
+    interval : callable
+        ``interval(a, b)``: an interval containing ``[a, b]`` (floats).
+    ends : callable
+        ``ends(x)``: floats ``(lo, hi)`` with ``lo <= x <= hi`` (rounded outward;
+        ``(-inf, inf)`` for an unbounded or undefined result).
+    straddles : callable
+        ``straddles(x)``: whether ``x`` has points on both sides of zero.
+    """
+
+    name: str
+    ops: Mapping[int, Callable[..., Interval]]
+    interval: Callable[[float, float], Interval]
+    ends: Callable[[Interval], tuple[float, float]]
+    straddles: Callable[[Interval], bool]
+
+    def box(self, lo: Sequence[float], hi: Sequence[float]) -> list[Interval]:
+        """The intervals ``[lo_i, hi_i]`` of a box."""
+        return [self.interval(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
+
+    def upper(self, x: Interval, sign: float) -> float:
+        """Upper end of ``sign * x`` as a float, rounded up."""
+        lo, hi = self.ends(x)
+        return hi if sign > 0 else -lo
 
 
 def _sign(x: Interval) -> Interval:
@@ -48,7 +94,21 @@ def _fmax(x: Interval, y: Interval) -> Interval:
     return iv.mpf([max(x.a, y.a), max(x.b, y.b)])
 
 
-#: CasADi operation code -> interval function.
+def _mp_down(v: Any) -> float:
+    f = float(v)
+    return f if f <= v else math.nextafter(f, -math.inf)
+
+
+def _mp_up(v: Any) -> float:
+    f = float(v)
+    return f if f >= v else math.nextafter(f, math.inf)
+
+
+def _mp_ends(x: Interval) -> tuple[float, float]:
+    return _mp_down(x.a), _mp_up(x.b)
+
+
+#: CasADi operation code -> ``mpmath.iv`` interval function.
 IV_OPS: dict[int, Callable[..., Interval]] = {
     ca.OP_ADD: lambda x, y: x + y,
     ca.OP_SUB: lambda x, y: x - y,
@@ -67,13 +127,14 @@ IV_OPS: dict[int, Callable[..., Interval]] = {
     ca.OP_COS: iv.cos,
     ca.OP_EXP: iv.exp,
 }
-#: Operations with a kink where their argument (or the argument difference) is zero.
-KINKED: frozenset[int] = frozenset({ca.OP_FABS, ca.OP_SIGN, ca.OP_FMIN, ca.OP_FMAX})
-
-
-def _straddles(x: Interval, y: Interval | None = None) -> bool:
-    z = x if y is None else x - y
-    return bool(z.a < 0 < z.b)
+#: The ``mpmath.iv`` backend.
+MPMATH = IntervalBackend(
+    name="mpmath",
+    ops=IV_OPS,
+    interval=lambda a, b: iv.mpf([a, b]),
+    ends=_mp_ends,
+    straddles=lambda x: bool(x.a < 0 < x.b),
+)
 
 
 @dataclass(frozen=True)
@@ -82,15 +143,15 @@ class IntervalResult:
 
     Attributes
     ----------
-    values : list of mpmath intervals
+    values : list of intervals
         One per output non-zero (column-major, as CasADi stores them).
-    smooth : bool
+    smooth : bool or ndarray of bool
         False when a kinked operation (``fabs``, ``sign``, ``fmin``, ``fmax``) sees
         an argument that straddles its kink inside the box.
     """
 
     values: list[Interval]
-    smooth: bool
+    smooth: Any
 
 
 class IntervalFunction:
@@ -100,31 +161,45 @@ class IntervalFunction:
     ----------
     fun : casadi.Function
         An SX function of one dense vector input; its one output may be sparse.
+    backend : IntervalBackend
+        The interval arithmetic (:data:`MPMATH` or
+        :data:`~toolbox.symbolic.interval_arb.ARB`).
 
     Raises
     ------
     ValueError
-        When the function uses an operation :data:`IV_OPS` does not cover.
+        When the function uses an operation the backend does not cover.
     """
 
-    def __init__(self, fun: ca.Function) -> None:
-        self.program = Program.of(fun, tuple(IV_OPS))
+    def __init__(self, fun: ca.Function, backend: IntervalBackend = MPMATH) -> None:
+        self.backend = backend
+        self.program = Program.of(fun, tuple(backend.ops))
         self.n_in, self.n_out = self.program.n_in, self.program.n_out
+        self._constants = {
+            s[2]: backend.interval(s[2], s[2]) for s in self.program.steps if s[0] == "const"
+        }
+        self._zero = backend.interval(0.0, 0.0)
 
     def __call__(self, box: Sequence[Interval]) -> IntervalResult:
-        """Enclose the outputs over ``box`` (``n_in`` intervals)."""
-        kinked = False
+        """Enclose the outputs over ``box`` (``n_in`` intervals of the backend).
+
+        With the array backend (:data:`~toolbox.symbolic.interval_float.FLOAT`)
+        each interval holds a batch of boxes and ``smooth`` is an array.
+        """
+        kinked: Any = False
+        ops, straddles = self.backend.ops, self.backend.straddles
+        sub = ops[ca.OP_SUB]
 
         def apply(op: int, args: list[Interval]) -> Interval:
             nonlocal kinked
-            if op in KINKED and not kinked and _straddles(*args):
-                kinked = True
-            return IV_OPS[op](*args)
+            if op in KINKED:
+                kinked = kinked | straddles(args[0] if len(args) == 1 else sub(*args))
+            return ops[op](*args)
 
-        values = replay(self.program, box, apply, iv.mpf, iv.mpf(0))
-        return IntervalResult(values, not kinked)
+        values = replay(self.program, box, apply, self._constants.__getitem__, self._zero)
+        return IntervalResult(values, ~kinked if hasattr(kinked, "shape") else not kinked)
 
 
 def box_of(lo: Sequence[float], hi: Sequence[float]) -> list[Interval]:
-    """The intervals ``[lo_i, hi_i]`` of a box."""
-    return [iv.mpf([float(a), float(b)]) for a, b in zip(lo, hi, strict=True)]
+    """The ``mpmath.iv`` intervals ``[lo_i, hi_i]`` of a box (:meth:`IntervalBackend.box`)."""
+    return MPMATH.box(lo, hi)
