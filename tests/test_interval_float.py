@@ -12,6 +12,8 @@ from mpmath import iv
 from toolbox.symbolic.interval import MPMATH, IntervalFunction
 from toolbox.symbolic.interval_float import FLOAT
 
+#: The operations run with numpy's warnings silenced, as a replay runs them.
+pytestmark = pytest.mark.filterwarnings("ignore:.*encountered in:RuntimeWarning")
 BINARY = (ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_FMIN, ca.OP_FMAX)
 UNARY = (ca.OP_NEG, ca.OP_TWICE, ca.OP_SQ, ca.OP_INV, ca.OP_SQRT, ca.OP_FABS, ca.OP_SIGN,
          ca.OP_SIN, ca.OP_COS, ca.OP_EXP)  # fmt: skip

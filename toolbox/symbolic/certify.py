@@ -122,7 +122,7 @@ def certify_sup_abs(
     signs: tuple[float, ...] = (1.0, -1.0),
     split: str = "widest",
     optimal_centre: bool = False,
-    batch: int = 32,
+    batch: int = 128,
 ) -> SupBound:
     """Certified bounds of ``sup |expr|`` for ``x`` in the box ``[lo, hi]``.
 
@@ -164,7 +164,7 @@ def certify_sup_abs(
     enc = Encloser(expr, x, optimal_centre)
     sign_of = np.array(signs, dtype=float)
     best_x = 0.5 * (lo + hi) if argmax is None else np.asarray(argmax, dtype=float)
-    best = max(lower, float(np.max(sign_of * enc.value(best_x))))
+    best = max(lower, float(np.max(sign_of * enc.values(best_x[None, :]))))
     scale = np.where(hi > lo, hi - lo, 1.0)
     by_contribution = split == "contribution"
     queue: list[tuple[float, int, float, Enclosure]] = []
@@ -182,12 +182,13 @@ def certify_sup_abs(
         a = np.array([h for pair in parts for h in pair[0]])
         b = np.array([h for pair in parts for h in pair[1]])
         sign = np.repeat([t[2] for t in taken], 2)
-        for s, part in zip(sign, enc.enclose(a, b, sign), strict=True):
+        enclosed = enc.enclose(a, b, sign)
+        centres = np.array([0.5 * (part.lo + part.hi) for part in enclosed])
+        values = np.max(np.outer(enc.values(centres), sign_of), axis=1)
+        for s, part, centre, value in zip(sign, enclosed, centres, values, strict=True):
             count += 1
-            centre = 0.5 * (part.lo + part.hi)
-            value = float(np.max(sign_of * enc.value(centre)))
             if value > best:
-                best, best_x = value, centre
+                best, best_x = float(value), centre
             if part.bound > _threshold(best, tol):
                 heapq.heappush(queue, (-part.bound, count, float(s), part))
             else:

@@ -63,13 +63,13 @@ def centre(lo: Array, hi: Array, g_lo: Array, g_hi: Array, sign: Array) -> Array
     ``[-g-, g+]`` the enclosure of ``sign * df/dx_j`` (``[g_lo, g_hi]`` that of
     ``df/dx_j``): the smallest upper bound of ``sign G_j (X_j - c_j)`` (Baumann
     1988, optimal centred forms). Any centre in the box gives a valid enclosure;
-    this one is the tightest. Shapes (m, n), ``sign`` (m, 1).
+    this one is the tightest. Shapes (m, n), ``sign`` (m, 1); call with numpy's
+    warnings silenced (boxes with unbounded slopes keep the midpoint).
     """
     up = np.where(sign > 0, g_hi, -g_lo)
     down = np.where(sign > 0, -g_lo, g_hi)
     ok = (lo < hi) & (up > 0) & (down > 0) & np.isfinite(up + down)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        balanced = np.clip((up * hi + down * lo) / (up + down), lo, hi)
+    balanced = np.clip((up * hi + down * lo) / (up + down), lo, hi)
     return np.where(ok, balanced, 0.5 * (lo + hi))
 
 
@@ -105,9 +105,9 @@ class Encloser:
         self.F_point = IntervalFunction(self.f, MPMATH)
         self.FG = IntervalFunction(ca.Function("fg", [x], [ca.vertcat(expr, grad.T)]), FLOAT)
 
-    def value(self, point: Array) -> float:
-        """``f`` at a point (floating point)."""
-        return float(self.f(point))
+    def values(self, points: Array) -> Array:
+        """``f`` at points (m, n), floating point; shape (m,)."""
+        return np.asarray(self.f(points.T), dtype=float).reshape(-1)
 
     def _natural(self, lo: Array, hi: Array) -> tuple[Array, Array]:
         """End points of ``F`` on boxes (m, n); a point box in directed rounding."""
@@ -128,6 +128,10 @@ class Encloser:
         sign : ndarray, shape (m,)
             +1 (bound ``f``) or -1 (bound ``-f``) per box.
         """
+        with np.errstate(all="ignore"):  # 0 * inf, x / 0: handled by the interval operations
+            return self._enclose(lo, hi, sign)
+
+    def _enclose(self, lo: Array, hi: Array, sign: Array) -> list[Enclosure]:
         m, n = lo.shape
         s = sign[:, None]
         both = self.FG(_columns(lo, hi))
@@ -155,8 +159,7 @@ class Encloser:
             mv = FLOAT_ADD(mv, FLOAT_MUL(grad[j], offset))
         mv_lo, mv_hi = _ends(mv, m)
         bound = np.minimum(bound, np.where(sign > 0, mv_hi, -mv_lo))
-        with np.errstate(invalid="ignore"):  # inf * 0 where an unbounded slope is fixed
-            contribution = np.maximum(np.abs(g_lo), np.abs(g_hi)) * (r_hi - r_lo)
+        contribution = np.maximum(np.abs(g_lo), np.abs(g_hi)) * (r_hi - r_lo)
         out = []
         for i in range(m):
             if smooth[i]:

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
+import numpy as np
 from mpmath import iv
 
 from toolbox.symbolic.sx_replay import Program, replay
@@ -196,7 +197,8 @@ class IntervalFunction:
                 kinked = kinked | straddles(args[0] if len(args) == 1 else sub(*args))
             return ops[op](*args)
 
-        values = replay(self.program, box, apply, self._constants.__getitem__, self._zero)
+        with np.errstate(all="ignore"):  # the array backend's 0 * inf, x / 0 are handled
+            values = replay(self.program, box, apply, self._constants.__getitem__, self._zero)
         return IntervalResult(values, ~kinked if hasattr(kinked, "shape") else not kinked)
 
 

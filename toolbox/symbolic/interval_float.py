@@ -21,7 +21,9 @@ contains zero, a square root of one with negative points and an undefined produc
 It is the bundle of :data:`~toolbox.symbolic.interval.MPMATH`, entry for entry,
 and each of its results contains mpmath's (tests check it operation by
 operation): at most one ulp wider per operation, which is ``1e-16`` of the
-enclosures a 1 % tolerance compares.
+enclosures a 1 % tolerance compares. The operations assume numpy's floating-point
+warnings silenced (``0 * inf``, ``x / 0`` are handled), as
+:class:`~toolbox.symbolic.interval.IntervalFunction` does around a replay.
 """
 
 from __future__ import annotations
@@ -45,8 +47,9 @@ def _entire_where(bad: NDArray[np.bool_], lo: NDArray, hi: NDArray) -> Pair:
 
 def _out(lo: NDArray, hi: NDArray) -> Pair:
     """``(lo, hi)`` one ulp outward; the whole line where either end is NaN."""
-    bad = np.isnan(lo) | np.isnan(hi)
-    return _entire_where(bad, np.nextafter(lo, -_INF), np.nextafter(hi, _INF))
+    lo, hi = np.nextafter(lo, -_INF), np.nextafter(hi, _INF)
+    bad = np.isnan(lo + hi)  # an end is NaN (or the pair is already the whole line)
+    return _entire_where(bad, lo, hi) if bad.any() else (lo, hi)
 
 
 def _add(x: Pair, y: Pair) -> Pair:
@@ -65,15 +68,13 @@ def _hull(p: tuple[NDArray, ...]) -> Pair:
 
 def _mul(x: Pair, y: Pair) -> Pair:
     (a, b), (c, d) = x, y
-    with np.errstate(invalid="ignore"):
-        return _hull((a * c, a * d, b * c, b * d))
+    return _hull((a * c, a * d, b * c, b * d))
 
 
 def _div(x: Pair, y: Pair) -> Pair:
     (a, b), (c, d) = x, (np.asarray(y[0], dtype=float), np.asarray(y[1], dtype=float))
     zero = (c <= 0.0) & (d >= 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        lo, hi = _hull((a / c, a / d, b / c, b / d))
+    lo, hi = _hull((a / c, a / d, b / c, b / d))
     return _entire_where(zero, lo, hi)
 
 
@@ -87,8 +88,7 @@ def _sq(x: Pair) -> Pair:
 def _sqrt(x: Pair) -> Pair:
     a, b = x
     negative = ~(a >= 0.0)
-    with np.errstate(invalid="ignore"):
-        lo, hi = _out(np.sqrt(a), np.sqrt(b))
+    lo, hi = _out(np.sqrt(a), np.sqrt(b))
     return _entire_where(negative, np.maximum(lo, 0.0), hi)
 
 
