@@ -27,7 +27,10 @@ from pathlib import Path
 from typing import Any
 
 #: Modules whose source is part of the key (what turns the inputs into a report).
-SOURCES = ("certify", "conditions", "envelope", "interval", "model", "report", "sx_replay")
+SOURCES = (
+    "certify", "conditions", "enclosure", "envelope", "interval", "interval_float", "model",
+    "report", "sx_replay",
+)  # fmt: skip
 #: Format tag of an entry.
 FORMAT = "sosmc-conditions-1"
 
