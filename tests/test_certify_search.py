@@ -9,6 +9,7 @@ import pytest
 from toolbox.config import Config
 from toolbox.symbolic.certify import certify_sup_abs
 from toolbox.symbolic.envelope import Envelope
+from toolbox.symbolic.interval_float import MPMATH_ARRAYS
 from toolbox.symbolic.report import derivation_for
 
 
@@ -46,3 +47,16 @@ def test_the_work_limit_leaves_a_valid_uncertified_bound() -> None:
     grid = np.stack(np.meshgrid(*(np.linspace(a, b, 201) for a, b in zip(lo, hi, strict=True))))
     vals = np.abs(np.sin(3.0 * grid[0]) * grid[1] + 0.1 * grid[0])
     assert vals.max() <= res.upper
+
+
+def test_the_binary64_search_is_the_mpmath_one() -> None:
+    """Every operation by mpmath.iv instead (the reference backend): the same search."""
+    _, der = derivation_for(Config())
+    lo, hi = Envelope().bounds()
+    expr = ca.substitute(der.exprs["a_dot"], der.symbols["lam"], 0.5)
+    kw = {"tol": 0.05, "optimal_centre": True}
+    fast = certify_sup_abs(expr, der.w, 0.3 * lo, 0.3 * hi, **kw)
+    ref = certify_sup_abs(expr, der.w, 0.3 * lo, 0.3 * hi, backend=MPMATH_ARRAYS, **kw)
+    assert fast.certified and ref.certified and fast.boxes == ref.boxes
+    assert fast.lower == ref.lower
+    assert fast.upper == pytest.approx(ref.upper, rel=1e-12)

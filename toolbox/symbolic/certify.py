@@ -42,6 +42,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.symbolic.enclosure import Encloser, Enclosure
+from toolbox.symbolic.interval import IntervalBackend
+from toolbox.symbolic.interval_float import FLOAT
 
 Array = NDArray[np.float64]
 
@@ -123,6 +125,7 @@ def certify_sup_abs(
     split: str = "widest",
     optimal_centre: bool = False,
     batch: int = 128,
+    backend: IntervalBackend = FLOAT,
 ) -> SupBound:
     """Certified bounds of ``sup |expr|`` for ``x`` in the box ``[lo, hi]``.
 
@@ -156,12 +159,16 @@ def certify_sup_abs(
         Boxes bisected per step: their ``2 batch`` halves are enclosed in one
         replay (the work of a box is shared by the batch; a larger batch may
         bisect a few boxes a one-at-a-time search would have discarded).
+    backend : IntervalBackend
+        :data:`~toolbox.symbolic.interval_float.FLOAT` (binary64, rounded outward)
+        or the slow reference :data:`~toolbox.symbolic.interval_float.MPMATH_ARRAYS`
+        (every operation by ``mpmath.iv``).
     """
     if split not in SPLIT_RULES:
         raise ValueError(f"split = {split!r}: expected one of {SPLIT_RULES}")
     t0 = time.perf_counter()
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    enc = Encloser(expr, x, optimal_centre)
+    enc = Encloser(expr, x, optimal_centre, backend)
     sign_of = np.array(signs, dtype=float)
     best_x = 0.5 * (lo + hi) if argmax is None else np.asarray(argmax, dtype=float)
     best = max(lower, float(np.max(sign_of * enc.values(best_x[None, :]))))
@@ -178,11 +185,7 @@ def certify_sup_abs(
         taken = []
         while queue and -queue[0][0] > _threshold(best, tol) and len(taken) < room:
             taken.append(heapq.heappop(queue))
-        parts = [_halves(box, scale, by_contribution) for _, _, _, box in taken]
-        a = np.array([h for pair in parts for h in pair[0]])
-        b = np.array([h for pair in parts for h in pair[1]])
-        sign = np.repeat([t[2] for t in taken], 2)
-        enclosed = enc.enclose(a, b, sign)
+        sign, enclosed = _bisect(enc, taken, scale, by_contribution)
         centres = np.array([0.5 * (part.lo + part.hi) for part in enclosed])
         values = np.max(np.outer(enc.values(centres), sign_of), axis=1)
         for s, part, centre, value in zip(sign, enclosed, centres, values, strict=True):
@@ -198,10 +201,23 @@ def certify_sup_abs(
     return SupBound(best, upper, certified, best_x, count, time.perf_counter() - t0)
 
 
-def _halves(box: Enclosure, scale: Array, by_contribution: bool) -> tuple[list, list]:
-    """The two halves ``([lo1, lo2], [hi1, hi2])`` of a box (:func:`_split`)."""
-    l_, h_ = box.lo, box.hi
-    j, cut = _split(l_, h_, scale, box.smooth, box.contribution if by_contribution else None)
-    a1, b1, a2, b2 = l_.copy(), h_.copy(), l_.copy(), h_.copy()
-    b1[j], a2[j] = cut, cut
-    return [a1, a2], [b1, b2]
+def _bisect(
+    enc: Encloser,
+    taken: list[tuple[float, int, float, Enclosure]],
+    scale: Array,
+    by_contribution: bool,
+) -> tuple[Array, list[Enclosure]]:
+    """Both halves of every box taken from the queue (:func:`_split`), enclosed in one batch.
+
+    Returns the sign of each half, shape (2 len(taken),), and their enclosures.
+    """
+    lows, highs = [], []
+    for _, _, _, box in taken:
+        l_, h_ = box.lo, box.hi
+        j, cut = _split(l_, h_, scale, box.smooth, box.contribution if by_contribution else None)
+        a1, b1, a2, b2 = l_.copy(), h_.copy(), l_.copy(), h_.copy()
+        b1[j], a2[j] = cut, cut
+        lows += [a1, a2]
+        highs += [b1, b2]
+    sign = np.repeat([t[2] for t in taken], 2)
+    return sign, enc.enclose(np.array(lows), np.array(highs), sign)

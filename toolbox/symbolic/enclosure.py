@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.symbolic.interval import MPMATH, IntervalFunction
+from toolbox.symbolic.interval import MPMATH, IntervalBackend, IntervalFunction
 from toolbox.symbolic.interval_float import FLOAT, Pair
 
 Array = NDArray[np.float64]
@@ -95,15 +95,21 @@ class Encloser:
         Column of the ``n`` variables.
     optimal_centre : bool
         Centre the mean-value form at :func:`centre` instead of the midpoint.
+    backend : IntervalBackend
+        An end-point-array backend: :data:`~toolbox.symbolic.interval_float.FLOAT`
+        or its reference :data:`~toolbox.symbolic.interval_float.MPMATH_ARRAYS`.
     """
 
-    def __init__(self, expr: ca.SX, x: ca.SX, optimal_centre: bool = False) -> None:
+    def __init__(
+        self, expr: ca.SX, x: ca.SX, optimal_centre: bool = False, backend: IntervalBackend = FLOAT
+    ) -> None:
         self.optimal_centre = optimal_centre
+        self.backend = backend
         self.f = ca.Function("f", [x], [expr])
         grad = ca.densify(ca.jacobian(expr, x))
-        self.F = IntervalFunction(self.f, FLOAT)
+        self.F = IntervalFunction(self.f, backend)
         self.F_point = IntervalFunction(self.f, MPMATH)
-        self.FG = IntervalFunction(ca.Function("fg", [x], [ca.vertcat(expr, grad.T)]), FLOAT)
+        self.FG = IntervalFunction(ca.Function("fg", [x], [ca.vertcat(expr, grad.T)]), backend)
 
     def values(self, points: Array) -> Array:
         """``f`` at points (m, n), floating point; shape (m,)."""
@@ -131,6 +137,14 @@ class Encloser:
         with np.errstate(all="ignore"):  # 0 * inf, x / 0: handled by the interval operations
             return self._enclose(lo, hi, sign)
 
+    def _mean_value(self, grad: list[Pair], lo: Array, hi: Array, c: Array) -> tuple[Array, Array]:
+        """End points of ``F(c) + sum_j G_j ([lo_j, hi_j] - c_j)`` on boxes (m, n)."""
+        add, sub, mul = (self.backend.ops[op] for op in (ca.OP_ADD, ca.OP_SUB, ca.OP_MUL))
+        mv = self.F(_columns(c, c)).values[0]
+        for j in np.flatnonzero(np.any(lo < hi, axis=0)):  # a fixed x_j adds nothing
+            mv = add(mv, mul(grad[j], sub((lo[:, j], hi[:, j]), (c[:, j], c[:, j]))))
+        return _ends(mv, lo.shape[0])
+
     def _enclose(self, lo: Array, hi: Array, sign: Array) -> list[Enclosure]:
         m, n = lo.shape
         s = sign[:, None]
@@ -152,12 +166,7 @@ class Encloser:
             reduced = np.where(sign[changed] > 0, red_hi, -red_lo)
             bound[changed] = np.minimum(natural[changed], reduced)
         c = centre(r_lo, r_hi, g_lo, g_hi, s) if self.optimal_centre else 0.5 * (r_lo + r_hi)
-        mv = self.F(_columns(c, c)).values[0]
-        grad = both.values[1:]
-        for j in range(n):
-            offset = FLOAT_SUB((r_lo[:, j], r_hi[:, j]), (c[:, j], c[:, j]))
-            mv = FLOAT_ADD(mv, FLOAT_MUL(grad[j], offset))
-        mv_lo, mv_hi = _ends(mv, m)
+        mv_lo, mv_hi = self._mean_value(both.values[1:], r_lo, r_hi, c)
         bound = np.minimum(bound, np.where(sign > 0, mv_hi, -mv_lo))
         contribution = np.maximum(np.abs(g_lo), np.abs(g_hi)) * (r_hi - r_lo)
         out = []
@@ -167,6 +176,3 @@ class Encloser:
             else:
                 out.append(Enclosure(float(natural[i]), lo[i], hi[i], np.full(n, np.inf), False))
         return out
-
-
-FLOAT_ADD, FLOAT_SUB, FLOAT_MUL = (FLOAT.ops[op] for op in (ca.OP_ADD, ca.OP_SUB, ca.OP_MUL))

@@ -97,17 +97,21 @@ def _abs(x: Pair) -> Pair:
     return np.where(a >= 0.0, a, np.where(b <= 0.0, -b, 0.0)), np.maximum(-a, b)
 
 
-def _via_mpmath(op: int) -> Callable[[Pair], Pair]:
+def _via_mpmath(op: int) -> Callable[..., Pair]:
     """The ``mpmath.iv`` operation ``op``, element by element, end points rounded outward."""
     fun = MPMATH.ops[op]
 
-    def apply(x: Pair) -> Pair:
-        a, b = np.broadcast_arrays(*x)
-        ends = [
-            MPMATH.ends(fun(MPMATH.interval(u, v))) for u, v in zip(a.flat, b.flat, strict=True)
+    def apply(*args: Pair) -> Pair:
+        ends = np.broadcast_arrays(*(e for x in args for e in x))
+        shape = ends[0].shape
+        out = [
+            MPMATH.ends(
+                fun(*(MPMATH.interval(u, v) for u, v in zip(row[::2], row[1::2], strict=True)))
+            )
+            for row in zip(*(e.flat for e in ends), strict=True)
         ]
-        lo, hi = np.array(ends, dtype=float).reshape(-1, 2).T
-        return lo.reshape(a.shape), hi.reshape(a.shape)
+        lo, hi = np.array(out, dtype=float).reshape(-1, 2).T
+        return lo.reshape(shape), hi.reshape(shape)
 
     return apply
 
@@ -138,4 +142,13 @@ FLOAT = IntervalBackend(
     interval=lambda a, b: (np.asarray(a, dtype=float), np.asarray(b, dtype=float)),
     ends=lambda x: (x[0], x[1]),
     straddles=lambda x: (x[0] < 0.0) & (x[1] > 0.0),
+)
+#: The reference backend: the same end-point arrays, every operation by ``mpmath.iv``
+#: element by element (slow; for checking :data:`FLOAT` against the library).
+MPMATH_ARRAYS = IntervalBackend(
+    name="mpmath-arrays",
+    ops={op: _via_mpmath(op) for op in MPMATH.ops},
+    interval=FLOAT.interval,
+    ends=FLOAT.ends,
+    straddles=FLOAT.straddles,
 )
