@@ -1,4 +1,4 @@
-"""Interval evaluation of CasADi expressions with a maintained interval library.
+"""Interval evaluation of CasADi expressions, on an interval operation bundle.
 
 :class:`IntervalFunction` runs the instruction list of an SX :class:`casadi.Function`
 operation by operation on the intervals of an :class:`IntervalBackend`, so any
@@ -6,18 +6,20 @@ expression the toolbox derives from its model code (the plant, the sliding
 dynamics, ``a_dot``) can be enclosed over a box without a second, hand-typed copy
 of the model::
 
-    F = IntervalFunction(casadi_function)            # or backend=ARB
+    F = IntervalFunction(casadi_function)            # or backend=FLOAT
     out = F(F.backend.box(lo, hi))                   # intervals containing every value
 
-Two backends implement the same operation bundle (one entry per CasADi operation
-code; every entry returns an interval that contains the operation's value for
-every point of its arguments):
+Backends implement the same operation bundle (one entry per CasADi operation code;
+every entry returns an interval that contains the operation's value for every
+point of its arguments):
 
-* :data:`MPMATH` (this module): ``mpmath.iv`` endpoint intervals, rounded outward
-  at 53 bits; pure Python, about 10 us per operation.
-* :data:`~toolbox.symbolic.interval_arb.ARB` (:mod:`toolbox.symbolic.interval_arb`):
-  ``python-flint``'s ``arb`` midpoint-radius balls (Arb, in C); every operation's
-  ball contains the exact result, a few times faster per operation.
+* :data:`MPMATH` (this module): ``mpmath.iv`` intervals, rounded outward at 53
+  bits; pure Python, about 10 us per operation.
+* :data:`~toolbox.symbolic.interval_float.FLOAT`: pairs of float64 arrays, one box
+  per element, IEEE 754 results widened by one ulp (``sin``, ``cos``, ``exp``
+  through ``mpmath.iv``); what the branch and bound uses, on batches of boxes.
+* :data:`~toolbox.symbolic.interval_float.MPMATH_ARRAYS`: the same arrays with
+  every operation by ``mpmath.iv`` (the reference for ``FLOAT``).
 
 ``sign`` and ``fmin``/``fmax`` are monotone and act on the end points exactly. The
 non-smooth operations (``fabs``, ``sign``, ``fmin``, ``fmax``) also report when
@@ -38,7 +40,7 @@ from mpmath import iv
 
 from toolbox.symbolic.sx_replay import Program, replay
 
-Interval = Any  # one backend's interval type (mpmath.iv.mpf, flint.arb)
+Interval = Any  # one backend's interval type (mpmath.iv.mpf, a pair of float arrays)
 #: Operations with a kink where their argument (or the argument difference) is zero.
 KINKED: frozenset[int] = frozenset({ca.OP_FABS, ca.OP_SIGN, ca.OP_FMIN, ca.OP_FMAX})
 
@@ -50,7 +52,7 @@ class IntervalBackend:
     Attributes
     ----------
     name : str
-        ``"mpmath"`` or ``"arb"``.
+        ``"mpmath"``, ``"float"`` or ``"mpmath-arrays"``.
     ops : mapping of int to callable
         CasADi operation code -> interval function.
     interval : callable
@@ -71,11 +73,6 @@ class IntervalBackend:
     def box(self, lo: Sequence[float], hi: Sequence[float]) -> list[Interval]:
         """The intervals ``[lo_i, hi_i]`` of a box."""
         return [self.interval(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
-
-    def upper(self, x: Interval, sign: float) -> float:
-        """Upper end of ``sign * x`` as a float, rounded up."""
-        lo, hi = self.ends(x)
-        return hi if sign > 0 else -lo
 
 
 def _sign(x: Interval) -> Interval:
@@ -163,8 +160,8 @@ class IntervalFunction:
     fun : casadi.Function
         An SX function of one dense vector input; its one output may be sparse.
     backend : IntervalBackend
-        The interval arithmetic (:data:`MPMATH` or
-        :data:`~toolbox.symbolic.interval_arb.ARB`).
+        The interval arithmetic (:data:`MPMATH`, or an end-point-array backend of
+        :mod:`toolbox.symbolic.interval_float`).
 
     Raises
     ------

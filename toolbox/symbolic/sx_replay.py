@@ -4,8 +4,9 @@ CasADi stores an SX function as a flat list of instructions (constant, input,
 operation, output) over a work vector. :func:`replay` runs that list with any
 value type: :mod:`toolbox.symbolic.interval` replays it on intervals (certified
 bounds: ``mpmath.iv`` intervals, or end-point arrays that hold a batch of boxes),
-:mod:`toolbox.symbolic.latex` on ``sympy`` symbols (readable formulas). The expressions themselves come from the model and law code, so
-neither needs a copy of the model.
+:mod:`toolbox.symbolic.latex` on ``sympy`` symbols (readable formulas). The
+expressions themselves come from the model and law code, so neither needs a copy
+of the model.
 """
 
 from __future__ import annotations
