@@ -23,8 +23,8 @@ The same search bounds ``sup f`` or ``sup (-f) = -inf f`` alone (``signs``).
 
 The search is best first, in batches: the ``batch`` boxes with the largest
 bounds are bisected together and their halves enclosed in one replay of the
-instruction lists on end-point arrays
-(:data:`~toolbox.symbolic.interval_float.FLOAT`, binary64 rounded outward).
+instruction lists on interval arrays
+(:data:`~toolbox.symbolic.interval_float.FLOAT`, ``crival``).
 
 Every box ever discarded has an enclosure below the incumbent, so the largest
 enclosure left in the queue is a valid upper bound whenever the search stops,
@@ -124,7 +124,7 @@ def certify_sup_abs(
     signs: tuple[float, ...] = (1.0, -1.0),
     split: str = "widest",
     optimal_centre: bool = False,
-    batch: int = 128,
+    batch: int = 512,
     backend: IntervalBackend = FLOAT,
 ) -> SupBound:
     """Certified bounds of ``sup |expr|`` for ``x`` in the box ``[lo, hi]``.
@@ -160,7 +160,7 @@ def certify_sup_abs(
         replay (the work of a box is shared by the batch; a larger batch may
         bisect a few boxes a one-at-a-time search would have discarded).
     backend : IntervalBackend
-        :data:`~toolbox.symbolic.interval_float.FLOAT` (binary64, rounded outward)
+        :data:`~toolbox.symbolic.interval_float.FLOAT` (``crival`` interval arrays)
         or the slow reference :data:`~toolbox.symbolic.interval_float.MPMATH_ARRAYS`
         (every operation by ``mpmath.iv``).
     """

@@ -14,21 +14,21 @@ For the branch and bound of :mod:`toolbox.symbolic.certify`. On each box
    Baumann's optimal centre (:func:`centre`).
 
 All boxes of a batch go through one replay of each program on the
-:data:`~toolbox.symbolic.interval_float.FLOAT` backend (end-point arrays, one box
+:data:`~toolbox.symbolic.interval_float.FLOAT` backend (``crival`` interval arrays, one box
 per element). A box reduced to a point is enclosed with ``mpmath.iv`` (directed
 rounding, exact where the arithmetic is).
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.symbolic.interval import MPMATH, IntervalBackend, IntervalFunction
-from toolbox.symbolic.interval_float import FLOAT, Pair
+from toolbox.symbolic.interval_float import FLOAT
 
 Array = NDArray[np.float64]
 
@@ -73,14 +73,14 @@ def centre(lo: Array, hi: Array, g_lo: Array, g_hi: Array, sign: Array) -> Array
     return np.where(ok, balanced, 0.5 * (lo + hi))
 
 
-def _columns(lo: Array, hi: Array) -> list[Pair]:
+def _columns(backend: IntervalBackend, lo: Array, hi: Array) -> list[Any]:
     """The boxes ``[lo, hi]`` (m, n) as ``n`` intervals of ``m`` elements."""
-    return [FLOAT.interval(lo[:, j], hi[:, j]) for j in range(lo.shape[1])]
+    return [backend.interval(lo[:, j], hi[:, j]) for j in range(lo.shape[1])]
 
 
-def _ends(x: Pair, m: int) -> tuple[Array, Array]:
+def _ends(backend: IntervalBackend, x: Any, m: int) -> tuple[Array, Array]:
     """The end points of an interval broadcast to ``m`` elements."""
-    lo, hi = np.broadcast_arrays(*x, np.empty(m))[:2]
+    lo, hi = np.broadcast_arrays(*backend.ends(x), np.empty(m))[:2]
     return lo, hi
 
 
@@ -118,7 +118,7 @@ class Encloser:
     def _natural(self, lo: Array, hi: Array) -> tuple[Array, Array]:
         """End points of ``F`` on boxes (m, n); a point box in directed rounding."""
         m = lo.shape[0]
-        f_lo, f_hi = _ends(self.F(_columns(lo, hi)).values[0], m)
+        f_lo, f_hi = _ends(self.backend, self.F(_columns(self.backend, lo, hi)).values[0], m)
         f_lo, f_hi = f_lo.copy(), f_hi.copy()
         for i in np.flatnonzero(np.all(lo == hi, axis=1)):
             f_lo[i], f_hi[i] = MPMATH.ends(self.F_point(MPMATH.box(lo[i], hi[i])).values[0])
@@ -137,22 +137,24 @@ class Encloser:
         with np.errstate(all="ignore"):  # 0 * inf, x / 0: handled by the interval operations
             return self._enclose(lo, hi, sign)
 
-    def _mean_value(self, grad: list[Pair], lo: Array, hi: Array, c: Array) -> tuple[Array, Array]:
+    def _mean_value(self, grad: list[Any], lo: Array, hi: Array, c: Array) -> tuple[Array, Array]:
         """End points of ``F(c) + sum_j G_j ([lo_j, hi_j] - c_j)`` on boxes (m, n)."""
-        add, sub, mul = (self.backend.ops[op] for op in (ca.OP_ADD, ca.OP_SUB, ca.OP_MUL))
-        mv = self.F(_columns(c, c)).values[0]
+        b = self.backend
+        add, sub, mul = (b.ops[op] for op in (ca.OP_ADD, ca.OP_SUB, ca.OP_MUL))
+        mv = self.F(_columns(b, c, c)).values[0]
         for j in np.flatnonzero(np.any(lo < hi, axis=0)):  # a fixed x_j adds nothing
-            mv = add(mv, mul(grad[j], sub((lo[:, j], hi[:, j]), (c[:, j], c[:, j]))))
-        return _ends(mv, lo.shape[0])
+            offset = sub(b.interval(lo[:, j], hi[:, j]), b.interval(c[:, j], c[:, j]))
+            mv = add(mv, mul(grad[j], offset))
+        return _ends(b, mv, lo.shape[0])
 
     def _enclose(self, lo: Array, hi: Array, sign: Array) -> list[Enclosure]:
         m, n = lo.shape
         s = sign[:, None]
-        both = self.FG(_columns(lo, hi))
+        both = self.FG(_columns(self.backend, lo, hi))
         smooth = np.broadcast_to(both.smooth, (m,))
-        f_lo, f_hi = _ends(both.values[0], m)
+        f_lo, f_hi = _ends(self.backend, both.values[0], m)
         natural = np.where(sign > 0, f_hi, -f_lo)
-        g_ends = [_ends(g, m) for g in both.values[1:]]
+        g_ends = [_ends(self.backend, g, m) for g in both.values[1:]]
         g_lo, g_hi = (np.stack([e[k] for e in g_ends], axis=1) for k in (0, 1))
         free = lo < hi
         rising = free & np.where(s > 0, g_lo > 0, g_hi < 0)

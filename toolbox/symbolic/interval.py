@@ -15,11 +15,11 @@ point of its arguments):
 
 * :data:`MPMATH` (this module): ``mpmath.iv`` intervals, rounded outward at 53
   bits; pure Python, about 10 us per operation.
-* :data:`~toolbox.symbolic.interval_float.FLOAT`: pairs of float64 arrays, one box
-  per element, IEEE 754 results widened by one ulp (``sin``, ``cos``, ``exp``
-  through ``mpmath.iv``); what the branch and bound uses, on batches of boxes.
-* :data:`~toolbox.symbolic.interval_float.MPMATH_ARRAYS`: the same arrays with
-  every operation by ``mpmath.iv`` (the reference for ``FLOAT``).
+* :data:`~toolbox.symbolic.interval_float.FLOAT`: ``crival`` interval arrays
+  (IEEE 1788.1, tightest doubles, in C), one box per element; what the branch and
+  bound uses, on batches of boxes.
+* :data:`~toolbox.symbolic.interval_float.MPMATH_ARRAYS`: pairs of end-point
+  arrays with every operation by ``mpmath.iv`` (the reference for ``FLOAT``).
 
 ``sign`` and ``fmin``/``fmax`` are monotone and act on the end points exactly. The
 non-smooth operations (``fabs``, ``sign``, ``fmin``, ``fmax``) also report when

@@ -1,28 +1,25 @@
-"""The binary64 interval backend: arrays of end points, rounded outward by one ulp.
+"""The interval-array backend: ``crival`` intervals over numpy arrays.
 
-An interval is a pair ``(lo, hi)`` of numpy float64 arrays of one shape (or
-scalars, which broadcast): one replay of an instruction list encloses a function
+An interval is a ``crival`` interval whose end points are float64 arrays of one
+shape (or scalars, which broadcast): one replay of an instruction list encloses a function
 over a whole batch of boxes, one box per element, so the cost of the replay is
 shared by the batch (:mod:`toolbox.symbolic.enclosure`).
 
-IEEE 754 rounds ``+ - * /`` and ``sqrt`` of binary64 numbers correctly (to the
-nearest float); the exact result of one such operation therefore lies between
-the neighbours of the rounded one, and :func:`numpy.nextafter` one step outward
-on each end gives an enclosure (the classic emulation of directed rounding; also
-valid on overflow, where a rounded ``inf`` end stays ``inf`` and the other end
-moves to the largest finite float). The other operations of the bundle act on the
-end points exactly (``-x``, ``2 x``, ``|x|``, ``sign``, ``fmin``, ``fmax``).
-``sin``, ``cos`` and ``exp``, which the C library does not round correctly, are
-delegated element by element to ``mpmath.iv``
-(:data:`~toolbox.symbolic.interval.MPMATH`). A division by an interval that
-contains zero, a square root of one with negative points and an undefined product
-(``0 * inf``) give the whole line ``(-inf, inf)``.
+The arithmetic is `crival <https://pypi.org/project/crival/>`_ (module ``ival``):
+IEEE 1788.1 interval arithmetic over numpy arrays on the C library libival, each
+result the tightest interval of doubles around the exact one, with correctly
+rounded ``sin``, ``cos``, ``exp`` (CORE-MATH). This module only maps the CasADi
+operation codes onto it and adds the toolbox's rules for points where the real
+function is undefined (CasADi would return NaN or inf there, so no bound may
+claim to hold): a division by an interval that contains zero, a square root of
+an interval with negative points, and anything multiplied by such a whole-line
+result give the whole line ``(-inf, inf)``. (IEEE 1788.1 is set-based: it
+drops the undefined points, e.g. ``[1, 2] / [0, 1] = [1, inf]`` and
+``0 * [-inf, inf] = 0``.)
 
 It is the bundle of :data:`~toolbox.symbolic.interval.MPMATH`, entry for entry,
 and each of its results contains mpmath's (tests check it operation by
-operation): at most one ulp wider per operation, which is ``1e-16`` of the
-enclosures a 1 % tolerance compares. The operations assume numpy's floating-point
-warnings silenced (``0 * inf``, ``x / 0`` are handled), as
+operation). The operations assume numpy's floating-point warnings silenced, as
 :class:`~toolbox.symbolic.interval.IntervalFunction` does around a replay.
 """
 
@@ -31,8 +28,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import casadi as ca
+import ival
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from toolbox.symbolic.interval import MPMATH, IntervalBackend
 
@@ -40,61 +38,37 @@ Pair = tuple[NDArray[np.float64], NDArray[np.float64]]
 _INF = np.inf
 
 
-def _entire_where(bad: NDArray[np.bool_], lo: NDArray, hi: NDArray) -> Pair:
-    """``(lo, hi)`` with the whole line where ``bad``."""
-    return np.where(bad, -_INF, lo), np.where(bad, _INF, hi)
+def _interval(a: ArrayLike, b: ArrayLike) -> ival.Interval:
+    """The ``crival`` interval ``[a, b]`` (float64 end points, arrays or scalars)."""
+    return ival.Interval(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
 
 
-def _out(lo: NDArray, hi: NDArray) -> Pair:
-    """``(lo, hi)`` one ulp outward; the whole line where either end is NaN."""
-    lo, hi = np.nextafter(lo, -_INF), np.nextafter(hi, _INF)
-    bad = np.isnan(lo + hi)  # an end is NaN (or the pair is already the whole line)
-    return _entire_where(bad, lo, hi) if bad.any() else (lo, hi)
+def _entire_where(bad: NDArray[np.bool_], r: ival.Interval) -> ival.Interval:
+    """``r``, the whole line where ``bad`` (rebuilt only when some element is bad)."""
+    if not np.any(bad):
+        return r
+    return _interval(np.where(bad, -_INF, r.lo), np.where(bad, _INF, r.hi))
 
 
-def _add(x: Pair, y: Pair) -> Pair:
-    return _out(x[0] + y[0], x[1] + y[1])
+def _unbounded(x: ival.Interval) -> NDArray[np.bool_]:
+    return np.isinf(x.lo) | np.isinf(x.hi)
 
 
-def _sub(x: Pair, y: Pair) -> Pair:
-    return _out(x[0] - y[1], x[1] - y[0])
+def _has_zero(x: ival.Interval) -> NDArray[np.bool_]:
+    return (x.lo <= 0.0) & (x.hi >= 0.0)
 
 
-def _hull(p: tuple[NDArray, ...]) -> Pair:
-    """The smallest and largest of the candidates, NaN where any is NaN, one ulp outward."""
-    return _out(np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])),
-                np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))  # fmt: skip
+def _mul(x: ival.Interval, y: ival.Interval) -> ival.Interval:
+    bad = (_unbounded(x) & _has_zero(y)) | (_unbounded(y) & _has_zero(x))
+    return _entire_where(bad, x * y)
 
 
-def _mul(x: Pair, y: Pair) -> Pair:
-    (a, b), (c, d) = x, y
-    return _hull((a * c, a * d, b * c, b * d))
+def _div(x: ival.Interval, y: ival.Interval) -> ival.Interval:
+    return _entire_where(_has_zero(y) | (_unbounded(x) & _unbounded(y)), x / y)
 
 
-def _div(x: Pair, y: Pair) -> Pair:
-    (a, b), (c, d) = x, (np.asarray(y[0], dtype=float), np.asarray(y[1], dtype=float))
-    zero = (c <= 0.0) & (d >= 0.0)
-    lo, hi = _hull((a / c, a / d, b / c, b / d))
-    return _entire_where(zero, lo, hi)
-
-
-def _sq(x: Pair) -> Pair:
-    a, b = x
-    aa, bb = a * a, b * b
-    lo, hi = _out(np.where(a >= 0.0, aa, np.where(b <= 0.0, bb, 0.0)), np.maximum(aa, bb))
-    return np.maximum(lo, 0.0), hi
-
-
-def _sqrt(x: Pair) -> Pair:
-    a, b = x
-    negative = ~(a >= 0.0)
-    lo, hi = _out(np.sqrt(a), np.sqrt(b))
-    return _entire_where(negative, np.maximum(lo, 0.0), hi)
-
-
-def _abs(x: Pair) -> Pair:
-    a, b = x
-    return np.where(a >= 0.0, a, np.where(b <= 0.0, -b, 0.0)), np.maximum(-a, b)
+def _sqrt(x: ival.Interval) -> ival.Interval:
+    return _entire_where(np.logical_not(np.asarray(x.lo) >= 0.0), ival.sqrt(x))
 
 
 def _via_mpmath(op: int) -> Callable[..., Pair]:
@@ -116,39 +90,40 @@ def _via_mpmath(op: int) -> Callable[..., Pair]:
     return apply
 
 
-#: CasADi operation code -> interval function on end-point arrays.
-FLOAT_OPS: dict[int, Callable[..., Pair]] = {
-    ca.OP_ADD: _add,
-    ca.OP_SUB: _sub,
+_ONE = ival.Interval(1.0)
+#: CasADi operation code -> ``crival`` interval function.
+FLOAT_OPS: dict[int, Callable[..., ival.Interval]] = {
+    ca.OP_ADD: lambda x, y: x + y,
+    ca.OP_SUB: lambda x, y: x - y,
     ca.OP_MUL: _mul,
     ca.OP_DIV: _div,
-    ca.OP_NEG: lambda x: (-x[1], -x[0]),
-    ca.OP_TWICE: lambda x: (2.0 * x[0], 2.0 * x[1]),
-    ca.OP_SQ: _sq,
-    ca.OP_INV: lambda x: _div((1.0, 1.0), x),
+    ca.OP_NEG: lambda x: -x,
+    ca.OP_TWICE: lambda x: 2.0 * x,
+    ca.OP_SQ: ival.sqr,
+    ca.OP_INV: lambda x: _div(_ONE, x),
     ca.OP_SQRT: _sqrt,
-    ca.OP_FABS: _abs,
-    ca.OP_SIGN: lambda x: (np.sign(x[0]), np.sign(x[1])),
-    ca.OP_FMIN: lambda x, y: (np.minimum(x[0], y[0]), np.minimum(x[1], y[1])),
-    ca.OP_FMAX: lambda x, y: (np.maximum(x[0], y[0]), np.maximum(x[1], y[1])),
-    ca.OP_SIN: _via_mpmath(ca.OP_SIN),
-    ca.OP_COS: _via_mpmath(ca.OP_COS),
-    ca.OP_EXP: _via_mpmath(ca.OP_EXP),
+    ca.OP_FABS: abs,
+    ca.OP_SIGN: ival.sign,
+    ca.OP_FMIN: ival.min,
+    ca.OP_FMAX: ival.max,
+    ca.OP_SIN: ival.sin,
+    ca.OP_COS: ival.cos,
+    ca.OP_EXP: ival.exp,
 }
-#: The binary64 end-point-array backend.
+#: The interval-array backend (``crival``).
 FLOAT = IntervalBackend(
-    name="float",
+    name="crival",
     ops=FLOAT_OPS,
-    interval=lambda a, b: (np.asarray(a, dtype=float), np.asarray(b, dtype=float)),
-    ends=lambda x: (x[0], x[1]),
-    straddles=lambda x: (x[0] < 0.0) & (x[1] > 0.0),
+    interval=_interval,
+    ends=lambda x: (x.lo, x.hi),
+    straddles=lambda x: (x.lo < 0.0) & (x.hi > 0.0),
 )
-#: The reference backend: the same end-point arrays, every operation by ``mpmath.iv``
-#: element by element (slow; for checking :data:`FLOAT` against the library).
+#: The reference backend: end-point array pairs, every operation by ``mpmath.iv``
+#: element by element (slow; for checking :data:`FLOAT` against a second library).
 MPMATH_ARRAYS = IntervalBackend(
     name="mpmath-arrays",
     ops={op: _via_mpmath(op) for op in MPMATH.ops},
-    interval=FLOAT.interval,
-    ends=FLOAT.ends,
-    straddles=FLOAT.straddles,
+    interval=lambda a, b: (np.asarray(a, dtype=float), np.asarray(b, dtype=float)),
+    ends=lambda x: (x[0], x[1]),
+    straddles=lambda x: (x[0] < 0.0) & (x[1] > 0.0),
 )
