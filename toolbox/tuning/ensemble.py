@@ -13,6 +13,14 @@ A batch of B candidates on M members is one simulator call of B M rows,
 candidate-major (row ``b M + m`` is candidate ``b`` on member ``m``), each row
 with its own :class:`~toolbox.sim.compiled.PlantCase`; every row sees the same
 noise (common random numbers).
+
+With ``[robust] noise_seeds = K > 1`` the tuning also varies the sensor-noise
+realisation: each *case* of the ensemble is a plant on one of K noise
+realisations (:func:`noise_cases`), either every plant on every realisation
+(``noise_pairing = "all"``, M K cases) or plant ``m`` on realisation ``m mod K``
+(``"cycle"``, M cases). The compiled kernel shares its per-step inputs (noise
+included) over the rows of one call, so the rows of one realisation run as one
+call; the objective merges the calls back into the candidate-major layout.
 """
 
 from __future__ import annotations
@@ -61,6 +69,12 @@ def draw_members(cfg: Config, controller: str, count: int, stream: int) -> tuple
     return tuple(out)
 
 
+def nominal_case(cfg: Config, controller: str) -> PlantCase:
+    """The nominal plant as an ensemble case (law ``controller`` on its nominal model)."""
+    model = SwayYawModel.from_settings(cfg.plant)
+    return PlantCase(model, make_law(cfg.controller, model, controller))
+
+
 def cvar(costs: Array, alpha: float) -> Array:
     """Conditional value at risk: mean of the ``ceil(alpha M)`` largest of M costs (last axis).
 
@@ -89,7 +103,8 @@ def aggregate(costs: Array, rule: str, alpha: float) -> Array:
 
 @dataclass(frozen=True)
 class Ensemble:
-    """M member plants and the rule that aggregates a candidate's costs over them.
+    """M member plants (cases: plant x noise realisation) and the rule that aggregates
+    a candidate's costs over them.
 
     Attributes
     ----------
@@ -99,16 +114,47 @@ class Ensemble:
         ``mean``, ``worst`` or ``cvar``.
     alpha : float
         CVaR tail share.
+    plants : tuple of int
+        The plant of every case (empty: case ``i`` is plant ``i``).
+    noise : tuple of int
+        The noise realisation of every case (empty: all on realisation 0, the
+        closed loop's own noise).
+    noise_seeds : tuple of int
+        The seed of every realisation (for labels).
     """
 
     cases: tuple[PlantCase, ...]
     rule: str = "mean"
     alpha: float = 0.25
+    plants: tuple[int, ...] = ()
+    noise: tuple[int, ...] = ()
+    noise_seeds: tuple[int, ...] = ()
 
     @property
     def size(self) -> int:
-        """Number of members M."""
+        """Number of cases (members M, or plant x noise cases)."""
         return len(self.cases)
+
+    @property
+    def plant_ids(self) -> tuple[int, ...]:
+        """The plant of every case (default: case ``i`` is plant ``i``)."""
+        return self.plants or tuple(range(self.size))
+
+    def case_tags(self) -> list[str]:
+        """``plant m`` per case, with ``noise seed s`` when the cases see several."""
+        tags = [f"plant {p}" for p in self.plant_ids]
+        if len(self.noise_groups()) == 1:
+            return tags
+        return [
+            f"{t}, noise seed {self.noise_seeds[k]}" for t, k in zip(tags, self.noise, strict=True)
+        ]
+
+    def noise_groups(self) -> dict[int, list[int]]:
+        """Case indices by noise realisation (0: the closed loop's own noise)."""
+        groups: dict[int, list[int]] = {}
+        for i, k in enumerate(self.noise or (0,) * self.size):
+            groups.setdefault(k, []).append(i)
+        return groups
 
     def tile(self, gains: Array) -> tuple[Array, list[PlantCase]]:
         """Gain rows (B, G) -> rows (B M, G) and one plant per row, candidate-major."""
@@ -121,6 +167,26 @@ class Ensemble:
     def combine(self, costs: Array) -> Array:
         """Member costs (B, M) -> aggregated costs (B,)."""
         return aggregate(costs, self.rule, self.alpha)
+
+
+def noise_cases(
+    cases: Sequence[PlantCase], realisations: int, pairing: str
+) -> tuple[tuple[PlantCase, ...], tuple[int, ...], tuple[int, ...]]:
+    """Plants ``cases`` (M) on ``realisations`` (K) noise realisations: the cases,
+    the plant and the noise realisation of each.
+
+    ``all``: case ``k M + m`` is plant ``m`` on realisation ``k`` (M K cases);
+    ``cycle``: case ``m`` is plant ``m`` on realisation ``m mod K`` (M cases).
+    ``K = 1`` is the plants alone, on the closed loop's noise.
+    """
+    m = len(cases)
+    if realisations == 1:
+        return tuple(cases), tuple(range(m)), (0,) * m
+    if pairing == "cycle":
+        return tuple(cases), tuple(range(m)), tuple(i % realisations for i in range(m))
+    plants = tuple(i for _ in range(realisations) for i in range(m))
+    noise = tuple(k for k in range(realisations) for _ in range(m))
+    return tuple(cases[i] for i in plants), plants, noise
 
 
 def member_metrics(metrics: Sequence[dict[str, Array]], members: int) -> list[dict[str, Array]]:

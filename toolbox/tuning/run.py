@@ -37,6 +37,8 @@ from toolbox.tuning.scores import (
     out_of_sample,
     requirement_constraint,
     tuning_ensemble,
+    tuning_seeds,
+    with_noise_seed,
 )
 from toolbox.tuning.space import make_space
 
@@ -59,15 +61,20 @@ def make_objective(
 
     ``space`` defaults to ``[tuning] space``; the gains it does not tune keep
     their ``[controller.<law>]`` values. With ``[robust] members > 0`` every
-    candidate runs on that many plants of ``[uncertainty]`` (see
-    :mod:`toolbox.tuning.ensemble`); ``constraint`` maps the metrics of every
-    scenario x plant to violations (see :data:`~toolbox.tuning.objective.Constraint`).
+    candidate runs on that many plants of ``[uncertainty]``, with ``noise_seeds > 1``
+    on that many noise realisations (see :mod:`toolbox.tuning.ensemble`);
+    ``constraint`` maps the metrics of every scenario x plant to violations
+    (see :data:`~toolbox.tuning.objective.Constraint`).
     """
     loop = build_closed_loop(cfg, controller)
     sp = make_space(loop.law, cfg.tuning, loop.default_gains, space)
     evaluator, used = make_evaluator(loop, backend, threads)
     ensemble = tuning_ensemble(cfg, loop.law.name)
-    return TuningObjective(loop, sp, cfg.objective, evaluator, used, ensemble, constraint)
+    loops = [
+        build_closed_loop(with_noise_seed(cfg, seed), controller) for seed in tuning_seeds(cfg)[1:]
+    ]
+    noisy = tuple(make_evaluator(other, backend, threads)[0] for other in loops)
+    return TuningObjective(loop, sp, cfg.objective, evaluator, used, ensemble, constraint, noisy)
 
 
 def check_tuning(

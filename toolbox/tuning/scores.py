@@ -32,22 +32,45 @@ from toolbox.tuning.ensemble import (
     Ensemble,
     aggregate,
     draw_members,
+    noise_cases,
+    nominal_case,
 )
 from toolbox.tuning.objective import Constraint, TuningObjective, make_evaluator
 from toolbox.tuning.space import Array
 
 #: Offset of the held-out noise seeds from ``[simulation] seed``.
 OOS_SEED_OFFSET = 1_000_000
+#: Offset of the further tuning noise seeds (``[robust] noise_seeds > 1``).
+TUNING_SEED_OFFSET = 2_000_000
+
+
+def with_noise_seed(cfg: Config, seed: int) -> Config:
+    """``cfg`` with the sensor noise of ``seed`` (``[simulation] seed``)."""
+    return replace(cfg, simulation=replace(cfg.simulation, seed=seed))
+
+
+def tuning_seeds(cfg: Config) -> list[int]:
+    """The noise seeds tuning sees: ``[simulation] seed``, then
+    ``simulation.seed + TUNING_SEED_OFFSET + k`` for ``k = 1 .. noise_seeds - 1``."""
+    base = cfg.simulation.seed
+    return [base] + [base + TUNING_SEED_OFFSET + k for k in range(1, cfg.robust.noise_seeds)]
 
 
 def tuning_ensemble(cfg: Config, controller: str) -> Ensemble | None:
-    """The ``[robust]`` tuning ensemble of law ``controller``; None when ``members == 0``."""
+    """The ``[robust]`` tuning ensemble of law ``controller``: the ``members`` plants
+    (or the nominal plant alone) on the ``noise_seeds`` realisations
+    (:func:`~toolbox.tuning.ensemble.noise_cases`); None when ``members == 0`` and
+    ``noise_seeds == 1`` (the nominal plant on its own noise)."""
     r = cfg.robust
-    if r.members == 0:
+    if r.members == 0 and r.noise_seeds == 1:
         return None
-    return Ensemble(
-        draw_members(cfg, controller, r.members, TUNING_STREAM), r.aggregate, r.cvar_alpha
-    )
+    if r.members:
+        plants = draw_members(cfg, controller, r.members, TUNING_STREAM)
+    else:
+        plants = (nominal_case(cfg, controller),)
+    cases, ids, noise = noise_cases(plants, r.noise_seeds, r.noise_pairing)
+    seeds = tuple(tuning_seeds(cfg))
+    return Ensemble(cases, r.aggregate, r.cvar_alpha, ids, noise, seeds)
 
 
 def held_out_seeds(cfg: Config) -> list[int]:
@@ -60,19 +83,24 @@ def held_out_seeds(cfg: Config) -> list[int]:
 CaseWeights = tuple[list[int] | None, list[float] | None]
 
 
-def case_weights(cfg: Config, cases: Sequence[PlantCase], count: int) -> CaseWeights:
+def case_weights(
+    cfg: Config, cases: Sequence[PlantCase], count: int, plant_ids: Sequence[int] = ()
+) -> CaseWeights:
     """Plant labels and ``p2p_basis`` needs of ``count`` metric dicts laid out
-    scenario-major over the member plants ``cases`` (entry ``s M + m`` is plant ``m``,
-    repeated for every noise seed); no labels on the nominal plant alone."""
+    scenario-major over the cases ``cases`` (entry ``s C + c`` is case ``c``, repeated
+    for every noise seed); case ``c`` is plant ``plant_ids[c]`` (default ``c``). No
+    labels on the nominal plant alone."""
     req = cfg.requirements
     if not cases:
         need = p2p_need(req, SwayYawModel.from_settings(cfg.plant), cfg.disturbance)
         return None, [need] * count if need else None
-    plants = [i % len(cases) for i in range(count)]
+    ids = list(plant_ids) or list(range(len(cases)))
+    index = [i % len(cases) for i in range(count)]
+    plants = [ids[c] for c in index]
     if req.p2p_basis == "total":
         return plants, None
     needs = [p2p_need(req, c.model, cfg.disturbance, c.disturbance_scale) for c in cases]
-    return plants, [needs[m] for m in plants]
+    return plants, [needs[c] for c in index]
 
 
 @dataclass(frozen=True)
@@ -83,10 +111,11 @@ class RequirementConstraint:
 
     cfg: Config
     cases: tuple[PlantCase, ...] = ()
+    plant_ids: tuple[int, ...] = ()
 
     def __call__(self, metrics: Sequence[Mapping[str, Array]]) -> Array:
-        """Violations (B,) of metric dicts (one per scenario x plant, each (B,))."""
-        weights = case_weights(self.cfg, self.cases, len(metrics))
+        """Violations (B,) of metric dicts (one per scenario x case, each (B,))."""
+        weights = case_weights(self.cfg, self.cases, len(metrics), self.plant_ids)
         return evaluate(self.cfg.requirements.for_tuning(), metrics, *weights).violation
 
 
@@ -97,7 +126,9 @@ def requirement_constraint(cfg: Config) -> Constraint | None:
     if cfg.requirements.mode != "enforce":
         return None
     ensemble = tuning_ensemble(cfg, cfg.controller.kind)
-    return RequirementConstraint(cfg, ensemble.cases if ensemble is not None else ())
+    if ensemble is None:
+        return RequirementConstraint(cfg)
+    return RequirementConstraint(cfg, ensemble.cases, ensemble.plant_ids)
 
 
 def requirements_block(
@@ -105,17 +136,21 @@ def requirements_block(
     metrics: list[dict[str, Array]],
     labels: list[str],
     cases: Sequence[PlantCase] = (),
+    plant_ids: Sequence[int] = (),
 ) -> dict[str, Any]:
     """``requirements_mode, requirements, deployable, deployable_reasons`` of row 0 of
-    ``metrics`` (one dict per case, scenario-major over the member plants ``cases``),
-    worst over the cases (:func:`toolbox.requirements.summary`)."""
-    report = evaluate(cfg.requirements, metrics, *case_weights(cfg, cases, len(metrics)))
+    ``metrics`` (one dict per case, scenario-major over ``cases``, case ``c`` being
+    plant ``plant_ids[c]``), worst over the cases (:func:`toolbox.requirements.summary`)."""
+    weights = case_weights(cfg, cases, len(metrics), plant_ids)
+    report = evaluate(cfg.requirements, metrics, *weights)
     return summary(report, 0, cfg.metrics.steady_window, labels)
 
 
-def _members(objective: TuningObjective) -> tuple[PlantCase, ...]:
-    """The member plants of ``objective`` (none on the nominal plant)."""
-    return objective.ensemble.cases if objective.ensemble is not None else ()
+def _members(objective: TuningObjective) -> tuple[tuple[PlantCase, ...], tuple[int, ...]]:
+    """The cases of ``objective`` and the plant of each (none on the nominal plant)."""
+    if objective.ensemble is None:
+        return (), ()
+    return objective.ensemble.cases, objective.ensemble.plant_ids
 
 
 def _settings(cfg: Config) -> dict[str, Any]:
@@ -126,10 +161,12 @@ def _settings(cfg: Config) -> dict[str, Any]:
 def in_sample(objective: TuningObjective, cfg: Config, gains: Array) -> dict[str, Any]:
     """The tuning scores of gain rows (2, G): the winner, then the default gains.
 
-    Keys: ``cost``, ``rmse_deg`` (per scenario, mean over the members),
-    ``member_costs`` (J per member), ``members`` (0: nominal plant), ``noise_seed``,
-    ``default_cost``, the ``[robust]`` rule, the winner's requirements (worst over
-    scenarios x members, :func:`requirements_block`) and ``violation`` with a constraint.
+    Keys: ``cost``, ``rmse_deg`` (per scenario, mean over the cases),
+    ``member_costs`` (J per case: member, or member x noise seed), ``members``
+    (0: nominal plant), ``noise_seed``, ``noise_seeds`` (every tuning noise seed),
+    ``noise_pairing``, ``default_cost``, the ``[robust]`` rule, the winner's
+    requirements (worst over scenarios x cases, :func:`requirements_block`) and
+    ``violation`` with a constraint.
     """
     c = objective.scenario_costs(gains)
     J = objective.combine(c)
@@ -139,10 +176,12 @@ def in_sample(objective: TuningObjective, cfg: Config, gains: Array) -> dict[str
         "member_costs": objective.member_costs(c)[0].tolist(),
         "members": cfg.robust.members,
         "noise_seed": cfg.simulation.seed,
+        "noise_seeds": tuning_seeds(cfg),
+        "noise_pairing": cfg.robust.noise_pairing,
         "default_cost": float(J[1]),
         **_settings(cfg),
         **requirements_block(
-            cfg, objective.case_metrics(c), objective.case_labels(), _members(objective)
+            cfg, objective.case_metrics(c), objective.case_labels(), *_members(objective)
         ),
     }
     cv = objective.violation(c)
@@ -188,13 +227,18 @@ def out_of_sample(
     seeds = held_out_seeds(cfg)
     constraint = objective.constraint
     if isinstance(constraint, RequirementConstraint):  # the held-out plants' needs
-        constraint = replace(constraint, cases=cases)
+        constraint = replace(constraint, cases=cases, plant_ids=())
     costs, rmse, cv, metrics, labels = [], [], [], [], []
     for seed in seeds:
-        loop = build_closed_loop(replace(cfg, simulation=replace(cfg.simulation, seed=seed)), law)
+        loop = build_closed_loop(with_noise_seed(cfg, seed), law)
         evaluator, _ = make_evaluator(loop, backend, threads)
         scorer = replace(
-            objective, loop=loop, evaluator=evaluator, ensemble=ensemble, constraint=constraint
+            objective,
+            loop=loop,
+            evaluator=evaluator,
+            ensemble=ensemble,
+            constraint=constraint,
+            noise_evaluators=(),
         )
         c = scorer.scenario_costs(gains)
         costs.append(scorer.member_costs(c))

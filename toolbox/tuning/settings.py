@@ -23,6 +23,8 @@ from toolbox.optim.registry import BASELINES, OPTIMIZERS
 SPACES = ("paper", "full", "reduced")
 #: Rules that aggregate the cost over the members of a plant ensemble.
 AGGREGATES = ("mean", "worst", "cvar")
+#: How the tuning plants meet the tuning noise realisations (``[robust] noise_pairing``).
+NOISE_PAIRINGS = ("all", "cycle")
 #: Optimizer names ``[tuning] optimizer`` accepts (the six and the random baseline).
 TUNABLE_OPTIMIZERS = (*OPTIMIZERS, *BASELINES)
 
@@ -159,6 +161,15 @@ class RobustSettings:
     oos_members : int
         Fresh plants of the re-scoring, drawn from a stream tuning never uses
         (0: the nominal plant only).
+    noise_seeds : int
+        Sensor-noise realisations the tuning sees, K >= 1: 1 (default) is
+        ``[simulation] seed`` alone, as without this key; realisation ``k >= 1``
+        is the noise of seed ``simulation.seed + 2000000 + k``.
+    noise_pairing : str
+        How plants and realisations combine when ``noise_seeds > 1``: ``all``
+        (every plant on every realisation, M K cases, K times the simulation
+        cost) or ``cycle`` (plant ``m`` on realisation ``m mod K``, M cases, the
+        cost of one realisation; needs ``noise_seeds <= members``).
     """
 
     members: int = 0
@@ -167,6 +178,8 @@ class RobustSettings:
     seed: int = 0
     oos_noise_seeds: int = 4
     oos_members: int = 4
+    noise_seeds: int = 1
+    noise_pairing: str = "all"
 
     def __post_init__(self) -> None:
         require(0 <= self.members <= 1000, "robust.members", self.members, "0 <= members <= 1000")
@@ -180,3 +193,14 @@ class RobustSettings:
         for key in ("oos_noise_seeds", "oos_members"):
             value = getattr(self, key)
             require(0 <= value <= 1000, f"robust.{key}", value, "0 <= value <= 1000")
+        k = self.noise_seeds
+        require(1 <= k <= 1000, "robust.noise_seeds", k, "1 <= noise_seeds <= 1000")
+        pairings = ", ".join(NOISE_PAIRINGS)
+        require(
+            self.noise_pairing in NOISE_PAIRINGS,
+            "robust.noise_pairing",
+            self.noise_pairing,
+            pairings,
+        )
+        if self.noise_pairing == "cycle":
+            require(k <= max(1, self.members), "robust.noise_seeds", k, "<= members with cycle")
