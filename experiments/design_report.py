@@ -62,7 +62,22 @@ def profile_settings(cfg: Any) -> dict[str, Any]:
         "oos_members": r.oos_members,
         "p2p_basis": cfg.requirements.p2p_basis,
         "tuning_margin": cfg.requirements.tuning_margin,
+        "noise_seeds": r.noise_seeds,
+        "noise_pairing": r.noise_pairing,
+        "sosmc_discretisation": cfg.controller.sosmc.discretisation,
     }
+
+
+def noise_phrase(p: dict[str, Any]) -> str:
+    """How the tuning plants meet the sensor-noise realisations (empty for one)."""
+    k = p.get("noise_seeds", 1)
+    if k <= 1:
+        return ""
+    if p.get("noise_pairing") == "cycle":
+        if k == p["members"]:
+            return ", each on its own sensor-noise realisation"
+        return f", plant m on noise realisation m mod {k}"
+    return f", each on {k} sensor-noise realisations"
 
 
 def step_figures(cmp: Any, figures: Path) -> dict[str, str]:
@@ -161,7 +176,8 @@ def problem_section(d: dict[str, Any]) -> str:
         f"- plant: `{p['coefficients']}` at {fmt(p['speed'])} m/s; rudder limited to "
         f"+-{fmt(p['rudder_max_deg'])} deg and {fmt(p['rudder_rate_max_deg_s'])} deg/s\n"
         f"- set points: {', '.join(p['scenarios'])}\n"
-        f"- robust ensemble: cost and requirements over {p['members']} plants "
+        f"- super-twisting law: {p.get('sosmc_discretisation', 'explicit')} discretisation\n"
+        f"- robust ensemble: cost and requirements over {p['members']} plants{noise_phrase(p)} "
         f"(cost: {p['aggregate']} over them)\n"
         f"- requirements ({c['requirements_mode']}d), worst over set points x plants: "
         f"{limits}{basis}\n"

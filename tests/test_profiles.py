@@ -43,11 +43,16 @@ def test_engineering_profile_differs_where_it_says() -> None:
     eng, paper = load_profile("engineering"), Config()
     assert eng.plant.rudder_rate_max_deg_s == 20.0
     assert eng.requirements.enforced and not paper.requirements.enforced
-    assert eng.robust.members == 8 and paper.robust.members == 0
+    assert eng.robust.members == 16 and paper.robust.members == 0
+    assert (eng.robust.noise_seeds, eng.robust.noise_pairing) == (16, "cycle")
+    assert (paper.robust.noise_seeds, paper.robust.noise_pairing) == (1, "all")
+    assert eng.controller.sosmc.discretisation == "implicit"
+    assert paper.controller.sosmc.discretisation == "explicit"
     assert (eng.campaign.quick_seeds, eng.campaign.quick_budget) == (2, 100)
     same = dataclasses.replace(
         eng,
         plant=paper.plant,
+        controller=paper.controller,
         requirements=paper.requirements,
         robust=paper.robust,
         campaign=paper.campaign,
@@ -61,11 +66,12 @@ def test_engineering_requirements_keep_the_issue_limits() -> None:
     counts and the tuning's margin. The paper profile keeps the whole peak-to-peak, no margin."""
     eng, paper = load_profile("engineering").requirements, Config().requirements
     assert eng.limits == paper.limits
-    assert (eng.p2p_basis, eng.plant_share, eng.tuning_margin) == ("excess", 1.0, 0.05)
+    assert (eng.p2p_basis, eng.plant_share, eng.tuning_margin) == ("excess", 1.0, 0.1)
     assert (paper.p2p_basis, paper.plant_share, paper.tuning_margin) == ("total", 1.0, 0.0)
     assert paper.for_tuning() is paper
     tight = eng.for_tuning()
-    assert tight.overshoot_pct == pytest.approx(4.75) and tight.final_rudder_p2p_deg == 1.9
+    assert tight.overshoot_pct == pytest.approx(4.5)
+    assert tight.final_rudder_p2p_deg == pytest.approx(1.8)
     assert math.isinf(tight.settling_time_s) and tight.p2p_basis == "excess"
 
 

@@ -26,7 +26,7 @@ call; the objective merges the calls back into the candidate-major layout.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -34,7 +34,7 @@ import numpy as np
 from toolbox.config import Config
 from toolbox.control.factory import make_law
 from toolbox.plant.model import SwayYawModel
-from toolbox.sim.compiled import PlantCase
+from toolbox.sim.compiled import PlantCase, ScenarioResult
 from toolbox.tuning.settings import AGGREGATES
 from toolbox.tuning.space import Array
 
@@ -160,6 +160,25 @@ class Ensemble:
         """Gain rows (B, G) -> rows (B M, G) and one plant per row, candidate-major."""
         return np.repeat(gains, self.size, axis=0), list(self.cases) * len(gains)
 
+    def run(
+        self, evaluators: Sequence[Callable[..., list[ScenarioResult]]], gains: Array
+    ) -> list[ScenarioResult]:
+        """Every gain row (B, G) on every case, rows candidate-major (row ``b C + c``).
+
+        ``evaluators[k]`` simulates on noise realisation ``k``: one call when every
+        case is on realisation 0 (as without noise realisations), else one call per
+        realisation, merged by :func:`merge_groups`.
+        """
+        groups = self.noise_groups()
+        if len(groups) == 1 and 0 in groups:
+            rows, plants = self.tile(gains)
+            return evaluators[0](rows, plants=plants)
+        parts = {}
+        for k, idx in groups.items():
+            cases = [self.cases[i] for i in idx]
+            parts[k] = evaluators[k](np.repeat(gains, len(idx), axis=0), plants=cases * len(gains))
+        return merge_groups(parts, groups, len(gains), self.size)
+
     def per_member(self, rows: Array) -> Array:
         """Row values (..., B M) -> (..., B, M)."""
         return rows.reshape(*rows.shape[:-1], -1, self.size)
@@ -199,3 +218,31 @@ def member_metrics(metrics: Sequence[dict[str, Array]], members: int) -> list[di
         for scen in metrics
         for m in range(members)
     ]
+
+
+def merge_groups(
+    parts: Mapping[int, list[ScenarioResult]],
+    groups: Mapping[int, list[int]],
+    batch: int,
+    size: int,
+) -> list[ScenarioResult]:
+    """Per-realisation results -> one result per scenario over B C rows, candidate-major.
+
+    ``parts[k]`` holds the B C_k rows of the cases ``groups[k]`` (candidate-major
+    within the group); row ``b C + groups[k][j]`` of the merged result is row
+    ``b C_k + j`` of ``parts[k]``.
+    """
+    out = []
+    for s, first in enumerate(next(iter(parts.values()))):
+        metrics = {name: np.empty(batch * size) for name in first.metrics}
+        diverged = np.empty(batch * size, dtype=bool)
+        final = np.empty((batch * size, first.final_state.shape[1]))
+        for k, idx in groups.items():
+            res = parts[k][s]
+            rows = (np.arange(batch)[:, None] * size + np.asarray(idx)[None, :]).ravel()
+            for name, value in res.metrics.items():
+                metrics[name][rows] = value
+            diverged[rows] = res.diverged
+            final[rows] = res.final_state
+        out.append(ScenarioResult(metrics, diverged, final, first.backend))
+    return out

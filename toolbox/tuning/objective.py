@@ -68,34 +68,6 @@ def make_evaluator(
     return partial(numpy_results, loop), "numpy"
 
 
-def merge_groups(
-    parts: Mapping[int, list[ScenarioResult]],
-    groups: Mapping[int, list[int]],
-    batch: int,
-    size: int,
-) -> list[ScenarioResult]:
-    """Per-realisation results -> one result per scenario over B C rows, candidate-major.
-
-    ``parts[k]`` holds the B C_k rows of the cases ``groups[k]`` (candidate-major
-    within the group); row ``b C + groups[k][j]`` of the merged result is row
-    ``b C_k + j`` of ``parts[k]``.
-    """
-    out = []
-    for s, first in enumerate(next(iter(parts.values()))):
-        metrics = {name: np.empty(batch * size) for name in first.metrics}
-        diverged = np.empty(batch * size, dtype=bool)
-        final = np.empty((batch * size, first.final_state.shape[1]))
-        for k, idx in groups.items():
-            res = parts[k][s]
-            rows = (np.arange(batch)[:, None] * size + np.asarray(idx)[None, :]).ravel()
-            for name, value in res.metrics.items():
-                metrics[name][rows] = value
-            diverged[rows] = res.diverged
-            final[rows] = res.final_state
-        out.append(ScenarioResult(metrics, diverged, final, first.backend))
-    return out
-
-
 @dataclass(frozen=True)
 class ScenarioCosts:
     """Per-scenario cost ingredients of R simulated rows (R = B, or B M on an ensemble).
@@ -142,19 +114,11 @@ class TuningObjective:
         return 1 if self.ensemble is None else self.ensemble.size
 
     def results(self, gains: Array) -> list[ScenarioResult]:
-        """One simulator call: every gain row (B, G) on every member; rows candidate-major."""
+        """Every gain row (B, G) on every member, rows candidate-major: one simulator call
+        (one per noise realisation with ``[robust] noise_seeds > 1``)."""
         if self.ensemble is None:
             return self.evaluator(gains)
-        groups = self.ensemble.noise_groups()
-        if len(groups) == 1 and 0 in groups:  # one call of every row
-            rows, plants = self.ensemble.tile(gains)
-            return self.evaluator(rows, plants=plants)
-        evaluators = (self.evaluator, *self.noise_evaluators)
-        parts = {}
-        for k, idx in groups.items():
-            cases = [self.ensemble.cases[i] for i in idx]
-            parts[k] = evaluators[k](np.repeat(gains, len(idx), axis=0), plants=cases * len(gains))
-        return merge_groups(parts, groups, len(gains), self.members)
+        return self.ensemble.run((self.evaluator, *self.noise_evaluators), gains)
 
     def scenario_costs(self, gains: Array) -> ScenarioCosts:
         """RMSE, rudder TV rate and all metrics of every scenario for gain rows (B, G)."""
