@@ -9,6 +9,7 @@ import pytest
 
 from toolbox.config import Config, config_from_dict
 from toolbox.errors import ConfigError
+from toolbox.profiles import load_profile
 from toolbox.sim.settings import SimulationSettings
 from toolbox.tuning.ensemble import noise_cases
 from toolbox.tuning.run import make_objective, tune
@@ -103,3 +104,14 @@ def test_noise_settings_from_toml_and_bad_values() -> None:
         RobustSettings(noise_pairing="random")
     with pytest.raises(ConfigError, match=r"robust\.noise_seeds"):
         RobustSettings(members=2, noise_seeds=3, noise_pairing="cycle")
+
+
+@pytest.mark.slow
+def test_engineering_design_is_deployable_in_and_out_of_sample() -> None:
+    """The shipped engineering problem gives a design that meets every requirement on
+    the plants and noise it was tuned on and on fresh ones (docs/tuning.md, "Feasibility")."""
+    d = tune(load_profile("engineering"), seed=0).to_dict()
+    assert d["in_sample"]["deployable"], d["in_sample"]["deployable_reasons"]
+    assert d["out_of_sample"]["deployable"], d["out_of_sample"]["deployable_reasons"]
+    ins = d["in_sample"]
+    assert len(ins["member_costs"]) == 16 and len(set(ins["noise_seeds"])) == 16
