@@ -102,8 +102,17 @@ def test_noise_settings_from_toml_and_bad_values() -> None:
         RobustSettings(noise_seeds=0)
     with pytest.raises(ConfigError, match=r"robust\.noise_pairing"):
         RobustSettings(noise_pairing="random")
-    with pytest.raises(ConfigError, match=r"robust\.noise_seeds"):
-        RobustSettings(members=2, noise_seeds=3, noise_pairing="cycle")
+    assert RobustSettings(members=2, noise_seeds=3, noise_pairing="cycle").realisations == 2
+    assert RobustSettings(members=2, noise_seeds=3).realisations == 3
+
+
+def test_cycle_uses_at_most_one_realisation_per_plant() -> None:
+    """Fewer members than noise seeds (e.g. ``members = 4`` over the engineering profile)."""
+    cfg = robust(ONE, members=2, noise_seeds=5, noise_pairing="cycle")
+    assert tuning_seeds(cfg) == [0, TUNING_SEED_OFFSET + 1]
+    obj = make_objective(cfg)
+    assert obj.members == 2 and len(obj.noise_evaluators) == 1
+    assert make_objective(robust(ONE, noise_seeds=3, noise_pairing="cycle")).ensemble is None
 
 
 @pytest.mark.slow

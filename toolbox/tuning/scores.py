@@ -51,9 +51,10 @@ def with_noise_seed(cfg: Config, seed: int) -> Config:
 
 def tuning_seeds(cfg: Config) -> list[int]:
     """The noise seeds tuning sees: ``[simulation] seed``, then
-    ``simulation.seed + TUNING_SEED_OFFSET + k`` for ``k = 1 .. noise_seeds - 1``."""
+    ``simulation.seed + TUNING_SEED_OFFSET + k`` for ``k = 1 .. K - 1``, K the
+    realisations used (:attr:`~toolbox.tuning.settings.RobustSettings.realisations`)."""
     base = cfg.simulation.seed
-    return [base] + [base + TUNING_SEED_OFFSET + k for k in range(1, cfg.robust.noise_seeds)]
+    return [base] + [base + TUNING_SEED_OFFSET + k for k in range(1, cfg.robust.realisations)]
 
 
 def tuning_ensemble(cfg: Config, controller: str) -> Ensemble | None:
@@ -62,13 +63,13 @@ def tuning_ensemble(cfg: Config, controller: str) -> Ensemble | None:
     (:func:`~toolbox.tuning.ensemble.noise_cases`); None when ``members == 0`` and
     ``noise_seeds == 1`` (the nominal plant on its own noise)."""
     r = cfg.robust
-    if r.members == 0 and r.noise_seeds == 1:
+    if r.members == 0 and r.realisations == 1:
         return None
     if r.members:
         plants = draw_members(cfg, controller, r.members, TUNING_STREAM)
     else:
         plants = (nominal_case(cfg, controller),)
-    cases, ids, noise = noise_cases(plants, r.noise_seeds, r.noise_pairing)
+    cases, ids, noise = noise_cases(plants, r.realisations, r.noise_pairing)
     seeds = tuple(tuning_seeds(cfg))
     return Ensemble(cases, r.aggregate, r.cvar_alpha, ids, noise, seeds)
 

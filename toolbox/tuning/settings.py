@@ -169,7 +169,8 @@ class RobustSettings:
         How plants and realisations combine when ``noise_seeds > 1``: ``all``
         (every plant on every realisation, M K cases, K times the simulation
         cost) or ``cycle`` (plant ``m`` on realisation ``m mod K``, M cases, the
-        cost of one realisation; needs ``noise_seeds <= members``).
+        cost of one realisation; at most one realisation per plant is used, see
+        :attr:`realisations`).
     """
 
     members: int = 0
@@ -180,6 +181,14 @@ class RobustSettings:
     oos_members: int = 4
     noise_seeds: int = 1
     noise_pairing: str = "all"
+
+    @property
+    def realisations(self) -> int:
+        """Noise realisations the tuning uses: ``noise_seeds``, at most one per plant
+        (``max(1, members)``) with ``cycle``."""
+        if self.noise_pairing == "cycle":
+            return min(self.noise_seeds, max(1, self.members))
+        return self.noise_seeds
 
     def __post_init__(self) -> None:
         require(0 <= self.members <= 1000, "robust.members", self.members, "0 <= members <= 1000")
@@ -202,5 +211,3 @@ class RobustSettings:
             self.noise_pairing,
             pairings,
         )
-        if self.noise_pairing == "cycle":
-            require(k <= max(1, self.members), "robust.noise_seeds", k, "<= members with cycle")
