@@ -93,6 +93,10 @@ class TuningObjective:
     constraint : callable, optional
         Violations from the metrics of every scenario x plant (see :data:`Constraint`);
         None: unconstrained.
+    noise_evaluators : tuple of Evaluator
+        Evaluators of the closed loop on further noise realisations: entry ``k - 1``
+        simulates the cases of realisation ``k`` of ``ensemble.noise`` (realisation
+        0 is ``evaluator``).
     """
 
     loop: ClosedLoop
@@ -102,6 +106,7 @@ class TuningObjective:
     backend: str
     ensemble: Ensemble | None = None
     constraint: Constraint | None = None
+    noise_evaluators: tuple[Evaluator, ...] = ()
 
     @property
     def members(self) -> int:
@@ -109,11 +114,11 @@ class TuningObjective:
         return 1 if self.ensemble is None else self.ensemble.size
 
     def results(self, gains: Array) -> list[ScenarioResult]:
-        """One simulator call: every gain row (B, G) on every member; rows candidate-major."""
+        """Every gain row (B, G) on every member, rows candidate-major: one simulator call
+        (one per noise realisation with ``[robust] noise_seeds > 1``)."""
         if self.ensemble is None:
             return self.evaluator(gains)
-        rows, plants = self.ensemble.tile(gains)
-        return self.evaluator(rows, plants=plants)
+        return self.ensemble.run((self.evaluator, *self.noise_evaluators), gains)
 
     def scenario_costs(self, gains: Array) -> ScenarioCosts:
         """RMSE, rudder TV rate and all metrics of every scenario for gain rows (B, G)."""
@@ -159,7 +164,8 @@ class TuningObjective:
         names = [s.name for s in self.loop.signals]
         if self.ensemble is None:
             return names
-        return [f"{n}, plant {m}" for n in names for m in range(self.members)]
+        tags = self.ensemble.case_tags()
+        return [f"{n}, {tag}" for n in names for tag in tags]
 
     def violation(self, c: ScenarioCosts) -> Array | None:
         """Total constraint violation per candidate (B,), or None without a constraint."""
