@@ -91,6 +91,15 @@ class CompiledSimulator:
     threads: int = 2
     flags: tuple[str, ...] = DEFAULT_FLAGS
     kernels: dict[tuple[int, PlantStructure], Kernel] = field(default_factory=dict, init=False)
+    inputs: list[Array] = field(default_factory=list, init=False)
+
+    def step_inputs(self) -> list[Array]:
+        """The per-step input matrix of every scenario (computed once: the closed
+        loop's signals do not change)."""
+        if not self.inputs:
+            ms = self.closed_loop.config.metrics
+            self.inputs.extend(step_inputs(sig, ms) for sig in self.closed_loop.signals)
+        return self.inputs
 
     def kernel(self, n_steps: int, structure: PlantStructure | None = None) -> Kernel:
         """The kernel for horizon ``n_steps`` and plant ``structure`` (default: the
@@ -128,10 +137,10 @@ class CompiledSimulator:
         structure = PlantStructure.of(*(c.model for c in cases))
         ms, matrix = cl.config.metrics, case_matrix(cases)
         results = []
-        for sig in cl.signals:
+        for sig, u in zip(cl.signals, self.step_inputs(), strict=True):
             s0 = initial_states(cl.law, g, x, sig, ms, matrix)
             kernel = self.kernel(sig.n_steps, structure)
-            final = kernel.run(s0, step_inputs(sig, ms), self.threads)
+            final = kernel.run(s0, u, self.threads)
             metrics, diverged, state = metrics_from_final(final, cl.law, sig, x, ms)
             results.append(ScenarioResult(metrics, diverged, state, "compiled"))
         return results

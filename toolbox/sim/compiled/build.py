@@ -110,8 +110,11 @@ class Kernel:
         cuts = np.linspace(0, blocks, max(1, threads) + 1).astype(int) * self.width
         bounds = np.minimum(cuts, s0.shape[0])
         parts = [(a, b) for a, b in itertools.pairwise(bounds) if b > a]
-        with ThreadPoolExecutor(max_workers=max(1, len(parts))) as pool:
-            flags = list(pool.map(lambda ab: self._call(s0, u, out, *ab), parts))
+        if len(parts) == 1:  # one thread: no pool (its start-up costs more than a small batch)
+            flags = [self._call(s0, u, out, *parts[0])]
+        else:
+            with ThreadPoolExecutor(max_workers=len(parts)) as pool:
+                flags = list(pool.map(lambda ab: self._call(s0, u, out, *ab), parts))
         if any(flags):
             raise ToolboxError(f"compiled kernel {self.path.name} failed (flag {max(flags)})")
         return out
