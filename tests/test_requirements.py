@@ -239,3 +239,15 @@ def test_tuning_constraint_takes_each_plants_need_and_the_margin() -> None:
     constraint = requirement_constraint(cfg)
     assert constraint is not None
     assert np.asarray(constraint(metrics))[0] == pytest.approx((1.9 - 1.8) / 1.8)
+
+
+def test_the_peak_to_peak_row_says_what_it_counts() -> None:
+    metrics = [_dict(final_rudder_p2p_deg=3.0)]
+    total = evaluate(RequirementSettings(), metrics)
+    assert _row(total, "final_rudder_p2p_deg")["basis"] == "total"
+    assert "basis" not in _row(total, "overshoot_pct")
+    excess = evaluate(RequirementSettings(p2p_basis="excess"), metrics, None, [1.8])
+    row = _row(excess, "final_rudder_p2p_deg")
+    assert row["basis"] == "excess" and row["value"] == pytest.approx(1.2) and row["met"]
+    worse = evaluate(RequirementSettings(p2p_basis="excess"), metrics, None, [0.5])
+    assert "beyond the holding need is 2.5 deg > 2 deg" in reasons(worse, 0, 10.0)[0]

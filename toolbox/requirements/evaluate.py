@@ -68,6 +68,10 @@ class RequirementReport:
         Index of the metric dict giving ``value`` (-1 where none applies).
     mode : str
         ``report`` or ``enforce`` (from the settings).
+    p2p_basis : str
+        What the ``final_rudder_p2p_deg`` value counts (``[requirements] p2p_basis``):
+        ``total``, or ``excess`` (beyond the rudder's holding need); written into that
+        row of :meth:`to_list` as ``basis``.
     """
 
     names: tuple[str, ...]
@@ -75,6 +79,7 @@ class RequirementReport:
     value: Array
     worst: NDArray[np.int64]
     mode: str
+    p2p_basis: str = "total"
 
     @property
     def margin(self) -> Array:
@@ -101,9 +106,10 @@ class RequirementReport:
         return self.met.all(axis=0)
 
     def to_list(self, b: int = 0) -> list[dict[str, Any]]:
-        """Candidate ``b``: one ``{"name", "value", "limit", "margin", "met"}`` per requirement."""
+        """Candidate ``b``: one ``{"name", "value", "limit", "margin", "met"}`` per
+        requirement; the ``final_rudder_p2p_deg`` row also says its ``basis``."""
         margin, met = self.margin, self.met
-        return [
+        rows = [
             {
                 "name": name,
                 "value": float(self.value[r, b]),
@@ -113,6 +119,10 @@ class RequirementReport:
             }
             for r, name in enumerate(self.names)
         ]
+        for row in rows:
+            if row["name"] == P2P:
+                row["basis"] = self.p2p_basis
+        return rows
 
 
 def evaluate(
@@ -157,7 +167,9 @@ def evaluate(
         keep = kept_plants(cases, limits, np.asarray(plants), settings.plant_share)
         cases = {name: (stack, keep & mask) for name, (stack, mask) in cases.items()}
     values, worst = zip(*(_worst(*cases[name]) for name in REQUIREMENTS), strict=True)
-    return RequirementReport(REQUIREMENTS, limits, np.array(values), np.array(worst), settings.mode)
+    return RequirementReport(
+        REQUIREMENTS, limits, np.array(values), np.array(worst), settings.mode, settings.p2p_basis
+    )
 
 
 def evaluate_on_plant(
@@ -257,6 +269,8 @@ def reasons(
             continue
         what, unit, scale = _WORDING[name]
         what = what.format(w=f"{steady_window_s:g}")
+        if name == P2P and report.p2p_basis == "excess":
+            what += " beyond the holding need"
         value, limit = report.value[r, b] * scale, report.limit[r] * scale
         where = "" if labels is None else f" ({labels[report.worst[r, b]]})"
         if math.isinf(value):
