@@ -111,3 +111,26 @@ def test_engineering_profile_campaign_tunes_on_the_ensemble(
     oos = rep["tuning"]["paper"]["out_of_sample"]
     assert oos["members"] == 8 and len(oos["noise_seeds"]) == 4  # the engineering held-out set
     assert rep["tuning"]["paper"]["algorithms"]["sar"]["J"]["n"] == 2
+
+
+def test_quick_campaign_with_a_budget_ladder_reports_every_rung(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    ladder = CAMPAIGN.replace('"ga", "gwo"', '"ga"') + "budget_ladder = [40, 60]\n"
+    (tmp_path / "c.toml").write_text(CONFIG + ladder)
+    args = ["campaign", "--quick", "--json", "--space", "paper", "--out", str(tmp_path / "camp")]
+    assert main([*args, "--config", str(tmp_path / "c.toml")]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    rungs = rep["ladder"]["paper"]
+    assert list(rungs) == ["40", "60"]  # 60 is the quick budget itself, run once
+    assert list(rungs["40"]) == ["sar", "ga", "random"]
+    assert rungs["60"]["ga"]["J"] == rep["tuning"]["paper"]["algorithms"]["ga"]["J"]
+    sar = rungs["40"]["sar"]
+    assert sar["fes"]["mean"] == 40 and sar["J"]["n"] == 2
+    assert 10 <= sar["fes_to_best"]["median"] <= 40
+    text = Path(rep["report"]).read_text()
+    table = text.split("### Budget ladder")[1]
+    oos = f"{sar['out_of_sample']['mean']:.7g}"
+    assert f"| SAR | 40 | {sar['J']['mean']:.7g} | {sar['J']['std']:.3g} | {oos} |" in table
+    assert "| RANDOM | 60 |" in table
+    assert rep["tasks"]["total"] == 2 * 3 * 2 + 1  # two budgets x three names x two seeds, a draw

@@ -189,4 +189,6 @@ def test_budget_ladder_repeats_the_runs_at_each_budget(
     assert rungs["50"]["sar"]["J"] == out["tuning"]["paper"]["algorithms"]["sar"]["J"]
     assert rungs["30"]["sar"]["J"]["n"] == 2
     assert rungs["30"]["sar"]["out_of_sample"] is not None
+    assert rungs["30"]["sar"]["fes"]["mean"] == 30 and rungs["50"]["sar"]["fes"]["max"] == 50
+    assert rungs["30"]["sar"]["fes_to_best"]["max"] <= 30
     assert out["tasks"] == {"total": 4, "ran": 4, "skipped": 0}  # 50 is not run twice

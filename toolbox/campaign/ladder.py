@@ -6,6 +6,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from toolbox.campaign.stats import describe
 
 
@@ -17,10 +19,11 @@ def ladder_budgets(ladder: Sequence[int], budget: int) -> tuple[int, ...]:
 def ladder_summary(
     rows: Sequence[dict[str, Any]], names: Sequence[str], budgets: Sequence[int]
 ) -> dict[str, Any]:
-    """Per space, budget and optimizer: ``J`` and ``out_of_sample`` (summaries or None).
+    """Per space, budget and optimizer: the cost and FE summaries of :func:`ladder_cell`.
 
     ``rows`` are task results at any budget (the campaign's and the ladder's);
-    keys are ``{space: {str(budget): {name: {...}}}}``.
+    keys are ``{space: {str(budget): {name: {...}}}}``, budgets ascending and
+    names in the order given.
     """
     out: dict[str, Any] = {}
     for r in rows:
@@ -30,16 +33,34 @@ def ladder_summary(
             cell.setdefault(t["optimizer"], []).append(r)
     return {
         space: {
-            b: {name: _cell(v[name]) for name in names if name in v}
+            b: {name: ladder_cell(v[name]) for name in names if name in v}
             for b, v in sorted(per.items(), key=lambda kv: int(kv[0]))
         }
         for space, per in out.items()
     }
 
 
-def _cell(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+def ladder_cell(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One optimizer's runs at one budget.
+
+    Returns
+    -------
+    dict
+        ``J`` (in-sample cost, deg), ``out_of_sample`` (held-out cost, deg; None
+        unless every run has one), ``fes`` (FEs each run used) and
+        ``fes_to_best`` (the FE count at which each run first reached its own
+        final best J: late values mean the run was still improving), each a
+        :func:`~toolbox.campaign.stats.describe` summary over the seeds.
+    """
     held = all("out_of_sample" in r for r in rows)
     return {
         "J": describe([r["cost"] for r in rows]),
         "out_of_sample": describe([r["out_of_sample"]["cost"] for r in rows]) if held else None,
+        "fes": describe([r["evaluations"] for r in rows]),
+        "fes_to_best": describe([_fes_to_best(r["history"]) for r in rows]),
     }
+
+
+def _fes_to_best(history: dict[str, list[float]]) -> int:
+    """FEs after the first batch whose best-so-far J equals the run's final best."""
+    return int(history["fes"][int(np.argmin(history["best"]))])

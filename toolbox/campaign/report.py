@@ -164,6 +164,32 @@ def fixed_target_section(summ: dict[str, Any]) -> list[str]:
     ]
 
 
+def ladder_section(rungs: dict[str, Any] | None) -> list[str]:
+    """One space's budget ladder: J, held-out J and FEs per optimizer and budget (empty
+    without a ladder)."""
+    if not rungs:
+        return []
+    headers = ["optimizer", "FEs", "J mean", "J std", "J mean (out of sample)"]
+    headers.append("FEs to the run's final best (median)")
+    names = dict.fromkeys(n for cells in rungs.values() for n in cells)
+    rows = [
+        [n.upper(), fmt(c["fes"]["mean"], 7), fmt(c["J"]["mean"], 7), fmt(c["J"]["std"], 3),
+         fmt((c["out_of_sample"] or {}).get("mean"), 7), fmt(c["fes_to_best"]["median"], 7)]
+        for n in names
+        for c in (cells[n] for cells in rungs.values() if n in cells)
+    ]  # fmt: skip
+    return [
+        "### Budget ladder",
+        "",
+        "The same runs (seeds, optimizers and baselines) repeated at each budget of "
+        "`[campaign] budget_ladder`: whether a ranking holds as the budget grows. A run "
+        "whose final best comes late was still improving.",
+        "",
+        md_table(headers, rows),
+        "",
+    ]
+
+
 def robustness_table(rob: dict[str, Any]) -> str:
     """Success rate, RMSE spread and eq. 15 pass rates per controller."""
     headers = ["controller", "success", "mean J", "std", "95th pct", "Levant", "Moreno-Osorio"]
@@ -236,6 +262,7 @@ def write_report(summary: dict[str, Any], path: str | Path, folder: str | Path) 
             *held_out_section(summ),
             *calibration_section(summ),
             *fixed_target_section(summ),
+            *ladder_section(summary.get("ladder", {}).get(space)),
         ]
     spread = spread_plot(summary["tuning"], figdir / "results_spread.png")
     parts += ["## Spread of the final cost", "", _image(spread, path, "final J per run"), ""]
