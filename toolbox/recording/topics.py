@@ -74,6 +74,9 @@ TOPICS: dict[str, dict[str, tuple[str, str]]] = {
             for s in specs
         },
         "cost": ("cost", "cost of the candidate"),
+        # Constrained tuning only (enforced requirements).
+        "violation": ("1", "total normalised requirement violation (0: feasible)"),
+        "feasible": ("1", "the candidate meets every requirement"),
     },
 }
 

@@ -24,8 +24,9 @@ class TuningLogger:
 
     Each batch is written as it is evaluated, so an interrupted run keeps its
     history. ``/optimizer/evaluations`` has one field per gain of ``law``, named
-    as the law names it (``lam``, ``mu1`` ..., ``kp`` ...). Times are wall-clock
-    seconds since the logger was created.
+    as the law names it (``lam``, ``mu1`` ..., ``kp`` ...); a constrained run
+    (enforced requirements) adds each candidate's total ``violation`` and its
+    ``feasible`` flag. Times are wall-clock seconds since the logger was created.
     """
 
     def __init__(self, rec: RunRecorder, law: HasGains, space: SearchSpace) -> None:
@@ -56,8 +57,17 @@ class TuningLogger:
                 "fe": np.arange(first, first + b),
                 **gain_columns(self.law, gains),
                 "cost": np.asarray(info.costs),
+                **violation_columns(info.violations),
             },
         )
+
+
+def violation_columns(violations: np.ndarray | None) -> dict[str, np.ndarray]:
+    """``violation`` (B,) and ``feasible`` (B,) of a constrained batch; none unconstrained."""
+    if violations is None:
+        return {}
+    cv = np.asarray(violations, dtype=float)
+    return {"violation": cv, "feasible": cv == 0.0}
 
 
 def winner_metrics(res: TuningResult) -> dict[str, Any]:
