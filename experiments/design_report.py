@@ -5,8 +5,8 @@ Run from the repository root: ``python experiments/design_report.py [--budget N]
 ``engineering`` profile with one optimizer, budget and seed
 (:func:`toolbox.tuning.compare_laws.compare_laws`), draws their step responses
 with the rate-limited rudder (``docs/figures/design_<law>.png``), traces the
-trade-off curve when ``toolbox.tuning.pareto`` exists (``sosmc pareto``), tunes
-the super-twisting law on the ``paper`` profile, and compares the two verdicts.
+trade-off curve (``sosmc pareto``), tunes the super-twisting law on the
+``paper`` profile, and compares the two verdicts.
 The document is generated, never edited by hand; :func:`build_markdown` turns
 the collected numbers (plain dicts) into it.
 """
@@ -14,7 +14,6 @@ the collected numbers (plain dicts) into it.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import subprocess
@@ -79,9 +78,7 @@ def step_figures(cmp: Any, figures: Path) -> dict[str, str]:
 
 
 def pareto_data(args: argparse.Namespace) -> tuple[dict[str, Any] | None, str]:
-    """``sosmc pareto --json`` of the super-twisting law, or None and why not."""
-    if importlib.util.find_spec("toolbox.tuning.pareto") is None:
-        return None, "not traced: this version of the toolbox has no `sosmc pareto`."
+    """``sosmc pareto --json`` of the super-twisting law and its command, or None and why not."""
     cmd = ["pareto", "--profile", "engineering", "--points", str(args.pareto_points)]
     cmd += ["--budget", str(args.pareto_budget), "--optimizer", args.optimizer]
     cmd += ["--seed", str(args.seed)]
