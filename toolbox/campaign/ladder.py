@@ -48,8 +48,9 @@ def ladder_cell(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     dict
         ``J`` (in-sample cost, deg), ``out_of_sample`` (held-out cost, deg; None
         unless every run has one), ``fes`` (FEs each run used) and
-        ``fes_to_best`` (the FE count at which each run first reached its own
-        final best J: late values mean the run was still improving), each a
+        ``fes_to_best`` (the FE count from which on each run's best-so-far J
+        stayed at its final value: late values mean the run was still
+        improving), each a
         :func:`~toolbox.campaign.stats.describe` summary over the seeds.
     """
     held = all("out_of_sample" in r for r in rows)
@@ -62,5 +63,11 @@ def ladder_cell(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _fes_to_best(history: dict[str, list[float]]) -> int:
-    """FEs after the first batch whose best-so-far J equals the run's final best."""
-    return int(history["fes"][int(np.argmin(history["best"]))])
+    """FEs after the batch from which on the best-so-far J stays at its final value.
+
+    Not the first minimum: under feasibility rules the best-so-far J can rise
+    (a feasible point of higher J replaces an infeasible one).
+    """
+    best = np.asarray(history["best"], dtype=float)
+    changed = np.flatnonzero(best != best[-1])
+    return int(history["fes"][changed[-1] + 1 if changed.size else 0])
