@@ -132,5 +132,5 @@ def test_quick_campaign_with_a_budget_ladder_reports_every_rung(
     table = text.split("### Budget ladder")[1]
     oos = f"{sar['out_of_sample']['mean']:.7g}"
     assert f"| SAR | 40 | {sar['J']['mean']:.7g} | {sar['J']['std']:.3g} | {oos} |" in table
-    assert "| RANDOM | 60 |" in table
+    assert "| RANDOM (calibration) | 60 |" in table
     assert rep["tasks"]["total"] == 2 * 3 * 2 + 1  # two budgets x three names x two seeds, a draw

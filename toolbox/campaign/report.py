@@ -164,20 +164,23 @@ def fixed_target_section(summ: dict[str, Any]) -> list[str]:
     ]
 
 
-def ladder_section(rungs: dict[str, Any] | None) -> list[str]:
+def ladder_section(rungs: dict[str, Any] | None, baselines: Sequence[str] = ()) -> list[str]:
     """One space's budget ladder: J, held-out J and FEs per optimizer and budget (empty
-    without a ladder)."""
+    without a ladder; ``baselines`` are labelled as calibration rows)."""
     if not rungs:
         return []
     headers = ["optimizer", "FEs", "J mean", "J std", "J mean (out of sample)"]
     headers.append("FEs to the run's final best (median)")
-    names = dict.fromkeys(n for cells in rungs.values() for n in cells)
-    rows = [
-        [n.upper(), fmt(c["fes"]["mean"], 7), fmt(c["J"]["mean"], 7), fmt(c["J"]["std"], 3),
-         fmt((c["out_of_sample"] or {}).get("mean"), 7), fmt(c["fes_to_best"]["median"], 7)]
-        for n in names
-        for c in (cells[n] for cells in rungs.values() if n in cells)
-    ]  # fmt: skip
+    rows = []
+    for name in dict.fromkeys(n for cells in rungs.values() for n in cells):
+        label = name.upper() + (" (calibration)" if name in baselines else "")
+        for c in (cells[name] for cells in rungs.values() if name in cells):
+            oos = (c["out_of_sample"] or {}).get("mean")
+            J = c["J"]
+            rows.append(
+                [label, fmt(c["fes"]["mean"], 7), fmt(J["mean"], 7), fmt(J["std"], 3),
+                 fmt(oos, 7), fmt(c["fes_to_best"]["median"], 7)]
+            )  # fmt: skip
     return [
         "### Budget ladder",
         "",
@@ -243,6 +246,7 @@ def write_report(summary: dict[str, Any], path: str | Path, folder: str | Path) 
     path = Path(path)
     figdir = path.parent / "figures"
     parts = [*setup_section(summary, folder)]
+    settings = summary["settings"]
     for space, summ in summary["tuning"].items():
         conv = convergence_plot(space, summ, figdir / f"results_convergence_{space}.png")
         parts += [
@@ -262,7 +266,7 @@ def write_report(summary: dict[str, Any], path: str | Path, folder: str | Path) 
             *held_out_section(summ),
             *calibration_section(summ),
             *fixed_target_section(summ),
-            *ladder_section(summary.get("ladder", {}).get(space)),
+            *ladder_section(summary.get("ladder", {}).get(space), settings["baselines"]),
         ]
     spread = spread_plot(summary["tuning"], figdir / "results_spread.png")
     parts += ["## Spread of the final cost", "", _image(spread, path, "final J per run"), ""]
