@@ -26,6 +26,8 @@ import numpy as np
 from scipy.stats import mannwhitneyu
 
 from toolbox.optim import BASELINES, NONFINITE_PENALTY, OPTIMIZERS, Optimizer, make_optimizer
+from toolbox.optim.bee_colony import abc_fitness
+from toolbox.optim.feasibility import CV_FLOOR, F_CAP, K, selection_key
 from toolbox.optim.functions import FUNCTIONS
 from toolbox.optim.result import History, IterationInfo, OptimizeResult
 
@@ -248,6 +250,82 @@ def interface_section() -> list[str]:
     ]
 
 
+#: How each algorithm uses the selection key (read from its code): order or values.
+KEY_USE: dict[str, str] = {
+    "sar": "order only: the initial sort into the search and memory groups, the choice of "
+    "each social move's centre (a clue beats the current solution when its key is lower) "
+    "and the greedy acceptance of eqs. 23-25; restarts use no cost",
+    "ga": "order only: tournaments (lowest key of the entrants) and the (mu + lambda) "
+    "elitist survival (stable sort of parents and children by key)",
+    "ff": "order only: the swarm is sorted by key and a firefly moves toward every "
+    "strictly brighter one (lower key); the attraction `beta0 exp(-gamma r^2)` depends on "
+    "the distance alone, so no brightness value enters the arithmetic and the rules hold "
+    "exactly",
+    "gwo": "order only: the leaders alpha, beta, delta are the three lowest keys of the "
+    "pack and the previous leaders (stable sort); the positions average the leaders and "
+    "never see a cost",
+    "abc": "the greedy choice of employed bees and onlookers and the trial counters "
+    "(hence the scouts) use the order; the onlooker roulette uses the values, "
+    "`fit = 1 / (1 + key)` (see below)",
+    "gso": "order only: the producer is the lowest key, it moves to its best scan only "
+    "when that scan's key is lower; scroungers and rangers move without a cost",
+    "random": "the run's best point alone (kept by the shared bookkeeping)",
+}
+
+
+def _roulette(costs: Sequence[float], violations: Sequence[float]) -> np.ndarray:
+    """ABC's onlooker probabilities of a hive with these costs and violations."""
+    f, cv = np.array(costs, dtype=float), np.array(violations, dtype=float)
+    fit = abc_fitness(selection_key(f, cv))
+    return fit / fit.sum()
+
+
+def constraints_section() -> list[str]:
+    """Deb's feasibility rules, the selection key and how each algorithm uses it."""
+    one = abc_fitness(selection_key(np.array([12.0, 12.0]), np.array([0.0, 1e-3])))
+    mixed = _roulette([12.0, 12.0, 12.0], [0.0, 1e-3, 1e-3])
+    worst = _roulette([1.0, 5.0, 9.0], [2.0, 1.0, 0.5])
+    lines = [
+        "## Constraints: feasibility rules",
+        "",
+        "A constrained objective returns `Scored(cost, violation)` "
+        "(`toolbox.optim.feasibility`; ask/tell: `run.tell(f, cv)`) with the total violation "
+        "`cv >= 0` of every candidate, 0 when it is feasible. `sosmc tune` does so when "
+        '`[requirements] mode = "enforce"`: `cv` is the sum over the requirements of '
+        "`max(0, value - limit) / limit`, each value the worst over the set points and plants "
+        "and each limit less `tuning_margin` (`toolbox/requirements/evaluate.py`). "
+        "Candidates are then ordered by Deb's rules (2000): a feasible candidate beats an "
+        "infeasible one; of two infeasible ones the smaller `cv` wins; of two feasible ones "
+        "the smaller cost.",
+        "",
+        "The algorithms never see `cv`: they receive, in place of the costs, a selection key "
+        f"whose order is that order, `key = min(f, {F_CAP:g})` when `cv = 0` and "
+        f"`key = {K:g} max(cv, {CV_FLOOR:g})` otherwise, so every infeasible key is above "
+        f"{K * CV_FLOOR:g}; a NaN or infinite violation, or a non-finite cost with a "
+        "constraint, ranks worst. Without a constraint the key is the cost itself, so an "
+        "unconstrained run is bit for bit what it was. The shared bookkeeping keeps the best "
+        "point by the rules: `OptimizeResult.violation` is its violation (`feasible` when 0), "
+        "`violations` those of every kept candidate, and `History.best` the cost of the best "
+        "point so far, which can rise (a feasible point of higher cost replaces an "
+        "infeasible one; a less violated one can cost more).",
+        "",
+        "How each algorithm uses the key:",
+        "",
+        *[f"- **{name}**: {KEY_USE[name]}." for name in NAMES],
+        "",
+        "ABC's roulette is the one place where key values enter arithmetic. A feasible "
+        f"source keeps Karaboga's fitness (cost 12: fit = {one[0]:.3g}); an infeasible one "
+        f"weighs about `1 / (K cv)` (cv = 1e-3: fit = {one[1]:.3g}). With one feasible and "
+        "two slightly infeasible sources of the same cost the onlookers go to an infeasible "
+        f"one with probability {mixed[1:].sum():.2g}; while no source is feasible they visit the "
+        "sources in proportion to `1 / cv`, whatever their costs (cv = 2, 1, 0.5: p = "
+        + ", ".join(f"{p:.3g}" for p in worst)
+        + "). Firefly brightness, the other value-based rule in the literature, enters this "
+        "implementation only through the order (above).",
+    ]
+    return lines
+
+
 def accounting_and_readings() -> list[str]:
     """FE accounting and the readings of ambiguous points, from the classes themselves."""
     lines = [
@@ -293,6 +371,8 @@ def write_doc(results: dict, args: argparse.Namespace, wall: float, sweep: list[
         f"{platform.python_version()}, NumPy {np.__version__}).",
         "",
         *interface_section(),
+        "",
+        *constraints_section(),
         "",
         "## Set-up",
         "",
