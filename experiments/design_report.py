@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -92,18 +93,24 @@ def step_figures(cmp: Any, figures: Path) -> dict[str, str]:
     return out
 
 
-def pareto_data(args: argparse.Namespace) -> tuple[dict[str, Any] | None, str]:
-    """``sosmc pareto --json`` of the super-twisting law and its command, or None and why not."""
+def pareto_data(args: argparse.Namespace, figures: Path) -> tuple[dict[str, Any] | None, str]:
+    """``sosmc pareto --json`` of the super-twisting law and its command, or None and why
+    not; its PNG is copied to ``figures`` (``figure``: the path relative to docs/)."""
     cmd = ["pareto", "--profile", "engineering", "--points", str(args.pareto_points)]
     cmd += ["--budget", str(args.pareto_budget), "--optimizer", args.optimizer]
     cmd += ["--seed", str(args.seed)]
     with tempfile.TemporaryDirectory() as logs:
         argv = [sys.executable, "-m", "toolbox", *cmd, "--logs", logs, "--json"]
         proc = subprocess.run(argv, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        line = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-        return None, f"not traced: `sosmc pareto` exited {proc.returncode} ({line})."
-    return json.loads(proc.stdout), " ".join(cmd)
+        if proc.returncode != 0:
+            line = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+            return None, f"not traced: `sosmc pareto` exited {proc.returncode} ({line})."
+        data = json.loads(proc.stdout)
+        if data.get("png"):
+            figures.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(data["png"], figures / "pareto_sosmc.png")
+            data["figure"] = f"{figures.name}/pareto_sosmc.png"
+    return data, " ".join(cmd)
 
 
 def collect(args: argparse.Namespace) -> dict[str, Any]:
@@ -118,7 +125,7 @@ def collect(args: argparse.Namespace) -> dict[str, Any]:
     paper = tune(
         load_profile("paper"), "sosmc", args.optimizer, budget=args.paper_budget, seed=args.seed
     )
-    pareto, pareto_note = pareto_data(args)
+    pareto, pareto_note = pareto_data(args, args.out.parent / FIGURES.name)
     return {
         "profile": profile_settings(eng),
         "comparison": cmp.to_dict(),
@@ -245,10 +252,6 @@ def figures_section(d: dict[str, Any]) -> str:
     return "\n".join(parts)
 
 
-def _key(point: dict[str, Any], names: tuple[str, ...]) -> str | None:
-    return next((n for n in names if n in point), None)
-
-
 def pareto_section(d: dict[str, Any]) -> str:
     """Section 5: the trade-off curve, or a note why it is missing."""
     head = "## 5. Trade-off curve: RMSE against rudder effort (super-twisting)\n\n"
@@ -260,19 +263,16 @@ def pareto_section(d: dict[str, Any]) -> str:
     if not chosen:
         note = d["pareto"].get("note") or "no point of the sweep met the requirements"
         return head + f"No trade-off curve: {note}.\n"
-    cost = _key(chosen[0], ("rmse_deg", "cost", "rmse"))
-    effort = _key(chosen[0], ("effort", "rudder_rate_rms_deg_s", "effort_deg_s"))
+    chosen = sorted(chosen, key=lambda p: p["effort"])
     rows = [
-        [
-            fmt(p[cost]) if cost else "-",
-            fmt(p[effort]) if effort else "-",
-            fmt(p["eps"]) if "eps" in p else "-",
-            gains_text(p.get("gains", {})),
-        ]
+        [fmt(p["cost"]), fmt(p["effort"]), p.get("kind", "-"), gains_text(p.get("gains", {}))]
         for p in chosen
     ]
-    heads = [cost or "cost", effort or "effort", "eps", "gains"]
-    return head + f"`sosmc {d['pareto_note']}`; non-dominated points:\n\n" + table(heads, rows)
+    heads = ["J (mean RMSE, deg)", "RMS rudder rate, deg/s", "found by run", "gains"]
+    figure = d["pareto"].get("figure")
+    image = f"![trade-off curve]({figure})\n\n" if figure else ""
+    intro = f"`sosmc {d['pareto_note']}`; non-dominated designs meeting every requirement:\n\n"
+    return head + image + intro + table(heads, rows) + "\n"
 
 
 def robustness_section(d: dict[str, Any]) -> str:

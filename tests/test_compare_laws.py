@@ -240,9 +240,12 @@ def test_design_markdown_with_a_trade_off_curve() -> None:
     dr = design_report()
     d = fake_data({"sosmc": 1.0})
     pts = [
-        {"rmse_deg": 12.0, "effort": 9.0, "eps": 10.0, "gains": {"wt": 1.0}},
-        {"rmse_deg": 13.0, "effort": 9.5, "eps": 10.0, "gains": {"wt": 0.5}},
+        {"cost": 12.5, "effort": 9.0, "kind": "eps", "gains": {"wt": 1.0}},
+        {"cost": 13.0, "effort": 9.5, "kind": "eps", "gains": {"wt": 0.5}},
+        {"cost": 12.0, "effort": 9.2, "kind": "min_cost", "gains": {"wt": 2.0}},
     ]
-    d |= {"pareto": {"points": pts, "non_dominated": [0]}, "pareto_note": "pareto --points 2"}
+    front = {"points": pts, "non_dominated": [2, 0], "figure": "figures/pareto_sosmc.png"}
+    d |= {"pareto": front, "pareto_note": "pareto --points 2"}
     text = dr.build_markdown(d)
-    assert "| 12 | 9 | 10 | wt = 1 |" in text and "| 13 |" not in text
+    assert "| 12.5 | 9 | eps | wt = 1 |\n| 12 | 9.2 | min_cost | wt = 2 |" in text  # by effort
+    assert "| 13 |" not in text and "![trade-off curve](figures/pareto_sosmc.png)" in text

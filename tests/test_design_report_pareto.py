@@ -36,7 +36,7 @@ def fake_run(code: int, out: str, err: str, seen: list[list[str]]) -> Any:
 
 
 def test_pareto_is_always_traced_with_the_reports_settings(
-    report: ModuleType, monkeypatch: pytest.MonkeyPatch
+    report: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     seen: list[list[str]] = []
     front = {"points": [{"rmse_deg": 12.0}], "non_dominated": [0]}
@@ -44,7 +44,7 @@ def test_pareto_is_always_traced_with_the_reports_settings(
     # `sosmc pareto` is part of the toolbox: the report never probes for it.
     monkeypatch.setattr(importlib.util, "find_spec", lambda *a, **k: None)
     args = report.parse_args(["--pareto-points", "3", "--pareto-budget", "90", "--seed", "4"])
-    data, note = report.pareto_data(args)
+    data, note = report.pareto_data(args, tmp_path)
     assert data == front
     assert note == "pareto --profile engineering --points 3 --budget 90 --optimizer sar --seed 4"
     (argv,) = seen
@@ -52,10 +52,10 @@ def test_pareto_is_always_traced_with_the_reports_settings(
 
 
 def test_a_failed_pareto_run_is_noted_not_raised(
-    report: ModuleType, monkeypatch: pytest.MonkeyPatch
+    report: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     seen: list[list[str]] = []
     monkeypatch.setattr(subprocess, "run", fake_run(2, "", "warning\nerror: bad budget\n", seen))
-    data, note = report.pareto_data(report.parse_args([]))
+    data, note = report.pareto_data(report.parse_args([]), tmp_path)
     assert data is None
     assert note == "not traced: `sosmc pareto` exited 2 (error: bad budget)."
