@@ -322,7 +322,12 @@ def engineering_verdict(rows: list[dict[str, Any]]) -> str:
     else:  # the least violated: the largest smallest relative margin held out
         best = max(rows, key=lambda r: np.nan_to_num(r["out_of_sample"]["min_margin"], nan=-np.inf))
     names = ", ".join(LAW_NAMES[r["controller"]] for r in ok)
-    who = f"{names} do, and the best of them" if ok else "no law does in this run; the closest"
+    if len(ok) == 1:
+        who = "only one law does, and it"
+    elif ok:
+        who = f"{names} do, and the best of them"
+    else:
+        who = "no law does in this run; the closest"
     m = best["out_of_sample"]
     text = (
         "On the `engineering` profile the question becomes which law meets the requirements "

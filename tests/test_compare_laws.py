@@ -234,6 +234,8 @@ def test_design_verdict_without_a_deployable_law_names_the_least_violated() -> N
     dr = design_report()
     text = dr.build_markdown(fake_data({"sosmc": 5.0, "fosmc": 3.0, "pid": 4.0}))
     assert "no law does in this run; the closest is first-order SMC" in text
+    alone = dr.build_markdown(fake_data({"sosmc": 1.0, "fosmc": 3.0, "pid": 4.0}))
+    assert "never saw: only one law does, and it is super-twisting SMC" in alone
 
 
 def test_design_markdown_with_a_trade_off_curve() -> None:
