@@ -150,3 +150,19 @@ def test_fixed_target_hitting_times_and_ert() -> None:
     assert a["fes"] == [20, None] and a["hits"] == 1
     assert a["ert"] == pytest.approx((20 + 30) / 1)  # the miss counts its whole budget
     assert b["median_fes"] == 10.0 and b["ert"] == 10.0
+
+
+def test_fixed_target_counts_only_feasible_best_points() -> None:
+    """Under the feasibility rules an infeasible best-so-far can have a low cost and
+    its curve can rise: neither its cost nor its FEs are a hit."""
+    from toolbox.campaign.fixed_target import fixed_target
+
+    a = _run("a", 0, [10, 20, 30], [0.5, 1.2, 1.0])
+    a["history"]["violation"] = [0.3, 0.0, 0.0]  # infeasible at 0.5, feasible from 20 FEs
+    b = _run("b", 0, [10, 20, 30], [0.7, 0.7, 0.7])
+    b["history"]["violation"] = [1.0, 1.0, 1.0]  # never feasible
+    ft = fixed_target([a, b], ("a", "b"))
+    assert ft["best"] == 1.0  # not 0.5: that point broke a requirement
+    assert ft["algorithms"]["a"]["fes"] == [30] and ft["algorithms"]["b"]["hits"] == 0
+    none = fixed_target([b], ("b",))
+    assert none["best"] == math.inf and none["algorithms"]["b"]["fes"] == [None]

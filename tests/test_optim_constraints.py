@@ -85,3 +85,15 @@ def test_negative_or_misshaped_violations_are_refused() -> None:
         run.tell(np.zeros(2), np.array([0.0, -1.0]))
     with pytest.raises(ValueError, match="shape"):
         run.tell(np.zeros(2), np.zeros(3))
+
+
+def test_history_says_when_the_best_so_far_became_feasible() -> None:
+    res = make_optimizer("ga").minimize(constrained_sphere, BOX, 600, np.random.default_rng(1))
+    cv = res.history.best_violation
+    assert cv.shape == res.history.best.shape and cv[-1] == 0.0 == res.violation
+    first = int(np.flatnonzero(cv == 0.0)[0])
+    assert np.all(cv[first:] == 0.0)  # once feasible, the best stays feasible
+    # from then on the best-so-far cost never rises (before it may: it is the least violating)
+    assert np.all(np.diff(res.history.best[first:]) <= 0.0)
+    free = make_optimizer("ga").minimize(sphere, BOX, 600, np.random.default_rng(1))
+    assert np.all(free.history.best_violation == 0.0)

@@ -51,12 +51,17 @@ class History:
         Cumulative FEs after the batch.
     phase : tuple of str, length n_batches
         Which step of the algorithm proposed the batch (``"init"``, ``"social"``, ...).
+    best_violation : ndarray of float, shape (n_batches,)
+        Constraint violation of the best-so-far point after the batch (all 0 without
+        constraints): under the feasibility rules the best-so-far cost of an
+        infeasible point is not yet a cost of the constrained problem.
     """
 
     best: FloatArray
     mean: FloatArray
     n_evaluations: NDArray[np.int64]
     phase: tuple[str, ...]
+    best_violation: FloatArray
 
 
 @dataclass(frozen=True)
@@ -191,7 +196,7 @@ class Recorder:
         self._f: list[FloatArray] = []
         self._bad: list[NDArray[np.bool_]] = []
         self._cv: list[FloatArray] = []
-        self._rows: list[tuple[float, float, int, str]] = []
+        self._rows: list[tuple[float, float, int, str, float]] = []
 
     @property
     def remaining(self) -> int:
@@ -231,7 +236,7 @@ class Recorder:
         self.n_evaluations += len(f)
         self._keep(X, f, bad, np.zeros(len(f)) if v is None else v)
         mean = float(np.mean(f))
-        self._rows.append((self._best_cost, mean, self.n_evaluations, phase))
+        self._rows.append((self._best_cost, mean, self.n_evaluations, phase, self._best_cv))
         return IterationInfo(
             optimizer=self.optimizer,
             iteration=len(self._rows) - 1,
@@ -282,13 +287,14 @@ class Recorder:
 
     def result(self) -> OptimizeResult:
         """Freeze everything recorded so far into an :class:`OptimizeResult`."""
-        best, mean, n_fe, phase = zip(*self._rows, strict=True)
+        best, mean, n_fe, phase, best_cv = zip(*self._rows, strict=True)
         dim = self._best_x.size
         history = History(
             best=_frozen(np.array(best)),
             mean=_frozen(np.array(mean)),
             n_evaluations=_frozen(np.array(n_fe, dtype=np.int64)),
             phase=tuple(phase),
+            best_violation=_frozen(np.array(best_cv, dtype=float)),
         )
         return OptimizeResult(
             x=_frozen(self._best_x.copy()),

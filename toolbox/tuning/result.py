@@ -103,9 +103,13 @@ class TuningResult:
         return summary(self.requirements, 0, window, self.scenarios)
 
     def history(self) -> dict[str, list[float]]:
-        """Convergence per batch: ``fes`` (FEs so far), ``best`` (best J so far), ``mean``."""
+        """Convergence per batch: ``fes`` (FEs so far), ``best`` (best J so far), ``mean``;
+        for a constrained run also ``violation`` (of the best so far; 0: feasible)."""
         h = self.result.history
-        return {"fes": h.n_evaluations.tolist(), "best": h.best.tolist(), "mean": h.mean.tolist()}
+        out = {"fes": h.n_evaluations.tolist(), "best": h.best.tolist(), "mean": h.mean.tolist()}
+        if self.result.violations is not None:
+            out["violation"] = h.best_violation.tolist()
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able report: exactly what ``sosmc tune --json`` prints, without the eq. 15
