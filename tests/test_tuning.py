@@ -205,3 +205,15 @@ def test_every_optimizer_tunes_the_baselines(law: str, name: str) -> None:
     assert a.to_dict()["best"] == b.to_dict()["best"] and a.cost == b.cost
     box = SHORT.tuning.bounds(law)
     assert all(box[k][0] <= v <= box[k][1] for k, v in a.best.items())
+
+
+def test_default_gains_are_the_configured_ones_in_every_space() -> None:
+    """The reduced space fixes wt at 1 while searching; the "default gains" row of
+    the result is still the configured controller (here wt = 2)."""
+    cfg = replace(
+        SHORT, controller=replace(SHORT.controller, sosmc=replace(SHORT.controller.sosmc, wt=2.0))
+    )
+    configured = make_objective(cfg)(np.array([[0.5, 0.5, 1.5, 2.0]]))[0]
+    for space in ("full", "reduced"):
+        res = tune(cfg, space=space, budget=40, population=20)
+        assert res.default_cost == configured, space

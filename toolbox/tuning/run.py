@@ -185,7 +185,7 @@ def tune(
             f"evaluations (best J = {res.cost:.4g} is the penalty); narrow the "
             f"[tuning] bounds of {objective.loop.law.name} or check the config"
         )
-    pair = np.vstack([best_gains, objective.space.fixed])
+    pair = np.vstack([best_gains, objective.loop.default_gains])  # the configured gains
     default = objective.combine(objective.scenario_costs(pair[1:]))
     held_out = (
         out_of_sample(objective, cfg, pair, backend, threads)
