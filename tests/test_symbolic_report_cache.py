@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from toolbox.config import Config
+from toolbox.control.base import NominalModel
 from toolbox.symbolic import report
 from toolbox.symbolic.envelope import Envelope
+from toolbox.symbolic.model import derive_sliding
 from toolbox.symbolic.report import check_conditions
 from toolbox.symbolic.report_cache import _decode, _encode
 
@@ -43,6 +46,22 @@ def test_cached_report_equals_computed(cache: Path, monkeypatch: pytest.MonkeyPa
     with pytest.raises(AssertionError, match="computed"):
         check_conditions(Config(), GAINS, Envelope(certify_tol=0.02))
     entry.write_text("{not json")
+    with pytest.raises(AssertionError, match="computed"):
+        check_conditions(Config(), GAINS)
+
+
+def test_a_plant_a_hair_apart_is_another_entry(
+    cache: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """CasADi prints constants to 6 digits; the key must still tell the plants apart."""
+    check_conditions(Config(), GAINS)
+    model, _ = report.derivation_for(Config())
+    c = model.coefficients
+    hair = replace(model, coefficients=replace(c, Yvv=c.Yvv * (1.0 + 1e-7)))
+    nominal = NominalModel.from_paper_form(hair.paper_form, Config().controller.nominal_scale)
+    derived = (hair, derive_sliding(hair, nominal, True))
+    monkeypatch.setattr(report, "derivation_for", lambda cfg: derived)
+    monkeypatch.setattr(report, "_report", _no_compute)
     with pytest.raises(AssertionError, match="computed"):
         check_conditions(Config(), GAINS)
 

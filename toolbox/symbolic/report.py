@@ -180,8 +180,11 @@ def check_conditions(
     law = make_law(cfg.controller, model, "sosmc")
     g = law.check_gains(default_gains(cfg.controller, "sosmc") if gains is None else gains)
     lam, mu1, mu2, wt = (float(v) for v in g[0])
+    # serialised, not printed: CasADi prints constants to 6 digits, which would let
+    # two plants a hair apart share an entry
+    a_dot = ca.Function("a_dot", [der.w, der.symbols["lam"]], [der.exprs["a_dot"]])
     inputs = {
-        "a_dot": str(der.exprs["a_dot"]),
+        "a_dot": a_dot.serialize(),
         "gains": [lam, mu1, mu2, wt],
         "C3": model.paper_form.C3,
         "discretisation": law.discretisation,

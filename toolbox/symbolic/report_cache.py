@@ -5,8 +5,8 @@ and the multi-start NLP before it a fraction of one; both are deterministic
 functions of the sliding derivation's ``a_dot`` expression, the gains, the
 nominal rudder effectiveness, the discretisation label and the envelope
 (which holds the NLP's seed and the certificate's tolerance). The cache key is
-the SHA-256 of those inputs, with ``a_dot`` as CasADi prints it (so the model,
-the nominal model and ``use_beta`` are in it) and the source text of the
+the SHA-256 of those inputs, with ``a_dot`` as CasADi serialises it (every constant
+exact, so the model, the nominal model and ``use_beta`` are in it) and the source text of the
 modules that compute the report (so an edit of the analysis never reads a stale
 entry), in the spirit of the compiled kernels' cache. Entries live beside the
 kernels (:func:`toolbox.sim.compiled.build.cache_directory`:
@@ -28,8 +28,8 @@ from typing import Any
 
 #: Modules whose source is part of the key (what turns the inputs into a report).
 SOURCES = (
-    "certify", "conditions", "enclosure", "envelope", "interval", "interval_float", "model",
-    "report", "sx_replay",
+    "certify", "conditions", "enclosure", "envelope", "interval", "interval_float", "lyapunov",
+    "model", "report", "sx_replay",
 )  # fmt: skip
 #: Format tag of an entry.
 FORMAT = "sosmc-conditions-1"
