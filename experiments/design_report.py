@@ -239,8 +239,9 @@ def requirements_section(d: dict[str, Any]) -> str:
     for law, rep in d["tunes"].items():
         rows = requirement_rows(rep["in_sample"], rep.get("out_of_sample"))
         parts.append(f"### {LAW_NAMES[law]}\n\n" + table(heads, rows) + "\n")
-        reasons = rep.get("out_of_sample", rep["in_sample"])["deployable_reasons"]
-        parts += [f"- not met held out: {x}" for x in reasons]
+        held_out = rep.get("out_of_sample")
+        where, block = ("held out", held_out) if held_out else ("in sample", rep["in_sample"])
+        parts += [f"- not met {where}: {x}" for x in block["deployable_reasons"]]
         parts.append("")
     return "\n".join(parts)
 
@@ -258,8 +259,7 @@ def pareto_section(d: dict[str, Any]) -> str:
     pts = (d.get("pareto") or {}).get("points")
     if not pts:
         return head + f"The trade-off curve is {d['pareto_note']}\n"
-    nd = d["pareto"].get("non_dominated", list(range(len(pts))))
-    chosen = [pts[i] if isinstance(i, int) else i for i in nd]
+    chosen = [pts[i] for i in d["pareto"]["non_dominated"]]
     if not chosen:
         note = d["pareto"].get("note") or "no point of the sweep met the requirements"
         return head + f"No trade-off curve: {note}.\n"

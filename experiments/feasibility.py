@@ -20,16 +20,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from dataclasses import replace
 from typing import Any
-
-import numpy as np
 
 from toolbox.config import Config
 from toolbox.plant.model import SwayYawModel
 from toolbox.profiles import load_profile
 from toolbox.requirements.need import holding_rudder
-from toolbox.tuning.ensemble import HELD_OUT_STREAM, TUNING_STREAM
+from toolbox.tuning.ensemble import HELD_OUT_STREAM, TUNING_STREAM, draw_members
 
 
 def member_needs(cfg: Config, model: SwayYawModel, scale: float) -> dict[str, float]:
@@ -56,18 +53,16 @@ def ensemble_rows(cfg: Config, stream: int, count: int) -> list[dict[str, Any]]:
     """One row per member of ``stream``: the draw and the rudder it needs."""
     nominal = SwayYawModel.from_settings(cfg.plant)
     rows = []
-    for i in range(count):
-        rng = np.random.default_rng([cfg.robust.seed, stream, i])
-        d = cfg.uncertainty.draw(nominal.coefficients, rng)
-        model = replace(nominal, coefficients=d.coefficients, speed=d.speed)
-        rudder = d.coefficients.Nuu_delta / nominal.coefficients.Nuu_delta
-        needs = member_needs(cfg, model, d.disturbance_scale)
+    for i, case in enumerate(draw_members(cfg, "pid", count, stream)):  # the tuning's plants
+        model = case.model
+        rudder = model.coefficients.Nuu_delta / nominal.coefficients.Nuu_delta
+        needs = member_needs(cfg, model, case.disturbance_scale)
         rows.append(
             {
                 "member": i,
-                "speed": d.speed,
+                "speed": model.speed,
                 "rudder_scale": rudder,
-                "dist_scale": d.disturbance_scale,
+                "dist_scale": case.disturbance_scale,
             }
             | needs
             | verdicts(cfg, needs)

@@ -174,3 +174,10 @@ def test_tune_reports_the_winners_requirements(
     assert ("NOT deployable" in out) == (not rep["deployable"])
     for reason in rep["deployable_reasons"]:
         assert reason in out
+
+
+def test_the_light_option_module_knows_every_profile() -> None:
+    from toolbox.commands.options import PROFILE_NAMES
+    from toolbox.profiles import PROFILES
+
+    assert PROFILE_NAMES == PROFILES

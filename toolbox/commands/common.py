@@ -161,9 +161,14 @@ def format_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
+def requirements_mode_text(mode: str) -> str:
+    """``enforced`` or ``reported only`` for a ``[requirements] mode``."""
+    return "enforced" if mode == "enforce" else "reported only"
+
+
 def deployable_text(report: Mapping[str, Any]) -> str:
     """Plain text of a report's requirements block: deployable, or not and why."""
-    mode = "enforced" if report["requirements_mode"] == "enforce" else "reported only"
+    mode = requirements_mode_text(report["requirements_mode"])
     if report["deployable"]:
         return f"deployable: every requirement is met (requirements {mode})"
     lines = [f"NOT deployable (requirements {mode}):"]

@@ -61,7 +61,7 @@ def _yes(m: dict[str, Any]) -> str:
 
 def format_comparison(rep: dict[str, Any]) -> str:
     """The plain-text report of a ``compare-laws`` dict: settings, table, legend."""
-    from toolbox.commands.common import format_table
+    from toolbox.commands.common import format_table, requirements_mode_text
 
     headers = [
         "law", "gains", "J in", "RMSE deg", "J out mean", "J out worst",
@@ -85,7 +85,7 @@ def format_comparison(rep: dict[str, Any]) -> str:
         ]
         for r in rep["rows"]
     ]
-    mode = "enforced" if rep["requirements_mode"] == "enforce" else "reported only"
+    mode = requirements_mode_text(rep["requirements_mode"])
     head = (
         f"{rep['optimizer']} on the {rep['space']} space of each law, budget {rep['budget']} "
         f"FEs, population {rep['population']}, seed {rep['seed']}; requirements {mode}"
