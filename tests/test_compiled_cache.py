@@ -20,8 +20,10 @@ from toolbox.sim.compiled import (
     evaluate,
     find_compiler,
 )
+from toolbox.sim.compiled import blocking as blocking_module
 from toolbox.sim.compiled import build as build_module
 from toolbox.sim.compiled import source as source_module
+from toolbox.sim.compiled import targets as targets_module
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
 
 GAINS = np.array([[0.5, 0.5, 1.5, 1.0], [1.0, 2.0, 2.0, 0.5]])
@@ -98,7 +100,7 @@ def test_key_follows_compiler_and_flags(loop: ClosedLoop, monkeypatch: pytest.Mo
 
 
 def test_cpu_fingerprint_names_this_host() -> None:
-    fingerprint = source_module.cpu_fingerprint()
+    fingerprint = targets_module.cpu_fingerprint()
     assert fingerprint.splitlines()[0] == platform.machine()
     assert len(build_module.cpu_id()) == 12
 
@@ -106,11 +108,12 @@ def test_cpu_fingerprint_names_this_host() -> None:
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 def test_library_built_for_another_cpu_is_not_loaded(loop: ClosedLoop, tmp_path: Path) -> None:
     """A cached entry with this key but another CPU id is never loaded: it is rebuilt."""
-    sig, target = loop.signals[0], source_module.host_target()
+    sig = loop.signals[0]
+    target = targets_module.host_target().blocked(blocking_module.DEFAULT_VECTORS)
     source = source_module.kernel_source(loop.model, loop.law, sig.dt, sig.hold, 3000, target.width)
     compiler = find_compiler()
     assert compiler is not None
-    key = source_module.kernel_key(source, compiler, (*build_module.DEFAULT_FLAGS, *target.flags))
+    key = source_module.kernel_key(source, compiler, target.build_flags(build_module.DEFAULT_FLAGS))
     other_cpu = "0" * 12 if build_module.cpu_id() != "0" * 12 else "1" * 12
     foreign = build_module.kernel_path(tmp_path, loop.law.name, key, other_cpu)
     foreign.write_bytes(b"a library for another CPU, not loadable here")

@@ -24,6 +24,7 @@ from toolbox.errors import ConfigError
 from toolbox.sim.compiled import build as build_module
 from toolbox.sim.compiled import find_compiler
 from toolbox.sim.compiled import source as source_module
+from toolbox.sim.compiled import targets as targets_module
 from toolbox.sim.compiled.benchmark import bench_loop
 from toolbox.sim.compiled.inputs import initial_states, step_inputs
 from toolbox.sim.compiled.plants import PlantStructure, case_matrix, resolve_cases
@@ -104,14 +105,14 @@ def test_closed_loop_bit_identical_to_the_scalar_kernel(name: str, tmp_path: Pat
     s0, u, structure = _inputs(cl, ensemble=name.startswith("sosmc_hold2"))
     ref = _final(cl, structure, 1, tmp_path).run(s0, u, threads=1)
     fast = _final(cl, structure, None, tmp_path)
-    assert fast.width == source_module.host_target().width
+    assert fast.width % targets_module.host_target().lanes == 0 and fast.width > 1
     _assert_same_bits(ref, fast.run(s0, u, threads=2))
     diverged = ref[:, 4 + max(1, cl.law.n_states) + 1]
     assert diverged[0] == 0.0 and diverged[-1] == (1.0 if name in DIVERGING else 0.0)
 
 
 @needs_compiler
-@pytest.mark.parametrize("width", [source_module.PORTABLE_WIDTH, 4])
+@pytest.mark.parametrize("width", [targets_module.PORTABLE_WIDTH, 4, 16])
 def test_other_widths_and_thread_splits(width: int, tmp_path: Path) -> None:
     cl = bench_loop(CASES["sosmc"], STEPS, "setpoint4")
     s0, u, structure = _inputs(cl, ensemble=True)
@@ -160,12 +161,12 @@ def test_every_operation_bit_identical_on_special_values(tmp_path: Path) -> None
     s0 = np.zeros((len(pairs), n_s))
     s0[:, :4] = np.hstack([pairs, pairs])
     u = np.array([[SPECIAL[4], SPECIAL[6]], [-0.0, math.nan]]).T  # two steps
-    target = source_module.host_target()
+    target = targets_module.host_target()
     kernels = [
         build_module.load_source(
             source_module.step_source(step, 2, t.width), "ops", n_s, tmp_path, target=t
         )
-        for t in (source_module.target_for(1), target)
+        for t in (targets_module.target_for(1), target)
     ]
     with np.errstate(all="ignore"):
         ref, fast = (k.run(s0, u, threads=1) for k in kernels)
@@ -173,17 +174,17 @@ def test_every_operation_bit_identical_on_special_values(tmp_path: Path) -> None
 
 
 def test_width_follows_the_cpu_flags(monkeypatch: pytest.MonkeyPatch) -> None:
-    wide = source_module.simd_target("fpu sse2 avx2 avx512f avx512dq")
+    wide = targets_module.simd_target("fpu sse2 avx2 avx512f avx512dq")
     assert wide.width == 8 and "-mprefer-vector-width=512" in wide.flags
-    assert source_module.simd_target("fpu sse2 avx avx2 fma").width == 4
-    portable = source_module.simd_target("fpu sse2")
-    assert portable.width == source_module.PORTABLE_WIDTH
+    assert targets_module.simd_target("fpu sse2 avx avx2 fma").width == 4
+    portable = targets_module.simd_target("fpu sse2")
+    assert portable.width == targets_module.PORTABLE_WIDTH
     assert "-fno-math-errno" in portable.flags and "-ffast-math" not in portable.flags
-    monkeypatch.setattr(source_module, "cpu_fingerprint", lambda: "aarch64\nFeatures=fp asimd")
-    assert source_module.host_target() == portable
-    assert source_module.target_for(1).width == 1 and source_module.target_for(1).flags == ()
+    monkeypatch.setattr(targets_module, "cpu_fingerprint", lambda: "aarch64\nFeatures=fp asimd")
+    assert targets_module.host_target() == portable
+    assert targets_module.target_for(1).width == 1 and targets_module.target_for(1).flags == ()
     with pytest.raises(ConfigError, match="vector width 0"):
-        source_module.target_for(0)
+        targets_module.target_for(0)
 
 
 def test_cache_key_follows_the_width() -> None:
@@ -191,7 +192,7 @@ def test_cache_key_follows_the_width() -> None:
     sig = cl.signals[0]
     keys = set()
     for width in (1, 2, 4, 8):
-        target = source_module.target_for(width)
+        target = targets_module.target_for(width)
         src = source_module.kernel_source(cl.model, cl.law, sig.dt, sig.hold, STEPS, width)
         assert f"#define W {width}\n" in src or width == 1
         keys.add(source_module.kernel_key(src, "cc", ("-O3", *target.flags)))

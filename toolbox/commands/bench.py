@@ -32,6 +32,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="a C bound to time beside the one-thread kernel: built with the gcc line of "
         "its header comment, run as 'bound B N', printing JSON with candidate_steps_per_s",
     )
+    parser.add_argument(
+        "--target",
+        choices=("native", "avx2", "avx512"),
+        default="native",
+        help="instruction set the kernel and the bound are built for: this CPU's own "
+        "(native), x86-64-v3 (avx2) or x86-64-v4 (avx512); a target this CPU lacks is "
+        "compiled but not run",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--logging",
@@ -62,7 +70,7 @@ def _check(args: argparse.Namespace) -> None:
         if getattr(args, name) < 1:
             raise ConfigError(f"--{name.replace('_', '-')} must be >= 1")
     if args.bound is not None:
-        from toolbox.sim.compiled.benchmark import bound_command
+        from toolbox.sim.compiled.bound import bound_command
 
         bound_command(Path(args.bound))  # readable, with a gcc line, before any timing
     if args.logging:
@@ -111,6 +119,16 @@ def logging_rows(rep: dict[str, Any]) -> list[list[str]]:
     ]
 
 
+def _not_run_line(rep: dict[str, Any]) -> str:
+    """What a target this CPU cannot run did: compiled, not timed."""
+    bound = f" and the bound {rep['bound_source']}" if rep.get("bound_compiled") else ""
+    return (
+        f"target {rep['target']} ({rep['march']}): the kernel ({rep['vector_width']} "
+        f"candidates per block){bound} compiled in {rep['first_compile_s']:.2f} s; not run: "
+        f"{rep['not_run_reason']}"
+    )
+
+
 def _run_logging(args: argparse.Namespace) -> int:
     """``sosmc bench --logging``."""
     from toolbox.commands.common import format_table, print_json
@@ -153,20 +171,30 @@ def run(args: argparse.Namespace) -> int:
         args.pc_candidates,
         args.pc_steps,
         bound=Path(args.bound) if args.bound is not None else None,
+        target=args.target,
     )
     if args.json:
         print_json(rep)
         return 0
+    if not rep["ran"]:
+        print(_not_run_line(rep))
+        return 0
     header = ["path", "candidates x steps", "candidate-steps/s", "vs python-control"]
     print(format_table(header, rows(rep)))
     print(
-        f"\nfirst compile {rep['first_compile_s']:.2f} s, cached load "
-        f"{rep['cached_load_s'] * 1e3:.2f} ms; flags {rep['flags']}; "
-        f"{rep['compiled_kernels']} kernel for both plant settings; "
-        f"{rep['vector_width']} candidates per vector"
+        f"\ncpu {rep['cpu']} ({rep['cpu_isa']}), target {rep['target']}; first compile "
+        f"{rep['first_compile_s']:.2f} s, first build with the blocking measured "
+        f"{rep['first_build_s']:.2f} s, cached load {rep['cached_load_s'] * 1e3:.2f} ms; "
+        f"flags {rep['flags']}; {rep['compiled_kernels']} kernel for both plant settings; "
+        f"{rep['vector_width']} candidates per block ({rep['vectors_per_block']} vectors of "
+        f"{rep['vector_lanes']})"
     )
     if "bound_source" in rep:
-        print(f"one thread / bound: {rep['one_thread_over_bound']:.2f}")
+        print(
+            f"one thread / bound: {rep['one_thread_over_bound']:.2f} (best of "
+            f"{args.repeats} each), median of the paired runs "
+            f"{rep['one_thread_over_bound_median']:.2f}"
+        )
     per_cpu = rep["compiled_candidate_steps_per_cpu_s"]
     print(f"compiled per CPU-second (one core's worth): {per_cpu / 1e6:.3g} M")
     return 0

@@ -18,9 +18,11 @@ With ``[robust] noise_seeds = K > 1`` the tuning also varies the sensor-noise
 realisation: each *case* of the ensemble is a plant on one of K noise
 realisations (:func:`noise_cases`), either every plant on every realisation
 (``noise_pairing = "all"``, M K cases) or plant ``m`` on realisation ``m mod K``
-(``"cycle"``, M cases). The compiled kernel shares its per-step inputs (noise
-included) over the rows of one call, so the rows of one realisation run as one
-call; the objective merges the calls back into the candidate-major layout.
+(``"cycle"``, M cases). On the compiled path every row of a call takes its
+scenario's and realisation's inputs from its own group, so all cases (plants and
+realisations) and all scenarios of a batch run in one kernel call
+(:meth:`~toolbox.sim.compiled.CompiledSimulator.run_rows`); the numpy path runs
+one call per realisation and merges them back into the candidate-major layout.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np
 from toolbox.config import Config
 from toolbox.control.factory import make_law
 from toolbox.plant.model import SwayYawModel
-from toolbox.sim.compiled import PlantCase, ScenarioResult
+from toolbox.sim.compiled import CompiledSimulator, PlantCase, ScenarioResult
 from toolbox.tuning.settings import AGGREGATES
 from toolbox.tuning.space import Array
 
@@ -165,10 +167,17 @@ class Ensemble:
     ) -> list[ScenarioResult]:
         """Every gain row (B, G) on every case, rows candidate-major (row ``b C + c``).
 
-        ``evaluators[k]`` simulates on noise realisation ``k``: one call when every
-        case is on realisation 0 (as without noise realisations), else one call per
-        realisation, merged by :func:`merge_groups`.
+        ``evaluators[k]`` simulates on noise realisation ``k``. Compiled simulators
+        run every row on its own realisation in one call; other evaluators run one
+        call when every case is on realisation 0 (as without noise realisations),
+        else one call per realisation, merged by :func:`merge_groups`.
         """
+        sims = [e for e in evaluators if isinstance(e, CompiledSimulator)]
+        if len(sims) == len(evaluators):
+            rows, plants = self.tile(gains)
+            noise = np.tile(np.asarray(self.noise or (0,) * self.size), len(gains))
+            loops = [sim.closed_loop for sim in sims[1:]]
+            return sims[0].run_rows(rows, plants=plants, noise=noise, loops=loops)
         groups = self.noise_groups()
         if len(groups) == 1 and 0 in groups:
             rows, plants = self.tile(gains)

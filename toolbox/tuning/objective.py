@@ -64,7 +64,7 @@ def make_evaluator(
         raise ConfigError(f"threads = {threads!r} is out of range (allowed: >= 1)")
     if backend == "compiled" or (backend == "auto" and compiled_available(loop)):
         extra = {} if threads is None else {"threads": threads}
-        return CompiledSimulator(loop, **extra).run, "compiled"
+        return CompiledSimulator(loop, **extra), "compiled"
     return partial(numpy_results, loop), "numpy"
 
 

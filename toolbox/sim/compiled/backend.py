@@ -28,13 +28,21 @@ from numpy.typing import ArrayLike, NDArray
 
 from toolbox.errors import ConfigError
 from toolbox.sim.closed_loop import simulate
-from toolbox.sim.compiled.build import DEFAULT_FLAGS, Kernel, build_kernel, find_compiler
+from toolbox.sim.compiled.build import (
+    DEFAULT_FLAGS,
+    Kernel,
+    Sample,
+    build_kernel,
+    find_compiler,
+    stack_inputs,
+)
 from toolbox.sim.compiled.inputs import initial_states, metrics_from_final, step_inputs
+from toolbox.sim.compiled.kernel import shared_inputs
 from toolbox.sim.compiled.laws import COMPILED_LAWS, matches_numpy_bitwise
 from toolbox.sim.compiled.plants import (
+    CaseRows,
     PlantCase,
     PlantStructure,
-    case_matrix,
     disturbance_scales,
     resolve_cases,
     stacked_law,
@@ -42,6 +50,7 @@ from toolbox.sim.compiled.plants import (
 )
 from toolbox.sim.metrics import compute_metrics, rudder_limits
 from toolbox.sim.setup import ClosedLoop
+from toolbox.sim.signals import ScenarioSignals
 
 Array = NDArray[np.float64]
 BACKENDS: tuple[str, ...] = ("auto", "compiled", "numpy")
@@ -74,6 +83,12 @@ class ScenarioResult:
 class CompiledSimulator:
     """The compiled kernels of one closed loop (one per horizon N and plant structure), loaded once.
 
+    Every call runs all its rows (candidates x scenarios, and noise realisations
+    with :meth:`run_rows`) in one kernel call per horizon: each row takes its
+    scenario's and realisation's inputs from its own group (see
+    :data:`~toolbox.sim.compiled.kernel.GROUPED_ROWS`). Calling the simulator is
+    :meth:`run`, so it serves as a tuning evaluator.
+
     Parameters
     ----------
     closed_loop : ClosedLoop
@@ -84,14 +99,21 @@ class CompiledSimulator:
         Threads the batch is split over.
     flags : tuple of str
         C compiler flags.
+    isa : str
+        Instruction set of the kernels (``native``, ``avx2``, ``avx512``).
     """
 
     closed_loop: ClosedLoop
     cache_dir: str | os.PathLike[str] | None = None
     threads: int = 2
     flags: tuple[str, ...] = DEFAULT_FLAGS
+    isa: str = "native"
     kernels: dict[tuple[int, PlantStructure], Kernel] = field(default_factory=dict, init=False)
     inputs: list[Array] = field(default_factory=list, init=False)
+    stacks: dict[tuple[int, ...], tuple[tuple[ClosedLoop, ...], Array]] = field(
+        default_factory=dict, init=False
+    )
+    rows: CaseRows = field(default_factory=lambda: CaseRows(), init=False)
 
     def step_inputs(self) -> list[Array]:
         """The per-step input matrix of every scenario (computed once: the closed
@@ -101,16 +123,29 @@ class CompiledSimulator:
             self.inputs.extend(step_inputs(sig, ms) for sig in self.closed_loop.signals)
         return self.inputs
 
-    def kernel(self, n_steps: int, structure: PlantStructure | None = None) -> Kernel:
+    def kernel(
+        self, n_steps: int, structure: PlantStructure | None = None, sample: Sample | None = None
+    ) -> Kernel:
         """The kernel for horizon ``n_steps`` and plant ``structure`` (default: the
-        closed loop's), built or loaded on first use."""
+        closed loop's), built or loaded on first use (``sample``: a batch to choose
+        the blocking on, see :func:`~toolbox.sim.compiled.build.build_kernel`)."""
         cl, sig = self.closed_loop, self.closed_loop.signals[0]
         key = (n_steps, structure or PlantStructure.of(cl.model))
         if key not in self.kernels:
             self.kernels[key] = build_kernel(
-                key[1], cl.law, sig.dt, sig.hold, n_steps, self.cache_dir, self.flags
-            )
+                key[1], cl.law, sig.dt, sig.hold, n_steps, self.cache_dir, self.flags,
+                isa=self.isa, sample=sample,
+            )  # fmt: skip
         return self.kernels[key]
+
+    def __call__(
+        self,
+        gains: ArrayLike,
+        x0: ArrayLike | None = None,
+        plants: Sequence[PlantCase] | None = None,
+    ) -> list[ScenarioResult]:
+        """:meth:`run` (a simulator is an evaluator)."""
+        return self.run(gains, x0, plants)
 
     def run(
         self,
@@ -130,20 +165,111 @@ class CompiledSimulator:
             One plant per candidate (length B); default the closed loop's plant
             and law for every candidate.
         """
+        return self.run_rows(gains, x0, plants)
+
+    def run_rows(
+        self,
+        gains: ArrayLike,
+        x0: ArrayLike | None = None,
+        plants: Sequence[PlantCase] | None = None,
+        noise: ArrayLike | None = None,
+        loops: Sequence[ClosedLoop] = (),
+    ) -> list[ScenarioResult]:
+        """Rows of gains (R, G), each on its plant and noise realisation, every scenario.
+
+        Parameters
+        ----------
+        gains, x0, plants
+            As for :meth:`run`, one per row.
+        noise : array_like of int, shape (R,), optional
+            Each row's noise realisation: 0 is this closed loop's scenario
+            signals, ``k`` those of ``loops[k - 1]`` (the same law and scenarios
+            on another noise seed). Default: every row on 0.
+        loops : sequence of ClosedLoop
+            The closed loops of the further realisations.
+
+        Returns
+        -------
+        list of ScenarioResult
+            One per scenario, over the R rows in their order: one kernel call per
+            horizon for every row, scenario and realisation.
+        """
         cl = self.closed_loop
         g = cl.law.check_gains(gains)
-        x = _initial_plant_state(x0, g.shape[0])
-        cases = resolve_cases(cl.law, cl.model, plants, g.shape[0])
-        structure = PlantStructure.of(*(c.model for c in cases))
-        ms, matrix = cl.config.metrics, case_matrix(cases)
-        results = []
-        for sig, u in zip(cl.signals, self.step_inputs(), strict=True):
-            s0 = initial_states(cl.law, g, x, sig, ms, matrix)
-            kernel = self.kernel(sig.n_steps, structure)
-            final = kernel.run(s0, u, self.threads)
-            metrics, diverged, state = metrics_from_final(final, cl.law, sig, x, ms)
-            results.append(ScenarioResult(metrics, diverged, state, "compiled"))
-        return results
+        n = g.shape[0]
+        x = _initial_plant_state(x0, n)
+        cases, matrix = self.rows.resolve(cl.law, cl.model, plants, n)
+        structure = PlantStructure.of(*{id(c.model): c.model for c in cases}.values())
+        realisation = _realisations(noise, n, len(loops))
+        sets = [cl.signals, *(loop.signals for loop in loops)]
+        ms = cl.config.metrics
+        results: list[ScenarioResult | None] = [None] * len(cl.signals)
+        for n_steps, scenarios in _by_horizon(cl.signals).items():
+            view = self._stack(sets, scenarios, loops)
+            s0 = np.vstack(
+                [initial_states(cl.law, g, x, cl.signals[s], ms, matrix) for s in scenarios]
+            )
+            groups = (np.arange(len(scenarios))[:, None] * len(sets) + realisation).ravel()
+            order = np.argsort(groups, kind="stable")  # rows of one group side by side
+            sample = (s0[order], view, groups[order])
+            final = np.empty_like(s0)
+            kernel = self.kernel(n_steps, structure, sample)
+            final[order] = kernel.run(sample[0], view, self.threads, sample[2])
+            for i, s in enumerate(scenarios):
+                part = final[i * n : (i + 1) * n]
+                metrics, diverged, state = metrics_from_final(part, cl.law, cl.signals[s], x, ms)
+                results[s] = ScenarioResult(metrics, diverged, state, "compiled")
+        return [r for r in results if r is not None]
+
+    def _stack(
+        self,
+        sets: Sequence[Sequence[ScenarioSignals]],
+        scenarios: list[int],
+        loops: Sequence[ClosedLoop],
+    ) -> Array:
+        """The kernel inputs of ``scenarios`` on every realisation (group ``i K + k`` is
+        scenario ``scenarios[i]`` on realisation ``k``), built once per set of loops."""
+        key = (*scenarios, -1, *(id(loop) for loop in loops))
+        if key not in self.stacks:
+            ms = self.closed_loop.config.metrics
+            own = self.step_inputs()
+            mats = [
+                own[s] if k == 0 else step_inputs(sigs[s], ms)
+                for s in scenarios
+                for k, sigs in enumerate(sets)
+            ]
+            _check_shared(mats)
+            self.stacks[key] = (tuple(loops), stack_inputs(mats))  # the loops pin their ids
+        return self.stacks[key][1]
+
+
+def _by_horizon(signals: Sequence[ScenarioSignals]) -> dict[int, list[int]]:
+    """Scenario indices by horizon N (one kernel call each)."""
+    out: dict[int, list[int]] = {}
+    for i, sig in enumerate(signals):
+        out.setdefault(sig.n_steps, []).append(i)
+    return out
+
+
+def _realisations(noise: ArrayLike | None, rows: int, extra: int) -> NDArray[np.int64]:
+    """Each row's noise realisation (rows,), checked against the ``extra`` further loops."""
+    if noise is None:
+        return np.zeros(rows, dtype=np.int64)
+    out = np.asarray(noise, dtype=np.int64).reshape(-1)
+    if out.shape != (rows,) or (out.size and (out.min() < 0 or out.max() > extra)):
+        raise ConfigError(f"noise realisations: need {rows} indices in 0..{extra}")
+    return out
+
+
+def _check_shared(matrices: Sequence[Array]) -> None:
+    """The rows every group shares must be equal in every group (same time grid and hold)."""
+    shared = shared_inputs()
+    first = matrices[0][shared]
+    for m in matrices[1:]:
+        if m.shape != matrices[0].shape or not np.array_equal(m[shared], first):
+            raise ConfigError(
+                "scenarios of one kernel call must share dt, hold and the metric windows"
+            )
 
 
 def _initial_plant_state(x0: ArrayLike | None, batch: int) -> Array:

@@ -19,10 +19,8 @@ are timed in turn, ``repeats`` times each, so both see the same load.
 
 from __future__ import annotations
 
-import json
 import math
-import shlex
-import subprocess
+import os
 import tempfile
 import time
 from collections.abc import Callable
@@ -35,12 +33,12 @@ import numpy as np
 from toolbox.campaign.robustness import ensemble_plants
 from toolbox.config import Config
 from toolbox.control.base import Measurement, Reference
-from toolbox.errors import ConfigError
 from toolbox.plant.model import rk4
 from toolbox.sim.closed_loop import simulate
 from toolbox.sim.compiled.backend import CompiledSimulator
+from toolbox.sim.compiled.bound import build_bound, one_thread_and_bound
 from toolbox.sim.compiled.build import DEFAULT_FLAGS, build_kernel
-from toolbox.sim.compiled.source import host_target
+from toolbox.sim.compiled.targets import cpu_name, host_isa, isa_target, missing_cpu_flags
 from toolbox.sim.setup import ClosedLoop, build_closed_loop, scenario_rng
 from toolbox.sim.signals import make_signals
 
@@ -102,15 +100,18 @@ def cpu_seconds(fn: Callable[[], Any], repeats: int) -> float:
     return max(min(times), 1e-9)
 
 
-def compile_times(cl: ClosedLoop, flags: tuple[str, ...] = DEFAULT_FLAGS) -> dict[str, float]:
-    """First compile (empty cache) and cached load, s, in a throw-away cache directory."""
+def compile_times(
+    cl: ClosedLoop, flags: tuple[str, ...] = DEFAULT_FLAGS, target: str = "native"
+) -> dict[str, float]:
+    """First compile (empty cache, one blocking) and cached load, s, in a throw-away
+    cache directory."""
     sig = cl.signals[0]
     with tempfile.TemporaryDirectory() as cache:
         args = (cl.model, cl.law, sig.dt, sig.hold, sig.n_steps, cache, flags)
         t0 = time.perf_counter()
-        build_kernel(*args)
+        build_kernel(*args, isa=target)
         t1 = time.perf_counter()
-        hit = build_kernel(*args)
+        hit = build_kernel(*args, isa=target)
         t2 = time.perf_counter()
     assert hit.cache_hit
     return {"first_compile_s": t1 - t0, "cached_load_s": t2 - t1}
@@ -157,66 +158,6 @@ def python_control_rate(cl: ClosedLoop, gains: Array) -> float:
     return gains.shape[0] * sig.n_steps / (time.perf_counter() - t0)
 
 
-def bound_command(source: Path) -> list[str]:
-    """The ``gcc`` line of ``source``'s header comment, as arguments.
-
-    The first line of the file's leading comment that starts with ``gcc``; the
-    word naming the file is replaced by its path.
-
-    Raises
-    ------
-    ConfigError
-        When the file cannot be read or has no such line.
-    """
-    try:
-        text = source.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"--bound {source}: cannot read it ({exc.strerror})") from None
-    header = text.split("*/", 1)[0] if text.lstrip().startswith("/*") else ""
-    for line in header.splitlines():
-        line = line.strip().lstrip("/*").strip()
-        if line.startswith("gcc "):
-            return [str(source) if w == source.name else w for w in shlex.split(line)]
-    raise ConfigError(f"--bound {source}: no 'gcc ...' line in its header comment")
-
-
-def build_bound(source: Path, folder: Path) -> Path:
-    """Compile the bound ``source`` into ``folder`` with its own gcc line; the executable."""
-    exe = folder / "bound"
-    cmd = [*bound_command(source), "-o", str(exe)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        raise ConfigError(f"--bound {source}: gcc failed: {proc.stderr.strip()[:200]}")
-    return exe
-
-
-def bound_rate(exe: Path, candidates: int, steps: int) -> float:
-    """Candidate-steps per second the bound reports for ``candidates`` x ``steps``."""
-    proc = subprocess.run(
-        [str(exe), str(candidates), str(steps)], capture_output=True, text=True, check=False
-    )
-    try:
-        return float(json.loads(proc.stdout)["candidate_steps_per_s"])
-    except (ValueError, KeyError, TypeError):
-        raise ConfigError(
-            f"bound {exe.name}: no JSON candidate_steps_per_s in its output"
-        ) from None
-
-
-def one_thread_and_bound(
-    single: Callable[[], Any], bound: Path | None, candidates: int, steps: int, repeats: int
-) -> tuple[float, float]:
-    """Best one-thread time of ``single``, s, and best bound rate (NaN without one), in turn."""
-    best, rate = math.inf, 0.0
-    with tempfile.TemporaryDirectory() as folder:
-        exe = build_bound(bound, Path(folder)) if bound is not None else None
-        for _ in range(max(1, repeats)):
-            best = min(best, best_time(single, 1))
-            if exe is not None:
-                rate = max(rate, bound_rate(exe, candidates, steps))
-    return best, (rate if exe is not None else math.nan)
-
-
 def run_benchmark(
     cfg: Config,
     candidates: int = 256,
@@ -226,64 +167,129 @@ def run_benchmark(
     pc_steps: int = 500,
     flags: tuple[str, ...] = DEFAULT_FLAGS,
     bound: Path | None = None,
+    target: str = "native",
 ) -> dict[str, Any]:
     """Throughputs, ratios and compile times measured in this process (see module docstring).
 
-    ``bound``: a C file timed beside the one-thread kernel (see the module docstring).
+    ``bound``: a C file timed beside the one-thread kernel (see the module docstring);
+    ``target``: the instruction set the kernel and the bound are built for
+    (:data:`~toolbox.sim.compiled.targets.ISAS`). When this CPU cannot run it, both
+    are compiled and nothing is timed (``ran`` false, ``not_run_reason``).
     """
     cfg = replace(cfg, controller=replace(cfg.controller, kind="sosmc"))
     cl = bench_loop(cfg, steps)
     gains = bench_gains(candidates)
-    times = compile_times(cl, flags)
+    isa = isa_target(target)
+    head = {
+        "candidates": candidates,
+        "steps": steps,
+        "cpu": cpu_name(),
+        "cpu_isa": host_isa(),
+        "target": target,
+        "march": isa.march or "-march=native",
+    }
+    missing = missing_cpu_flags(target)
+    if missing:
+        return {**head, **_compile_only(cl, flags, target, bound, missing)}
+    times = compile_times(cl, flags, target)
     plants = ensemble_plants(cfg, candidates)
     with tempfile.TemporaryDirectory() as cache:
-        fast = CompiledSimulator(cl, cache, flags=flags)
-        fast.run(gains)  # build and warm up
+        fast = CompiledSimulator(cl, cache, flags=flags, isa=target)
+        t0 = time.perf_counter()
+        fast.run(gains)  # build (every blocking measured) and warm up
+        first_build = time.perf_counter() - t0
         fast.run(gains, plants=plants)
+        kernel = next(iter(fast.kernels.values()))
         n_kernels = len(list(Path(cache).glob("*.so")))
         t_fast, t_ensemble = interleaved_best_times(
             [lambda: fast.run(gains), lambda: fast.run(gains, plants=plants)], repeats
         )
         single = replace(fast, threads=1)
         single.kernels.update(fast.kernels)
-        t_single, bound_cps = one_thread_and_bound(
-            lambda: single.run(gains), bound, candidates, steps, repeats
+        singles, bounds = one_thread_and_bound(
+            lambda: single.run(gains), bound, candidates, steps, repeats, isa.march
         )
         cpu = cpu_seconds(lambda: fast.run(gains), repeats)
     with np.errstate(all="ignore"):
         t_np = best_time(lambda: simulate(cl.model, cl.law, gains, cl.signals[0]), 1)
     pc_rate = python_control_rate(bench_loop(cfg, pc_steps), gains[:pc_candidates])
-    compiled_rate = candidates * steps / t_fast
-    numpy_rate = candidates * steps / t_np
-    one_thread = candidates * steps / t_single
-    target = host_target()
-    bound_keys = {}
-    if bound is not None:
-        bound_keys = {
-            "bound_source": bound.name,
-            "bound_candidate_steps_per_s": bound_cps,
-            "one_thread_over_bound": one_thread / bound_cps,
-        }
+    work = candidates * steps
+    compiled_rate, numpy_rate, one_thread = work / t_fast, work / t_np, work / min(singles)
     return {
-        "candidates": candidates,
-        "steps": steps,
+        **head,
+        "ran": True,
         "python_control_candidates": pc_candidates,
         "python_control_steps": pc_steps,
-        "flags": " ".join((*flags, *target.flags)),
-        "vector_width": target.width,
+        "flags": " ".join(isa.blocked(kernel.vectors).build_flags(flags)),
+        "vector_width": kernel.width,
+        "vector_lanes": kernel.lanes,
+        "vectors_per_block": kernel.vectors,
+        "blocking_seconds": {} if kernel.choice is None else kernel.choice.to_dict()["seconds"],
+        "first_build_s": first_build,
         "compiled_candidate_steps_per_s": compiled_rate,
-        "compiled_ensemble_candidate_steps_per_s": candidates * steps / t_ensemble,
+        "compiled_ensemble_candidate_steps_per_s": work / t_ensemble,
         "ensemble_over_nominal": t_fast / t_ensemble,
         "compiled_kernels": n_kernels,
         "compiled_one_thread_candidate_steps_per_s": one_thread,
-        "compiled_candidate_steps_per_cpu_s": candidates * steps / cpu,
+        "compiled_one_thread_median_candidate_steps_per_s": work / float(np.median(singles)),
+        "compiled_candidate_steps_per_cpu_s": work / cpu,
         "numpy_candidate_steps_per_s": numpy_rate,
         "python_control_steps_per_s": pc_rate,
         "compiled_over_numpy": compiled_rate / numpy_rate,
         "compiled_over_python_control": compiled_rate / pc_rate,
         "numpy_over_python_control": numpy_rate / pc_rate,
-        **bound_keys,
+        **_bound_keys(bound, singles, bounds, work),
         **times,
+        "load_average": list(os.getloadavg()),
+    }
+
+
+def _bound_keys(
+    bound: Path | None, singles: list[float], bounds: list[float], work: int
+) -> dict[str, Any]:
+    """The bound's rate and the one-thread ratio: best over best, and the median of the
+    ratios of the runs taken in turn."""
+    if bound is None:
+        return {}
+    paired = [work / t / r for t, r in zip(singles, bounds, strict=True)]
+    return {
+        "bound_source": bound.name,
+        "bound_candidate_steps_per_s": max(bounds),
+        "bound_median_candidate_steps_per_s": float(np.median(bounds)),
+        "one_thread_over_bound": work / min(singles) / max(bounds),
+        "one_thread_over_bound_median": float(np.median(paired)),
+    }
+
+
+def _compile_only(
+    cl: ClosedLoop,
+    flags: tuple[str, ...],
+    target: str,
+    bound: Path | None,
+    missing: tuple[str, ...],
+) -> dict[str, Any]:
+    """Build the kernel and the bound for ``target`` without running them (this CPU lacks
+    the ``missing`` flags)."""
+    isa = isa_target(target)
+    sig = cl.signals[0]
+    with tempfile.TemporaryDirectory() as cache:
+        t0 = time.perf_counter()
+        kernel = build_kernel(cl.model, cl.law, sig.dt, sig.hold, sig.n_steps, cache, flags,
+                              isa=target)  # fmt: skip
+        seconds = time.perf_counter() - t0
+        if bound is not None:
+            build_bound(bound, Path(cache), isa.march)
+    reason = f"this CPU ({cpu_name()}) lacks {', '.join(missing)}"
+    return {
+        "ran": False,
+        "not_run_reason": reason,
+        "flags": " ".join(isa.blocked(kernel.vectors).build_flags(flags)),
+        "vector_width": kernel.width,
+        "vector_lanes": kernel.lanes,
+        "vectors_per_block": kernel.vectors,
+        "first_compile_s": seconds,
+        "bound_compiled": bound is not None,
+        **({"bound_source": bound.name} if bound is not None else {}),
     }
 
 

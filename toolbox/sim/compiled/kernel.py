@@ -44,6 +44,12 @@ INPUT_ROWS: tuple[str, ...] = (
     "psi_d", "psi_d_dot", "psi_d_ddot", "d0", "d_mid", "d1",
     "noise_psi", "noise_r", "noise_beta", "sample", "k", "w_final", "w_steady", "w_diff",
 )  # fmt: skip
+#: Input rows that differ between scenarios and noise realisations: each row of a
+#: kernel call takes them from its own group of inputs (the other rows depend only
+#: on the time grid, the hold and the metric windows, and are shared).
+GROUPED_ROWS: tuple[str, ...] = (
+    "psi_d", "psi_d_dot", "psi_d_ddot", "d0", "d_mid", "d1", "noise_psi", "noise_r", "noise_beta",
+)  # fmt: skip
 #: Per-candidate parameters after the gains: step size (deg), start heading (deg),
 #: settling band (deg).
 EXTRA_PARAMS: tuple[str, ...] = ("step_deg", "psi0_deg", "band_deg")
@@ -58,6 +64,16 @@ ACCUMULATOR_START: tuple[float, ...] = (
     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -math.inf, -1.0, -1.0, -1.0,
     -math.inf, math.inf, 0.0,
 )  # fmt: skip
+
+
+def grouped_inputs() -> frozenset[int]:
+    """Indices of :data:`GROUPED_ROWS` in :data:`INPUT_ROWS`."""
+    return frozenset(INPUT_ROWS.index(name) for name in GROUPED_ROWS)
+
+
+def shared_inputs() -> list[int]:
+    """Indices of the input rows every row of a call shares (not :data:`GROUPED_ROWS`)."""
+    return [i for i in range(len(INPUT_ROWS)) if i not in grouped_inputs()]
 
 
 def state_size(law: HeadingLaw) -> int:

@@ -13,7 +13,7 @@ for the kernel, :func:`stacked_plant` and :func:`stacked_law` for the numpy path
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -161,3 +161,57 @@ def stacked_law(cases: Sequence[PlantCase]) -> HeadingLaw:
 def disturbance_scales(cases: Sequence[PlantCase]) -> Array:
     """The disturbance factors of ``cases``, shape (B,)."""
     return np.array([float(c.disturbance_scale) for c in cases])
+
+
+#: Most plant cases a :class:`CaseRows` memo keeps before it starts afresh.
+CASE_MEMO_SIZE = 65536
+
+
+@dataclass
+class CaseRows:
+    """The checked case and the kernel row of every plant case seen, by identity.
+
+    A tuning run passes the same :class:`PlantCase` objects (its ensemble) in
+    every call; checking each and laying out its row once per object keeps the
+    per-call cost to a lookup per row. Entries hold their case, so an identity
+    is never reused while it is remembered.
+    """
+
+    known: dict[int, tuple[PlantCase, PlantCase, list[float]]] = field(default_factory=dict)
+
+    def resolve(
+        self,
+        law: HeadingLaw,
+        model: SwayYawModel,
+        plants: Sequence[PlantCase] | None,
+        batch: int,
+    ) -> tuple[list[PlantCase], Array]:
+        """:func:`resolve_cases` and :func:`case_matrix` of ``plants`` (None: the
+        closed loop's plant for every row), remembered per case object."""
+        if plants is None:
+            plants = [self._nominal(law, model)] * batch
+        if len(plants) != batch:
+            raise ConfigError(
+                f"{len(plants)} plants for {batch} candidates: need one per candidate"
+            )
+        if len(self.known) > CASE_MEMO_SIZE:
+            self.known.clear()
+        cases, rows = [], []
+        for case in plants:
+            hit = self.known.get(id(case))
+            if hit is None or hit[0] is not case:
+                done = resolve_cases(law, model, [case], 1)[0]
+                hit = (case, done, case_matrix([done])[0].tolist())
+                self.known[id(case)] = hit
+            cases.append(hit[1])
+            rows.append(hit[2])
+        return cases, np.array(rows, dtype=float).reshape(batch, len(CASE_PARAMS))
+
+    def _nominal(self, law: HeadingLaw, model: SwayYawModel) -> PlantCase:
+        """One case object for the closed loop's own plant and law."""
+        for case, _, _ in self.known.values():
+            if case.model is model and case.law is law and case.disturbance_scale == 1.0:
+                return case
+        case = PlantCase(model, law)
+        self.known[id(case)] = (case, case, case_matrix([case])[0].tolist())
+        return case

@@ -76,6 +76,15 @@ _LIBM: dict[int, str] = {
                  "hypot", "remainder", "fmin", "fmax")
 } | {ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod"}  # fmt: skip
 
+#: Most operations in one lane loop. gcc turns the selects of a loop into vector
+#: blends only when its if-conversion accepts the whole loop body, which it stops
+#: doing for long bodies after other passes have rewritten them (the engineering
+#: profile's implicit law kept about a third of its step scalar on AVX2); loops of
+#: at most this many operations vectorise whole, at the price of storing the values
+#: that cross to the next loop in lane arrays (L1 traffic). 60 measured fastest of
+#: 40, 60, 90, 120 and unbounded, by CPU time on AVX2 (docs/performance.md).
+LOOP_NODES = 60
+
 _PRELUDE = """#include <float.h>
 #include <math.h>
 #define W {width}
@@ -83,18 +92,22 @@ _PRELUDE = """#include <float.h>
 #define NU {n_u}
 #define NSTEPS {n_steps}
 #define LANES for (int i = 0; i < W; ++i)
-typedef double lane[W] __attribute__((aligned(W * 8)));
+typedef double lane[W] __attribute__((aligned({align})));
 """
 
 _DRIVER = """
-int closed_loop_batch(long long n, const double* s0, const double* u, double* s_out) {
+int closed_loop_batch(long long n, const double* s0, const double* u, const long long* grp,
+                      double* s_out) {
   for (long long b0 = 0; b0 < n; b0 += W) {
     lane st[NS];
+    long long go[W] __attribute__((aligned(__alignof__(lane))));
     for (int i = 0; i < W; ++i) {
-      const double* src = s0 + (b0 + i < n ? b0 + i : n - 1) * NS;  /* pad: repeat the last */
+      const long long row = b0 + i < n ? b0 + i : n - 1;  /* pad: repeat the last */
+      const double* src = s0 + row * NS;
       for (int j = 0; j < NS; ++j) st[j][i] = src[j];
+      go[i] = grp ? grp[row] * (long long)(NSTEPS * NU) : 0;
     }
-    closed_loop_block(st, u);
+    closed_loop_block(st, u, go);
     for (int i = 0; i < W && b0 + i < n; ++i)
       for (int j = 0; j < NS; ++j) s_out[(b0 + i) * NS + j] = st[j][i];
   }
@@ -186,6 +199,7 @@ class _Plan:
     uniform: list[Node] = field(default_factory=list)
     pieces: list[list[Node] | Node] = field(default_factory=lambda: [[]])
     outputs: dict[int, Value] = field(default_factory=dict)
+    gathers: set[int] = field(default_factory=set)
     memo: dict[tuple[int, tuple[str, ...]], Value] = field(default_factory=dict)
 
     def add(self, k: int, op: int, args: tuple[Value, ...]) -> Value:
@@ -208,7 +222,10 @@ class _Plan:
         return out
 
     def _in_loop(self, node: Node) -> None:
-        """Append to the current lane loop; an ``fmod`` then cuts for its slow lanes."""
+        """Append to the current lane loop (a new one after :data:`LOOP_NODES`); an
+        ``fmod`` then cuts for its slow lanes."""
+        if len(self.pieces[-1]) >= LOOP_NODES:  # type: ignore[arg-type]
+            self.pieces.append([])
         segment = len(self.pieces) - 1
         node.out.segment = segment
         for arg in node.args:
@@ -231,15 +248,26 @@ class _Plan:
             value.array = True
 
 
-def _plan(step: ca.Function, select_minmax: bool) -> _Plan:
+def _input(entry: int, carried: bool, fixed: set[int], grouped: frozenset[int]) -> Value:
+    """Entry ``entry`` of ``s`` (``carried``) or ``u``: a lane array, a shared scalar of
+    the step, or a lane array gathered from each lane's group (``grouped`` entries)."""
+    if carried:
+        return Value(f"st[{entry}]", True, entry not in fixed, True)
+    if entry in grouped:
+        return Value(f"ug{entry}", True, True, True)
+    return Value(f"uk[{entry}]", False, True)
+
+
+def _plan(step: ca.Function, select_minmax: bool, grouped: frozenset[int]) -> _Plan:
     """Walk the algorithm once (work slots renamed to one C name per value)."""
     plan, slots, fixed = _Plan(select_minmax), {}, _pass_through(step)
     for k, op, ins, outs in _instructions(step):
         if op == ca.OP_OUTPUT:
             plan.outputs[outs[1]] = slots[ins[0]]
         elif op == ca.OP_INPUT:
-            at = f"st[{ins[1]}]" if ins[0] == 0 else f"uk[{ins[1]}]"
-            slots[outs[0]] = Value(at, ins[0] == 0, ins[0] != 0 or ins[1] not in fixed, ins[0] == 0)
+            slots[outs[0]] = _input(ins[1], ins[0] == 0, fixed, grouped)
+            if ins[0] != 0 and ins[1] in grouped:
+                plan.gathers.add(ins[1])
         elif op == ca.OP_CONST:
             slots[outs[0]] = Value(_literal(step.instruction_constant(k)), False, False)
         else:
@@ -280,9 +308,13 @@ def _statement(node: Node, select_minmax: bool) -> str:
     """C computing ``node.out`` in lane ``i`` (or as a scalar)."""
     out = node.out
     lhs = f"{out.name}[i]" if out.array else f"const double {out.name}"
-    if node.op == ca.OP_FMOD and out.per_lane:
+    if node.op == ca.OP_FMOD and out.per_lane:  # both arms computed, then a select
         x, y = (a.at() for a in node.args)
-        return f"{lhs} = fabs({x}) < fabs({y}) ? {x} : copysign(fabs({x}) - fabs({y}), {x});"
+        near = f"{out.name}_near"
+        return (
+            f"const double {near} = copysign(fabs({x}) - fabs({y}), {x}); "
+            f"{lhs} = fabs({x}) < fabs({y}) ? {x} : {near};"
+        )
     expr = _expression(node, select_minmax)
     return f"{lhs} = {expr if expr is not None else _call(node)};"
 
@@ -304,7 +336,8 @@ def _step_lines(plan: _Plan) -> list[str]:
     """One step: the uniform scalars, then the lane loops and cuts, then the writes."""
     nodes = [n for p in plan.pieces for n in (p if isinstance(p, list) else [p])]
     arrays = dict.fromkeys(n.out.name for n in nodes if n.out.array)
-    lines = [_statement(n, plan.select_minmax) for n in plan.uniform]
+    lines = [f"lane ug{j}; LANES ug{j}[i] = u[go[i] + k * NU + {j}];" for j in sorted(plan.gathers)]
+    lines += [_statement(n, plan.select_minmax) for n in plan.uniform]
     lines += [f"lane {name};" for name in arrays]
     for piece in plan.pieces[:-1]:
         if isinstance(piece, Node):
@@ -338,7 +371,20 @@ def _writes(outputs: dict[int, Value]) -> list[str]:
     return reads + [f"st[{j}][i] = o{j};" for j in changed]
 
 
-def simd_source(step: ca.Function, n_steps: int, width: int, select_minmax: bool) -> str:
+def _alignment(width: int) -> int:
+    """Bytes a lane array is aligned to: the largest power of two dividing its size, at
+    most a cache line (an array's alignment may not exceed its size)."""
+    size = 8 * width
+    return min(64, size & -size)
+
+
+def simd_source(
+    step: ca.Function,
+    n_steps: int,
+    width: int,
+    select_minmax: bool,
+    grouped: frozenset[int] = frozenset(),
+) -> str:
     """C of ``closed_loop_batch`` running ``step`` over ``n_steps`` steps, ``width`` lanes.
 
     Parameters
@@ -352,22 +398,28 @@ def simd_source(step: ca.Function, n_steps: int, width: int, select_minmax: bool
         Lanes W (candidates per block).
     select_minmax : bool
         Write ``fmin``/``fmax`` as selects (exact for the x86-64 C library).
+    grouped : frozenset of int
+        Entries of ``u`` that each row takes from its own group's inputs (the
+        others are shared by every row and read from group 0).
 
     Returns
     -------
     str
-        C source. ``closed_loop_batch(n, s0, U, s_out)``: ``s0`` and ``s_out`` are
-        (n, n_s) row-major, ``U`` is (n_u, N) column-major (one column per step).
+        C source. ``closed_loop_batch(n, s0, U, grp, s_out)``: ``s0`` and ``s_out``
+        are (n, n_s) row-major; ``U`` holds G input matrices one after the other,
+        each (n_u, N) column-major (one column per step); ``grp`` (n,) gives each
+        row's group (NULL: every row on group 0).
     """
     if not step.is_a("SXFunction"):
         raise ToolboxError("SIMD kernel: the step must be an SX function")
     n_s, n_u = step.nnz_in(0), step.nnz_in(1)
     if step.nnz_out(0) != n_s or step.n_in() != 2 or step.n_out() != 1:
         raise ToolboxError("SIMD kernel: the step must map (s, u) to s_next of the size of s")
-    plan = _plan(step, select_minmax)
+    plan = _plan(step, select_minmax, grouped)
     lines = [
-        _PRELUDE.format(width=width, n_s=n_s, n_u=n_u, n_steps=n_steps),
-        "static void closed_loop_block(lane* restrict st, const double* restrict u) {",
+        _PRELUDE.format(width=width, n_s=n_s, n_u=n_u, n_steps=n_steps, align=_alignment(width)),
+        "static void closed_loop_block(lane* restrict st, const double* restrict u,",
+        "                              const long long* restrict go) {",
         *(f"  {line}" for line in _block_lines(plan.block, select_minmax)),
         "  for (long k = 0; k < NSTEPS; ++k) {",
         "    const double* uk = u + k * NU;",
