@@ -48,7 +48,8 @@ def test_second_build_is_a_cache_hit(loop: ClosedLoop, tmp_path: Path) -> None:
     assert not first.cache_hit and second.cache_hit
     assert second.path == first.path and second.path.stat().st_mtime_ns == mtime
     assert second.build_seconds == 0.0
-    assert [p.name for p in tmp_path.iterdir()] == [first.path.name]  # no temp files left
+    files = [p.name for p in tmp_path.iterdir() if not p.name.endswith(".lock")]
+    assert files == [first.path.name]  # no temp files left
     assert first.path.name.endswith(f"_{build_module.cpu_id()}.so")
 
 

@@ -1,4 +1,5 @@
-"""Every scenario in one numpy batch gives the traces of one run per scenario, bit for bit."""
+"""Every scenario in one batch gives the traces of one run per scenario, bit for bit: on
+numpy, and on the compiled trace kernel (``backend="auto"`` with a C compiler)."""
 
 from __future__ import annotations
 
@@ -51,19 +52,22 @@ CASES = {
 }
 
 
+@pytest.mark.parametrize("backend", ["numpy", "auto"])
 @pytest.mark.parametrize("name", sorted(CASES))
 @pytest.mark.parametrize("rows", [slice(0, 1), slice(0, 3)])
-def test_one_batch_equals_one_run_per_scenario(name: str, rows: slice) -> None:
+def test_one_batch_equals_one_run_per_scenario(name: str, rows: slice, backend: str) -> None:
     loop = build_closed_loop(CASES[name], scenarios=SCENARIOS)
     gains = np.array(GAINS[loop.law.name])[rows]
     assert stackable(loop.signals)
-    fast, slow = simulate_scenarios(loop, gains), loop.simulate(gains)
+    with np.errstate(all="ignore"):
+        fast, slow = simulate_scenarios(loop, gains, backend), loop.simulate(gains)
     assert [f.signals.name for f in fast] == list(SCENARIOS)
     for f, s in zip(fast, slow, strict=True):
         assert f.signals is s.signals
         assert f.traces.keys() == s.traces.keys()
         for key in s.traces:
-            np.testing.assert_array_equal(f.traces[key], s.traces[key], err_msg=key)
+            bits = f.traces[key].view(np.int64) == s.traces[key].view(np.int64)
+            assert bits.all(), f"{key}: {np.count_nonzero(~bits)} values differ"
         np.testing.assert_array_equal(f.diverged, s.diverged)
         np.testing.assert_array_equal(f.final_state, s.final_state)
         for mf, ms in zip(loop.metrics([f]), loop.metrics([s]), strict=True):

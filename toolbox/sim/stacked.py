@@ -60,7 +60,7 @@ def stack_signals(signals: Sequence[ScenarioSignals], batch: int) -> ScenarioSig
     )
 
 
-def simulate_scenarios(loop: ClosedLoop, gains: Array) -> list[Trajectories]:
+def simulate_scenarios(loop: ClosedLoop, gains: Array, backend: str = "auto") -> list[Trajectories]:
     """:meth:`ClosedLoop.simulate <toolbox.sim.setup.ClosedLoop.simulate>` as one batch.
 
     Parameters
@@ -69,15 +69,27 @@ def simulate_scenarios(loop: ClosedLoop, gains: Array) -> list[Trajectories]:
         Plant, law and the scenarios' inputs.
     gains : ndarray, shape (B, G) or (G,)
         Candidates.
+    backend : {"auto", "numpy"}
+        ``auto``: the compiled trace kernel when a C compiler is present and the
+        law rounds exactly like numpy (:func:`toolbox.sim.compiled.compiled_available`;
+        :mod:`toolbox.sim.compiled.traces`: the same traces bit for bit, in one
+        kernel call), else numpy; ``numpy``: always numpy.
 
     Returns
     -------
     list of Trajectories
         One per scenario of ``loop``, each with (B, N) traces; identical to
-        ``loop.simulate(gains)``. Scenarios on different time grids fall back
-        to that call.
+        ``loop.simulate(gains)``. On numpy, scenarios on different time grids
+        fall back to that call.
     """
     gains = loop.law.check_gains(gains)
+    if backend == "auto":
+        from toolbox.sim.compiled import CompiledSimulator, compiled_available
+
+        if compiled_available(loop):
+            from toolbox.sim.compiled.traces import compiled_trajectories
+
+            return compiled_trajectories(CompiledSimulator(loop), gains)
     if len(loop.signals) < 2 or not stackable(loop.signals):
         return loop.simulate(gains)
     b = gains.shape[0]

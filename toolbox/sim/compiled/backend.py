@@ -30,15 +30,14 @@ from toolbox.errors import ConfigError
 from toolbox.sim.closed_loop import simulate
 from toolbox.sim.compiled.build import (
     DEFAULT_FLAGS,
-    Kernel,
     Sample,
     build_kernel,
     find_compiler,
-    stack_inputs,
 )
 from toolbox.sim.compiled.inputs import initial_states, metrics_from_final, step_inputs
 from toolbox.sim.compiled.kernel import shared_inputs
 from toolbox.sim.compiled.laws import COMPILED_LAWS, matches_numpy_bitwise
+from toolbox.sim.compiled.library import Kernel, stack_inputs
 from toolbox.sim.compiled.plants import (
     CaseRows,
     PlantCase,
@@ -108,7 +107,9 @@ class CompiledSimulator:
     threads: int = 2
     flags: tuple[str, ...] = DEFAULT_FLAGS
     isa: str = "native"
-    kernels: dict[tuple[int, PlantStructure], Kernel] = field(default_factory=dict, init=False)
+    kernels: dict[tuple[int, PlantStructure, bool], Kernel] = field(
+        default_factory=dict, init=False
+    )
     inputs: list[Array] = field(default_factory=list, init=False)
     stacks: dict[tuple[int, ...], tuple[tuple[ClosedLoop, ...], Array]] = field(
         default_factory=dict, init=False
@@ -124,17 +125,22 @@ class CompiledSimulator:
         return self.inputs
 
     def kernel(
-        self, n_steps: int, structure: PlantStructure | None = None, sample: Sample | None = None
+        self,
+        n_steps: int,
+        structure: PlantStructure | None = None,
+        sample: Sample | None = None,
+        trace: bool = False,
     ) -> Kernel:
         """The kernel for horizon ``n_steps`` and plant ``structure`` (default: the
         closed loop's), built or loaded on first use (``sample``: a batch to choose
-        the blocking on, see :func:`~toolbox.sim.compiled.build.build_kernel`)."""
+        the blocking on; ``trace``: the trace kernel; see
+        :func:`~toolbox.sim.compiled.build.build_kernel`)."""
         cl, sig = self.closed_loop, self.closed_loop.signals[0]
-        key = (n_steps, structure or PlantStructure.of(cl.model))
+        key = (n_steps, structure or PlantStructure.of(cl.model), trace)
         if key not in self.kernels:
             self.kernels[key] = build_kernel(
                 key[1], cl.law, sig.dt, sig.hold, n_steps, self.cache_dir, self.flags,
-                isa=self.isa, sample=sample,
+                isa=self.isa, sample=sample, trace=trace,
             )  # fmt: skip
         return self.kernels[key]
 
@@ -197,15 +203,15 @@ class CompiledSimulator:
         cl = self.closed_loop
         g = cl.law.check_gains(gains)
         n = g.shape[0]
-        x = _initial_plant_state(x0, n)
+        x = initial_plant_state(x0, n)
         cases, matrix = self.rows.resolve(cl.law, cl.model, plants, n)
         structure = PlantStructure.of(*{id(c.model): c.model for c in cases}.values())
         realisation = _realisations(noise, n, len(loops))
         sets = [cl.signals, *(loop.signals for loop in loops)]
         ms = cl.config.metrics
         results: list[ScenarioResult | None] = [None] * len(cl.signals)
-        for n_steps, scenarios in _by_horizon(cl.signals).items():
-            view = self._stack(sets, scenarios, loops)
+        for n_steps, scenarios in by_horizon(cl.signals).items():
+            view = self.input_stack(sets, scenarios, loops)
             s0 = np.vstack(
                 [initial_states(cl.law, g, x, cl.signals[s], ms, matrix) for s in scenarios]
             )
@@ -221,7 +227,7 @@ class CompiledSimulator:
                 results[s] = ScenarioResult(metrics, diverged, state, "compiled")
         return [r for r in results if r is not None]
 
-    def _stack(
+    def input_stack(
         self,
         sets: Sequence[Sequence[ScenarioSignals]],
         scenarios: list[int],
@@ -243,7 +249,7 @@ class CompiledSimulator:
         return self.stacks[key][1]
 
 
-def _by_horizon(signals: Sequence[ScenarioSignals]) -> dict[int, list[int]]:
+def by_horizon(signals: Sequence[ScenarioSignals]) -> dict[int, list[int]]:
     """Scenario indices by horizon N (one kernel call each)."""
     out: dict[int, list[int]] = {}
     for i, sig in enumerate(signals):
@@ -272,7 +278,7 @@ def _check_shared(matrices: Sequence[Array]) -> None:
             )
 
 
-def _initial_plant_state(x0: ArrayLike | None, batch: int) -> Array:
+def initial_plant_state(x0: ArrayLike | None, batch: int) -> Array:
     """``x0`` as (B, 4), default at rest on heading 0."""
     if x0 is None:
         return np.zeros((batch, 4))
@@ -292,7 +298,7 @@ def numpy_results(
     """
     cl = closed_loop
     g = cl.law.check_gains(gains)
-    x = _initial_plant_state(x0, g.shape[0])
+    x = initial_plant_state(x0, g.shape[0])
     model, law, scale = cl.model, cl.law, None
     if plants is not None:
         cases = resolve_cases(cl.law, cl.model, plants, g.shape[0])

@@ -23,18 +23,16 @@ Cache directory: the ``cache_dir`` argument, else ``$SOSMC_CACHE_DIR``, else
 
 from __future__ import annotations
 
-import ctypes
+import contextlib
 import functools
-import itertools
 import os
 import shutil
 import subprocess
 import tempfile
-import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +55,8 @@ from toolbox.sim.compiled.blocking import (
     sample_repeats,
     write_choice,
 )
-from toolbox.sim.compiled.kernel import state_size
+from toolbox.sim.compiled.kernel import RECORDS, state_size
+from toolbox.sim.compiled.library import Kernel, input_stack, load_library
 from toolbox.sim.compiled.plants import PlantStructure
 from toolbox.sim.compiled.source import FUNCTION_NAME, SOURCE_NAME, kernel_key, kernel_source
 from toolbox.sim.compiled.targets import SimdTarget, cpu_id, isa_target, target_for
@@ -70,152 +69,6 @@ DEFAULT_FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffp-contract=off")
 
 class CompilerNotFoundError(ToolboxError):
     """No C compiler (``$CC``, ``gcc`` or ``cc``) is available."""
-
-
-@dataclass(frozen=True)
-class Kernel:
-    """A loaded compiled kernel.
-
-    Attributes
-    ----------
-    path : Path
-        The shared library.
-    n_state : int
-        Length of the carried vector of one candidate.
-    cache_hit : bool
-        True when the library was found in the cache (nothing compiled).
-    build_seconds : float
-        Wall time of compilation, s (0 on a cache hit).
-    load_seconds : float
-        Wall time of loading the library, s.
-    library : ctypes.CDLL
-        The loaded library; its ``closed_loop_batch`` runs candidates in a C loop.
-    source_seconds : float
-        Wall time of generating (or recalling from the memo) the C source, s.
-    width : int
-        Candidates per vector block W (1: the scalar CasADi reference).
-    lanes : int
-        float64 lanes of one vector register (W / lanes vectors per block).
-    choice : BlockingChoice, optional
-        The recorded blocking measurement the width comes from (None: pinned,
-        given or the default).
-    """
-
-    path: Path
-    n_state: int
-    cache_hit: bool
-    build_seconds: float
-    load_seconds: float
-    library: ctypes.CDLL
-    source_seconds: float = 0.0
-    width: int = 1
-    lanes: int = 1
-    choice: BlockingChoice | None = None
-
-    @property
-    def vectors(self) -> int:
-        """Vectors per block."""
-        return max(1, self.width // self.lanes)
-
-    def run(
-        self,
-        s0: NDArray[np.float64],
-        u: NDArray[np.float64],
-        threads: int = 2,
-        groups: ArrayLike | None = None,
-    ) -> NDArray:
-        """Carried vectors after N steps, shape (B, n_state), from ``s0`` (B, n_state).
-
-        Parameters
-        ----------
-        s0 : ndarray, shape (B, n_state)
-            Carried vectors at t_0.
-        u : ndarray, shape (n_u, N) or (G, n_u, N)
-            The per-step input matrix, or G of them (one per group of rows: a
-            scenario on a noise realisation); see :func:`input_stack`.
-        threads : int
-            The batch is split into this many contiguous parts run concurrently
-            (the C call releases the GIL), cut at multiples of :attr:`width` so
-            that only the last block is padded.
-        groups : array_like of int, shape (B,), optional
-            The group of each row (default: every row on group 0).
-        """
-        s0 = np.ascontiguousarray(s0, dtype=float)
-        stack = input_stack(u)
-        grp = _group_index(groups, s0.shape[0], stack.shape[0])
-        out = np.empty_like(s0)
-        blocks = -(-s0.shape[0] // self.width)
-        cuts = np.linspace(0, blocks, max(1, threads) + 1).astype(int) * self.width
-        bounds = np.minimum(cuts, s0.shape[0])
-        parts = [(a, b) for a, b in itertools.pairwise(bounds) if b > a]
-        flags = [0] * len(parts)
-
-        def work(i: int) -> None:
-            flags[i] = self._call(s0, stack, grp, out, *parts[i])
-
-        others = [threading.Thread(target=work, args=(i,)) for i in range(1, len(parts))]
-        for thread in others:
-            thread.start()
-        work(0)  # the first part on this thread: no pool to start
-        for thread in others:
-            thread.join()
-        if any(flags):
-            raise ToolboxError(f"compiled kernel {self.path.name} failed (flag {max(flags)})")
-        return out
-
-    def _call(
-        self, s0: NDArray, u: NDArray, grp: NDArray | None, out: NDArray, start: int, stop: int
-    ) -> int:
-        fn = self.library.closed_loop_batch
-        ptr = ctypes.POINTER(ctypes.c_double)
-        groups = None if grp is None else grp[start:stop].ctypes.data_as(_INDEX_PTR)
-        return int(
-            fn(
-                ctypes.c_longlong(stop - start),
-                s0[start:stop].ctypes.data_as(ptr),
-                u.ctypes.data_as(ptr),
-                groups,
-                out[start:stop].ctypes.data_as(ptr),
-            )
-        )
-
-
-_INDEX_PTR = ctypes.POINTER(ctypes.c_longlong)
-
-
-def input_stack(u: ArrayLike) -> NDArray[np.float64]:
-    """The kernel's input memory: G matrices (n_u, N) column-major, shape (G, N, n_u).
-
-    ``u`` is one input matrix (n_u, N) or G of them (G, n_u, N); an array that is
-    already a transposed view of a C-contiguous (G, N, n_u) block is not copied
-    (build one with :func:`stack_inputs` once and pass it to every call).
-    """
-    arr = np.asarray(u, dtype=float)
-    if arr.ndim == 2:
-        arr = arr[None]
-    if arr.ndim != 3:
-        raise ToolboxError(f"kernel inputs of shape {arr.shape}: need (n_u, N) or (G, n_u, N)")
-    return np.ascontiguousarray(arr.transpose(0, 2, 1))
-
-
-def stack_inputs(matrices: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """G input matrices (n_u, N) as one (G, n_u, N) view of the kernel's memory layout."""
-    block = np.empty((len(matrices), *matrices[0].shape[::-1]))
-    for g, m in enumerate(matrices):
-        block[g] = m.T
-    return block.transpose(0, 2, 1)
-
-
-def _group_index(groups: ArrayLike | None, rows: int, count: int) -> NDArray[np.int64] | None:
-    """Each row's group as int64 (rows,), checked against the ``count`` groups; None: all 0."""
-    if groups is None:
-        return None
-    grp = np.ascontiguousarray(groups, dtype=np.int64)
-    if grp.shape != (rows,):
-        raise ToolboxError(f"kernel groups of shape {grp.shape}: need one per row ({rows},)")
-    if grp.size and (grp.min() < 0 or grp.max() >= count):
-        raise ToolboxError(f"kernel groups must lie in 0..{count - 1} (the input matrices)")
-    return grp
 
 
 def find_compiler() -> str | None:
@@ -246,6 +99,27 @@ def kernel_path(cache: Path, law_name: str, key: str, cpu: str) -> Path:
     return cache / f"{FUNCTION_NAME}_{law_name}_{key}_{cpu}.so"
 
 
+@contextlib.contextmanager
+def build_lock(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``.<name>.lock`` beside ``path`` (where ``fcntl`` exists).
+
+    Processes that need the same library at once (test workers, campaign workers)
+    then compile it once: the others wait and load it. Without ``fcntl`` (Windows)
+    each compiles, and the atomic rename keeps the result whole.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    with open(path.with_name(f".{path.name}.lock"), "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 def _compile(source: str, target: Path, compiler: str, flags: tuple[str, ...]) -> None:
     """Compile ``source`` to ``target`` atomically (temporary folder, then rename)."""
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
@@ -270,6 +144,7 @@ def build_kernel(
     width: int | None = None,
     isa: str = "native",
     sample: Sample | None = None,
+    trace: bool = False,
 ) -> Kernel:
     """Load the kernel for these settings, compiling it first on a cache miss.
 
@@ -305,22 +180,31 @@ def build_kernel(
         A batch of the kind the kernel will run (arguments of :meth:`Kernel.run`);
         without it and without a recorded choice the blocking is
         :data:`~toolbox.sim.compiled.blocking.DEFAULT_VECTORS`.
+    trace : bool
+        Build the trace kernel (:meth:`Kernel.run_records`: the
+        :data:`~toolbox.sim.compiled.kernel.RECORDS` of every step), one vector
+        per block (it runs a few rows: one candidate's scenarios).
     Raises
     ------
     CompilerNotFoundError
         When no C compiler is available.
     """
-    build = functools.partial(_build_one, plant, law, dt, hold, n_steps, cache_dir, flags)
+    build = functools.partial(_build_one, plant, law, dt, hold, n_steps, cache_dir, flags, trace)
     if width is not None:
         return build(target_for(width, isa))
     base = isa_target(isa)
+    if trace:
+        return build(base)
     vectors = pinned_vectors()
     if vectors is None:
         one = kernel_source(plant, law, dt, hold, n_steps, base.width)
         record = choice_path(_locate(one, law.name, cache_dir, flags, base)[0])
         choice = read_choice(record)
         if choice is None and sample is not None:
-            return _measure(build, base, sample, record)
+            with build_lock(record):  # one process measures, the others read its choice
+                choice = read_choice(record)
+                if choice is None:
+                    return _measure(build, base, sample, record)
         if choice is not None:
             return replace(build(base.blocked(choice.vectors)), choice=choice)
     return build(base.blocked(DEFAULT_VECTORS if vectors is None else vectors))
@@ -338,14 +222,17 @@ def _build_one(
     n_steps: int,
     cache_dir: str | os.PathLike[str] | None,
     flags: tuple[str, ...],
+    trace: bool,
     target: SimdTarget,
 ) -> Kernel:
     """The kernel of one target (width and flags)."""
     t0 = time.perf_counter()
-    source = kernel_source(plant, law, dt, hold, n_steps, target.width)
+    source = kernel_source(plant, law, dt, hold, n_steps, target.width, trace)
     seconds = time.perf_counter() - t0
-    kernel = load_source(source, law.name, state_size(law), cache_dir, flags, target)
-    return replace(kernel, source_seconds=seconds)
+    name = f"{law.name}_trace" if trace else law.name
+    kernel = load_source(source, name, state_size(law), cache_dir, flags, target)
+    n_record = len(RECORDS) if trace else 0
+    return replace(kernel, source_seconds=seconds, n_steps=n_steps, n_record=n_record)
 
 
 def _measure(
@@ -392,9 +279,12 @@ def load_source(
     hit = path.exists()
     t1 = time.perf_counter()
     if not hit:
-        _compile(source, path, compiler, full)
+        with build_lock(path):  # another process building the same library: wait for it
+            hit = path.exists()
+            if not hit:
+                _compile(source, path, compiler, full)
     t2 = time.perf_counter()
-    lib = _load(path)
+    lib = load_library(path)
     seconds = 0.0 if hit else t2 - t1
     return Kernel(
         path, n_state, hit, seconds, time.perf_counter() - t2, lib, 0.0, target.width, target.lanes
@@ -418,12 +308,3 @@ def _locate(
     full = target.build_flags(flags)
     key = kernel_key(source, compiler, full)
     return kernel_path(cache_directory(cache_dir), name, key, cpu_id()), compiler, full
-
-
-def _load(path: Path) -> ctypes.CDLL:
-    """Open the shared library and declare the batch entry point."""
-    lib = ctypes.CDLL(str(path))
-    ptr = ctypes.POINTER(ctypes.c_double)
-    lib.closed_loop_batch.argtypes = [ctypes.c_longlong, ptr, ptr, _INDEX_PTR, ptr]
-    lib.closed_loop_batch.restype = ctypes.c_int
-    return lib

@@ -21,7 +21,7 @@ import math
 
 import casadi as ca
 
-from toolbox.control.base import HeadingLaw
+from toolbox.control.base import HeadingLaw, Measurement, Reference
 from toolbox.plant.model import rk4
 from toolbox.plant.parameters import PlantParameters
 from toolbox.sim.closed_loop import divergence_flag
@@ -50,6 +50,12 @@ INPUT_ROWS: tuple[str, ...] = (
 GROUPED_ROWS: tuple[str, ...] = (
     "psi_d", "psi_d_dot", "psi_d_ddot", "d0", "d_mid", "d1", "noise_psi", "noise_r", "noise_beta",
 )  # fmt: skip
+#: The law's signals a trace kernel records (its ``aux`` entries), after the plant
+#: state and the held command (:data:`RECORDS`).
+LAW_SIGNALS: tuple[str, ...] = ("e", "e_dot", "x", "nu", "u_eq", "u_st")
+#: What a trace kernel records per step: the plant state at t_k, the held command
+#: over [t_k, t_k+1) and the law's signals as evaluated at t_k.
+RECORDS: tuple[str, ...] = ("v", "r", "psi", "delta", "delta_c", *LAW_SIGNALS)
 #: Per-candidate parameters after the gains: step size (deg), start heading (deg),
 #: settling band (deg).
 EXTRA_PARAMS: tuple[str, ...] = ("step_deg", "psi0_deg", "band_deg")
@@ -83,17 +89,31 @@ def state_size(law: HeadingLaw) -> int:
     return 4 + max(1, law.n_states) + 1 + len(ACCUMULATORS) + n_params
 
 
+def _measurement(plant: PlantParameters, s: SX, u: SX) -> tuple[SX, SX, SX]:
+    """Measured ``(psi, r, beta)`` at this step (sensor noise added)."""
+    return s[2] + u[6], s[1] + u[7], s[0] / plant.speed + u[8]
+
+
 def _control(
     plant: PlantParameters, law: HeadingLaw, hold: int, g: SX, s: SX, u: SX
 ) -> tuple[SX, SX]:
     """Held command and controller state after the (optional) sample of this step."""
     nz = max(1, law.n_states)
-    meas = (s[2] + u[6], s[1] + u[7], s[0] / plant.speed + u[8])
+    meas = _measurement(plant, s, u)
     delta_c, z_next = law_step_sx(law, g, s[4 : 4 + nz], meas, (u[0], u[1], u[2]))
     if hold == 1:
         return delta_c, z_next
     sample = u[9] > 0.5
     return ca.if_else(sample, delta_c, s[4 + nz]), ca.if_else(sample, z_next, s[4 : 4 + nz])
+
+
+def _law_signals(plant: PlantParameters, law: HeadingLaw, g: SX, s: SX, u: SX) -> list[SX]:
+    """The law's :data:`LAW_SIGNALS` as evaluated at this step (before any hold): the
+    same expressions as its command (the emitter computes them once)."""
+    gains = [g[i] for i in range(len(law.gain_names))]
+    meas, ref = Measurement(*_measurement(plant, s, u)), Reference(u[0], u[1], u[2])
+    _, _, aux = law.control(gains, s[4], meas, ref, CASADI)
+    return [SX(aux[name]) for name in LAW_SIGNALS]
 
 
 def _errors_deg(s: SX, u: SX) -> SX:
@@ -169,6 +189,24 @@ def step_function(structure: PlantStructure, law: HeadingLaw, dt: float, hold: i
         Inputs ``s`` (state_size(law),) and ``u`` (len(INPUT_ROWS),); output
         ``s_next`` like ``s``. The parameters at the end of ``s`` pass through.
     """
+    s, u, out, _ = _step_graph(structure, law, dt, hold)
+    return ca.Function("closed_loop_step", [s, u], [out], ["s", "u"], ["s_next"])
+
+
+def trace_function(structure: PlantStructure, law: HeadingLaw, dt: float, hold: int) -> ca.Function:
+    """``step(s, u) -> (s_next, rec)``: :func:`step_function` and the :data:`RECORDS`
+    of the step (plant state at t_k, held command, the law's signals as evaluated at
+    t_k), from which :mod:`toolbox.sim.compiled.traces` builds the traces."""
+    s, u, out, (x, delta_c, law_sx, g, plant) = _step_graph(structure, law, dt, hold)
+    rec = ca.vertcat(*x, delta_c, *_law_signals(plant, law_sx, g, s, u))
+    return ca.Function("closed_loop_trace", [s, u], [out, rec], ["s", "u"], ["s_next", "rec"])
+
+
+def _step_graph(
+    structure: PlantStructure, law: HeadingLaw, dt: float, hold: int
+) -> tuple[SX, SX, SX, tuple]:
+    """Symbols ``s``, ``u``, the next carried vector and what the records are made of
+    (plant state at t_k, held command, the law with its run-time values, gains, plant)."""
     n_s, nz, n_g = state_size(law), max(1, law.n_states), len(law.gain_names)
     s, u = SX.sym("s", n_s), SX.sym("u", len(INPUT_ROWS))
     p = s[n_s - n_g - len(EXTRA_PARAMS) - len(CASE_PARAMS) :]
@@ -188,7 +226,7 @@ def step_function(structure: PlantStructure, law: HeadingLaw, dt: float, hold: i
     extra = p[n_g : n_g + len(EXTRA_PARAMS)]
     stats = _accumulate(plant, dt, s, acc, u, extra, delta_c, x_next)
     out = ca.vertcat(*x_next, z_next, delta_c, diverged, *stats, p)
-    return ca.Function("closed_loop_step", [s, u], [out], ["s", "u"], ["s_next"])
+    return s, u, out, (x, delta_c, law_sx, p[:n_g], plant)
 
 
 def horizon_function(

@@ -97,7 +97,7 @@ typedef double lane[W] __attribute__((aligned({align})));
 
 _DRIVER = """
 int closed_loop_batch(long long n, const double* s0, const double* u, const long long* grp,
-                      double* s_out) {
+                      double* s_out, double* rec) {
   for (long long b0 = 0; b0 < n; b0 += W) {
     lane st[NS];
     long long go[W] __attribute__((aligned(__alignof__(lane))));
@@ -107,7 +107,7 @@ int closed_loop_batch(long long n, const double* s0, const double* u, const long
       for (int j = 0; j < NS; ++j) st[j][i] = src[j];
       go[i] = grp ? grp[row] * (long long)(NSTEPS * NU) : 0;
     }
-    closed_loop_block(st, u, go);
+    closed_loop_block(st, u, go{rec_arg});
     for (int i = 0; i < W && b0 + i < n; ++i)
       for (int j = 0; j < NS; ++j) s_out[(b0 + i) * NS + j] = st[j][i];
   }
@@ -178,7 +178,7 @@ def _pass_through(step: ca.Function) -> set[int]:
         if op == ca.OP_INPUT:
             held[outs[0]] = ins[1] if ins[0] == 0 else -1
         elif op == ca.OP_OUTPUT:
-            if held.get(ins[0], -2) == outs[1]:
+            if outs[0] == 0 and held.get(ins[0], -2) == outs[1]:
                 same.add(outs[1])
         else:
             held[outs[0]] = -1
@@ -199,6 +199,7 @@ class _Plan:
     uniform: list[Node] = field(default_factory=list)
     pieces: list[list[Node] | Node] = field(default_factory=lambda: [[]])
     outputs: dict[int, Value] = field(default_factory=dict)
+    records: dict[int, Value] = field(default_factory=dict)
     gathers: set[int] = field(default_factory=set)
     memo: dict[tuple[int, tuple[str, ...]], Value] = field(default_factory=dict)
 
@@ -263,7 +264,7 @@ def _plan(step: ca.Function, select_minmax: bool, grouped: frozenset[int]) -> _P
     plan, slots, fixed = _Plan(select_minmax), {}, _pass_through(step)
     for k, op, ins, outs in _instructions(step):
         if op == ca.OP_OUTPUT:
-            plan.outputs[outs[1]] = slots[ins[0]]
+            (plan.records if outs[0] == 1 else plan.outputs)[outs[1]] = slots[ins[0]]
         elif op == ca.OP_INPUT:
             slots[outs[0]] = _input(ins[1], ins[0] == 0, fixed, grouped)
             if ins[0] != 0 and ins[1] in grouped:
@@ -273,7 +274,7 @@ def _plan(step: ca.Function, select_minmax: bool, grouped: frozenset[int]) -> _P
         else:
             slots[outs[0]] = plan.add(k, op, tuple(slots[i] for i in ins))
     last = len(plan.pieces) - 1
-    for value in plan.outputs.values():
+    for value in (*plan.outputs.values(), *plan.records.values()):
         plan.use(value, last)
     return plan
 
@@ -344,7 +345,8 @@ def _step_lines(plan: _Plan) -> list[str]:
             lines.append(_cut_line(piece))
         elif piece:
             lines += _loop(piece, plan.select_minmax, [])
-    return lines + _loop(plan.pieces[-1], plan.select_minmax, _writes(plan.outputs))
+    tail = [f"rec[(k * NREC + {j}) * W + i] = {v.at()};" for j, v in sorted(plan.records.items())]
+    return lines + _loop(plan.pieces[-1], plan.select_minmax, tail + _writes(plan.outputs))
 
 
 def _cut_line(node: Node) -> str:
@@ -390,8 +392,9 @@ def simd_source(
     Parameters
     ----------
     step : casadi.Function
-        SX function ``(s, u) -> s_next``, dense column vectors; ``s_next`` has the
-        length of ``s``.
+        SX function ``(s, u) -> s_next`` or ``(s, u) -> (s_next, rec)``, dense
+        column vectors; ``s_next`` has the length of ``s``, ``rec`` (NREC entries)
+        is written at every step.
     n_steps : int
         Horizon N (steps).
     width : int
@@ -405,27 +408,35 @@ def simd_source(
     Returns
     -------
     str
-        C source. ``closed_loop_batch(n, s0, U, grp, s_out)``: ``s0`` and ``s_out``
-        are (n, n_s) row-major; ``U`` holds G input matrices one after the other,
-        each (n_u, N) column-major (one column per step); ``grp`` (n,) gives each
-        row's group (NULL: every row on group 0).
+        C source. ``closed_loop_batch(n, s0, U, grp, s_out, rec)``: ``s0`` and
+        ``s_out`` are (n, n_s) row-major; ``U`` holds G input matrices one after
+        the other, each (n_u, N) column-major (one column per step); ``grp`` (n,)
+        gives each row's group (NULL: every row on group 0); ``rec`` (a step with
+        records only, else ignored) receives them block by block, shape
+        (ceil(n / W), N, NREC, W): room for the padded last block is needed.
     """
     if not step.is_a("SXFunction"):
         raise ToolboxError("SIMD kernel: the step must be an SX function")
     n_s, n_u = step.nnz_in(0), step.nnz_in(1)
-    if step.nnz_out(0) != n_s or step.n_in() != 2 or step.n_out() != 1:
+    if step.nnz_out(0) != n_s or step.n_in() != 2 or step.n_out() not in (1, 2):
         raise ToolboxError("SIMD kernel: the step must map (s, u) to s_next of the size of s")
+    n_rec = step.nnz_out(1) if step.n_out() == 2 else 0
     plan = _plan(step, select_minmax, grouped)
+    rec_param = ", double* restrict rec" if n_rec else ""
+    rec_arg = ", rec + b0 * (long long)(NSTEPS * NREC)" if n_rec else ""
+    prelude = _PRELUDE.format(
+        width=width, n_s=n_s, n_u=n_u, n_steps=n_steps, align=_alignment(width)
+    )
     lines = [
-        _PRELUDE.format(width=width, n_s=n_s, n_u=n_u, n_steps=n_steps, align=_alignment(width)),
+        prelude + f"#define NREC {n_rec}\n",
         "static void closed_loop_block(lane* restrict st, const double* restrict u,",
-        "                              const long long* restrict go) {",
+        f"                              const long long* restrict go{rec_param}) {{",
         *(f"  {line}" for line in _block_lines(plan.block, select_minmax)),
         "  for (long k = 0; k < NSTEPS; ++k) {",
         "    const double* uk = u + k * NU;",
         *(f"    {line}" for line in _step_lines(plan)),
         "  }",
         "}",
-        _DRIVER,
+        _DRIVER.replace("{rec_arg}", rec_arg),
     ]
     return "\n".join(lines)

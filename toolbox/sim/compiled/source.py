@@ -19,8 +19,9 @@ import subprocess
 import casadi as ca
 
 from toolbox.control.base import HeadingLaw
+from toolbox.errors import ToolboxError
 from toolbox.plant.model import SwayYawModel
-from toolbox.sim.compiled.kernel import grouped_inputs, step_function
+from toolbox.sim.compiled.kernel import grouped_inputs, step_function, trace_function
 from toolbox.sim.compiled.plants import PlantStructure, law_structure
 from toolbox.sim.compiled.simd import simd_source
 from toolbox.sim.compiled.targets import X86_64
@@ -36,7 +37,8 @@ _DRIVER = """
 #include <stdlib.h>
 CASADI_SYMBOL_EXPORT int closed_loop_batch(casadi_int n, const casadi_real* s0,
                                            const casadi_real* u, const long long* grp,
-                                           casadi_real* s_out) {
+                                           casadi_real* s_out, casadi_real* rec) {
+  (void)rec;  /* records: the vectorised trace kernels only */
   casadi_int sz_arg, sz_res, sz_iw, sz_w, b, ns = closed_loop_sparsity_in(0)[0];
   const casadi_int nu = closed_loop_sparsity_in(1)[0] * closed_loop_sparsity_in(1)[1];
   int flag = 0;
@@ -79,6 +81,7 @@ def kernel_source(
     hold: int,
     n_steps: int,
     width: int = 1,
+    trace: bool = False,
 ) -> str:
     """C source of the kernel, memoised.
 
@@ -86,17 +89,22 @@ def kernel_source(
     structure of ``plant`` and ``law`` enters (their numbers are run-time inputs),
     so every plant of one structure gives the same source. ``width`` 1 is
     CasADi's code plus the batch driver (the scalar reference), more is the
-    vectorised kernel of that many lanes. The memo is keyed by ``(structure, law
-    structure, dt, hold, n_steps, width)``.
+    vectorised kernel of that many lanes; ``trace`` (vectorised only) also
+    records :data:`~toolbox.sim.compiled.kernel.RECORDS` at every step. The memo
+    is keyed by ``(structure, law structure, dt, hold, n_steps, width, trace)``.
     """
     structure = plant if isinstance(plant, PlantStructure) else PlantStructure.of(plant)
     template = law_structure(law)
     memo_key = (
-        repr(structure), repr(template), repr(float(dt)), str(hold), str(n_steps), str(width)
+        repr(structure), repr(template), repr(float(dt)), str(hold), str(n_steps), str(width),
+        str(trace),
     )  # fmt: skip
     source = _SOURCE_MEMO.get(memo_key)
     if source is None:
-        step = step_function(structure, law, dt, hold)
+        if trace and width == 1:
+            raise ToolboxError("trace kernels are vectorised: width must be > 1")
+        make = trace_function if trace else step_function
+        step = make(structure, law, dt, hold)
         source = step_source(step, n_steps, width, grouped_inputs())
         if len(_SOURCE_MEMO) >= SOURCE_MEMO_SIZE:
             _SOURCE_MEMO.pop(next(iter(_SOURCE_MEMO)))
