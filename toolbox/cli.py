@@ -39,6 +39,11 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: Commands that record a run: the process that writes its Rerun file is forked
+#: first, so that its import of rerun-sdk overlaps the command's own work.
+RECORDING_COMMANDS: tuple[str, ...] = ("simulate", "tune", "pareto", "compare-laws", "campaign")
+
+
 class _Parser(argparse.ArgumentParser):
     """ArgumentParser whose errors are one line, not usage plus message."""
 
@@ -63,6 +68,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sosmc`` console script; returns the exit status."""
     args = build_parser().parse_args(argv)
+    if args.command in RECORDING_COMMANDS:
+        from toolbox.recording.rerun_process import prestart
+
+        prestart()
     try:
         return int(args._run(args) or 0)
     except ToolboxError as exc:

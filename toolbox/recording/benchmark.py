@@ -28,13 +28,11 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
-from rerun.chunk import McapReader
 
 from toolbox.recording.mcap_columns import forget_checked
 from toolbox.recording.mcap_writer import McapRunWriter
 from toolbox.recording.query import load_topic
 from toolbox.recording.recorder import RunRecorder
-from toolbox.recording.rerun_writer import RerunWriter
 from toolbox.recording.schema import SchemaBuilder
 from toolbox.recording.synthetic import scenario_signals
 
@@ -75,6 +73,8 @@ def write_parts(folder: Path, data: Data) -> tuple[float, float]:
         writer.write(TOPIC, times[name], schema.encode_pieces(name, times[name], columns))
     writer.finish()
     mcap_s = time.perf_counter() - start
+    from toolbox.recording.rerun_writer import RerunWriter  # rerun-sdk in this process
+
     start = time.perf_counter()
     rerun = RerunWriter(folder / "alone.rrd", "bench", {}, time.time_ns())
     for name, columns in data.items():
@@ -91,6 +91,8 @@ def read_toolbox(path: Path) -> pd.DataFrame:
 
 def read_rerun(path: Path) -> pd.DataFrame:
     """rerun-sdk's MCAP reader alone: protobuf -> Arrow structs -> pandas."""
+    from rerun.chunk import McapReader
+
     reader = McapReader(
         path, timeline_type="duration_ns", decoders=["protobuf"], include_topic_regex=[f"^{TOPIC}$"]
     )
@@ -169,7 +171,9 @@ def run_benchmark(samples: int = 1_000_000, repeats: int = 3, python: bool = Tru
     -------
     dict
         ``samples``, ``fields``, ``repeats``, ``log_write_s`` (RunRecorder, MCAP +
-        RRD), ``log_write_mcap_s``, ``log_write_rrd_s``, ``log_read_s`` (load_topic),
+        RRD, the Rerun side in its child process: timed before anything here
+        loads rerun-sdk), ``log_write_mcap_s``, ``log_write_rrd_s`` (each side
+        alone, in this process), ``log_read_s`` (load_topic),
         ``log_read_rerun_s``, ``log_read_python_s`` (None when not measured),
         ``exact`` (reader -> bool), ``mcap_bytes``, ``rrd_bytes``.
     """

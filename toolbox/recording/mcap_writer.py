@@ -76,6 +76,23 @@ def open_new(path: Path) -> BinaryIO:
     return path.open("xb")
 
 
+#: Descriptors of the MCAP files this process is writing (and holds locked).
+_LOCKED_FDS: set[int] = set()
+
+
+def _close_in_child() -> None:
+    """In a forked child: close the inherited descriptors of the files being written,
+    so that a child (the Rerun writer, a plot) never keeps a dead writer's lock alive."""
+    for fd in _LOCKED_FDS:
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    _LOCKED_FDS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_in_child)
+
+
 def writer_alive(path: Path) -> bool:
     """Whether a live process holds the writer's lock on the MCAP file ``path``."""
     try:
@@ -144,6 +161,7 @@ class McapRunWriter:
             raise ToolboxError(f"cannot create {path}: {exc.strerror}") from None
         # Held until the file is closed (or the process dies): tells readers the writer lives.
         fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _LOCKED_FDS.add(self._fh.fileno())
         self.path = path
         self._chunk_size = chunk_size
         self._compressor = zstandard.ZstdCompressor(level=compression_level)
@@ -171,6 +189,7 @@ class McapRunWriter:
         killed run: everything up to the last complete chunk.
         """
         self.failed, self.closed = problem, True
+        _LOCKED_FDS.discard(self._fh.fileno())
         with contextlib.suppress(OSError):  # the buffered tail could not be written either
             self._fh.close()
 
@@ -261,6 +280,7 @@ class McapRunWriter:
             self._close_chunk()
             self._fh.write(self._summary.closing_bytes(self._fh.tell()) + MCAP0_MAGIC)
         finally:
+            _LOCKED_FDS.discard(self._fh.fileno())
             self._fh.close()
 
     def _append(self, record: McapRecord) -> tuple[int, int]:

@@ -14,11 +14,12 @@ KeyboardInterrupt) or ``failed`` (any other exception, which still propagates).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import socket
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from types import TracebackType
@@ -34,7 +35,7 @@ from toolbox.jsonio import config_hash, write_json_atomic
 from toolbox.recording import metadata as md
 from toolbox.recording.interrupts import InterruptGuard
 from toolbox.recording.mcap_writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, McapRunWriter
-from toolbox.recording.rerun_writer import RerunWriter
+from toolbox.recording.rerun_process import open_writer
 from toolbox.recording.run_folder import (
     MCAP_NAME,
     RRD_NAME,
@@ -85,15 +86,21 @@ class RunRecorder:
         self._guard = InterruptGuard()
         self._handle_signals = handle_signals
         self._write_summary()
-        self._mcap = McapRunWriter(self.mcap_path, **writer_options)
-        self._write_start_records(attachment)
         properties = {
             "run_id": run_id,
             "kind": info["kind"],
             "seed": str(info["seed"]),
             **{f"label.{k}": v for k, v in info["labels"].items()},
         }
-        self._rerun = RerunWriter(self.rrd_path, run_id, properties, info["start_ns"])
+        self._rerun = open_writer(self.rrd_path, run_id, properties, info["start_ns"])
+        try:
+            self._mcap = McapRunWriter(self.mcap_path, **writer_options)
+        except BaseException:
+            with contextlib.suppress(ToolboxError):  # the first error is the one to report
+                self._rerun.close()
+            raise
+        self._write_start_records(attachment)
+        self._before_close: list[Callable[[], None]] = []
 
     @classmethod
     def create(
@@ -257,6 +264,11 @@ class RunRecorder:
                 )
                 self._scenarios.append(scenario)
 
+    def before_close(self, fn: Callable[[], None]) -> None:
+        """Call ``fn`` when the run is closed, before its files are finished, however
+        it ends (e.g. a logger flushing what it buffered)."""
+        self._before_close.append(fn)
+
     def set_metrics(self, metrics: Mapping[str, Any]) -> None:
         """Add headline metrics (name -> number, string, bool or None) to the run."""
         self._check_open()
@@ -279,8 +291,9 @@ class RunRecorder:
             allowed = ", ".join(_END_STATUSES)
             raise ToolboxError(f"invalid run status {status!r} (allowed: {allowed})")
         with self._guard.critical(raise_pending=False):
+            problem = self._flush_buffers()
             self._status, self._reason, self._end_ns = status, reason, time.time_ns()
-            problem = self._finish_files()
+            problem = self._finish_files() or problem
             if problem is not None:
                 self._status = "failed"
                 known = [] if status == "complete" or not reason else [reason]
@@ -290,6 +303,16 @@ class RunRecorder:
         self._guard.restore()
         if problem is not None and status == "complete":
             raise ToolboxError(problem)
+
+    def _flush_buffers(self) -> str | None:
+        """Run the :meth:`before_close` callbacks; why one failed (one line), or None."""
+        hooks, self._before_close = self._before_close, []
+        for fn in hooks:
+            try:
+                fn()
+            except ToolboxError as exc:
+                return str(exc)
+        return None
 
     def _check_open(self) -> None:
         """Raise unless the recorder still accepts data."""

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
 
 from toolbox.config_io import require
 from toolbox.errors import ConfigError
@@ -108,6 +107,8 @@ class Prefilter:
         B = np.array([0.0, 0.0, wn**3])
         big = np.zeros((4, 4))
         big[:3, :3], big[:3, 3] = A * dt, B * dt
+        from scipy.linalg import expm  # only with the prefilter (a fifth of the start-up)
+
         phi = expm(big)
         return phi[:3, :3], phi[:3, 3]
 

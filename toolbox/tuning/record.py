@@ -19,47 +19,72 @@ from toolbox.tuning.space import SearchSpace
 TUNING_SCENARIO = "tuning"
 
 
-class TuningLogger:
-    """Callback that streams ``/optimizer/iteration`` and ``/optimizer/evaluations``.
+#: Longest time, in seconds, batches stay buffered before they are written.
+FLUSH_SECONDS = 1.0
 
-    Each batch is written as it is evaluated, so an interrupted run keeps its
-    history. ``/optimizer/evaluations`` has one field per gain of ``law``, named
-    as the law names it (``lam``, ``mu1`` ..., ``kp`` ...); a constrained run
-    (enforced requirements) adds each candidate's total ``violation`` and its
-    ``feasible`` flag. Times are wall-clock seconds since the logger was created.
+
+class TuningLogger:
+    """Callback that records ``/optimizer/iteration`` and ``/optimizer/evaluations``.
+
+    Batches are buffered and written together, at most :data:`FLUSH_SECONDS`
+    after they were evaluated (a write per batch cost about 10 ms, as much as a
+    batch's evaluation on the paper profile), and when the run is closed however
+    it ends (:meth:`~toolbox.recording.recorder.RunRecorder.before_close`), so an
+    interrupted run keeps its history. ``/optimizer/evaluations`` has one field
+    per gain of ``law``, named as the law names it (``lam``, ``mu1`` ..., ``kp``
+    ...); a constrained run (enforced requirements) adds each candidate's total
+    ``violation`` and its ``feasible`` flag. Times are wall-clock seconds since
+    the logger was created, taken when each batch was evaluated.
     """
 
     def __init__(self, rec: RunRecorder, law: HasGains, space: SearchSpace) -> None:
         self.rec, self.law, self.space = rec, law, space
         self._start = time.perf_counter()
+        self._last = self._start
+        self._iterations: list[dict[str, Any]] = []
+        self._evaluations: list[dict[str, Any]] = []
+        rec.before_close(self.flush)
 
     def __call__(self, info: IterationInfo) -> None:
-        t = time.perf_counter() - self._start
-        self.rec.write_signals(
-            "/optimizer/iteration",
-            TUNING_SCENARIO,
-            [t],
+        now = time.perf_counter()
+        t = now - self._start
+        self._iterations.append(
             {
+                "t": [t],
                 "iteration": [info.iteration],
                 "best": [info.best_cost],
                 "mean": [info.batch_mean],
                 "fes": [info.n_evaluations],
-            },
+            }
         )
         gains = self.space.to_gains(np.asarray(info.candidates))
         b = gains.shape[0]
         first = info.n_evaluations - b
-        self.rec.write_signals(
-            "/optimizer/evaluations",
-            TUNING_SCENARIO,
-            np.full(b, t),
+        self._evaluations.append(
             {
+                "t": np.full(b, t),
                 "fe": np.arange(first, first + b),
                 **gain_columns(self.law, gains),
                 "cost": np.asarray(info.costs),
                 **violation_columns(info.violations),
-            },
+            }
         )
+        if now - self._last >= FLUSH_SECONDS:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered batches (one write per topic)."""
+        self._last = time.perf_counter()
+        for topic, batches in (
+            ("/optimizer/iteration", self._iterations),
+            ("/optimizer/evaluations", self._evaluations),
+        ):
+            if not batches:
+                continue
+            columns = {k: np.concatenate([np.asarray(b[k]) for b in batches]) for k in batches[0]}
+            batches.clear()
+            t = columns.pop("t")
+            self.rec.write_signals(topic, TUNING_SCENARIO, t, columns)
 
 
 def violation_columns(violations: np.ndarray | None) -> dict[str, np.ndarray]:
