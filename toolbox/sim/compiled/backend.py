@@ -212,19 +212,19 @@ class CompiledSimulator:
         results: list[ScenarioResult | None] = [None] * len(cl.signals)
         for n_steps, scenarios in by_horizon(cl.signals).items():
             view = self.input_stack(sets, scenarios, loops)
-            s0 = np.vstack(
-                [initial_states(cl.law, g, x, cl.signals[s], ms, matrix) for s in scenarios]
-            )
+            sigs = [cl.signals[s] for s in scenarios]
+            s0 = initial_states(cl.law, g, x, sigs, ms, matrix)
             groups = (np.arange(len(scenarios))[:, None] * len(sets) + realisation).ravel()
             order = np.argsort(groups, kind="stable")  # rows of one group side by side
             sample = (s0[order], view, groups[order])
             final = np.empty_like(s0)
             kernel = self.kernel(n_steps, structure, sample)
             final[order] = kernel.run(sample[0], view, self.threads, sample[2])
+            metrics, diverged, state = metrics_from_final(final, cl.law, sigs, x, ms)
             for i, s in enumerate(scenarios):
-                part = final[i * n : (i + 1) * n]
-                metrics, diverged, state = metrics_from_final(part, cl.law, cl.signals[s], x, ms)
-                results[s] = ScenarioResult(metrics, diverged, state, "compiled")
+                part = slice(i * n, (i + 1) * n)
+                mine = {k: v[part] for k, v in metrics.items()}
+                results[s] = ScenarioResult(mine, diverged[part], state[part], "compiled")
         return [r for r in results if r is not None]
 
     def input_stack(

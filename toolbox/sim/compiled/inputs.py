@@ -7,6 +7,8 @@ into the per-scenario metrics layout of :func:`toolbox.sim.metrics.compute_metri
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -54,39 +56,61 @@ def initial_states(
     law: HeadingLaw,
     gains: Array,
     x0: Array,
-    sig: ScenarioSignals,
+    sig: ScenarioSignals | Sequence[ScenarioSignals],
     s: MetricSettings,
     cases: Array,
 ) -> Array:
-    """Carried vectors at t_0, shape (B, state_size).
+    """Carried vectors at t_0, shape (B, state_size), or (S B, state_size) scenario-major
+    for a sequence of S scenarios.
 
     Plant states ``x0`` (B, 4), zero controller state and held command, the
     accumulator start values, then the gains (B, G), the step size, start heading
     and settling band (deg) and the per-candidate plants ``cases``
     (B, len(CASE_PARAMS), see :func:`~toolbox.sim.compiled.plants.case_matrix`).
+    Only the step size and the band depend on the scenario (its final command).
     """
+    sigs = [sig] if isinstance(sig, ScenarioSignals) else list(sig)
     B = x0.shape[0]
     nz = max(1, law.n_states)
     start = np.broadcast_to(np.array(ACCUMULATOR_START), (B, len(ACCUMULATOR_START)))
     psi0 = np.degrees(x0[:, 2])
-    step = sig.command_deg - psi0
-    band = np.maximum(s.settle_fraction * np.abs(step), s.settle_floor_deg)
-    cols = [x0, np.zeros((B, nz + 1)), start, gains, step[:, None], psi0[:, None], band[:, None]]
+    cols = [x0, np.zeros((B, nz + 1)), start, gains, psi0[:, None], psi0[:, None], psi0[:, None]]
     cols.append(cases)
-    return np.ascontiguousarray(np.hstack(cols))
+    one = np.hstack(cols)
+    out = np.tile(one, (len(sigs), 1))
+    first = 5 + nz + len(ACCUMULATORS) + gains.shape[1]  # the step size's column
+    for i, scenario in enumerate(sigs):
+        step, band = _step_and_band(scenario.command_deg, psi0, s)
+        out[i * B : (i + 1) * B, first] = step
+        out[i * B : (i + 1) * B, first + 2] = band
+    return out
+
+
+def _step_and_band(command_deg: float, psi0: Array, s: MetricSettings) -> tuple[Array, Array]:
+    """Step size (deg) from the start heading ``psi0`` (deg) and its settling band (deg)."""
+    step = command_deg - psi0
+    return step, np.maximum(s.settle_fraction * np.abs(step), s.settle_floor_deg)
 
 
 def metrics_from_final(
-    final: Array, law: HeadingLaw, sig: ScenarioSignals, x0: Array, s: MetricSettings
+    final: Array,
+    law: HeadingLaw,
+    sig: ScenarioSignals | Sequence[ScenarioSignals],
+    x0: Array,
+    s: MetricSettings,
 ) -> tuple[dict[str, Array], NDArray[np.bool_], Array]:
-    """Metrics dict (each (B,)), diverged flags (B,) and final states (B, 4).
+    """Metrics dict (each (R,)), diverged flags (R,) and final states (R, 4).
 
-    ``final`` is the kernel output, shape (B, state_size). Metrics that need the
-    whole trace (:data:`TRACE_ONLY_METRICS`) are NaN.
+    ``final`` is the kernel output, shape (R, state_size): R = B rows of one
+    scenario, or S B rows (scenario-major) of a sequence of S scenarios on one
+    time grid, computed in one pass (each value is the same element-wise
+    operation as in a pass per scenario). Metrics that need the whole trace
+    (:data:`TRACE_ONLY_METRICS`) are NaN.
     """
+    sigs = [sig] if isinstance(sig, ScenarioSignals) else list(sig)
     first = 5 + max(1, law.n_states)
     acc = dict(zip(ACCUMULATORS, final[:, first : first + len(ACCUMULATORS)].T, strict=True))
-    n, dt = sig.n_steps, sig.dt
+    n, dt = sigs[0].n_steps, sigs[0].dt
     n_final = min(n, max(1, int(round(s.final_window / dt))))
     tv = acc["sum_tv"]
     out = {
@@ -95,7 +119,7 @@ def metrics_from_final(
         "itae_deg_s2": acc["sum_t_abs_e"] * dt,
         "final_error_deg": acc["sum_final_e"] / n_final,
         "final_max_abs_error_deg": acc["max_steady"],
-        **_step_metrics(acc, sig, x0),
+        **_step_metrics(acc, sigs, x0, n, dt),
         "rudder_tv_deg": tv,
         "rudder_tv_rate_deg_s": tv / (n * dt),
         "rudder_rate_rms_deg_s": np.sqrt(acc["sum_rate2"] / max(1, n - 1)),
@@ -108,16 +132,20 @@ def metrics_from_final(
     return {k: out[k] for k in METRIC_NAMES}, diverged, np.ascontiguousarray(final[:, :4])
 
 
-def _step_metrics(acc: dict[str, Array], sig: ScenarioSignals, x0: Array) -> dict[str, Array]:
-    """Rise time, settling time and overshoot from the first/last-index accumulators."""
-    step = sig.command_deg - np.degrees(x0[:, 2])
-    if np.all(np.abs(step) < 1e-9):
-        nan = np.full(step.shape, np.nan)
-        return {"rise_time_s": nan, "settling_time_s": nan, "overshoot_pct": nan}
-    dt, n = sig.dt, sig.n_steps
+def _step_metrics(
+    acc: dict[str, Array], sigs: Sequence[ScenarioSignals], x0: Array, n: int, dt: float
+) -> dict[str, Array]:
+    """Rise time, settling time and overshoot from the first/last-index accumulators;
+    NaN for every row of a scenario whose rows all have no step."""
+    steps = [sig.command_deg - np.degrees(x0[:, 2]) for sig in sigs]
+    flat = np.array([bool(np.all(np.abs(st) < 1e-9)) for st in steps])
+    no_step = np.repeat(flat, x0.shape[0])
     t10 = np.where(acc["k10"] >= 0, acc["k10"] * dt, np.nan)
     t90 = np.where(acc["k90"] >= 0, acc["k90"] * dt, np.nan)
     last = acc["last_out"]
     settling = np.where(last == n - 1, np.nan, (last + 1) * dt)
     overshoot = np.maximum(acc["progress_max"] - 1.0, 0.0) * 100.0
-    return {"rise_time_s": t90 - t10, "settling_time_s": settling, "overshoot_pct": overshoot}
+    out = {"rise_time_s": t90 - t10, "settling_time_s": settling, "overshoot_pct": overshoot}
+    if no_step.any():
+        out = {k: np.where(no_step, np.nan, v) for k, v in out.items()}
+    return out

@@ -63,7 +63,7 @@ def compiled_trajectories(
     out: list[Trajectories | None] = [None] * len(cl.signals)
     for n_steps, scenarios in by_horizon(cl.signals).items():
         view = sim.input_stack([cl.signals], scenarios, ())
-        s0 = np.vstack([initial_states(cl.law, g, x, cl.signals[s], ms, matrix) for s in scenarios])
+        s0 = initial_states(cl.law, g, x, [cl.signals[s] for s in scenarios], ms, matrix)
         groups = np.repeat(np.arange(len(scenarios)), n)
         kernel = sim.kernel(n_steps, structure, trace=True)
         final, rec = kernel.run_records(s0, view, sim.threads, groups)
