@@ -109,6 +109,11 @@ class TuningObjective:
     noise_evaluators: tuple[Evaluator, ...] = ()
 
     @property
+    def steps_per_evaluation(self) -> int:
+        """Closed-loop steps one evaluation (FE) simulates: cases x steps of every scenario."""
+        return self.members * sum(sig.n_steps for sig in self.loop.signals)
+
+    @property
     def members(self) -> int:
         """Plants per candidate (1 without an ensemble)."""
         return 1 if self.ensemble is None else self.ensemble.size

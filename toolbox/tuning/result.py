@@ -55,6 +55,9 @@ class TuningResult:
         Scores on fresh noise seeds and plants (see
         :func:`toolbox.tuning.scores.out_of_sample`); None when ``[robust]
         oos_noise_seeds = 0``.
+    candidate_steps : int
+        Closed-loop steps the optimisation simulated: evaluations x cases
+        (plants x noise realisations) x steps of every scenario.
     """
 
     controller: str
@@ -74,6 +77,7 @@ class TuningResult:
     default_cost: float
     in_sample: dict[str, Any] | None = None
     out_of_sample: dict[str, Any] | None = None
+    candidate_steps: int = 0
 
     @property
     def best(self) -> dict[str, float]:
@@ -116,10 +120,11 @@ class TuningResult:
         ``conditions`` and the run paths that the command adds.
 
         Keys: ``controller, optimizer, seed, space, best`` (gains by name), ``cost,
-        rmse_deg, scenarios, mean_rmse_deg, evaluations, budget, population, backend,
-        elapsed_s, default_cost``, then the winner's ``requirements_mode, requirements,
-        deployable, deployable_reasons`` (:meth:`requirements_summary`), then ``in_sample``
-        and ``out_of_sample`` when present.
+        rmse_deg, scenarios, mean_rmse_deg, evaluations, candidate_steps, budget,
+        population, backend, elapsed_s, default_cost``, then the winner's
+        ``requirements_mode, requirements, deployable, deployable_reasons``
+        (:meth:`requirements_summary`), then ``in_sample`` and ``out_of_sample`` when
+        present.
         """
         extra = {
             k: v
@@ -137,6 +142,7 @@ class TuningResult:
             "scenarios": list(self.scenarios),
             "mean_rmse_deg": float(self.rmse_deg.mean()),
             "evaluations": int(self.result.n_evaluations),
+            "candidate_steps": self.candidate_steps,
             "budget": self.budget,
             "population": self.population,
             "backend": self.backend,

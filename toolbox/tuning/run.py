@@ -208,6 +208,7 @@ def tune(
         loop=objective.loop,
         backend=objective.backend,
         default_cost=float(default[0]),
+        candidate_steps=int(res.n_evaluations) * objective.steps_per_evaluation,
         in_sample=in_sample(objective, cfg, pair),
         out_of_sample=held_out,
     )
