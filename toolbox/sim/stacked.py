@@ -95,8 +95,15 @@ def simulate_scenarios(loop: ClosedLoop, gains: Array, backend: str = "auto") ->
     b = gains.shape[0]
     stacked = stack_signals(loop.signals, b)
     big = simulate(loop.model, loop.law, np.tile(gains, (len(loop.signals), 1)), stacked)
+    return split_batch(big, loop.signals, b)
+
+
+def split_batch(
+    big: Trajectories, signals: Sequence[ScenarioSignals], b: int
+) -> list[Trajectories]:
+    """The traces of one stacked batch (scenario-major, ``b`` rows each) per scenario."""
     out = []
-    for s, sig in enumerate(loop.signals):
+    for s, sig in enumerate(signals):
         part = slice(s * b, (s + 1) * b)
         traces = {name: np.ascontiguousarray(tr[part]) for name, tr in big.traces.items()}
         out.append(Trajectories(sig, traces, big.diverged[part].copy(), big.final_state[part]))

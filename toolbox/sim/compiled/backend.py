@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,6 +51,7 @@ from toolbox.sim.compiled.plants import (
 from toolbox.sim.metrics import compute_metrics, rudder_limits
 from toolbox.sim.setup import ClosedLoop
 from toolbox.sim.signals import ScenarioSignals
+from toolbox.sim.stacked import split_batch, stack_signals, stackable
 
 Array = NDArray[np.float64]
 BACKENDS: tuple[str, ...] = ("auto", "compiled", "numpy")
@@ -298,18 +300,36 @@ def numpy_results(
     """
     cl = closed_loop
     g = cl.law.check_gains(gains)
-    x = initial_plant_state(x0, g.shape[0])
-    model, law, scale = cl.model, cl.law, None
-    if plants is not None:
-        cases = resolve_cases(cl.law, cl.model, plants, g.shape[0])
-        model, law, scale = stacked_plant(cases), stacked_law(cases), disturbance_scales(cases)
+    b = g.shape[0]
+    x = initial_plant_state(x0, b)
+    cases = None if plants is None else resolve_cases(cl.law, cl.model, plants, b)
+    model, law, scale = _numpy_plants(cl, cases, 1)
     limits = rudder_limits(model)
-    out = []
-    for sig in cl.signals:
-        tr = simulate(model, law, g, sig, x, scale)
-        metrics = compute_metrics(tr, cl.config.metrics, *limits)
-        out.append(ScenarioResult(metrics, tr.diverged, tr.final_state, "numpy"))
-    return out
+    n_s = len(cl.signals)
+    if n_s > 1 and stackable(cl.signals):  # every scenario in one batch (bit-identical)
+        wide = _numpy_plants(cl, cases, n_s)
+        big = simulate(wide[0], wide[1], np.tile(g, (n_s, 1)), stack_signals(cl.signals, b),
+                       np.tile(x, (n_s, 1)), wide[2])  # fmt: skip
+        trajs = split_batch(big, cl.signals, b)
+    else:
+        trajs = [simulate(model, law, g, sig, x, scale) for sig in cl.signals]
+    return [
+        ScenarioResult(
+            compute_metrics(tr, cl.config.metrics, *limits), tr.diverged, tr.final_state, "numpy"
+        )
+        for tr in trajs
+    ]
+
+
+def _numpy_plants(
+    cl: ClosedLoop, cases: list[PlantCase] | None, copies: int
+) -> tuple[Any, Any, Array | None]:
+    """Plant, law and disturbance factors of the numpy path for ``copies`` stacked scenarios:
+    the closed loop's own (scalars), or the cases' as (copies B,) arrays."""
+    if cases is None:
+        return cl.model, cl.law, None
+    rows = cases * copies
+    return stacked_plant(rows), stacked_law(rows), disturbance_scales(rows)
 
 
 def compiled_available(closed_loop: ClosedLoop, exact: bool = True) -> bool:
