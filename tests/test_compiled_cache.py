@@ -114,7 +114,8 @@ def test_library_built_for_another_cpu_is_not_loaded(loop: ClosedLoop, tmp_path:
     source = source_module.kernel_source(loop.model, loop.law, sig.dt, sig.hold, 3000, target.width)
     compiler = find_compiler()
     assert compiler is not None
-    key = source_module.kernel_key(source, compiler, target.build_flags(build_module.DEFAULT_FLAGS))
+    flags = build_module.compile_flags(target, build_module.DEFAULT_FLAGS, compiler)
+    key = source_module.kernel_key(source, compiler, flags)
     other_cpu = "0" * 12 if build_module.cpu_id() != "0" * 12 else "1" * 12
     foreign = build_module.kernel_path(tmp_path, loop.law.name, key, other_cpu)
     foreign.write_bytes(b"a library for another CPU, not loadable here")

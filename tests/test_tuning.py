@@ -174,7 +174,7 @@ def test_paper_space_is_for_the_super_twisting_law_only(
 
 
 def test_tuning_result_to_dict_and_frame() -> None:
-    res = tune(SHORT, "pid", budget=40, population=10, backend="numpy")
+    res = tune(SHORT, "pid", budget=40, population=10)  # numpy tuning: test_backend_costs.py
     rep = res.to_dict()
     assert rep["controller"] == "pid" and list(rep["best"]) == ["kp", "ki", "kd"]
     assert rep["evaluations"] == 40 and rep["scenarios"] == ["setpoint1", "setpoint4"]

@@ -58,7 +58,13 @@ from toolbox.sim.compiled.blocking import (
 from toolbox.sim.compiled.kernel import RECORDS, state_size
 from toolbox.sim.compiled.library import Kernel, input_stack, load_library
 from toolbox.sim.compiled.plants import PlantStructure
-from toolbox.sim.compiled.source import FUNCTION_NAME, SOURCE_NAME, kernel_key, kernel_source
+from toolbox.sim.compiled.source import (
+    FUNCTION_NAME,
+    SOURCE_NAME,
+    compiler_version,
+    kernel_key,
+    kernel_source,
+)
 from toolbox.sim.compiled.targets import SimdTarget, cpu_id, isa_target, target_for
 
 #: Default compiler flags. No ``-ffast-math``: it would reorder floating point and
@@ -291,6 +297,22 @@ def load_source(
     )
 
 
+#: Flags added when the compiler is GCC: ``-fno-code-hoisting`` keeps its code
+#: hoisting (GVN-PRE) from moving arithmetic between the arms of the selects in a
+#: way its if-conversion then refuses (a lane loop of the implicit law stayed
+#: scalar on AVX2 and AVX-512). Pure code motion: no value changes.
+GCC_FLAGS: tuple[str, ...] = ("-fno-code-hoisting",)
+
+
+def compile_flags(target: SimdTarget, flags: tuple[str, ...], compiler: str) -> tuple[str, ...]:
+    """Every flag a kernel of ``target`` is compiled with by ``compiler``: ``flags`` with
+    the target's (:meth:`SimdTarget.build_flags`), and :data:`GCC_FLAGS` for a
+    vectorised kernel when the compiler is GCC."""
+    full = target.build_flags(flags)
+    gcc = "gcc" in compiler_version(compiler).lower() or "GCC" in compiler_version(compiler)
+    return (*full, *GCC_FLAGS) if target.width > 1 and gcc else full
+
+
 def _locate(
     source: str,
     name: str,
@@ -305,6 +327,6 @@ def _locate(
     compiler = find_compiler()
     if compiler is None:
         raise CompilerNotFoundError("no C compiler found (set CC or install gcc)")
-    full = target.build_flags(flags)
+    full = compile_flags(target, flags, compiler)
     key = kernel_key(source, compiler, full)
     return kernel_path(cache_directory(cache_dir), name, key, cpu_id()), compiler, full

@@ -81,8 +81,11 @@ _LIBM: dict[int, str] = {
 #: doing for long bodies after other passes have rewritten them (the engineering
 #: profile's implicit law kept about a third of its step scalar on AVX2); loops of
 #: at most this many operations vectorise whole, at the price of storing the values
-#: that cross to the next loop in lane arrays (L1 traffic). 60 measured fastest of
-#: 40, 60, 90, 120 and unbounded, by CPU time on AVX2 (docs/performance.md).
+#: that cross to the next loop in lane arrays (L1 traffic). Each lane loop is kept
+#: a loop (``#pragma GCC unroll 1``: a short loop unrolled whole before the
+#: vectoriser runs was left scalar) and joined to the one before when it is short.
+#: 60 measured fastest of 40, 60, 120 and unbounded, by CPU time on AVX2, for the
+#: paper's and the engineering profile's kernels (docs/performance.md).
 LOOP_NODES = 60
 
 _PRELUDE = """#include <float.h>
@@ -91,7 +94,7 @@ _PRELUDE = """#include <float.h>
 #define NS {n_s}
 #define NU {n_u}
 #define NSTEPS {n_steps}
-#define LANES for (int i = 0; i < W; ++i)
+#define LANES _Pragma("GCC unroll 1") for (int i = 0; i < W; ++i)
 typedef double lane[W] __attribute__((aligned({align})));
 """
 
@@ -276,7 +279,23 @@ def _plan(step: ca.Function, select_minmax: bool, grouped: frozenset[int]) -> _P
     last = len(plan.pieces) - 1
     for value in (*plan.outputs.values(), *plan.records.values()):
         plan.use(value, last)
+    plan.pieces = _merge_short(plan.pieces)
     return plan
+
+
+def _merge_short(pieces: list[list[Node] | Node]) -> list[list[Node] | Node]:
+    """Join a lane loop shorter than a quarter of :data:`LOOP_NODES` to the loop before it
+    (no cut between): gcc unrolls such short loops whole and then leaves them scalar.
+    Values already held in lane arrays stay there (the code stays correct)."""
+    out: list[list[Node] | Node] = []
+    for piece in pieces:
+        prev = out[-1] if out else None
+        short = isinstance(piece, list) and len(piece) < LOOP_NODES // 4
+        if short and isinstance(prev, list) and prev:
+            prev.extend(piece)  # type: ignore[arg-type]
+        else:
+            out.append(piece)
+    return out
 
 
 def _expression(node: Node, select_minmax: bool) -> str | None:
