@@ -86,7 +86,7 @@ def test_tune_linearise_and_conditions_through_the_front_door() -> None:
 def test_the_step_api_is_on_the_front_door() -> None:
     ctrl = toolbox.HeadingController.from_nominal(
         "fosmc", {"lam": 0.5, "k": 0.3, "phi": 0.05}, dt=0.1, C1=-0.5, C2=-6.8, C3=1.6,
-        actuator=toolbox.Actuator(0.26, 0.35),
+        actuator=toolbox.Actuator(0.26, command_rate_max=0.35),
     )  # fmt: skip
     delta = ctrl.step(0.0, 0.0, 0.0, 0.5, t=0.0)
     assert ctrl.command.raw > delta == 0.35 * 0.1  # the rate limit caps the first sample

@@ -154,9 +154,9 @@ def test_a_bad_state_is_refused(loop: ClosedLoop) -> None:
         ReferenceModel().set_state((0.0, 0.0))  # type: ignore[arg-type]
 
 
-def test_the_actuator_limits_hold_and_both_commands_are_available(loop: ClosedLoop) -> None:
+def test_the_command_side_limits_hold_and_both_commands_are_available(loop: ClosedLoop) -> None:
     sig = loop.signals[0]
-    act = Actuator.from_degrees(10.0, 20.0)
+    act = Actuator.from_degrees(10.0, command_rate_max_deg_s=20.0)
     ctrl = HeadingController(loop.law, loop.default_gains, act)
     x, raw, out = np.zeros((1, 4)), [], []
     for k in range(sig.n_steps):
@@ -169,8 +169,8 @@ def test_the_actuator_limits_hold_and_both_commands_are_available(loop: ClosedLo
     assert np.abs(raw_a).max() > act.delta_max, "the law asks for more than the rudder gives"
     assert np.abs(out_a).max() <= act.delta_max
     steps = np.diff(np.concatenate([[0.0], out_a]))
-    assert np.abs(steps).max() <= act.rate_max * ctrl.dt * (1 + 1e-12)
-    assert np.isclose(np.abs(steps).max(), act.rate_max * ctrl.dt), "the rate limit was active"
+    assert np.abs(steps).max() <= act.command_rate_max * ctrl.dt * (1 + 1e-12)
+    assert np.isclose(np.abs(steps).max(), act.command_rate_max * ctrl.dt), "the limit was active"
     assert abs(math.degrees(float(x[0, 2])) - 30.0) < 3.0, "still reaches the set point"
 
 
@@ -186,7 +186,8 @@ def test_position_limit_only_changes_nothing_on_the_toolbox_plant(loop: ClosedLo
 def test_a_snapshot_branches_a_run_into_identical_continuations(kind: str) -> None:
     loop = quiet_loop(kind, "explicit", 100.0, prefilter=False)
     sig, model = loop.signals[0], loop.model
-    ctrl = HeadingController(loop.law, loop.default_gains, Actuator.from_degrees(15.0, 30.0))
+    act = Actuator.from_degrees(15.0, command_rate_max_deg_s=30.0)
+    ctrl = HeadingController(loop.law, loop.default_gains, act)
 
     def run(x: np.ndarray, ks: range) -> list[float]:
         out = []

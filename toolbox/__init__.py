@@ -10,6 +10,7 @@ so ``import toolbox`` is cheap)::
     import toolbox
 
     cfg = toolbox.Config()                          # or toolbox.load_config("my.toml")
+    cfg = toolbox.load_profile("engineering")       # a shipped profile (a file laid over)
     lin = toolbox.linearise(cfg)                    # Nomoto K, T1, T2, T3, poles
     sim = toolbox.simulate(cfg, scenarios="all")    # step responses; .to_frame()
     res = toolbox.tune(cfg, optimizer="sar", budget=400)   # .best, .to_frame()
@@ -33,6 +34,7 @@ APP_ID = "auv-sosmc-toolbox"
 _EXPORTS: dict[str, str] = {
     "Config": "toolbox.config",
     "load_config": "toolbox.config",
+    "load_profile": "toolbox.profiles",
     "SwayYawModel": "toolbox.plant.model",
     "linearise": "toolbox.plant.nomoto",
     "build_closed_loop": "toolbox.sim.setup",

@@ -19,8 +19,6 @@ from toolbox.profiles import load_profile
 
 #: Slowest surge speed the commands accept, m/s (the linearisation degenerates at 0).
 SPEED_MIN = 1e-3
-#: Range of a non-zero gain (1/s, rad/s ... whatever the gain's unit).
-GAIN_MIN, GAIN_MAX = 1e-6, 1e6
 
 __all__ = [
     "add_config_argument",
@@ -110,21 +108,17 @@ def check_config_gains(cfg: Config) -> None:
 def check_gains(kind: str, values: Any, where: str) -> np.ndarray:
     """Gains of law ``kind`` from the command line or a config: the law's rule
     (count, finite, sign; :func:`~toolbox.control.base.check_gain_matrix`) and
-    each non-zero gain within ``[GAIN_MIN, GAIN_MAX]``, where the simulators and
-    the eq. 15 check stay inside the float range."""
+    each non-zero gain within ``[GAIN_MIN, GAIN_MAX]``
+    (:func:`~toolbox.control.gains.check_gain_range`)."""
     from toolbox.control.base import check_gain_matrix
+    from toolbox.control.gains import check_gain_range
     from toolbox.control.settings import LAWS
 
     try:
         g = check_gain_matrix(values, LAWS[kind].gain_specs, kind)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
-    for name, v in zip(LAWS[kind].gain_names, g[0], strict=True):
-        if v != 0.0 and not GAIN_MIN <= v <= GAIN_MAX:
-            raise ConfigError(
-                f"{where}: {kind} gain {name} = {float(v)!r} is out of range "
-                f"(allowed: 0 where the law allows it, or [{GAIN_MIN:g}, {GAIN_MAX:g}])"
-            )
+    check_gain_range(LAWS[kind], g[0], where)
     return g[0]
 
 

@@ -3,16 +3,23 @@
 :class:`HeadingController` wraps a batch law (:mod:`toolbox.control.base`) for a
 single vehicle sampled every ``dt`` seconds::
 
-    ctrl = HeadingController(law, gains, actuator=Actuator(delta_max, rate_max))
-    delta = ctrl.step(psi, r, beta, psi_d, psi_d_dot, psi_d_ddot)   # rad in, rad out
-    ctrl.command.raw, ctrl.command.limited                        # before / after the actuator
+    ctrl = HeadingController.from_config(cfg, gains)      # exactly what simulate runs
+    delta = ctrl.step(psi, r, beta, psi_d, psi_d_dot, psi_d_ddot, speed=U)   # rad in, rad out
+    ctrl.command.raw, ctrl.command.limited, ctrl.command.held
 
-It knows its sample period and refuses a call made with another one; its
-internal state (integrators, previous output, clock) is a frozen
-:class:`ControllerState` that :meth:`~HeadingController.get_state` returns and
-:meth:`~HeadingController.set_state` restores, to branch a run or warm-start.
-Driven by the toolbox's own plant it reproduces :func:`toolbox.sim.closed_loop.simulate`
-step for step (``docs/step_api.md``).
+One sample is :func:`toolbox.control.sample.controller_sample` (the nominal model
+scaled to the measured speed, the law, the actuator's command-side limits), the
+same code the exported C is generated from. A sample whose inputs are NaN,
+infinite or out of range (:data:`~toolbox.control.sample.INPUT_RANGES`) is
+*held*: the output is the previous one, the law's state does not move, and
+:attr:`HeadingController.fault` names the culprit; the output is never NaN and
+no later sample is affected. A wrong *type* (a string, an array) is refused
+with a :class:`~toolbox.errors.ConfigError`. The controller knows its sample
+period and refuses a call made with another one; its state is a frozen
+:class:`ControllerState` (:meth:`~HeadingController.get_state`,
+:meth:`~HeadingController.set_state`). Driven by the toolbox's own plant it
+reproduces :func:`toolbox.sim.closed_loop.simulate` step for step
+(``docs/step_api.md``).
 """
 
 from __future__ import annotations
@@ -20,28 +27,39 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from toolbox.config_io import require_finite, require_real
 from toolbox.control.actuator import Actuator
-from toolbox.control.base import (
-    Array,
-    HeadingLaw,
-    Measurement,
-    Reference,
-    initial_state,
-)
+from toolbox.control.arguments import one_row, optional_instance, real_number
+from toolbox.control.base import HeadingLaw, Reference, initial_state
 from toolbox.control.factory import build_law
 from toolbox.control.fosmc import DEFAULT_SWITCHING
-from toolbox.control.gains import gains_to_array, gains_to_dict
+from toolbox.control.gains import gains_to_dict
 from toolbox.control.nominal import nominal_for
+from toolbox.control.ops import NUMPY_LIBM
+from toolbox.control.sample import (
+    INPUT_UNITS,
+    INPUTS,
+    bad_inputs,
+    controller_sample,
+    inputs_read,
+    usable_command,
+)
 from toolbox.errors import ConfigError
+
+if TYPE_CHECKING:
+    from toolbox.config import Config
+    from toolbox.sim.reference_model import ReferenceModel
 
 #: Relative tolerance on a call's sample period (``dt=`` or the step between timestamps).
 PERIOD_RTOL = 1e-6
+#: Fault name of a sample whose law returned a non-finite command or state.
+LAW_FAULT = "law"
 
 
 @dataclass(frozen=True)
@@ -54,7 +72,8 @@ class ControllerState:
         The law's states, ``law.n_states`` of them: super-twisting ``nu`` (rad),
         PID's integral of the heading error (rad s); none for first-order SMC.
     previous_command : float
-        The last output (after the actuator, if any), rad; the rate limit's start.
+        The last output (after the actuator, if any), rad; the rate limit's start
+        and the command a bad sample holds.
     time : float or None
         Time of the last sample, s, once a call has given a timestamp.
     """
@@ -65,11 +84,13 @@ class ControllerState:
 
 
 class Command(NamedTuple):
-    """The command of the last sample: ``raw`` from the law, ``limited`` after the actuator
-    (equal to ``raw`` without one), rad."""
+    """The command of the last sample, rad: ``raw`` from the law, ``limited`` after the
+    actuator's command-side limits (equal to ``raw`` without one); ``held`` when the
+    sample was bad and both are the previous output."""
 
     raw: float
     limited: float
+    held: bool = False
 
 
 class HeadingController:
@@ -81,15 +102,23 @@ class HeadingController:
         Any law (super-twisting explicit or implicit, first-order SMC, PID); its
         ``dt`` (s) is the controller's sample period.
     gains : array_like of shape (G,) or (1, G), or mapping
-        One set of gains in ``law.gain_names`` order, or by name.
+        One set of gains in ``law.gain_names`` order, or by name; each non-zero
+        gain in ``[1e-6, 1e6]``.
     actuator : Actuator, optional
-        Rudder position and rate limits applied to the output; default none
-        (the raw command is returned, as the toolbox's plant saturates it itself).
+        The fin (:mod:`toolbox.control.actuator`): its command-side limits (position,
+        optional command rate) are applied to the output; its servo side is the
+        plant's. Default none: the raw command (the toolbox's plant saturates it).
+    nominal_speed : float, optional
+        The surge speed (m/s) the law's nominal model was built for: ``step(...,
+        speed=U)`` then scales it to ``U`` (``C1h ~ U``, ``C2h, C3h ~ U^2``).
+    reference : ReferenceModel, optional
+        The prefilter :meth:`reference` steps; default none (the command passes).
 
     Raises
     ------
     ConfigError
-        Bad gains, a batch of gains (more than one row), or a bad sample period.
+        Bad gains (not numbers, a batch, out of range), a bad sample period, speed
+        or argument type.
     """
 
     def __init__(
@@ -97,11 +126,25 @@ class HeadingController:
         law: HeadingLaw,
         gains: ArrayLike | Mapping[str, float],
         actuator: Actuator | None = None,
+        *,
+        nominal_speed: float | None = None,
+        reference: ReferenceModel | None = None,
     ) -> None:
-        require_real("HeadingController", "dt", law.dt, 0.0, 1e3, open_low=True)
+        from toolbox.sim.reference_model import ReferenceModel
+
+        require_real("HeadingController", "dt", getattr(law, "dt", None), 0.0, 1e3, open_low=True)
+        self.actuator = optional_instance("HeadingController", "actuator", actuator, Actuator)
+        self.reference_model = optional_instance(
+            "HeadingController", "reference", reference, ReferenceModel
+        )
+        if nominal_speed is not None:
+            require_real("HeadingController", "nominal_speed", nominal_speed, 0.0, open_low=True)
+            nominal_speed = float(nominal_speed)
         self.law = law
-        self.actuator = actuator
-        self._gains = _one_row(law, gains)
+        self.nominal_speed = nominal_speed
+        self._gains = one_row(law, gains, "HeadingController")
+        self._columns = list(self._gains.T)
+        self.reads = _reads(law, self.actuator, nominal_speed is not None)
         self.reset()
 
     @classmethod
@@ -138,13 +181,17 @@ class HeadingController:
         delta_max : float, optional
             Rudder limit the anti-windup knows, rad; default ``actuator.delta_max``.
         actuator : Actuator, optional
-            Output limits, as for the constructor.
+            The fin, as for the constructor.
         C1, C2, C3, K, T, measured_at, speed : float, optional
             The nominal model (:func:`toolbox.control.nominal.nominal_model`): C1 1/s,
             C2 1/s^2, C3 1/s^2, or Nomoto K 1/s and T s; speeds m/s. PID takes none.
+            The speed it is at (``speed``, else ``measured_at``) is the controller's
+            ``nominal_speed``.
         use_beta, anti_windup, discretisation, switching
             The law's options (``discretisation``: sosmc; ``switching``: fosmc).
         """
+        require_real("from_nominal", "dt", dt, 0.0, 1e3, open_low=True)
+        optional_instance("from_nominal", "actuator", actuator, Actuator)
         model = {"C1": C1, "C2": C2, "C3": C3, "K": K, "T": T}
         nominal = nominal_for(kind, model, measured_at, speed)
         if delta_max is None:
@@ -153,16 +200,34 @@ class HeadingController:
             delta_max = actuator.delta_max
         require_real("from_nominal", "delta_max", delta_max, 0.0, math.pi, open_low=True)
         law = build_law(
-            kind,
-            nominal,
-            delta_max,
-            dt,
-            use_beta=use_beta,
-            anti_windup=anti_windup,
-            discretisation=discretisation,
-            switching=switching,
-        )
-        return cls(law, gains, actuator)
+            kind, nominal, delta_max, dt, use_beta=use_beta, anti_windup=anti_windup,
+            discretisation=discretisation, switching=switching,
+        )  # fmt: skip
+        at = speed if speed is not None else measured_at
+        return cls(law, gains, actuator, nominal_speed=None if nominal is None else at)
+
+    @classmethod
+    def from_config(
+        cls, cfg: Config, gains: ArrayLike | Mapping[str, float] | None = None,
+        controller: str | None = None,
+    ) -> HeadingController:  # fmt: skip
+        """Exactly the controller ``cfg`` simulates (:func:`toolbox.sim.design.controller_for`).
+
+        ``gains`` default to the configured ones, ``controller`` to ``[controller] kind``.
+        """
+        from toolbox.sim.design import Design
+
+        return Design.from_config(cfg, gains, controller).controller()
+
+    @classmethod
+    def from_run(cls, run: str | Path, logs: str | Path = "logs") -> HeadingController:
+        """Exactly the controller a recorded ``tune`` or ``simulate`` run used.
+
+        ``run`` is a run id, a unique prefix, ``latest`` or a run folder under ``logs``.
+        """
+        from toolbox.sim.design import Design
+
+        return Design.from_run(run, logs).controller()
 
     @property
     def dt(self) -> float:
@@ -174,14 +239,28 @@ class HeadingController:
         """The gains by name."""
         return gains_to_dict(self.law, self._gains[0])
 
+    @property
+    def fault(self) -> tuple[str, ...]:
+        """What made the last :meth:`step` (input names, or ``"law"``) or :meth:`reference`
+        (``"psi_cmd"``) hold; empty when both computed."""
+        held_ref = self.reference_model is not None and self.reference_model.fault
+        return self._fault + (("psi_cmd",) if held_ref or self._ref_fault else ())
+
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
-        """Zero the internal state: integrators, previous output and clock."""
+        """Zero the internal state: integrators, previous output, clock and faults
+        (and the reference model's, at rest on heading 0)."""
         self._z = initial_state(self.law, 1)
         self._previous = 0.0
         self._time: float | None = None
+        self._fault: tuple[str, ...] = ()
+        self._ref_fault = False
+        self._ref_command = 0.0
+        self.faults = 0
         self.command = Command(0.0, 0.0)
         self.last: dict[str, float] = {}
+        if self.reference_model is not None:
+            self.reference_model.reset()
 
     def get_state(self) -> ControllerState:
         """A snapshot of the internal state (restore it with :meth:`set_state`)."""
@@ -224,6 +303,7 @@ class HeadingController:
         psi_d_dot: float = 0.0,
         psi_d_ddot: float = 0.0,
         *,
+        speed: float | None = None,
         dt: float | None = None,
         t: float | None = None,
     ) -> float:
@@ -235,27 +315,68 @@ class HeadingController:
             Measured heading (rad), yaw rate (rad/s) and sideslip (rad).
         psi_d, psi_d_dot, psi_d_ddot : float
             Reference heading (rad) and its derivatives (rad/s, rad/s^2), e.g.
-            from :class:`toolbox.sim.reference_model.ReferenceModel`.
+            from :meth:`reference`.
+        speed : float, optional
+            Measured surge speed, m/s: the nominal model is scaled to it from
+            :attr:`nominal_speed` (default: used as built).
         dt : float, optional
             The caller's sample period, s; refused unless it is the controller's.
         t : float, optional
             The caller's time stamp, s; refused unless it is one period after the last.
 
+        Returns
+        -------
+        float
+            The command, rad; the previous one if this sample is bad (see :attr:`fault`).
+
         Raises
         ------
         ConfigError
-            A period (``dt`` or between time stamps) other than :attr:`dt`.
+            An argument that is not one real number, a speed for a controller without
+            a nominal speed, or a period (``dt`` or between time stamps) other than :attr:`dt`.
         """
+        values = self._values((psi, r, beta, psi_d, psi_d_dot, psi_d_ddot), speed)
         self._check_period(dt, t)
-        meas = Measurement(np.array([psi]), np.array([r]), np.array([beta]))
-        ref = Reference(psi_d, psi_d_dot, psi_d_ddot)
-        delta_c, self._z, aux = self.law.step(self._gains, self._z, meas, ref)
-        raw = float(delta_c[0])
-        out = raw if self.actuator is None else self.actuator.limit(raw, self._previous, self.dt)
-        self._previous = out
-        self.command = Command(raw, out)
-        self.last = {k: float(v[0]) for k, v in aux.items()}
-        return out
+        self._fault = bad_inputs(values, self.reads)
+        if not self._fault:
+            self._compute(values)
+        if self._fault:
+            self.faults += 1
+            self.command = Command(self._previous, self._previous, True)
+        return self._previous
+
+    def _values(self, given: tuple[Any, ...], speed: Any) -> list[float]:
+        """The seven inputs as floats (unread ones zero), or a one-line error."""
+        named = zip(INPUTS[:6], given, INPUT_UNITS[:6], strict=True)
+        values = [real_number("step", name, v, unit) for name, v, unit in named]
+        if speed is not None and self.nominal_speed is None:
+            raise ConfigError(
+                "step: speed given, but this controller has no nominal_speed to scale its "
+                "nominal model from (build it with from_config or nominal_speed=...)"
+            )
+        if speed is None:
+            values.append(1.0 if self.nominal_speed is None else self.nominal_speed)
+        else:
+            values.append(real_number("step", "speed", speed, "m/s"))
+        return [v if read else 0.0 for v, read in zip(values, self.reads, strict=True)]
+
+    def _compute(self, values: list[float]) -> None:
+        """One sample of the law (:func:`controller_sample`); a non-finite result holds."""
+        z0 = self._z[:, 0] if self.law.n_states else None
+        u = [np.array([v]) for v in values]
+        out, raw, z_next, aux = controller_sample(
+            self.law, self._columns, z0, np.array([self._previous]), u,
+            self.nominal_speed, self.actuator, NUMPY_LIBM,
+        )  # fmt: skip
+        state = () if z0 is None else (float(z_next[0]),)
+        result = (float(out[0]), float(raw[0]), *state)
+        if not all(math.isfinite(v) for v in result):
+            self._fault = (LAW_FAULT,)
+            return
+        self._previous = result[0]
+        self._z = np.array([state], dtype=float).reshape(1, self.law.n_states)
+        self.command = Command(result[1], result[0])
+        self.last = {k: float(np.asarray(v).reshape(-1)[0]) for k, v in aux.items()}
 
     def _check_period(self, dt: float | None, t: float | None) -> None:
         """Refuse another period; advance the clock."""
@@ -273,20 +394,36 @@ class HeadingController:
             )
         self._time = float(t)
 
+    # ------------------------------------------------------------------ reference
+    def reference(self, psi_cmd: float) -> Reference:
+        """The reference of this sample for the heading command ``psi_cmd`` (rad).
 
-def check_period(owner: str, dt: float | None, expected: float) -> None:
+        With a reference model, its output (then it advances one period); without,
+        ``(psi_cmd, 0, 0)``. A NaN, infinite or out-of-range command is replaced by
+        the last good one (:attr:`fault` says ``"psi_cmd"``).
+        """
+        if self.reference_model is not None:
+            return self.reference_model.step(psi_cmd)
+        value = real_number("reference", "psi_cmd", psi_cmd, "rad")
+        self._ref_fault = not usable_command(value)
+        if not self._ref_fault:
+            self._ref_command = value
+        return Reference(self._ref_command, 0.0, 0.0)
+
+
+def check_period(owner: str, dt: Any, expected: float) -> None:
     """Refuse a call's period ``dt`` (s) unless it is ``expected`` (within :data:`PERIOD_RTOL`)."""
-    if dt is not None and not math.isclose(dt, expected, rel_tol=PERIOD_RTOL):
+    if dt is None:
+        return
+    value = real_number(owner, "dt", dt, "s")
+    if not math.isclose(value, expected, rel_tol=PERIOD_RTOL):
         raise ConfigError(f"{owner}: dt = {dt!r} s, but this runs at dt = {expected!r} s")
 
 
-def _one_row(law: HeadingLaw, gains: ArrayLike | Mapping[str, float]) -> Array:
-    """One row of gains (1, G), validated; a batch is refused."""
-    values = gains_to_array(law, gains) if isinstance(gains, Mapping) else gains
-    g = law.check_gains(values)
-    if g.shape[0] != 1:
-        raise ConfigError(
-            f"HeadingController takes one set of {law.name} gains, got a batch of {g.shape[0]} "
-            "rows (simulate batches with toolbox.sim)"
-        )
-    return g
+def _reads(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> tuple[bool, ...]:
+    """:func:`inputs_read`, cached when the law can be hashed (floats in its fields)."""
+    try:
+        hash((law, actuator))
+    except TypeError:
+        return inputs_read.__wrapped__(law, actuator, scaled)
+    return inputs_read(law, actuator, scaled)

@@ -20,6 +20,10 @@ from toolbox.errors import ConfigError
 
 Array = NDArray[np.float64]
 
+#: Range of a non-zero gain (1/s, rad/s ... whatever the gain's unit): the
+#: simulators and the eq. 15 check stay inside the float range there.
+GAIN_MIN, GAIN_MAX = 1e-6, 1e6
+
 
 @dataclass(frozen=True)
 class GainSpec:
@@ -109,3 +113,15 @@ def gain_columns(law: HasGains, rows: ArrayLike) -> dict[str, Array]:
     """Gain rows (B, G) -> one (B,) column per gain name (for logging a batch)."""
     g = np.atleast_2d(np.asarray(rows, dtype=float))
     return {name: g[:, j] for j, name in enumerate(gain_names(law))}
+
+
+def check_gain_range(law: HasGains, row: ArrayLike, where: str) -> None:
+    """Each non-zero gain of one row within ``[GAIN_MIN, GAIN_MAX]`` (a one-line
+    :class:`ConfigError` prefixed with ``where`` otherwise)."""
+    values = np.asarray(row, dtype=float).reshape(-1)
+    for name, v in zip(gain_names(law), values, strict=True):
+        if v != 0.0 and not GAIN_MIN <= v <= GAIN_MAX:
+            raise ConfigError(
+                f"{where}: {law.name} gain {name} = {float(v)!r} is out of range "
+                f"(allowed: 0 where the law allows it, or [{GAIN_MIN:g}, {GAIN_MAX:g}])"
+            )

@@ -19,6 +19,9 @@ inertia constant)::
 
 from __future__ import annotations
 
+from dataclasses import replace
+from typing import Any
+
 from toolbox.config_io import require, require_finite, require_real
 from toolbox.control.base import NominalModel
 from toolbox.control.settings import CONTROLLERS
@@ -68,7 +71,26 @@ def nominal_model(
     c2 = 0.0 if C2 is None else float(C2)
     for name, value in (("C1", C1), ("C2", c2), ("C3", C3)):
         require_finite("nominal model", name, value)
-    return NominalModel(float(C1) * ratio, c2 * ratio**2, float(C3) * ratio**2)
+    return scaled(NominalModel(float(C1), c2, float(C3)), ratio)
+
+
+def scaled(nominal: NominalModel, ratio: Any) -> NominalModel:
+    """The model at ``ratio`` times its speed: ``C1h ratio``, ``C2h ratio^2``, ``C3h ratio^2``.
+
+    Any backend (floats, numpy arrays, CasADi symbols); ``ratio = 1.0`` returns the
+    same numbers bit for bit.
+    """
+    square = ratio * ratio
+    return NominalModel(nominal.C1h * ratio, nominal.C2h * square, nominal.C3h * square)
+
+
+def law_at_speed(law: Any, ratio: Any) -> Any:
+    """``law`` with its nominal model at ``ratio`` times the speed it was built for
+    (:func:`scaled`); a law without a nominal model (or ``ratio`` None) as it is."""
+    nominal = getattr(law, "nominal", None)
+    if ratio is None or nominal is None:
+        return law
+    return replace(law, nominal=scaled(nominal, ratio))
 
 
 def _speed_ratio(measured_at: float | None, speed: float | None) -> float:

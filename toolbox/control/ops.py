@@ -10,8 +10,9 @@ symbols, operation for operation, for the compiled kernel and the symbolic analy
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -75,3 +76,9 @@ NUMPY = Ops(
     isfinite=np.isfinite,
     ssa=ssa_numpy,
 )
+
+#: :data:`NUMPY` with the C library's ``tanh`` (numpy's own differs from it by an ulp
+#: for about a quarter of the arguments; every other operation already rounds like
+#: C): the single-vehicle controller's bundle, so that it and C compiled from the
+#: same law (:mod:`toolbox.export`) agree bit for bit.
+NUMPY_LIBM = replace(NUMPY, tanh=np.vectorize(math.tanh, otypes=[float]))

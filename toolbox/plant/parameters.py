@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from toolbox.control.actuator import servo_rate
 from toolbox.control.ops import NUMPY, Ops
 
 
@@ -87,8 +88,6 @@ class PlantParameters:
         return self.m00 * Y + self.m01 * N, self.m10 * Y + self.m11 * N
 
     def servo_rate(self, delta: Any, delta_c_sat: Any, ops: Ops = NUMPY) -> Any:
-        """Rudder rate, rad/s, for an already saturated command (rate limit via ``ops.clip``)."""
-        rate = (delta_c_sat - delta) / self.rudder_time_constant
-        if self.rate_max is None:
-            return rate
-        return ops.clip(rate, -self.rate_max, self.rate_max)
+        """Rudder rate, rad/s, for an already saturated command: the fin model's
+        servo side (:func:`toolbox.control.actuator.servo_rate`)."""
+        return servo_rate(delta, delta_c_sat, self.rudder_time_constant, self.rate_max, ops)

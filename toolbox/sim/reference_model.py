@@ -12,18 +12,22 @@ gives the simulator's reference sample for sample::
     x_{k+1} = Ad x_k + Bd u_k,   x = (psi_d, psi_d_dot, psi_d_ddot)
 
 :meth:`ReferenceModel.step` returns ``x_k`` (rad, rad/s, rad/s^2) and then
-advances with ``u_k``, as :meth:`Prefilter.apply` does.
+advances with ``u_k``, as :meth:`Prefilter.apply` does, bit for bit (both run
+:func:`~toolbox.sim.scenarios.prefilter_step`, and so does the exported C). A
+command that is NaN, infinite or out of the heading range is not used: the
+model keeps filtering the last good one (initially ``psi0``) and
+:attr:`ReferenceModel.fault` says so, so one bad sample never poisons the next.
 """
 
 from __future__ import annotations
 
-import numpy as np
-
 from toolbox.config_io import require_finite, require_real
+from toolbox.control.arguments import real_number
 from toolbox.control.base import Reference
 from toolbox.control.controller import check_period
+from toolbox.control.sample import usable_command
 from toolbox.errors import ConfigError
-from toolbox.sim.scenarios import Prefilter
+from toolbox.sim.scenarios import Prefilter, prefilter_step
 
 
 class ReferenceModel:
@@ -47,7 +51,8 @@ class ReferenceModel:
         require_real("ReferenceModel", "dt", dt, 0.0, 1e3, open_low=True)
         self.prefilter = Prefilter(enabled=True, omega=omega, zeta=zeta)
         self.dt = float(dt)
-        self._Ad, self._Bd = self.prefilter.discretise(self.dt)
+        Ad, Bd = self.prefilter.discretise(self.dt)
+        self.matrices = (tuple(tuple(map(float, row)) for row in Ad), tuple(map(float, Bd)))
         self.reset(psi0)
 
     @classmethod
@@ -56,13 +61,15 @@ class ReferenceModel:
         return cls(prefilter.omega, prefilter.zeta, dt, psi0)
 
     def reset(self, psi0: float = 0.0) -> None:
-        """At rest on heading ``psi0`` (rad)."""
+        """At rest on heading ``psi0`` (rad), which is also the last good command."""
         require_finite("ReferenceModel", "psi0", psi0)
-        self._x = np.array([float(psi0), 0.0, 0.0])
+        self._x: tuple[float, float, float] = (float(psi0), 0.0, 0.0)
+        self._command = float(psi0)
+        self.fault = False
 
     def get_state(self) -> Reference:
         """The reference the next :meth:`step` returns (psi_d, psi_d_dot, psi_d_ddot)."""
-        return Reference(*(float(v) for v in self._x))
+        return Reference(*self._x)
 
     def set_state(self, state: Reference) -> None:
         """Continue from ``state`` (three finite numbers: rad, rad/s, rad/s^2)."""
@@ -71,17 +78,25 @@ class ReferenceModel:
             raise ConfigError(f"ReferenceModel.set_state takes 3 values, got {len(values)}")
         for name, value in zip(Reference._fields, values, strict=True):
             require_finite("ReferenceModel.set_state", name, value)
-        self._x = np.array(values, dtype=float)
+        psi_d, psi_d_dot, psi_d_ddot = (float(v) for v in values)
+        self._x = (psi_d, psi_d_dot, psi_d_ddot)
 
     def step(self, psi_cmd: float, *, dt: float | None = None) -> Reference:
         """The reference at this sample, then one step towards the command ``psi_cmd`` (rad).
 
+        A bad command (NaN, infinite, beyond the heading range) is replaced by the
+        last good one and sets :attr:`fault` (until the next good command).
+
         Raises
         ------
         ConfigError
-            ``dt`` given and not this model's step.
+            ``psi_cmd`` not one real number, or ``dt`` given and not this model's step.
         """
+        value = real_number("ReferenceModel.step", "psi_cmd", psi_cmd, "rad")
         check_period("ReferenceModel.step", dt, self.dt)
+        self.fault = not usable_command(value)
+        if not self.fault:
+            self._command = value
         out = self.get_state()
-        self._x = self._Ad @ self._x + self._Bd * psi_cmd
+        self._x = prefilter_step(*self.matrices, self._x, self._command)
         return out

@@ -9,7 +9,9 @@ an optional third-order reference model (Fossen's prefilter) smooths them.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -114,15 +116,30 @@ class Prefilter:
     def apply(self, raw: Array, dt: float, psi0: float = 0.0) -> tuple[Array, Array, Array]:
         """Filter a sampled command (held between samples, exact discretisation).
 
-        The filter starts at rest at heading ``psi0`` (rad).
+        The filter starts at rest at heading ``psi0`` (rad); each step is
+        :func:`prefilter_step`.
         """
         Ad, Bd = self.discretise(dt)
+        matrices = (Ad.tolist(), Bd.tolist())
         out = np.empty((raw.size, 3))
-        xk = np.array([psi0, 0.0, 0.0])
-        for k, u in enumerate(raw):
+        xk: tuple[float, float, float] = (float(psi0), 0.0, 0.0)
+        for k, u in enumerate(raw.tolist()):
             out[k] = xk
-            xk = Ad @ xk + Bd * u
+            xk = prefilter_step(*matrices, xk, u)
         return out[:, 0], out[:, 1], out[:, 2]
+
+
+def prefilter_step(
+    Ad: Sequence[Sequence[Any]], Bd: Sequence[Any], x: Sequence[Any], u: Any
+) -> tuple[Any, Any, Any]:
+    """``x_{k+1} = Ad x_k + Bd u_k`` of the prefilter, each row summed left to right.
+
+    Written out in one fixed order for any backend (floats, CasADi symbols), so the
+    simulator, :class:`~toolbox.sim.reference_model.ReferenceModel` and the exported
+    C round alike.
+    """
+    a, b, c = (Ad[i][0] * x[0] + Ad[i][1] * x[1] + Ad[i][2] * x[2] + Bd[i] * u for i in range(3))
+    return a, b, c
 
 
 def reference(s: Scenario, t: Array, prefilter: Prefilter, dt: float) -> tuple[Array, Array, Array]:

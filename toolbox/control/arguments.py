@@ -1,0 +1,78 @@
+"""The step API's front door: arguments of the right type and shape, or a one-line error.
+
+A wrong type or shape (a string for a heading, an array of three for one sample,
+gains that are not numbers, an actuator that is a float) is a programming error:
+:class:`~toolbox.errors.ConfigError` naming the argument, before anything
+changes. A *value* that is a number but not a usable measurement (NaN, inf, out of
+range) is a run-time fault instead, which the controller rides through
+(:mod:`toolbox.control.controller`).
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from toolbox.control.base import Array, HeadingLaw
+from toolbox.control.gains import check_gain_range, gains_to_array
+from toolbox.errors import ConfigError
+
+
+def describe(value: Any) -> str:
+    """A short, one-line description of ``value`` for an error message."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape}"
+    text = repr(value)
+    return text if len(text) <= 40 and "\n" not in text else f"a {type(value).__name__}"
+
+
+def real_number(owner: str, key: str, value: Any, unit: str) -> float:
+    """``value`` as a float if it is one real number (a Python or numpy scalar, or a
+    0-d array); a one-line :class:`ConfigError` naming ``owner: key`` otherwise.
+
+    Non-finite numbers pass: they are values, not types.
+    """
+    scalar = value
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        scalar = value[()]
+    is_bool = isinstance(scalar, (bool, np.bool_))
+    if is_bool or not isinstance(scalar, numbers.Real):
+        raise ConfigError(f"{owner}: {key} = {describe(value)} must be one real number ({unit})")
+    return float(scalar)
+
+
+def one_row(law: HeadingLaw, gains: ArrayLike | Mapping[str, Any], owner: str) -> Array:
+    """One row of gains (1, G) for ``law``: numbers, the law's rule, the gain range.
+
+    Raises
+    ------
+    ConfigError
+        Not numbers, the wrong count, a batch of more than one row, a gain the
+        law refuses or outside ``[GAIN_MIN, GAIN_MAX]``.
+    """
+    try:
+        values = gains_to_array(law, gains) if isinstance(gains, Mapping) else gains
+        numeric = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(
+            f"{owner}: gains = {describe(gains)} must be numbers ({', '.join(law.gain_names)})"
+        ) from None
+    g = law.check_gains(numeric)
+    if g.shape[0] != 1:
+        raise ConfigError(
+            f"{owner} takes one set of {law.name} gains, got a batch of {g.shape[0]} "
+            "rows (simulate batches with toolbox.sim)"
+        )
+    check_gain_range(law, g[0], owner)
+    return g
+
+
+def optional_instance(owner: str, key: str, value: Any, cls: type) -> Any:
+    """``value`` if it is ``None`` or a ``cls``; a one-line :class:`ConfigError` otherwise."""
+    if value is not None and not isinstance(value, cls):
+        raise ConfigError(f"{owner}: {key} = {describe(value)} must be a {cls.__name__} (or None)")
+    return value

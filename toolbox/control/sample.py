@@ -1,0 +1,133 @@
+"""One sample of the single-vehicle controller, written once for every backend.
+
+:func:`controller_sample` is what :class:`~toolbox.control.controller.HeadingController`
+computes between its input checks and its state update, and what the exported C
+(:mod:`toolbox.export`) is generated from, on CasADi symbols::
+
+    ratio        = speed / U0                       (nominal model at the measured speed)
+    C1h, C2h, C3h = C1h0 ratio, C2h0 ratio^2, C3h0 ratio^2
+    raw, z_next  = law.control(gains, z, (psi, r, beta), (psi_d, psi_d_dot, psi_d_ddot))
+    out          = actuator.command(raw, previous, dt)           (command-side limits)
+
+``U0`` is the speed the law's nominal model was built for (``None``: the model is
+used as built and ``speed`` is not read). The step inputs, their order and the
+range outside which a sample is held (:data:`INPUTS`, :data:`INPUT_RANGES`) are
+shared by the step API and the C.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from typing import Any
+
+from toolbox.control.actuator import Actuator
+from toolbox.control.base import HeadingLaw, Measurement, Reference
+from toolbox.control.nominal import law_at_speed
+from toolbox.control.ops import Ops
+
+#: The step's inputs, in the order of ``HeadingController.step`` and ``hc_step``.
+INPUTS: tuple[str, ...] = ("psi", "r", "beta", "psi_d", "psi_d_dot", "psi_d_ddot", "speed")
+#: Units of :data:`INPUTS`.
+INPUT_UNITS: tuple[str, ...] = ("rad", "rad/s", "rad", "rad", "rad/s", "rad/s^2", "m/s")
+#: Heading-like inputs beyond this (rad, about 160 000 turns) are taken as a broken sensor.
+ANGLE_MAX = 1e6
+#: Yaw rates beyond this (rad/s) are a broken sensor or a diverged vehicle (the
+#: simulator's divergence rate, :data:`toolbox.sim.closed_loop.DIVERGENCE_RATE`).
+RATE_MAX = 20.0
+#: Reference accelerations beyond this (rad/s^2) are a broken reference.
+ACCELERATION_MAX = 1e3
+#: Surge speeds the nominal model is scaled to, m/s (the plant's admissible range,
+#: with the commands' floor: at 0 the model's rudder gain vanishes).
+SPEED_RANGE = (1e-3, 10.0)
+#: ``(low, high)`` of each input: outside (or NaN), the sample is held.
+INPUT_RANGES: tuple[tuple[float, float], ...] = (
+    (-ANGLE_MAX, ANGLE_MAX),
+    (-RATE_MAX, RATE_MAX),
+    (-0.5 * math.pi, 0.5 * math.pi),
+    (-ANGLE_MAX, ANGLE_MAX),
+    (-RATE_MAX, RATE_MAX),
+    (-ACCELERATION_MAX, ACCELERATION_MAX),
+    SPEED_RANGE,
+)
+
+
+def controller_sample(
+    law: HeadingLaw,
+    gains: Sequence[Any],
+    z0: Any,
+    previous: Any,
+    u: Sequence[Any],
+    nominal_speed: Any | None,
+    actuator: Actuator | None,
+    ops: Ops,
+) -> tuple[Any, Any, Any, dict[str, Any]]:
+    """``(out, raw, z_next, aux)`` for one sample (module equations).
+
+    Parameters
+    ----------
+    law : HeadingLaw
+        The law; its nominal model is the one at ``nominal_speed``.
+    gains : sequence
+        Gain columns in ``law.gain_names`` order (arrays of shape (B,) or symbols).
+    z0 : array, symbol or None
+        The law's state (``None`` for a law without one).
+    previous : like the inputs
+        The previous output, rad (the command rate limit's start).
+    u : sequence of 7
+        :data:`INPUTS`, SI units.
+    nominal_speed : float, symbol or None
+        ``U0``, m/s; ``None``: no speed scaling.
+    actuator : Actuator or None
+        Command-side limits of the output; ``None``: the raw command.
+    ops : Ops
+        Operation bundle of the backend.
+    """
+    psi, r, beta, psi_d, psi_d_dot, psi_d_ddot, speed = u
+    ratio = None if nominal_speed is None else speed / nominal_speed
+    scaled = law_at_speed(law, ratio)
+    meas, ref = Measurement(psi, r, beta), Reference(psi_d, psi_d_dot, psi_d_ddot)
+    raw, z_next, aux = scaled.control(gains, z0, meas, ref, ops)
+    out = raw if actuator is None else actuator.command(raw, previous, law.dt, ops)
+    return out, raw, z_next, aux
+
+
+@functools.lru_cache(maxsize=64)
+def inputs_read(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> tuple[bool, ...]:
+    """Which of :data:`INPUTS` one sample reads (structurally, from its CasADi graph).
+
+    An input the law never reads (``beta`` with ``use_beta = false``, the speed of a
+    law without a nominal model, ...) cannot make a sample bad; ``scaled`` says
+    whether the nominal model follows the speed.
+    """
+    import casadi as ca
+
+    from toolbox.symbolic.ops import CASADI
+
+    u = ca.SX.sym("u", len(INPUTS))
+    g = [ca.SX.sym(f"g{i}") for i in range(len(law.gain_names))]
+    z = ca.SX.sym("z") if law.n_states else None
+    nominal_speed = ca.SX.sym("U0") if scaled else None
+    inputs = [u[i] for i in range(len(INPUTS))]
+    out, raw, z_next, _ = controller_sample(
+        law, g, z, ca.SX.sym("prev"), inputs, nominal_speed, actuator, CASADI
+    )
+    every = ca.vertcat(out, raw, *([z_next] if z is not None else []))
+    return tuple(bool(ca.depends_on(every, u[i])) for i in range(len(INPUTS)))
+
+
+def bad_inputs(values: Sequence[float], read: Sequence[bool]) -> tuple[str, ...]:
+    """Names of the read inputs that are NaN or outside :data:`INPUT_RANGES`."""
+    return tuple(
+        name
+        for name, v, used, (low, high) in zip(INPUTS, values, read, INPUT_RANGES, strict=True)
+        if used and not low <= v <= high
+    )
+
+
+def usable_command(value: float) -> bool:
+    """True for a heading command within the heading range of :data:`INPUT_RANGES`
+    (so not NaN): what ``ReferenceModel.step`` and ``hc_reference`` filter."""
+    low, high = INPUT_RANGES[INPUTS.index("psi_d")]
+    return low <= value <= high
