@@ -10,6 +10,7 @@ range) is a run-time fault instead, which the controller rides through
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Mapping
 from typing import Any
@@ -17,9 +18,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from toolbox.config_io import require
 from toolbox.control.base import Array, HeadingLaw
+from toolbox.control.fosmc import SWITCHING
 from toolbox.control.gains import check_gain_range, gains_to_array
+from toolbox.control.sosmc import DISCRETISATIONS
 from toolbox.errors import ConfigError
+
+#: Relative tolerance on a call's sample period (``dt=`` or the step between timestamps).
+PERIOD_RTOL = 1e-6
 
 
 def describe(value: Any) -> str:
@@ -76,3 +83,24 @@ def optional_instance(owner: str, key: str, value: Any, cls: type) -> Any:
     if value is not None and not isinstance(value, cls):
         raise ConfigError(f"{owner}: {key} = {describe(value)} must be a {cls.__name__} (or None)")
     return value
+
+
+def check_options(use_beta: Any, anti_windup: Any, discretisation: Any, switching: Any) -> None:
+    """The law options of :meth:`HeadingController.from_nominal`, or a one-line error."""
+    for key, value in (("use_beta", use_beta), ("anti_windup", anti_windup)):
+        if not isinstance(value, bool):
+            raise ConfigError(f"from_nominal: {key} = {describe(value)} must be True or False")
+    for key, value, allowed in (
+        ("discretisation", discretisation, DISCRETISATIONS),
+        ("switching", switching, SWITCHING),
+    ):
+        require(value in allowed, f"from_nominal: {key}", value, ", ".join(allowed))
+
+
+def check_period(owner: str, dt: Any, expected: float) -> None:
+    """Refuse a call's period ``dt`` (s) unless it is ``expected`` (within :data:`PERIOD_RTOL`)."""
+    if dt is None:
+        return
+    value = real_number(owner, "dt", dt, "s")
+    if not math.isclose(value, expected, rel_tol=PERIOD_RTOL):
+        raise ConfigError(f"{owner}: dt = {dt!r} s, but this runs at dt = {expected!r} s")

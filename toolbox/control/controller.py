@@ -26,17 +26,24 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from toolbox.config_io import require_finite, require_real
 from toolbox.control.actuator import Actuator
-from toolbox.control.arguments import one_row, optional_instance, real_number
+from toolbox.control.arguments import (
+    PERIOD_RTOL,
+    check_options,
+    check_period,
+    one_row,
+    optional_instance,
+    real_number,
+)
 from toolbox.control.base import HeadingLaw, Reference, initial_state
+from toolbox.control.controller_state import Command, ControllerState, checked_state
 from toolbox.control.factory import build_law
 from toolbox.control.fosmc import DEFAULT_SWITCHING
 from toolbox.control.gains import gains_to_dict
@@ -56,41 +63,8 @@ if TYPE_CHECKING:
     from toolbox.config import Config
     from toolbox.sim.reference_model import ReferenceModel
 
-#: Relative tolerance on a call's sample period (``dt=`` or the step between timestamps).
-PERIOD_RTOL = 1e-6
 #: Fault name of a sample whose law returned a non-finite command or state.
 LAW_FAULT = "law"
-
-
-@dataclass(frozen=True)
-class ControllerState:
-    """Everything a :class:`HeadingController` carries from one sample to the next.
-
-    Attributes
-    ----------
-    integrators : tuple of float
-        The law's states, ``law.n_states`` of them: super-twisting ``nu`` (rad),
-        PID's integral of the heading error (rad s); none for first-order SMC.
-    previous_command : float
-        The last output (after the actuator, if any), rad; the rate limit's start
-        and the command a bad sample holds.
-    time : float or None
-        Time of the last sample, s, once a call has given a timestamp.
-    """
-
-    integrators: tuple[float, ...] = ()
-    previous_command: float = 0.0
-    time: float | None = None
-
-
-class Command(NamedTuple):
-    """The command of the last sample, rad: ``raw`` from the law, ``limited`` after the
-    actuator's command-side limits (equal to ``raw`` without one); ``held`` when the
-    sample was bad and both are the previous output."""
-
-    raw: float
-    limited: float
-    held: bool = False
 
 
 class HeadingController:
@@ -192,6 +166,7 @@ class HeadingController:
         """
         require_real("from_nominal", "dt", dt, 0.0, 1e3, open_low=True)
         optional_instance("from_nominal", "actuator", actuator, Actuator)
+        check_options(use_beta, anti_windup, discretisation, switching)
         model = {"C1": C1, "C2": C2, "C3": C3, "K": K, "T": T}
         nominal = nominal_for(kind, model, measured_at, speed)
         if delta_max is None:
@@ -276,22 +251,7 @@ class HeadingController:
             Not a :class:`ControllerState`, the wrong number of integrators for this
             law, or a value that is not finite.
         """
-        if not isinstance(state, ControllerState):
-            raise ConfigError(f"set_state takes a ControllerState, got {type(state).__name__}")
-        n = self.law.n_states
-        if len(state.integrators) != n:
-            raise ConfigError(
-                f"set_state: {self.law.name} has {n} integrator(s), got {len(state.integrators)}"
-            )
-        values = {f"integrators[{i}]": v for i, v in enumerate(state.integrators)}
-        values["previous_command"] = state.previous_command
-        if state.time is not None:
-            values["time"] = state.time
-        for name, value in values.items():
-            require_finite("set_state", name, value)
-        self._z = np.array([state.integrators], dtype=float).reshape(1, n)
-        self._previous = float(state.previous_command)
-        self._time = None if state.time is None else float(state.time)
+        self._z, self._previous, self._time = checked_state(state, self.law)
 
     # ------------------------------------------------------------------ step
     def step(
@@ -409,15 +369,6 @@ class HeadingController:
         if not self._ref_fault:
             self._ref_command = value
         return Reference(self._ref_command, 0.0, 0.0)
-
-
-def check_period(owner: str, dt: Any, expected: float) -> None:
-    """Refuse a call's period ``dt`` (s) unless it is ``expected`` (within :data:`PERIOD_RTOL`)."""
-    if dt is None:
-        return
-    value = real_number(owner, "dt", dt, "s")
-    if not math.isclose(value, expected, rel_tol=PERIOD_RTOL):
-        raise ConfigError(f"{owner}: dt = {dt!r} s, but this runs at dt = {expected!r} s")
 
 
 def _reads(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> tuple[bool, ...]:

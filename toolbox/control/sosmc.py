@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from toolbox.config_io import require
 from toolbox.control.base import (
     Array,
     Measurement,
@@ -79,6 +80,14 @@ class SuperTwisting:
     gain_specs = SOSMC_GAINS
     gain_names = names_of(SOSMC_GAINS)
     n_states = 1
+
+    def __post_init__(self) -> None:
+        require(
+            self.discretisation in DISCRETISATIONS,
+            "controller.sosmc.discretisation",
+            self.discretisation,
+            ", ".join(DISCRETISATIONS),
+        )
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 4); all must be finite and > 0."""

@@ -33,7 +33,7 @@ from toolbox.control.base import HeadingLaw
 from toolbox.control.controller import HeadingController
 from toolbox.control.factory import make_law
 from toolbox.control.settings import CONTROLLERS
-from toolbox.errors import ConfigError
+from toolbox.errors import ConfigError, LogReadError
 from toolbox.jsonio import config_hash
 from toolbox.plant.model import SwayYawModel
 from toolbox.sim.reference_model import ReferenceModel
@@ -121,8 +121,11 @@ class Design:
         from toolbox.recording.run_folder import MCAP_NAME, resolve_run
         from toolbox.recording.runinfo import read_run_info
 
-        folder = resolve_run(Path(logs), str(run))
-        info = read_run_info(folder / MCAP_NAME)
+        try:
+            folder = resolve_run(Path(logs), str(run))
+            info = read_run_info(folder / MCAP_NAME)
+        except LogReadError as exc:
+            raise ConfigError(f"from_run {run}: {exc}") from None
         where = f"run {info.run_id}"
         if info.kind not in DESIGN_RUNS:
             raise ConfigError(

@@ -22,9 +22,8 @@ model keeps filtering the last good one (initially ``psi0``) and
 from __future__ import annotations
 
 from toolbox.config_io import require_finite, require_real
-from toolbox.control.arguments import real_number
+from toolbox.control.arguments import check_period, real_number
 from toolbox.control.base import Reference
-from toolbox.control.controller import check_period
 from toolbox.control.sample import usable_command
 from toolbox.errors import ConfigError
 from toolbox.sim.scenarios import Prefilter, prefilter_step

@@ -1,0 +1,228 @@
+"""Bad input at the step API's front door, and bad measurements at run time.
+
+Two kinds of bad, two behaviours (``docs/step_api.md``, "Bad input"):
+
+* a wrong *type*, shape or setting (a string for a heading, three numbers for
+  one sample, an unknown discretisation, gains out of range, a float for an
+  actuator) is a programming error: ``ConfigError`` with one line naming the
+  culprit, and nothing is created or changed;
+* a *value* that is a number but not a usable measurement (NaN, inf, out of
+  range) happens on a vehicle: the sample is held (the previous command, the
+  law's state untouched), ``fault`` names the input, the output is never NaN and
+  later samples are exactly those of a controller that never saw it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import toolbox
+from toolbox.control.controller import HeadingController
+from toolbox.errors import ConfigError
+from toolbox.sim.reference_model import ReferenceModel
+
+NOMINAL = {"C1": -0.5, "C2": -6.8, "C3": 1.6}
+SOSMC = [0.5, 0.5, 1.5, 1.0]
+
+
+def sosmc(**kw: Any) -> HeadingController:
+    """A super-twisting controller from a nominal model (``kw`` overrides)."""
+    args: dict[str, Any] = {"dt": 0.01, "delta_max": 0.26, "speed": 1.5, "measured_at": 1.5}
+    args.update(NOMINAL)
+    args.update(kw)
+    gains = args.pop("gains", SOSMC)
+    return HeadingController.from_nominal("sosmc", gains, **args)
+
+
+@pytest.fixture(scope="module")
+def engineering() -> toolbox.Config:
+    return toolbox.load_profile("engineering")
+
+
+@pytest.fixture
+def ctrl() -> HeadingController:
+    c = sosmc()
+    c.step(0.1, 0.0, 0.0, 0.3, t=0.0)  # some state to keep
+    return c
+
+
+#: (culprit named in the message, call building something)
+CONSTRUCTION: list[tuple[str, Callable[[], Any]]] = [
+    ("discretisation", lambda: sosmc(discretisation="bogus")),
+    ("discretisation", lambda: sosmc(discretisation="IMPLICIT")),
+    ("switching", lambda: sosmc(switching="SAT")),
+    ("use_beta", lambda: sosmc(use_beta="no")),
+    ("anti_windup", lambda: sosmc(anti_windup=1)),
+    ("lam", lambda: sosmc(gains=[1e300, 1.0, 1.0, 1.0])),
+    ("mu1", lambda: sosmc(gains=[0.5, 1e-9, 1.0, 1.0])),
+    ("wt", lambda: sosmc(gains={"lam": 0.5, "mu1": 0.5, "mu2": 1.5, "wt": 2e6})),
+    ("gains", lambda: sosmc(gains=["a", "b", "c", "d"])),
+    ("gains", lambda: sosmc(gains={"lam": "x", "mu1": 0.5, "mu2": 1.5, "wt": 1.0})),
+    ("gains", lambda: sosmc(gains=None)),
+    ("lam", lambda: sosmc(gains=[math.nan, 1.0, 1.0, 1.0])),
+    ("4 gains", lambda: sosmc(gains=[0.5, 0.5, 1.5])),
+    ("actuator", lambda: sosmc(actuator=0.26)),
+    ("dt", lambda: sosmc(dt="0.01")),
+    ("delta_max", lambda: sosmc(delta_max=-0.2)),
+    ("kind", lambda: HeadingController.from_nominal("lqr", SOSMC, dt=0.01, delta_max=0.2)),
+    ("actuator", lambda: HeadingController(sosmc().law, SOSMC, actuator=0.26)),
+    ("reference", lambda: HeadingController(sosmc().law, SOSMC, reference="prefilter")),
+    ("nominal_speed", lambda: HeadingController(sosmc().law, SOSMC, nominal_speed=-1.0)),
+    ("nominal_speed", lambda: HeadingController(sosmc().law, SOSMC, nominal_speed="1.5")),
+    ("delta_max", lambda: toolbox.Actuator("0.26")),
+    ("time_constant", lambda: toolbox.Actuator(0.26, time_constant=0.0)),
+    ("command_rate_max", lambda: toolbox.Actuator(0.26, command_rate_max=-1.0)),
+    ("rate_max_deg_s", lambda: toolbox.Actuator.from_degrees(15.0, "20")),
+    ("dt", lambda: ReferenceModel(dt="0.01")),
+    ("psi0", lambda: ReferenceModel(psi0=math.nan)),
+    ("cfg", lambda: HeadingController.from_config("engineering")),  # type: ignore[arg-type]
+    ("cfg", lambda: HeadingController.from_config({"plant": {}})),  # type: ignore[arg-type]
+    ("controller", lambda: HeadingController.from_config(toolbox.Config(), controller="lqr")),
+    ("kp", lambda: HeadingController.from_config(toolbox.Config(), [1e300, 0, 0], "pid")),
+    ("nowhere", lambda: HeadingController.from_run("nowhere", logs="no-such-logs")),
+]
+
+
+def _one_line_error(call: Callable[[], Any], culprit: str) -> str:
+    with pytest.raises(ConfigError) as info:
+        call()
+    message = str(info.value)
+    assert "\n" not in message and message, message
+    assert culprit in message, message
+    return message
+
+
+@pytest.mark.parametrize(("culprit", "call"), CONSTRUCTION, ids=[c for c, _ in CONSTRUCTION])
+def test_a_bad_argument_is_one_line_naming_it_and_nothing_is_created(
+    culprit: str, call: Callable[[], Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    _one_line_error(call, culprit)
+    assert os.listdir(tmp_path) == []
+
+
+#: (culprit, keyword arguments of one step call on top of a good sample)
+STEPS: list[tuple[str, dict[str, Any]]] = [
+    ("dt", {"dt": "0.01"}),
+    ("dt", {"dt": 0.02}),
+    ("psi", {"psi": "a"}),
+    ("psi", {"psi": np.zeros(3)}),
+    ("psi", {"psi": None}),
+    ("r", {"r": [0.0]}),
+    ("beta", {"beta": True}),
+    ("psi_d", {"psi_d": 1j}),
+    ("psi_d_ddot", {"psi_d_ddot": "0"}),
+    ("speed", {"speed": "1.5"}),
+    ("t", {"t": "1.0"}),
+    ("t", {"t": 5.0}),
+]
+
+
+@pytest.mark.parametrize(
+    ("culprit", "kw"), STEPS, ids=[f"{c}-{i}" for i, (c, _) in enumerate(STEPS)]
+)
+def test_a_bad_step_call_is_refused_and_changes_nothing(
+    ctrl: HeadingController, culprit: str, kw: dict[str, Any]
+) -> None:
+    before, command = ctrl.get_state(), ctrl.command
+    sample: dict[str, Any] = {"psi": 0.1, "r": 0.0, "beta": 0.0, "psi_d": 0.3, "t": 0.01}
+    _one_line_error(lambda: ctrl.step(**{**sample, **kw}), culprit)
+    assert ctrl.get_state() == before and ctrl.command == command
+
+
+def test_speed_for_a_controller_without_a_nominal_speed_is_refused() -> None:
+    plain = HeadingController(sosmc().law, SOSMC)
+    _one_line_error(lambda: plain.step(0.0, 0.0, 0.0, 0.1, speed=1.5), "nominal_speed")
+    _one_line_error(lambda: ReferenceModel().step("north"), "psi_cmd")
+    _one_line_error(lambda: plain.reference([0.1, 0.2]), "psi_cmd")
+
+
+BAD_VALUES = [math.nan, math.inf, -math.inf]
+#: (input, a finite value outside its range)
+OUT_OF_RANGE = [
+    ("psi", 1e7),
+    ("r", 25.0),
+    ("beta", 2.0),
+    ("psi_d", -1e7),
+    ("psi_d_dot", 21.0),
+    ("psi_d_ddot", 2e3),
+    ("speed", 0.0),
+    ("speed", 11.0),
+]
+INPUTS = ("psi", "r", "beta", "psi_d", "psi_d_dot", "psi_d_ddot", "speed")
+GOOD = {"psi": 0.05, "r": 0.01, "beta": 0.002, "psi_d": 0.3, "psi_d_dot": 0.0, "psi_d_ddot": 0.0}
+
+
+def _sequence(n: int, seed: int) -> list[dict[str, float]]:
+    rng = np.random.default_rng(seed)
+    return [
+        {**GOOD, "psi": float(v), "r": float(w), "speed": float(s)}
+        for v, w, s in zip(
+            rng.normal(0, 0.2, n), rng.normal(0, 0.05, n), rng.uniform(1, 2, n), strict=True
+        )
+    ]
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [(n, v) for n in INPUTS for v in BAD_VALUES] + OUT_OF_RANGE,
+)
+def test_a_bad_measurement_holds_the_last_command_and_never_poisons_the_next(
+    engineering: toolbox.Config, name: str, value: float
+) -> None:
+    ctrl, twin = (HeadingController.from_config(engineering) for _ in range(2))
+    samples, held = _sequence(60, 0), math.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning either
+        for k, sample in enumerate(samples):
+            expected = twin.step(**sample) if k != 30 else None
+            got = ctrl.step(**({**sample, name: value} if k == 30 else sample))
+            assert math.isfinite(got)
+            if k == 30:
+                assert ctrl.fault == (name,) and ctrl.command.held and ctrl.faults == 1
+                assert got == ctrl.command.limited == ctrl.command.raw == held
+                assert ctrl.get_state().integrators == twin.get_state().integrators
+            else:
+                assert got == expected and not ctrl.command.held and ctrl.fault == ()
+                held = got
+    assert ctrl.faults == 1 and twin.faults == 0
+
+
+def test_an_input_the_law_does_not_read_cannot_make_a_sample_bad(
+    engineering: toolbox.Config,
+) -> None:
+    pid = HeadingController.from_config(engineering, controller="pid")
+    assert pid.reads == (True, True, False, True, True, False, False)
+    pid.step(0.1, 0.0, math.nan, 0.3, 0.0, math.inf, speed=math.nan)
+    assert pid.fault == () and not pid.command.held
+    no_beta = sosmc(use_beta=False)
+    assert not no_beta.reads[2]
+    assert math.isfinite(no_beta.step(0.1, 0.0, math.nan, 0.3))
+    assert no_beta.fault == ()
+
+
+def test_a_bad_heading_command_does_not_poison_the_reference_model() -> None:
+    """A bad command is the last good one: the outputs are those of a model that was
+    given the last good command instead, from the bad sample on."""
+    refs, twin = ReferenceModel(dt=0.1), ReferenceModel(dt=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for k in range(300):
+            cmd = 0.5 if k < 20 else 1.0
+            bad = {25: math.nan, 26: math.inf, 40: -1e9}.get(k)
+            out = refs.step(cmd if bad is None else bad)
+            assert refs.fault == (bad is not None)
+            assert out == twin.step(cmd) and all(math.isfinite(v) for v in out)
+    assert abs(refs.get_state().psi_d - 1.0) < 0.05, "still turning to the good command"
+    ctrl = sosmc()
+    assert ctrl.reference(math.nan) == (0.0, 0.0, 0.0) and ctrl.fault == ("psi_cmd",)
+    assert ctrl.reference(0.4) == (0.4, 0.0, 0.0) and ctrl.fault == ()
+    assert ctrl.reference(math.inf) == (0.4, 0.0, 0.0) and ctrl.fault == ("psi_cmd",)
