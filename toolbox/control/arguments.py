@@ -43,6 +43,8 @@ def real_number(owner: str, key: str, value: Any, unit: str) -> float:
 
     Non-finite numbers pass: they are values, not types.
     """
+    if type(value) is float:  # the common case, fast
+        return value
     scalar = value
     if isinstance(value, np.ndarray) and value.ndim == 0:
         scalar = value[()]

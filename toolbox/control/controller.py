@@ -29,7 +29,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from toolbox.config_io import require_finite, require_real
@@ -42,13 +41,13 @@ from toolbox.control.arguments import (
     optional_instance,
     real_number,
 )
-from toolbox.control.base import HeadingLaw, Reference, initial_state
+from toolbox.control.base import HeadingLaw, Reference
 from toolbox.control.controller_state import Command, ControllerState, checked_state
 from toolbox.control.factory import build_law
 from toolbox.control.fosmc import DEFAULT_SWITCHING
 from toolbox.control.gains import gains_to_dict
 from toolbox.control.nominal import nominal_for
-from toolbox.control.ops import NUMPY_LIBM
+from toolbox.control.ops import SCALAR
 from toolbox.control.sample import (
     INPUT_UNITS,
     INPUTS,
@@ -117,7 +116,7 @@ class HeadingController:
         self.law = law
         self.nominal_speed = nominal_speed
         self._gains = one_row(law, gains, "HeadingController")
-        self._columns = list(self._gains.T)
+        self._columns = [float(g) for g in self._gains[0]]
         self.reads = _reads(law, self.actuator, nominal_speed is not None)
         self.reset()
 
@@ -225,7 +224,7 @@ class HeadingController:
     def reset(self) -> None:
         """Zero the internal state: integrators, previous output, clock and faults
         (and the reference model's, at rest on heading 0)."""
-        self._z = initial_state(self.law, 1)
+        self._z: tuple[float, ...] = (0.0,) * self.law.n_states
         self._previous = 0.0
         self._time: float | None = None
         self._fault: tuple[str, ...] = ()
@@ -239,8 +238,7 @@ class HeadingController:
 
     def get_state(self) -> ControllerState:
         """A snapshot of the internal state (restore it with :meth:`set_state`)."""
-        z = tuple(float(v) for v in self._z[0])
-        return ControllerState(z, self._previous, self._time)
+        return ControllerState(self._z, self._previous, self._time)
 
     def set_state(self, state: ControllerState) -> None:
         """Continue from ``state`` (e.g. a snapshot of this or another controller).
@@ -251,7 +249,8 @@ class HeadingController:
             Not a :class:`ControllerState`, the wrong number of integrators for this
             law, or a value that is not finite.
         """
-        self._z, self._previous, self._time = checked_state(state, self.law)
+        z, self._previous, self._time = checked_state(state, self.law)
+        self._z = tuple(float(v) for v in z[0])
 
     # ------------------------------------------------------------------ step
     def step(
@@ -321,22 +320,25 @@ class HeadingController:
         return [v if read else 0.0 for v, read in zip(values, self.reads, strict=True)]
 
     def _compute(self, values: list[float]) -> None:
-        """One sample of the law (:func:`controller_sample`); a non-finite result holds."""
-        z0 = self._z[:, 0] if self.law.n_states else None
-        u = [np.array([v]) for v in values]
-        out, raw, z_next, aux = controller_sample(
-            self.law, self._columns, z0, np.array([self._previous]), u,
-            self.nominal_speed, self.actuator, NUMPY_LIBM,
-        )  # fmt: skip
-        state = () if z0 is None else (float(z_next[0]),)
-        result = (float(out[0]), float(raw[0]), *state)
+        """One sample of the law (:func:`controller_sample` on floats); a sample whose
+        result is not finite (or whose arithmetic fails) holds instead."""
+        z0 = self._z[0] if self.law.n_states else None
+        try:
+            out, raw, z_next, aux = controller_sample(
+                self.law, self._columns, z0, self._previous, values,
+                self.nominal_speed, self.actuator, SCALAR,
+            )  # fmt: skip
+        except (ArithmeticError, ValueError):
+            out = raw = math.nan
+        state = () if z0 is None else (float(z_next),)
+        result = (float(out), float(raw), *state)
         if not all(math.isfinite(v) for v in result):
             self._fault = (LAW_FAULT,)
             return
         self._previous = result[0]
-        self._z = np.array([state], dtype=float).reshape(1, self.law.n_states)
+        self._z = state
         self.command = Command(result[1], result[0])
-        self.last = {k: float(np.asarray(v).reshape(-1)[0]) for k, v in aux.items()}
+        self.last = {k: float(v) for k, v in aux.items()}
 
     def _check_period(self, dt: float | None, t: float | None) -> None:
         """Refuse another period; advance the clock."""

@@ -19,7 +19,7 @@ inertia constant)::
 
 from __future__ import annotations
 
-from dataclasses import replace
+import copy
 from typing import Any
 
 from toolbox.config_io import require, require_finite, require_real
@@ -90,7 +90,11 @@ def law_at_speed(law: Any, ratio: Any) -> Any:
     nominal = getattr(law, "nominal", None)
     if ratio is None or nominal is None:
         return law
-    return replace(law, nominal=scaled(nominal, ratio))
+    # a copy with the one field changed: the law's own checks already passed, and
+    # ``ratio > 0`` keeps C3h > 0 (``dataclasses.replace`` would re-run them every sample)
+    out = copy.copy(law)
+    object.__setattr__(out, "nominal", scaled(nominal, ratio))
+    return out
 
 
 def _speed_ratio(measured_at: float | None, speed: float | None) -> float:

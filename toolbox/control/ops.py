@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -77,8 +77,39 @@ NUMPY = Ops(
     ssa=ssa_numpy,
 )
 
-#: :data:`NUMPY` with the C library's ``tanh`` (numpy's own differs from it by an ulp
-#: for about a quarter of the arguments; every other operation already rounds like
-#: C): the single-vehicle controller's bundle, so that it and C compiled from the
-#: same law (:mod:`toolbox.export`) agree bit for bit.
-NUMPY_LIBM = replace(NUMPY, tanh=np.vectorize(math.tanh, otypes=[float]))
+
+def _sign(x: float) -> float:
+    """``sign`` as numpy and C round it: -1, 1, or ``x`` itself (a zero or NaN)."""
+    return -1.0 if x < 0.0 else (1.0 if x > 0.0 else x)
+
+
+def _sqrt(x: float) -> float:
+    """``sqrt`` with NaN (not an exception) below zero."""
+    return math.sqrt(x) if x >= 0.0 else math.nan
+
+
+def _ssa(angle: float) -> float:
+    """Smallest signed angle, rad: Python's floored ``%`` is numpy's ``mod``."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+#: The bundle of one sample on Python floats (the single-vehicle controller): the
+#: same IEEE operations as :data:`NUMPY` and C, with the C library's ``tanh``
+#: (numpy's differs from it by an ulp for about a quarter of the arguments), so
+#: the step API and C compiled from the same law (:mod:`toolbox.export`) agree
+#: bit for bit. Python raises on a division by zero where numpy returns inf: the
+#: caller treats that as a failed sample.
+SCALAR = Ops(
+    sign=_sign,
+    sqrt=_sqrt,
+    fabs=math.fabs,
+    tanh=math.tanh,
+    sin=math.sin,
+    clip=lambda x, lo, hi: min(max(x, lo), hi),
+    where=lambda cond, a, b: a if cond else b,
+    logic_and=lambda a, b: bool(a) and bool(b),
+    logic_or=lambda a, b: bool(a) or bool(b),
+    logic_not=lambda a: not a,
+    isfinite=math.isfinite,
+    ssa=_ssa,
+)

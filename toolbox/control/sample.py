@@ -20,10 +20,11 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 from toolbox.control.actuator import Actuator
-from toolbox.control.base import HeadingLaw, Measurement, Reference
+from toolbox.control.base import HeadingLaw, Measurement, NominalModel, Reference
 from toolbox.control.nominal import law_at_speed
 from toolbox.control.ops import Ops
 
@@ -93,9 +94,63 @@ def controller_sample(
     return out, raw, z_next, aux
 
 
+def parameter_names(law: HeadingLaw, scaled: bool) -> tuple[str, ...]:
+    """The numbers a sample reads besides its inputs and state, in :func:`sample_function`'s
+    order: the gains, the nominal model ``C1h0, C2h0, C3h0`` (1/s, 1/s^2, 1/s^2) and,
+    when the model follows the speed (``scaled``), the speed ``U0`` (m/s) it is at."""
+    if getattr(law, "nominal", None) is None:
+        return tuple(law.gain_names)
+    return (*law.gain_names, "C1h0", "C2h0", "C3h0", *(("U0",) if scaled else ()))
+
+
+def parameter_values(
+    law: HeadingLaw, gains: Sequence[float], nominal_speed: float | None
+) -> tuple[float, ...]:
+    """The values of :func:`parameter_names` for ``law``, one row of ``gains`` and
+    ``nominal_speed`` (m/s or ``None``)."""
+    nominal = getattr(law, "nominal", None)
+    values = [float(g) for g in gains]
+    if nominal is not None:
+        values += [float(nominal.C1h), float(nominal.C2h), float(nominal.C3h)]
+        values += [] if nominal_speed is None else [float(nominal_speed)]
+    return tuple(values)
+
+
+def sample_function(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> Any:
+    """:func:`controller_sample` on CasADi symbols: ``(u, z, prev, p) -> [out, raw, z_next]``.
+
+    ``u`` has the 7 :data:`INPUTS`, ``z`` the law's ``max(1, n_states)`` states (one
+    dummy, passed through, for a law without), ``prev`` the previous output and ``p``
+    the :func:`parameter_names`: symbols, so that no number of the design is folded
+    into the graph and every operation is the one numpy runs. The law's structure
+    (discretisation, switching, options, sample period, rudder limit) and the
+    actuator's command-side limits are compiled in.
+    """
+    import casadi as ca
+
+    from toolbox.symbolic.ops import CASADI
+
+    names = parameter_names(law, scaled)
+    n_g, nz = len(law.gain_names), max(1, law.n_states)
+    u, z, prev, p = (
+        ca.SX.sym(n, k) for n, k in (("u", 7), ("z", nz), ("prev", 1), ("p", len(names)))
+    )
+    if len(names) > n_g:
+        law = replace(law, nominal=NominalModel(p[n_g], p[n_g + 1], p[n_g + 2]))  # type: ignore[type-var]
+    nominal_speed = p[n_g + 3] if "U0" in names else None
+    out, raw, z_next, _ = controller_sample(
+        law, [p[i] for i in range(n_g)], z[0] if law.n_states else None, prev,
+        [u[i] for i in range(len(INPUTS))], nominal_speed, actuator, CASADI,
+    )  # fmt: skip
+    state = z_next if law.n_states else z[0]
+    res = ca.vertcat(out, raw, state, *[z[i] for i in range(1, nz)])
+    return ca.Function("sample", [u, z, prev, p], [res], ["u", "z", "prev", "p"], ["res"])
+
+
 @functools.lru_cache(maxsize=64)
 def inputs_read(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> tuple[bool, ...]:
-    """Which of :data:`INPUTS` one sample reads (structurally, from its CasADi graph).
+    """Which of :data:`INPUTS` one sample reads (structurally, from
+    :func:`sample_function`'s graph, which the exported C is).
 
     An input the law never reads (``beta`` with ``use_beta = false``, the speed of a
     law without a nominal model, ...) cannot make a sample bad; ``scaled`` says
@@ -103,18 +158,10 @@ def inputs_read(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> tup
     """
     import casadi as ca
 
-    from toolbox.symbolic.ops import CASADI
-
-    u = ca.SX.sym("u", len(INPUTS))
-    g = [ca.SX.sym(f"g{i}") for i in range(len(law.gain_names))]
-    z = ca.SX.sym("z") if law.n_states else None
-    nominal_speed = ca.SX.sym("U0") if scaled else None
-    inputs = [u[i] for i in range(len(INPUTS))]
-    out, raw, z_next, _ = controller_sample(
-        law, g, z, ca.SX.sym("prev"), inputs, nominal_speed, actuator, CASADI
-    )
-    every = ca.vertcat(out, raw, *([z_next] if z is not None else []))
-    return tuple(bool(ca.depends_on(every, u[i])) for i in range(len(INPUTS)))
+    fn = sample_function(law, actuator, scaled)
+    u = fn.sx_in(0)
+    res = fn.call([u, *fn.sx_in()[1:]])[0]
+    return tuple(bool(ca.depends_on(res, u[i])) for i in range(len(INPUTS)))
 
 
 def bad_inputs(values: Sequence[float], read: Sequence[bool]) -> tuple[str, ...]:
