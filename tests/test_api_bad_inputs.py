@@ -188,7 +188,8 @@ def test_a_bad_measurement_holds_the_last_command_and_never_poisons_the_next(
             assert math.isfinite(got)
             if k == 30:
                 assert ctrl.fault == (name,) and ctrl.command.held and ctrl.faults == 1
-                assert got == ctrl.command.limited == ctrl.command.raw == held
+                assert got == ctrl.command.limited == held
+                assert ctrl.command.raw == twin.command.raw  # the last good sample's
                 assert ctrl.get_state().integrators == twin.get_state().integrators
             else:
                 assert got == expected and not ctrl.command.held and ctrl.fault == ()

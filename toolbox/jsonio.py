@@ -108,6 +108,13 @@ def write_json_atomic(
             fh.truncate()
 
 
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` (its folder created); readers never see half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _replace_with(path, text)
+
+
 #: ``errno`` values of a full disk or an exhausted quota.
 _FULL = (errno.ENOSPC, errno.EDQUOT)
 

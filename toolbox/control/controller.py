@@ -301,7 +301,7 @@ class HeadingController:
             self._compute(values)
         if self._fault:
             self.faults += 1
-            self.command = Command(self._previous, self._previous, True)
+            self.command = Command(self.command.raw, self._previous, True)
         return self._previous
 
     def _values(self, given: tuple[Any, ...], speed: Any) -> list[float]:

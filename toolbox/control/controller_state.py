@@ -36,7 +36,8 @@ class ControllerState:
 class Command(NamedTuple):
     """The command of the last sample, rad: ``raw`` from the law, ``limited`` after the
     actuator's command-side limits (equal to ``raw`` without one); ``held`` when the
-    sample was bad and both are the previous output."""
+    sample was bad: ``limited`` is then the previous output and ``raw`` the law's
+    command of the last good sample (as the exported C's ``<prefix>_raw``)."""
 
     raw: float
     limited: float

@@ -1,0 +1,270 @@
+"""The exported C is the step API's controller, bit for bit.
+
+Every law and discretisation the toolbox has (and its options), with and without
+a command rate limit, with and without the prefilter, at 100 and 50 Hz, is
+exported, compiled once with the strict flags the export promises (warnings as
+errors, ``-Wconversion -Wdouble-promotion``) and called through ``ctypes``
+beside ``HeadingController`` built from the same design: over long random input
+sequences (speeds across the design's range, saturating commands, the implicit
+law's two branches, bad samples) and over the scenarios' own inputs, every
+output, raw command and fault flag is the same double (``==``, so ``0.0`` and
+``-0.0`` count as equal; in practice the arrays are bitwise equal too).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import toolbox
+from toolbox.control.controller import HeadingController
+from toolbox.control.fosmc import SWITCHING
+from toolbox.control.sample import INPUT_RANGES, INPUTS
+from toolbox.control.settings import CONTROLLERS
+from toolbox.control.sosmc import DISCRETISATIONS
+from toolbox.export import export_design
+from toolbox.export.native import STRICT_FLAGS, NativeController, compile_shared
+from toolbox.sim.closed_loop import Trajectories
+from toolbox.sim.design import Design
+from toolbox.sim.scenarios import Prefilter, Scenario
+from toolbox.sim.setup import build_closed_loop
+from toolbox.sim.signals import ScenarioSignals
+
+pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a C compiler")
+#: The scenario replayed: a 30 deg turn and some holding.
+TURN = Scenario("turn", duration=8.0, command_deg=30.0)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One exported design: a law with its options, on a profile."""
+
+    name: str
+    kind: str
+    law_options: dict[str, Any]
+    controller_options: dict[str, Any]
+    command_rate_deg_s: float | None = None
+    prefilter: bool = False
+    profile: str = "engineering"
+
+    def design(self) -> Design:
+        cfg = toolbox.load_profile(self.profile)
+        ctl = replace(cfg.controller, kind=self.kind, **self.controller_options)
+        table = replace(getattr(ctl, self.kind), **self.law_options)
+        ctl = replace(ctl, **{self.kind: table})
+        sim = replace(cfg.simulation, prefilter=Prefilter(enabled=self.prefilter), custom=(TURN,))
+        return Design.from_config(replace(cfg, controller=ctl, simulation=sim), source=self.name)
+
+    @property
+    def command_rate(self) -> float | None:
+        return None if self.command_rate_deg_s is None else math.radians(self.command_rate_deg_s)
+
+    def controller(self) -> HeadingController:
+        ctrl = self.design().controller()
+        if self.command_rate is None:
+            return ctrl
+        act = replace(ctrl.actuator, command_rate_max=self.command_rate)
+        return HeadingController(
+            ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,
+            reference=ctrl.reference_model,
+        )  # fmt: skip
+
+
+def law_variants() -> list[tuple[str, str, dict[str, Any]]]:
+    """Every law and every setting of its structure the toolbox has."""
+    table = {
+        "sosmc": [{"discretisation": d} for d in DISCRETISATIONS],
+        "fosmc": [{"switching": s} for s in SWITCHING],
+        "pid": [{}],
+    }
+    assert set(table) == set(CONTROLLERS), "a new law: add its settings here"
+    return [
+        (f"{kind}-{'-'.join(map(str, opts.values())) or 'plain'}", kind, opts)
+        for kind, variants in table.items()
+        for opts in variants
+    ]
+
+
+CASES: list[Case] = [
+    Case(f"{name}-{'rate' if rate else 'norate'}", kind, opts, {}, rate)
+    for name, kind, opts in law_variants()
+    for rate in (None, 20.0)
+] + [
+    Case("sosmc-prefilter", "sosmc", {"discretisation": "implicit"}, {}, None, True),
+    Case("pid-prefilter-rate", "pid", {}, {}, 30.0, True),
+    Case("sosmc-50hz", "sosmc", {}, {"rate_hz": 50.0}, 20.0, True),
+    Case("sosmc-no-beta", "sosmc", {}, {"use_beta": False}),
+    Case(
+        "fosmc-tanh-no-beta-paper",
+        "fosmc",
+        {"switching": "tanh"},
+        {"use_beta": False},
+        profile="paper",
+    ),
+    Case("pid-no-anti-windup", "pid", {}, {"anti_windup": False}),
+    Case("sosmc-explicit-paper", "sosmc", {}, {}, profile="paper"),
+]
+IDS = [c.name for c in CASES]
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Every case exported (prefix ``c<i>``) and compiled into one library, once."""
+    root = tmp_path_factory.mktemp("exports")
+    sources = [
+        export_design(case.design(), root / case.name, f"c{i}", case.command_rate).source
+        for i, case in enumerate(CASES)
+    ]
+    return compile_shared(sources, root / "exports.so")
+
+
+@pytest.fixture(scope="module")
+def simulations() -> dict[str, tuple[Trajectories, ScenarioSignals]]:
+    """The simulator's traces of each distinct design over :data:`TURN`, by config digest."""
+    out: dict[str, tuple[Trajectories, ScenarioSignals]] = {}
+    for case in CASES:
+        design = case.design()
+        if design.digest not in out:
+            loop = build_closed_loop(design.config, scenarios=("turn",))
+            gains = np.array(list(design.gains.values()))[None, :]
+            out[design.digest] = (loop.simulate(gains)[0], loop.signals[0])
+    return out
+
+
+def native(library: Path, case: Case) -> NativeController:
+    return NativeController(library, f"c{CASES.index(case)}")
+
+
+def random_inputs(n: int, seed: int, bad_share: float = 0.0) -> np.ndarray:
+    """``(n, 7)`` inputs: headings around the reference, rates that saturate the
+    rudder now and then, speeds across and beyond the design's range, and a share
+    of bad values (NaN, inf, out of range) in random places."""
+    rng = np.random.default_rng(seed)
+    u = np.stack(
+        [
+            rng.normal(0.0, 0.6, n),
+            rng.normal(0.0, 0.15, n),
+            rng.normal(0.0, 0.03, n),
+            rng.normal(0.0, 0.6, n),
+            rng.normal(0.0, 0.05, n),
+            rng.normal(0.0, 0.02, n),
+            rng.uniform(0.8, 2.2, n),
+        ],
+        axis=1,
+    )
+    calm = rng.random(n) < 0.3  # near the surface: the implicit law's inside branch
+    u[calm, 0] = u[calm, 3] + rng.normal(0.0, 1e-4, calm.sum())
+    u[calm, 1] = u[calm, 4] + rng.normal(0.0, 1e-4, calm.sum())
+    bad = np.argwhere(rng.random(u.shape) < bad_share)
+    choices = [math.nan, math.inf, -math.inf, 1e7, -25.0, 0.0]
+    for i, j in bad:
+        u[i, j] = choices[rng.integers(len(choices))]
+    return u
+
+
+def compare(ctrl: HeadingController, c: NativeController, u: np.ndarray) -> dict[str, np.ndarray]:
+    """Feed both the same inputs; each sample's output, raw command and faults."""
+    out = {k: np.empty(len(u)) for k in ("py", "c", "py_raw", "c_raw")}
+    faults_py, faults_c = [], []
+    for k, row in enumerate(u):
+        out["py"][k] = ctrl.step(*row[:6], speed=row[6])
+        out["c"][k] = c.step(*row)
+        out["py_raw"][k], out["c_raw"][k] = ctrl.command.raw, c.raw
+        faults_py.append(ctrl.fault)
+        faults_c.append(c.fault)
+    assert faults_py == faults_c
+    return out
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_the_c_reproduces_the_step_api_on_random_inputs(library: Path, case: Case) -> None:
+    ctrl, c = case.controller(), native(library, case)
+    out = compare(ctrl, c, random_inputs(2500, seed=CASES.index(case), bad_share=0.002))
+    assert np.array_equal(out["py"], out["c"]) and np.array_equal(out["py_raw"], out["c_raw"])
+    assert np.isfinite(out["c"]).all() and ctrl.faults == c.held > 0
+    limit = ctrl.actuator.delta_max
+    assert np.abs(out["c"]).max() <= limit < np.abs(out["c_raw"]).max(), "saturates"
+    if case.command_rate is not None:
+        steps = np.abs(np.diff(out["c"]))
+        assert steps.max() <= case.command_rate * ctrl.dt * (1 + 1e-12)
+        assert np.isclose(steps.max(), case.command_rate * ctrl.dt), "the rate limit acted"
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_the_c_reproduces_the_simulation_on_the_scenario(
+    library: Path, simulations: dict[str, tuple[Trajectories, ScenarioSignals]], case: Case
+) -> None:
+    """The inputs the controller sees in ``simulate`` (noisy measurements, the
+    scenario's reference) give the simulation's commands, in C too."""
+    design = case.design()
+    tr, sig = simulations[design.digest]
+    k = np.arange(0, sig.n_steps, sig.hold)
+    speed = np.full(k.size, design.config.plant.speed)
+    beta = tr.traces["beta"][0, k] + sig.noise[: k.size, 2]
+    u = np.stack([tr.traces["psi_meas"][0, k], tr.traces["r_meas"][0, k], beta,
+                  *sig.ref[:, k], speed], axis=1)  # fmt: skip
+    ctrl, c = case.controller(), native(library, case)
+    if ctrl.reference_model is not None:  # the controller's own prefilter, at its rate
+        refs = [c.reference(math.radians(20.0 if i < k.size // 2 else 30.0)) for i in range(k.size)]
+        py_refs = [ctrl.reference(math.radians(20.0 if i < k.size // 2 else 30.0))
+                   for i in range(k.size)]  # fmt: skip
+        assert refs == [tuple(r) for r in py_refs]
+        u[:, 3:6] = np.array(refs)
+    out = compare(ctrl, c, u)
+    assert np.array_equal(out["py"], out["c"]) and np.array_equal(out["py_raw"], out["c_raw"])
+    if ctrl.reference_model is None and case.command_rate is None:
+        # exactly the simulation's commands (numpy's tanh aside: ulps)
+        tanh = case.law_options.get("switching") == "tanh" and case.kind == "fosmc"
+        np.testing.assert_allclose(
+            out["c_raw"], tr.traces["delta_c"][0, k], rtol=0, atol=1e-12 if tanh else 0
+        )
+
+
+def test_nan_and_inf_hold_the_last_command_in_c_as_in_python(library: Path) -> None:
+    case = CASES[IDS.index("sosmc-implicit-rate")]
+    ctrl, c = case.controller(), native(library, case)
+    good = random_inputs(400, seed=7)
+    for k in range(50):
+        ctrl.step(*good[k, :6], speed=good[k, 6])
+        c.step(*good[k])
+    held = c.step(*good[49])  # the command a bad sample holds
+    ctrl.step(*good[49, :6], speed=good[49, 6])
+    z = ctrl.get_state().integrators
+    for j, name in enumerate(INPUTS):
+        for bad in (math.nan, math.inf, -math.inf, INPUT_RANGES[j][1] * 2 + 1):
+            row = good[49].copy()
+            row[j] = bad
+            assert c.step(*row) == held == ctrl.step(*row[:6], speed=row[6])
+            assert c.fault == (name,) == ctrl.fault
+            assert ctrl.get_state().integrators == z, "the state did not move"
+    assert c.held == ctrl.faults == 4 * len(INPUTS)
+    assert c.step(*good[50]) == ctrl.step(*good[50, :6], speed=good[50, 6]) and c.fault == ()
+    ref = c.reference(math.nan)
+    assert ref == tuple(ctrl.reference(math.nan)) and c.fault == ("psi_cmd",) == ctrl.fault
+
+
+def test_the_strict_flags_compile_every_case_also_alone(library: Path) -> None:
+    """One -c per file (the acceptance command), and clang when it is installed."""
+    root = library.parent
+    compilers = [cc for cc in ("gcc", "clang") if shutil.which(cc)]
+    for case in CASES[:: max(1, len(CASES) // 4)]:
+        for cc in compilers:
+            i = CASES.index(case)
+            cmd = [cc, *STRICT_FLAGS, "-c", str(root / case.name / f"c{i}.c"), "-o", "/dev/null"]
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_the_c_reproduces_the_step_api_on_very_long_sequences(library: Path, case: Case) -> None:
+    ctrl, c = case.controller(), native(library, case)
+    out = compare(ctrl, c, random_inputs(100_000, seed=100 + CASES.index(case), bad_share=1e-3))
+    assert np.array_equal(out["py"], out["c"]) and np.array_equal(out["py_raw"], out["c_raw"])
