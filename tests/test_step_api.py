@@ -246,7 +246,10 @@ def test_the_worked_example_of_the_docs_runs_and_turns_the_vehicle(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     text = (Path(__file__).resolve().parents[1] / "docs" / "step_api.md").read_text()
-    example, branch = re.findall(r"```python\n(.*?)```", text, re.S)[:2]
+    design, example, branch = re.findall(r"```python\n(.*?)```", text, re.S)[:3]
+    first: dict[str, object] = {}
+    exec(compile(design, "step_api.md", "exec"), first)
+    assert isinstance(first["ctrl"], HeadingController)
     ns: dict[str, object] = {}
     exec(compile(example, "step_api.md", "exec"), ns)
     printed = capsys.readouterr().out

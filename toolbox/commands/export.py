@@ -85,10 +85,15 @@ def design_from_args(args: argparse.Namespace) -> Any:
 
 
 def _source(args: argparse.Namespace) -> str:
-    """Where a design given by options comes from, in words."""
-    parts = [f"profile {args.profile}"] if args.profile else []
-    parts += [f"config {args.config}"] if args.config else []
-    return " with ".join(parts) or "the built-in defaults"
+    """Where a design given by options comes from, in words (the options that shape it)."""
+    base = f"profile {args.profile}" if args.profile else "the built-in defaults"
+    over = [f"--config {args.config}"] if args.config else []
+    over += [
+        f"--{name} {getattr(args, name)}"
+        for name in ("coefficients", "speed", "controller", "discretisation")
+        if getattr(args, name) is not None
+    ]
+    return base + (f" with {' '.join(over)}" if over else "")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -158,8 +158,9 @@ class HeadingController:
         C1, C2, C3, K, T, measured_at, speed : float, optional
             The nominal model (:func:`toolbox.control.nominal.nominal_model`): C1 1/s,
             C2 1/s^2, C3 1/s^2, or Nomoto K 1/s and T s; speeds m/s. PID takes none.
-            The speed it is at (``speed``, else ``measured_at``) is the controller's
-            ``nominal_speed``.
+            The model measured at ``measured_at`` is scaled to ``speed`` (default: not
+            scaled), which becomes the controller's ``nominal_speed``: ``step(...,
+            speed=U)`` scales it on to the measured ``U``.
         use_beta, anti_windup, discretisation, switching
             The law's options (``discretisation``: sosmc; ``switching``: fosmc).
         """
@@ -167,7 +168,8 @@ class HeadingController:
         optional_instance("from_nominal", "actuator", actuator, Actuator)
         check_options(use_beta, anti_windup, discretisation, switching)
         model = {"C1": C1, "C2": C2, "C3": C3, "K": K, "T": T}
-        nominal = nominal_for(kind, model, measured_at, speed)
+        at = speed if speed is not None or measured_at is None else measured_at
+        nominal = nominal_for(kind, model, measured_at, at)
         if delta_max is None:
             if actuator is None:
                 raise ConfigError("from_nominal: give delta_max (rad) or an actuator")
@@ -177,7 +179,6 @@ class HeadingController:
             kind, nominal, delta_max, dt, use_beta=use_beta, anti_windup=anti_windup,
             discretisation=discretisation, switching=switching,
         )  # fmt: skip
-        at = speed if speed is not None else measured_at
         return cls(law, gains, actuator, nominal_speed=None if nominal is None else at)
 
     @classmethod
