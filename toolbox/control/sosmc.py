@@ -37,6 +37,12 @@ from toolbox.control.ops import NUMPY, Ops
 #: Discretisations of the twisting term (``[controller.sosmc] discretisation``).
 DISCRETISATIONS: tuple[str, ...] = ("explicit", "implicit")
 
+
+def check_discretisation(value: object, key: str = "controller.sosmc.discretisation") -> None:
+    """A one-line error unless ``value`` is one of :data:`DISCRETISATIONS`."""
+    require(value in DISCRETISATIONS, key, value, ", ".join(DISCRETISATIONS))
+
+
 #: The gains of the super-twisting law, in column order (eqs. 12-16).
 SOSMC_GAINS = (
     GainSpec("lam", "1/s", 0.5, (0.05, 3.0), True, "sliding-surface slope"),
@@ -82,12 +88,7 @@ class SuperTwisting:
     n_states = 1
 
     def __post_init__(self) -> None:
-        require(
-            self.discretisation in DISCRETISATIONS,
-            "controller.sosmc.discretisation",
-            self.discretisation,
-            ", ".join(DISCRETISATIONS),
-        )
+        check_discretisation(self.discretisation)
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 4); all must be finite and > 0."""

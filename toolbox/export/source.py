@@ -60,7 +60,26 @@ def prefilter_function() -> ca.Function:
     return ca.Function("prefilter", [x, cmd, m], [ca.vertcat(*nxt)])
 
 
-def header_text(prefix: str, comment: str, n_state_doubles: int) -> str:
+def _struct(p: str, nz: int) -> list[str]:
+    """The state's definition: in the header, so a caller can allocate it statically."""
+    return [
+        f"/* One controller's state. Allocate it (static {p}_state s; or malloc({p}_state_size()))",
+        "   and leave its fields to the functions. */",
+        f"#define {p.upper()}_NZ {nz} /* the law's states (one unused for a law without) */",
+        f"struct {p}_state {{",
+        f"  double z[{p.upper()}_NZ]; /* the law's states */",
+        "  double previous;    /* the last output, rad: the command a bad sample holds */",
+        "  double raw;         /* the law's last command, rad */",
+        "  double ref[3];      /* prefilter: psi_d rad, psi_d_dot rad/s, psi_d_ddot rad/s^2 */",
+        "  double command;     /* the last good heading command, rad */",
+        f"  unsigned int fault; /* {p.upper()}_FAULT_* */",
+        "  unsigned long held; /* samples held since init (wraps) */",
+        "};",
+        f"typedef struct {p}_state {p}_state;",
+    ]
+
+
+def header_text(prefix: str, comment: str, nz: int) -> str:
     """``<prefix>.h``: the API (see ``docs/export.md``)."""
     up = prefix.upper()
     bits = [f"#define {up}_FAULT_{n.upper()} (1u << {i}) /* {n}, {u} */" for i, (n, u) in
@@ -81,10 +100,7 @@ def header_text(prefix: str, comment: str, n_state_doubles: int) -> str:
         f"   result of the law, or a bad command to the last {prefix}_reference. */",
         *bits,
         "",
-        f"/* doubles of storage that hold one {prefix}_state (for static allocation). */",
-        f"#define {up}_STATE_DOUBLES {n_state_doubles}",
-        "",
-        f"typedef struct {prefix}_state {prefix}_state; /* opaque: use the functions */",
+        *_struct(prefix, nz),
         "",
         f"size_t {prefix}_state_size(void); /* bytes a caller allocates for one controller */",
         f"void {prefix}_init({prefix}_state *s); /* state of a fresh controller */",
@@ -121,20 +137,8 @@ def c_files(
         "",
         f'#include "{p}.h"',
         "",
-        f"#define NZ {nz} /* the law's states (one unused for a law without) */",
+        f"#define NZ {p.upper()}_NZ",
         f"#define NRES {2 + nz} /* sample()'s results: output, raw command, states */",
-        "",
-        f"struct {p}_state {{",
-        "  double z[NZ];       /* the law's states */",
-        "  double previous;    /* the last output, rad: the command a bad sample holds */",
-        "  double raw;         /* the law's last command, rad */",
-        "  double ref[3];      /* prefilter: psi_d rad, psi_d_dot rad/s, psi_d_ddot rad/s^2 */",
-        "  double command;     /* the last good heading command, rad */",
-        f"  unsigned int fault; /* {p.upper()}_FAULT_* */",
-        "  unsigned long held; /* samples held since init */",
-        "};",
-        f"typedef char {p}_state_fits[sizeof(struct {p}_state) <= "
-        f"{p.upper()}_STATE_DOUBLES * sizeof(double) ? 1 : -1];",
         "",
         "/* The design's numbers (generated; in the order sample() reads them). */",
         *_table("param", values, names),
@@ -151,7 +155,7 @@ def c_files(
         *_reference_shell(p, ctrl.reference_model is not None),
         *_accessors(p),
     ]
-    return CFiles(header_text(p, header_comment, nz + 8), "\n".join(lines))
+    return CFiles(header_text(p, header_comment, nz), "\n".join(lines))
 
 
 def _prefilter(ctrl: HeadingController) -> list[str]:
