@@ -227,8 +227,9 @@ def test_the_c_reproduces_the_simulation_on_the_scenario(
         )
 
 
-def test_nan_and_inf_hold_the_last_command_in_c_as_in_python(library: Path) -> None:
-    case = CASES[IDS.index("sosmc-implicit-rate")]
+@pytest.mark.parametrize("name", ["sosmc-implicit-rate", "pid-prefilter-rate"])
+def test_nan_and_inf_hold_the_last_command_in_c_as_in_python(library: Path, name: str) -> None:
+    case = CASES[IDS.index(name)]
     ctrl, c = case.controller(), native(library, case)
     good = random_inputs(400, seed=7)
     for k in range(50):
@@ -237,17 +238,26 @@ def test_nan_and_inf_hold_the_last_command_in_c_as_in_python(library: Path) -> N
     held = c.step(*good[49])  # the command a bad sample holds
     ctrl.step(*good[49, :6], speed=good[49, 6])
     z = ctrl.get_state().integrators
+    read = [n for n, r in zip(INPUTS, ctrl.reads, strict=True) if r]
     for j, name in enumerate(INPUTS):
         for bad in (math.nan, math.inf, -math.inf, INPUT_RANGES[j][1] * 2 + 1):
             row = good[49].copy()
             row[j] = bad
-            assert c.step(*row) == held == ctrl.step(*row[:6], speed=row[6])
-            assert c.fault == (name,) == ctrl.fault
-            assert ctrl.get_state().integrators == z, "the state did not move"
-    assert c.held == ctrl.faults == 4 * len(INPUTS)
+            out = c.step(*row)
+            assert out == ctrl.step(*row[:6], speed=row[6]) and math.isfinite(out)
+            assert c.fault == ctrl.fault == ((name,) if name in read else ())
+            if name in read:
+                assert out == held and ctrl.get_state().integrators == z, "held"
+            else:  # an input the law does not read: a good sample, which moves on
+                held, z = out, ctrl.get_state().integrators
+    assert c.held == ctrl.faults == 4 * len(read)
     assert c.step(*good[50]) == ctrl.step(*good[50, :6], speed=good[50, 6]) and c.fault == ()
     ref = c.reference(math.nan)
     assert ref == tuple(ctrl.reference(math.nan)) and c.fault == ("psi_cmd",) == ctrl.fault
+    c.reset_reference(0.7)
+    ctrl.reset_reference(0.7)
+    for cmd in (math.inf, 0.9, math.nan, 0.9):
+        assert c.reference(cmd) == tuple(ctrl.reference(cmd)) and c.fault == ctrl.fault
 
 
 def test_the_strict_flags_compile_every_case_also_alone(library: Path) -> None:

@@ -358,6 +358,15 @@ class HeadingController:
         self._time = float(t)
 
     # ------------------------------------------------------------------ reference
+    def reset_reference(self, psi0: float) -> None:
+        """The reference at rest on heading ``psi0`` (rad), which is also the last good
+        command (the exported C's ``<prefix>_reference_reset``)."""
+        require_finite("reset_reference", "psi0", psi0)
+        if self.reference_model is not None:
+            self.reference_model.reset(psi0)
+        self._ref_command = float(psi0)
+        self._ref_fault = False
+
     def reference(self, psi_cmd: float) -> Reference:
         """The reference of this sample for the heading command ``psi_cmd`` (rad).
 
