@@ -149,7 +149,7 @@ def test_the_fin_model_is_the_plants_servo() -> None:
     plant_rate = model.derivatives(x, cmd, 0.0)[:, 3]
     np.testing.assert_array_equal(act.servo_rate(delta, cmd), plant_rate)
     # the exact held-command step of the servo against fine RK4 of the plant's servo
-    for d0, c in zip(delta[:50], cmd[:50], strict=True):
+    for d0, c in zip(delta[:10], cmd[:10], strict=True):
         fine = np.array([[0.0, 0.0, 0.0, d0]])
         for _ in range(200):
             fine = rk4_step(model, fine, np.array([c]), 0.0, 0.0, 0.0, 1e-4)

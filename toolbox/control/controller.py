@@ -186,7 +186,7 @@ class HeadingController:
         cls, cfg: Config, gains: ArrayLike | Mapping[str, float] | None = None,
         controller: str | None = None,
     ) -> HeadingController:  # fmt: skip
-        """Exactly the controller ``cfg`` simulates (:func:`toolbox.sim.design.controller_for`).
+        """Exactly the controller ``cfg`` simulates (:meth:`toolbox.sim.design.Design.controller`).
 
         ``gains`` default to the configured ones, ``controller`` to ``[controller] kind``.
         """
