@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -34,6 +35,11 @@ def cli(*argv: str) -> tuple[int, str, str]:
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(list(argv))
     return code, out.getvalue(), err.getvalue()
+
+
+def comment_text(path: Path) -> str:
+    """A file's text with its comment's wrapped lines joined (one space between words)."""
+    return " ".join(re.sub(r"\n \*\s+", " ", path.read_text()).split())
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +72,7 @@ def test_the_acceptance_line_exports_and_compiles(tmp_path: Path) -> None:
     proc = subprocess.run([*cmd, str(out / "hc.c"), "-o", str(tmp_path / "hc.o")],
                           capture_output=True, text=True, check=False)  # fmt: skip
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
-    header = (out / "hc.h").read_text()
+    header = comment_text(out / "hc.h")
     assert "lam = 0.328, mu1 = 0.439, mu2 = 1.962, wt = 0.221" in header
     assert "discretisation = 'implicit'" in header and f"toolbox {__version__}" in header
     assert "20 deg/s" in header and "command rate limit: none" in header
@@ -88,7 +94,7 @@ def test_an_export_from_a_run_is_the_runs_controller(
     ctrl = HeadingController.from_run(run_id, logs)
     assert summary["gains"] == ctrl.gains == report.get("best", report.get("gains"))
     assert summary["run_id"] == run_id and summary["config_digest"] == run_id.rsplit("-", 1)[1]
-    header = (tmp_path / "auv.h").read_text()
+    header = comment_text(tmp_path / "auv.h")
     assert f"run {run_id}" in header and summary["config_digest"] in header
     lib = compile_shared([tmp_path / "auv.c"], tmp_path / "auv.so")
     c = NativeController(lib, "auv")
@@ -115,7 +121,7 @@ def test_a_command_rate_limit_is_an_option(tmp_path: Path) -> None:
     pid = ["--controller", "pid", "--gains", "4.078,0,9.999", "--command-rate-max", "30"]
     code, _, err = cli("export", "--profile", "engineering", *pid, "--out", str(tmp_path))
     assert code == 0, err
-    header = (tmp_path / "hc.h").read_text()
+    header = comment_text(tmp_path / "hc.h")
     assert "command rate limit: 0.5235987755982988 rad/s (30 deg/s)" in header
     assert "kp = 4.078, ki = 0.0, kd = 9.999" in header
 
