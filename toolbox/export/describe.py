@@ -12,7 +12,8 @@ from dataclasses import dataclass, fields
 
 from toolbox import __version__
 from toolbox.control.controller import HeadingController
-from toolbox.control.sample import INPUT_RANGES, INPUT_UNITS, INPUTS
+from toolbox.control.sample import INPUT_RANGES, INPUT_UNITS, INPUTS, sample_function
+from toolbox.export.emit import library_calls
 from toolbox.sim.design import Design
 
 #: Law fields the header lists apart (or not at all): the numbers and the model.
@@ -105,6 +106,22 @@ def header_comment(info: ExportInfo, name: str) -> str:
     ])  # fmt: skip
 
 
+def _library_note(info: ExportInfo) -> str:
+    """Which C library functions of this export may round differently elsewhere."""
+    c = info.controller
+    calls = sorted(library_calls(sample_function(c.law, c.actuator, c.nominal_speed is not None)))
+    if not calls:
+        return (
+            "It calls no C library function whose last bit depends on the library (only "
+            "`sqrt`, `fabs`, `fmin`, `fmax` and `fmod`, which are exact)."
+        )
+    names = ", ".join(f"`{n}`" for n in calls)
+    return (
+        f"It calls {names}, whose last bit depends on the C library: the toolbox's checks use "
+        "glibc's; another library may differ by an ulp now and then."
+    )
+
+
 def readme_text(info: ExportInfo) -> str:
     """``README.md`` of the export folder."""
     p, c = info.prefix, info.controller
@@ -166,8 +183,7 @@ def readme_text(info: ExportInfo) -> str:
         "",
         "It reproduces the toolbox's `HeadingController` bit for bit where doubles are",
         "IEEE binary64 evaluated without excess precision and without fused multiply-add",
-        "(`-std=c99` keeps GCC from contracting; use `-ffp-contract=off` in GNU modes),",
-        "with a C library whose `tanh` is glibc's (the only transcendental function a law",
-        "may call: first-order SMC with `tanh` switching; elsewhere it may differ by an ulp).",
+        "(`-std=c99` keeps GCC from contracting; use `-ffp-contract=off` in GNU modes).",
+        _library_note(info),
         "",
     ])  # fmt: skip

@@ -78,3 +78,14 @@ def c_function(fn: ca.Function, name: str, args: Sequence[str], result: str) -> 
             lines.append(f"  const double v{k} = {_expression(op, [slots[i] for i in ins])};")
             slots[outs[0]] = f"v{k}"
     return "\n".join([*lines, "}"])
+
+
+#: C library functions that are exact in IEEE arithmetic (the same last bit everywhere).
+EXACT_CALLS = frozenset({"fmin", "fmax", "fmod", "sqrt", "fabs", "floor", "ceil", "copysign"})
+
+
+def library_calls(fn: ca.Function) -> set[str]:
+    """The C library functions :func:`c_function` calls for ``fn`` whose last bit may
+    depend on the library (``tanh``, ``sin``, ...; not the exact ones of :data:`EXACT_CALLS`)."""
+    ops = {fn.instruction_id(k) for k in range(fn.n_instructions())}
+    return {_LIBM[op] for op in ops if op in _LIBM} - EXACT_CALLS
