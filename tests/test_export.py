@@ -272,6 +272,20 @@ def test_the_strict_flags_compile_every_case_also_alone(library: Path) -> None:
             assert proc.returncode == 0 and proc.stderr == "", proc.stderr
 
 
+@pytest.mark.skipif(shutil.which("clang") is None, reason="clang is not installed")
+def test_a_clang_build_gives_the_same_doubles(library: Path) -> None:
+    """The same exports built by clang (strict flags) agree with gcc's bit for bit."""
+    root = library.parent
+    sources = [root / case.name / f"c{i}.c" for i, case in enumerate(CASES)]
+    other = compile_shared(sources, root / "exports-clang.so", compiler=shutil.which("clang"))
+    u = random_inputs(3000, seed=11, bad_share=0.002)
+    for case in CASES:
+        a, b = native(library, case), native(other, case)
+        for row in u:
+            assert a.step(*row) == b.step(*row) and a.raw == b.raw and a.fault == b.fault
+            assert a.reference(row[3]) == b.reference(row[3])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_the_c_reproduces_the_step_api_on_very_long_sequences(library: Path, case: Case) -> None:
