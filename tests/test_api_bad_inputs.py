@@ -197,10 +197,8 @@ def test_a_bad_measurement_holds_the_last_command_and_never_poisons_the_next(
     assert ctrl.faults == 1 and twin.faults == 0
 
 
-def test_an_input_the_law_does_not_read_cannot_make_a_sample_bad(
-    engineering: toolbox.Config,
-) -> None:
-    pid = HeadingController.from_config(engineering, controller="pid")
+def test_an_input_the_law_does_not_read_cannot_make_a_sample_bad() -> None:
+    pid = HeadingController.from_config(toolbox.Config(), controller="pid")  # the plain PID
     assert pid.reads == (True, True, False, True, True, False, False)
     pid.step(0.1, 0.0, math.nan, 0.3, 0.0, math.inf, speed=math.nan)
     assert pid.fault == () and not pid.command.held
