@@ -74,6 +74,8 @@ CONSTRUCTION: list[tuple[str, Callable[[], Any]]] = [
     ("delta_max", lambda: sosmc(delta_max=-0.2)),
     ("kind", lambda: HeadingController.from_nominal("lqr", SOSMC, dt=0.01, delta_max=0.2)),
     ("actuator", lambda: HeadingController(sosmc().law, SOSMC, actuator=0.26)),
+    ("lam", lambda: HeadingController(sosmc().law, [1e300, 1.0, 1.0, 1.0])),
+    ("law", lambda: HeadingController("sosmc", SOSMC)),  # type: ignore[arg-type]
     ("reference", lambda: HeadingController(sosmc().law, SOSMC, reference="prefilter")),
     ("nominal_speed", lambda: HeadingController(sosmc().law, SOSMC, nominal_speed=-1.0)),
     ("nominal_speed", lambda: HeadingController(sosmc().law, SOSMC, nominal_speed="1.5")),

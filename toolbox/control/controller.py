@@ -37,6 +37,7 @@ from toolbox.control.arguments import (
     PERIOD_RTOL,
     check_options,
     check_period,
+    describe,
     one_row,
     optional_instance,
     real_number,
@@ -105,6 +106,11 @@ class HeadingController:
     ) -> None:
         from toolbox.sim.reference_model import ReferenceModel
 
+        if not all(hasattr(law, a) for a in ("control", "check_gains", "gain_names", "n_states")):
+            raise ConfigError(
+                f"HeadingController: law = {describe(law)} must be a heading law "
+                "(toolbox.control's sosmc, fosmc or pid; or use from_config or from_nominal)"
+            )
         require_real("HeadingController", "dt", getattr(law, "dt", None), 0.0, 1e3, open_low=True)
         self.actuator = optional_instance("HeadingController", "actuator", actuator, Actuator)
         self.reference_model = optional_instance(
