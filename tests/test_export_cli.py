@@ -24,6 +24,7 @@ from toolbox import __version__
 from toolbox.cli import main
 from toolbox.control.controller import HeadingController
 from toolbox.export.native import NativeController, compile_shared
+from toolbox.recording.recorder import RunRecorder
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a C compiler")
 GAINS = "0.328,0.439,1.962,0.221"
@@ -60,7 +61,9 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
     )  # fmt: skip
     assert code == 0, err
     tuned = json.loads(out)
-    return {"logs": logs, "simulate": simulated, "tune": tuned, "config": one}
+    with RunRecorder.create(logs, "campaign", {"campaign": {}}, seed=0) as rec:
+        campaign = rec.run_dir.name
+    return {"logs": logs, "simulate": simulated, "tune": tuned, "config": one, "campaign": campaign}
 
 
 def test_the_acceptance_line_exports_and_compiles(tmp_path: Path) -> None:
@@ -141,6 +144,7 @@ BAD: list[tuple[str, list[str]]] = [
     ("run not found", ["--from-run", "nowhere"]),
     ("--profile", ["--profile", "nowhere"]),
     ("speed", ["--speed", "-1"]),
+    ("a design comes from a tune or simulate run", ["--from-run", "{campaign}"]),
 ]
 
 
@@ -149,6 +153,7 @@ def test_a_bad_export_request_is_one_line_and_writes_nothing(
     runs: dict[str, object], culprit: str, args: list[str], tmp_path: Path
 ) -> None:
     out = tmp_path / "out"
+    args = [a.replace("{campaign}", str(runs["campaign"])) for a in args]
     code, text, err = cli("export", "--out", str(out), "--logs", str(runs["logs"]), *args)
     assert code == 2 and text == ""
     assert err.count("\n") == 1 and culprit in err, err
