@@ -395,4 +395,4 @@ def _reads(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> tuple[bo
         hash((law, actuator))
     except TypeError:
         return inputs_read.__wrapped__(law, actuator, scaled)
-    return inputs_read(law, actuator, scaled)
+    return inputs_read(law, actuator, scaled)  # type: ignore[arg-type]

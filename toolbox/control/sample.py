@@ -136,7 +136,8 @@ def sample_function(law: HeadingLaw, actuator: Actuator | None, scaled: bool) ->
         ca.SX.sym(n, k) for n, k in (("u", 7), ("z", nz), ("prev", 1), ("p", len(names)))
     )
     if len(names) > n_g:
-        law = replace(law, nominal=NominalModel(p[n_g], p[n_g + 1], p[n_g + 2]))  # type: ignore[type-var]
+        symbols = NominalModel(p[n_g], p[n_g + 1], p[n_g + 2])  # type: ignore[arg-type]
+        law = replace(law, nominal=symbols)  # type: ignore[type-var]
     nominal_speed = p[n_g + 3] if "U0" in names else None
     out, raw, z_next, _ = controller_sample(
         law, [p[i] for i in range(n_g)], z[0] if law.n_states else None, prev,

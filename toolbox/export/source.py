@@ -127,7 +127,7 @@ def c_files(
     nz = max(1, law.n_states)
     fn = sample_function(law, ctrl.actuator, scaled)
     names = parameter_names(law, scaled)
-    values = parameter_values(law, ctrl.gains.values(), ctrl.nominal_speed)
+    values = parameter_values(law, list(ctrl.gains.values()), ctrl.nominal_speed)
     read = sum(1 << i for i, used in enumerate(ctrl.reads) if used)
     p = prefix
     lines = [
