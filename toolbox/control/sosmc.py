@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from toolbox.config_io import require
 from toolbox.control.base import (
     Array,
     Measurement,
@@ -35,6 +36,12 @@ from toolbox.control.ops import NUMPY, Ops
 
 #: Discretisations of the twisting term (``[controller.sosmc] discretisation``).
 DISCRETISATIONS: tuple[str, ...] = ("explicit", "implicit")
+
+
+def check_discretisation(value: object, key: str = "controller.sosmc.discretisation") -> None:
+    """A one-line error unless ``value`` is one of :data:`DISCRETISATIONS`."""
+    require(value in DISCRETISATIONS, key, value, ", ".join(DISCRETISATIONS))
+
 
 #: The gains of the super-twisting law, in column order (eqs. 12-16).
 SOSMC_GAINS = (
@@ -79,6 +86,9 @@ class SuperTwisting:
     gain_specs = SOSMC_GAINS
     gain_names = names_of(SOSMC_GAINS)
     n_states = 1
+
+    def __post_init__(self) -> None:
+        check_discretisation(self.discretisation)
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 4); all must be finite and > 0."""
