@@ -30,29 +30,17 @@ import sys
 import threading
 from collections.abc import Mapping
 from multiprocessing.connection import Connection, Pipe
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from toolbox.errors import ToolboxError
 
+if TYPE_CHECKING:
+    from toolbox.recording.rerun_writer import RerunWriter
+
 #: The native module of rerun-sdk: loaded in the parent, no child is forked.
 NATIVE_MODULE = "rerun_bindings"
-
-
-class SignalWriter(Protocol):
-    """What the recorder needs of a Rerun writer."""
-
-    def write_signals(
-        self,
-        topic: str,
-        scenario: str,
-        t_ns: np.ndarray,
-        columns: Mapping[str, np.ndarray],
-        units: Mapping[str, str],
-    ) -> None: ...
-
-    def close(self) -> None: ...
 
 
 class _Child:
@@ -118,7 +106,7 @@ def prestart() -> None:
 
 def open_writer(
     path: object, recording_id: str, properties: Mapping[str, str], start_ns: int
-) -> SignalWriter:
+) -> BackgroundRerun | RerunWriter:
     """A Rerun writer for ``path``: in a child process where one can be forked (or is
     waiting, :func:`prestart`), else in this process."""
     if _READY or can_fork():
