@@ -161,16 +161,21 @@ def test_every_operation_bit_identical_on_special_values(tmp_path: Path) -> None
     s0 = np.zeros((len(pairs), n_s))
     s0[:, :4] = np.hstack([pairs, pairs])
     u = np.array([[SPECIAL[4], SPECIAL[6]], [-0.0, math.nan]]).T  # two steps
-    target = targets_module.host_target()
+    target = targets_module.host_target().blocked(2)
     kernels = [
         build_module.load_source(
-            source_module.step_source(step, 2, t.width), "ops", n_s, tmp_path, target=t
+            source_module.step_source(step, 2, t.width, grouped), "ops", n_s, tmp_path, target=t
         )
-        for t in (targets_module.target_for(1), target)
+        for t, grouped in (
+            (targets_module.target_for(1), frozenset()),
+            (target, frozenset()),
+            (target, frozenset({0, 1})),  # u gathered per lane from each row's group
+        )
     ]
     with np.errstate(all="ignore"):
-        ref, fast = (k.run(s0, u, threads=1) for k in kernels)
+        ref, fast, gathered = (k.run(s0, u, threads=1) for k in kernels)
     _assert_same_bits(ref, fast)
+    _assert_same_bits(ref, gathered)
 
 
 def test_width_follows_the_cpu_flags(monkeypatch: pytest.MonkeyPatch) -> None:
