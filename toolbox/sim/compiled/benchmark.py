@@ -37,8 +37,15 @@ from toolbox.plant.model import rk4
 from toolbox.sim.closed_loop import simulate
 from toolbox.sim.compiled.backend import CompiledSimulator
 from toolbox.sim.compiled.bound import build_bound, one_thread_and_bound
-from toolbox.sim.compiled.build import DEFAULT_FLAGS, build_kernel
-from toolbox.sim.compiled.targets import cpu_name, host_isa, isa_target, missing_cpu_flags
+from toolbox.sim.compiled.build import DEFAULT_FLAGS, build_kernel, compile_flags, find_compiler
+from toolbox.sim.compiled.library import Kernel
+from toolbox.sim.compiled.targets import (
+    SimdTarget,
+    cpu_name,
+    host_isa,
+    isa_target,
+    missing_cpu_flags,
+)
 from toolbox.sim.setup import ClosedLoop, build_closed_loop, scenario_rng
 from toolbox.sim.signals import make_signals
 
@@ -220,7 +227,9 @@ def run_benchmark(
         "ran": True,
         "python_control_candidates": pc_candidates,
         "python_control_steps": pc_steps,
-        "flags": " ".join(isa.blocked(kernel.vectors).build_flags(flags)),
+        "flags": " ".join(
+            compile_flags(isa.blocked(kernel.vectors), flags, find_compiler() or "cc")
+        ),
         "vector_width": kernel.width,
         "vector_lanes": kernel.lanes,
         "vectors_per_block": kernel.vectors,
@@ -242,6 +251,11 @@ def run_benchmark(
         **times,
         "load_average": list(os.getloadavg()),
     }
+
+
+def _flags_text(isa: SimdTarget, kernel: Kernel, flags: tuple[str, ...]) -> str:
+    """Every flag the kernel was compiled with, as one string."""
+    return " ".join(compile_flags(isa.blocked(kernel.vectors), flags, find_compiler() or "cc"))
 
 
 def _bound_keys(
@@ -283,7 +297,9 @@ def _compile_only(
     return {
         "ran": False,
         "not_run_reason": reason,
-        "flags": " ".join(isa.blocked(kernel.vectors).build_flags(flags)),
+        "flags": " ".join(
+            compile_flags(isa.blocked(kernel.vectors), flags, find_compiler() or "cc")
+        ),
         "vector_width": kernel.width,
         "vector_lanes": kernel.lanes,
         "vectors_per_block": kernel.vectors,
