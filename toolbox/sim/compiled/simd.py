@@ -13,11 +13,19 @@ subexpressions (the SX graph repeats some) are computed once.
 Each value falls in one of four classes, by what it depends on:
 
 * constants only: a scalar, computed once per block;
-* constants and the step's inputs ``u`` (shared by all candidates): a scalar,
-  computed once per step;
+* constants and the shared entries of ``u`` (the same for every row of a call):
+  a scalar, computed once per step;
 * constants and the carried entries that pass through unchanged (gains,
   parameters): a lane array, computed once per block;
-* anything else: per lane, every step, inside the lane loops.
+* anything else: per lane, every step, inside the lane loops. The ``grouped``
+  entries of ``u`` (those that differ between the scenarios and noise
+  realisations of one call) are gathered per lane at every step from each
+  row's own input matrix.
+
+The lane loops hold at most :data:`~toolbox.sim.compiled.simd_plan.LOOP_NODES`
+operations each and stay loops (``#pragma GCC unroll 1``), so that gcc turns
+each whole loop into vector code on AVX2 as on AVX-512. A step with a second
+output (``rec``, the trace kernels) writes it at every step.
 
 Every operation is the IEEE operation CasADi's own code generator emits for it
 (the scalar reference, :func:`toolbox.sim.compiled.source.kernel_source` with
