@@ -31,7 +31,6 @@ import math
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 
@@ -79,6 +78,8 @@ def riccati_solution(k1: float, k2: float, Phi: float) -> NDArray[np.float64]:
     B = np.array([[0.0], [1.0]])
     Q = Phi**2 * np.array([[1.0, 0.0], [0.0, 0.0]])
     H = np.block([[A, B @ B.T], [-Q, -A.T]])
+    import scipy.linalg  # here: a cached eq. 15 report must not pay its import (1 s loaded)
+
     _, Z, n_stable = scipy.linalg.schur(H, sort="lhp")
     if n_stable != 2:
         raise ValueError(f"no stabilising solution: Phi = {Phi} >= Phi_max = {phi_max(k1, k2)}")
