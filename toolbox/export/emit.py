@@ -3,7 +3,7 @@
 :func:`c_function` walks the SX algorithm (CasADi's ``n_instructions`` /
 ``instruction_*``) and writes each operation as one C statement on ``double``
 values, in CasADi's order, with the C spelling the batch kernel's emitter uses
-(:mod:`toolbox.sim.compiled.simd`: the same IEEE operation CasADi's own code
+(:mod:`toolbox.sim.compiled.simd_plan`: the same IEEE operation CasADi's own code
 generator emits for each, so results are bit-identical to it and to numpy for
 every operation but the C library's transcendental functions). What it writes
 is plain C99: no allocation, no global state, only ``<math.h>`` functions
@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import casadi as ca
 
 from toolbox.errors import ToolboxError
-from toolbox.sim.compiled.simd import _BINARY, _LIBM, _UNARY
+from toolbox.sim.compiled.simd_plan import BINARY, LIBM, UNARY
 
 
 def literal(value: float) -> str:
@@ -37,12 +37,12 @@ def literal(value: float) -> str:
 
 def _expression(op: int, args: Sequence[str]) -> str:
     """The C of one operation on the operand expressions ``args``."""
-    if op in _UNARY:
-        return _UNARY[op].format(x=args[0])
-    if op in _BINARY:
-        return _BINARY[op].format(x=args[0], y=args[1])
-    if op in _LIBM:
-        return f"{_LIBM[op]}({', '.join(args)})"
+    if op in UNARY:
+        return UNARY[op].format(x=args[0])
+    if op in BINARY:
+        return BINARY[op].format(x=args[0], y=args[1])
+    if op in LIBM:
+        return f"{LIBM[op]}({', '.join(args)})"
     raise ToolboxError(f"C export: CasADi operation {op} is not supported")
 
 
@@ -88,4 +88,4 @@ def library_calls(fn: ca.Function) -> set[str]:
     """The C library functions :func:`c_function` calls for ``fn`` whose last bit may
     depend on the library (``tanh``, ``sin``, ...; not the exact ones of :data:`EXACT_CALLS`)."""
     ops = {fn.instruction_id(k) for k in range(fn.n_instructions())}
-    return {_LIBM[op] for op in ops if op in _LIBM} - EXACT_CALLS
+    return {LIBM[op] for op in ops if op in LIBM} - EXACT_CALLS
