@@ -190,6 +190,7 @@ def build_kernel(
         Build the trace kernel (:meth:`Kernel.run_records`: the
         :data:`~toolbox.sim.compiled.kernel.RECORDS` of every step), one vector
         per block (it runs a few rows: one candidate's scenarios).
+
     Raises
     ------
     CompilerNotFoundError
