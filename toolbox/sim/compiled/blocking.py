@@ -58,7 +58,7 @@ class BlockingChoice:
     vectors : int
         Vectors per block chosen.
     seconds : dict of int to float
-        Best wall time of the sample batch per blocking, s.
+        Best CPU time (one thread) of the sample batch per blocking, s.
     rows, steps, threads : int
         The sample batch (rows x steps) and the threads it ran on.
     """
@@ -125,13 +125,18 @@ def write_choice(path: Path, choice: BlockingChoice) -> None:
 
 
 def fastest(runs: Mapping[int, Callable[[], Any]], repeats: int = REPEATS) -> dict[int, float]:
-    """Best wall time of each run, s, timed in turn ``repeats`` times (same load for all)."""
+    """Best CPU time of this thread for each run, s, timed in turn ``repeats`` times.
+
+    The runs execute on the calling thread (one thread), so its CPU time is the
+    kernel's, which other processes on a shared machine distort much less than
+    wall time; taking them in turn exposes all to the same conditions.
+    """
     best = dict.fromkeys(runs, math.inf)
     for _ in range(max(1, repeats)):
         for vectors, run in runs.items():
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             run()
-            best[vectors] = min(best[vectors], time.perf_counter() - t0)
+            best[vectors] = min(best[vectors], time.thread_time() - t0)
     return best
 
 
