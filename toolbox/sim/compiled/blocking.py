@@ -6,7 +6,7 @@ or four vectors per block give the CPU independent chains to overlap (the
 hand-written bound ``limit_simd.c`` uses 8 lanes, two AVX2 vectors), at the
 price of registers. Which is fastest depends on the CPU, the compiler and the
 step, so the first build of a kernel compiles it for every blocking of
-:data:`BLOCKINGS` (the compilers run at once), times each on one thread on rows
+:data:`BLOCKINGS` (the compilers run at once), times each (CPU time of one thread) on rows
 of the batch it was built for (cut or repeated to :data:`SAMPLE_ROWS`, a
 multiple of every block, so the choice is the CPU's and not one batch's
 padding), keeps the fastest and records the choice in a small JSON file beside
