@@ -4,7 +4,14 @@ A coefficient set is plain data: a TOML file with the 16 Prestero-style
 coefficients of the sway-yaw model (SPEC section 1). Two sets ship:
 ``remus100`` (Prestero 2001, the default, open-loop unstable) and
 ``nomoto_stable`` (first-order Nomoto yaw, open-loop stable). Users may pass the
-path of their own TOML file anywhere a set name is accepted.
+path of their own TOML file anywhere a set name is accepted, including a
+vehicle file written by ``sosmc identify`` (its ``[coefficients]`` table).
+
+The model family is wider than Prestero's terms: :class:`ExtendedCoefficients`
+adds linear damping independent of the speed (``Yv v``, ``Yr r``, ``Nv v``,
+``Nr r``) and the cross-flow couplings ``|v| r`` and ``|r| v``
+(docs/identification.md). A file that names any of them loads as
+:class:`ExtendedCoefficients`; the shipped sets are plain :class:`Coefficients`.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from toolbox.config_io import from_dict, read_toml
 from toolbox.errors import ConfigError
@@ -60,18 +68,64 @@ class Coefficients:
 
         Used for robustness studies (e.g. +-30 % on ``Nuv``).
         """
-        unknown = sorted(set(factors) - set(HYDRO_NAMES))
+        allowed = numeric_names(self)
+        unknown = sorted(set(factors) - set(allowed))
         if unknown:
-            raise ConfigError(
-                f"unknown coefficient '{unknown[0]}' (allowed: {', '.join(HYDRO_NAMES)})"
-            )
+            raise ConfigError(f"unknown coefficient '{unknown[0]}' (allowed: {', '.join(allowed)})")
         return dataclasses.replace(self, **{k: getattr(self, k) * v for k, v in factors.items()})
+
+
+@dataclass(frozen=True)
+class ExtendedCoefficients(Coefficients):
+    """:class:`Coefficients` with the wider family's terms (each 0 = absent).
+
+    In the sway force ``Y`` and the yaw moment ``N`` (same sign convention as
+    :class:`Coefficients`)::
+
+        Y += Yv v + Yr r + Yvr |v| r + Yrv |r| v
+        N += Nv v + Nr r + Nvr |v| r + Nrv |r| v
+
+    Units: ``Yv`` kg/s, ``Yr`` kg m/(s rad), ``Nv`` kg m/s, ``Nr`` kg m^2/(s rad);
+    ``Yvr`` kg/rad, ``Yrv`` kg/rad, ``Nvr`` kg m/rad, ``Nrv`` kg m/rad. The linear
+    damping is ``Yuv U + Yv`` (one part proportional to the speed, one not: skin
+    friction and fin lift do not scale alike).
+    """
+
+    Yv: float = 0.0
+    Yr: float = 0.0
+    Nv: float = 0.0
+    Nr: float = 0.0
+    Yvr: float = 0.0
+    Yrv: float = 0.0
+    Nvr: float = 0.0
+    Nrv: float = 0.0
 
 
 #: Names of the numeric coefficients (everything but ``name`` and ``description``).
 HYDRO_NAMES: tuple[str, ...] = tuple(
     f.name for f in dataclasses.fields(Coefficients) if f.name not in ("name", "description")
 )
+#: The wider family's coefficients (:class:`ExtendedCoefficients`), in field order.
+EXTENDED_NAMES: tuple[str, ...] = tuple(
+    f.name
+    for f in dataclasses.fields(ExtendedCoefficients)
+    if f.name not in ("name", "description", *HYDRO_NAMES)
+)
+
+
+def numeric_names(coefficients: Coefficients) -> tuple[str, ...]:
+    """The numeric coefficient names of ``coefficients`` (extended ones included)."""
+    return tuple(
+        f.name for f in dataclasses.fields(coefficients) if f.name not in ("name", "description")
+    )
+
+
+def coefficients_from_dict(data: dict[str, Any], where: str) -> Coefficients:
+    """A coefficient table: :class:`ExtendedCoefficients` when it names an extended term."""
+    cls = ExtendedCoefficients if set(data) & set(EXTENDED_NAMES) else Coefficients
+    if cls is Coefficients and not set(data) <= {f.name for f in dataclasses.fields(cls)}:
+        cls = ExtendedCoefficients  # unknown keys: the error lists every allowed name
+    return from_dict(cls, data, where)
 
 
 def available_sets() -> list[str]:
@@ -89,11 +143,17 @@ def _exists(path: Path) -> bool:
 
 
 def load_coefficients(name_or_path: str) -> Coefficients:
-    """Load a shipped set by name (``remus100``) or a user TOML file by path."""
+    """Load a shipped set by name (``remus100``) or a user TOML file by path.
+
+    A vehicle file (``sosmc identify --out``) is read through its
+    ``[coefficients]`` table.
+    """
     path = Path(name_or_path)
     if path.suffix == ".toml" or _exists(path):
         data = read_toml(path, "coefficient file")
         where = str(path)
+        if isinstance(data.get("coefficients"), dict) and "vehicle" in data:
+            data, where = data["coefficients"], f"{path}: coefficients"
     else:
         if name_or_path not in available_sets():
             raise ConfigError(
@@ -103,4 +163,4 @@ def load_coefficients(name_or_path: str) -> Coefficients:
         text = resources.files(DATA_PACKAGE).joinpath(f"{name_or_path}.toml").read_text()
         data = tomllib.loads(text)
         where = f"coefficient set '{name_or_path}'"
-    return from_dict(Coefficients, data, where)
+    return coefficients_from_dict(data, where)

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import cached_property
 from typing import Any
 
@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 
 from toolbox.control.ops import NUMPY, Ops
 from toolbox.plant.coefficients import Coefficients, load_coefficients
-from toolbox.plant.parameters import PlantParameters
+from toolbox.plant.parameters import PlantParameters, hull_products
 from toolbox.plant.params import PlantSettings
 
 Array = NDArray[np.float64]
@@ -131,9 +131,9 @@ class SwayYawModel:
     @cached_property
     def linear_forces(self) -> tuple[Array, Array]:
         """(A0 (2x2), B0 (2,)): the linear force terms ``[Y; N] = A0 [v; r] + B0 delta``."""
-        c, U = self.coefficients, self.speed
-        A0 = np.array([[c.Yuv * U, (c.Yur - c.m) * U], [c.Nuv * U, c.Nur * U]])
-        B0 = np.array([-c.Yuu_delta * U**2, -c.Nuu_delta * U**2])
+        p = self.parameters
+        A0 = np.array([[p.Yuv_U, p.Yur_m_U], [p.Nuv_U, p.Nur_U]])
+        B0 = np.array([-p.Yuu_delta_U2, -p.Nuu_delta_U2])
         return A0, B0
 
     @cached_property
@@ -163,9 +163,7 @@ class SwayYawModel:
         (m00, m01), (m10, m11) = self.mass_inverse.tolist()
         limited, drift = not math.isinf(self.rate_max), bool(self.current_speed)
         return PlantParameters(
-            Yvv=c.Yvv, Yrr=c.Yrr, Yuv_U=c.Yuv * U, Yur_m_U=(c.Yur - c.m) * U,
-            Yuu_delta_U2=c.Yuu_delta * U**2, Nvv=c.Nvv, Nrr=c.Nrr, Nuv_U=c.Nuv * U,
-            Nur_U=c.Nur * U, Nuu_delta_U2=c.Nuu_delta * U**2, Izz_Nrdot=c.Izz - c.Nrdot,
+            **hull_products(asdict(c), U), Izz_Nrdot=c.Izz - c.Nrdot,
             m00=m00, m01=m01, m10=m10, m11=m11, speed=U,
             rudder_time_constant=self.rudder_time_constant, delta_max=self.delta_max,
             rate_max=self.rate_max if limited else None,

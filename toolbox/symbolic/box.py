@@ -41,9 +41,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.control.base import NominalModel
-from toolbox.plant.coefficients import Coefficients
 from toolbox.plant.model import SwayYawModel
-from toolbox.plant.parameters import PlantParameters
+from toolbox.plant.parameters import PlantParameters, hull_products
 from toolbox.plant.uncertainty import HYDRO, PlantUncertainty
 from toolbox.symbolic.envelope import Envelope, uniform_points
 from toolbox.symbolic.model import ENVELOPE_VARIABLES, SlidingDerivation, derive_sliding
@@ -65,16 +64,13 @@ def plant_parameters(model: SwayYawModel, values: Mapping[str, Any], speed: Any)
     speed : float or ca.SX
         Surge speed U, m/s.
     """
-    c = {f.name: getattr(model.coefficients, f.name) for f in fields(Coefficients)} | dict(values)
+    coef = model.coefficients
+    c = {f.name: getattr(coef, f.name) for f in fields(coef)} | dict(values)
     U = speed
     M00, M01, M10, M11 = c["m"] - c["Yvdot"], -c["Yrdot"], -c["Nvdot"], c["Izz"] - c["Nrdot"]
     det = M00 * M11 - M01 * M10
-    base = model.parameters
     return replace(
-        base,
-        Yvv=c["Yvv"], Yrr=c["Yrr"], Yuv_U=c["Yuv"] * U, Yur_m_U=(c["Yur"] - c["m"]) * U,
-        Yuu_delta_U2=c["Yuu_delta"] * U**2, Nvv=c["Nvv"], Nrr=c["Nrr"], Nuv_U=c["Nuv"] * U,
-        Nur_U=c["Nur"] * U, Nuu_delta_U2=c["Nuu_delta"] * U**2, Izz_Nrdot=M11,
+        model.parameters, **hull_products(c, U), Izz_Nrdot=M11,
         m00=M11 / det, m01=-M01 / det, m10=-M10 / det, m11=M00 / det, speed=U,
         current_speed=None,
     )  # fmt: skip

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from toolbox.control.base import HeadingLaw, NominalModel
 from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel
-from toolbox.plant.parameters import PlantParameters
+from toolbox.plant.parameters import COUPLINGS, PlantParameters
 
 Array = NDArray[np.float64]
 #: The plant's run-time inputs, in kernel order (the fields of ``PlantParameters``).
@@ -33,8 +33,10 @@ LAW_PARAMS: tuple[str, ...] = ("C1h", "C2h", "C3h", "law_delta_max")
 CASE_PARAMS: tuple[str, ...] = (*PLANT_PARAMS, *LAW_PARAMS, "disturbance_scale")
 #: Law fields that are run-time inputs (when the law has them).
 LAW_FIELDS: tuple[str, ...] = ("nominal", "delta_max")
-#: Value of an absent rate limit / current in the kernel's inputs.
-_ABSENT = {"rate_max": np.inf, "current_speed": 0.0}
+#: Value of an absent rate limit / current / cross-flow coupling in the kernel's inputs.
+_ABSENT = {"rate_max": np.inf, "current_speed": 0.0} | {
+    name: 0.0 for pair in COUPLINGS for name in pair
+}
 
 
 @dataclass(frozen=True)
@@ -60,10 +62,12 @@ class PlantCase:
 
 @dataclass(frozen=True)
 class PlantStructure:
-    """What of the plant is compiled in: the rate limit's and the current's presence."""
+    """What of the plant is compiled in: the rate limit's and the current's presence,
+    and which optional cross-flow couplings (``Yvr``, ``Yrv``: their pairs) exist."""
 
     rate_limit: bool
     current: bool
+    couplings: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, *models: SwayYawModel | PlantParameters) -> PlantStructure:
@@ -72,6 +76,9 @@ class PlantStructure:
         return cls(
             rate_limit=any(p.rate_max is not None for p in params),
             current=any(p.current_speed is not None for p in params),
+            couplings=tuple(
+                y for y, _ in COUPLINGS if any(getattr(p, y) is not None for p in params)
+            ),
         )
 
 
@@ -88,6 +95,9 @@ def symbolic_plant(structure: PlantStructure, p: Sequence[Any]) -> PlantParamete
         values["rate_max"] = None
     if not structure.current:
         values["current_speed"] = None
+    for y, n in COUPLINGS:
+        if y not in structure.couplings:
+            values[y] = values[n] = None
     return PlantParameters(**values)
 
 
