@@ -36,6 +36,9 @@ COMMANDS: dict[str, str] = {
     "compare-laws": "compare_laws",
     "campaign": "campaign",
     "profile": "profile",
+    "identify": "identify",
+    "compare-model": "compare_model",
+    "manoeuvre": "manoeuvre",
 }
 
 

@@ -61,9 +61,27 @@ def config_from_args(args: argparse.Namespace) -> Config:
         ctl = replace(ctl, kind=args.controller)
     cfg = replace(cfg, plant=plant, controller=ctl)
     check_real(cfg.plant.speed, "plant.speed (--speed)", SPEED_MIN, math.inf)
+    cfg = vehicle_from_args(cfg, args)
     check_config_gains(cfg)
     check_trace_memory(cfg, 1)
     return cfg
+
+
+def vehicle_from_args(cfg: Config, args: argparse.Namespace) -> Config:
+    """``cfg`` with ``--vehicle FILE`` applied (unchanged without the option).
+
+    The vehicle's coefficients, servo and identified speed range replace the
+    config's (:func:`toolbox.identification.vehicle.apply_vehicle`);
+    ``--coefficients`` with ``--vehicle`` is an error.
+    """
+    path = getattr(args, "vehicle", None)
+    if path is None:
+        return cfg
+    if getattr(args, "coefficients", None) is not None:
+        raise ConfigError("--vehicle and --coefficients exclude each other (a vehicle has both)")
+    from toolbox.identification.vehicle import apply_vehicle
+
+    return apply_vehicle(cfg, path)
 
 
 def config_path(args: argparse.Namespace) -> str | None:

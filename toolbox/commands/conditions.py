@@ -10,9 +10,10 @@ HELP = "check the super-twisting stability conditions (eq. 15) and synthesise mi
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc conditions``."""
-    from toolbox.commands.options import add_config_argument
+    from toolbox.commands.options import add_config_argument, add_vehicle_argument
 
     add_config_argument(parser)
+    add_vehicle_argument(parser)
     parser.add_argument(
         "--gains",
         metavar="LAM,MU1,MU2,WT",

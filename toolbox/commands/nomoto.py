@@ -10,9 +10,14 @@ HELP = "linearise the plant straight ahead and print its Nomoto model"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc nomoto``."""
-    from toolbox.commands.options import add_config_argument, add_plant_arguments
+    from toolbox.commands.options import (
+        add_config_argument,
+        add_plant_arguments,
+        add_vehicle_argument,
+    )
 
     add_config_argument(parser)
+    add_vehicle_argument(parser)
     add_plant_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -75,3 +75,18 @@ def add_discretisation_argument(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="super-twisting discretisation (default: config, explicit)",
     )
+
+
+def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
+    """``--vehicle FILE``: the plant identified by ``sosmc identify`` (its coefficients,
+    servo and speed range; :func:`toolbox.identification.vehicle.apply_vehicle`).
+
+    :func:`toolbox.commands.common.config_from_args` applies it; a command that
+    builds its config otherwise calls :func:`toolbox.commands.common.vehicle_from_args`.
+    """
+    parser.add_argument(
+        "--vehicle",
+        metavar="FILE",
+        default=None,
+        help="vehicle file from sosmc identify: its coefficients, servo and speed range",
+    )

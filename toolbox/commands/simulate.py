@@ -17,10 +17,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         add_logs_argument,
         add_plant_arguments,
         add_profile_argument,
+        add_vehicle_argument,
     )
 
     add_profile_argument(parser)
     add_config_argument(parser)
+    add_vehicle_argument(parser)
     add_from_run_argument(parser)
     add_plant_arguments(parser)
     parser.add_argument(

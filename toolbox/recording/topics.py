@@ -59,6 +59,17 @@ TOPICS: dict[str, dict[str, tuple[str, str]]] = {
         "psi_meas": ("rad", "measured heading"),
         "r_meas": ("rad/s", "measured yaw rate"),
     },
+    "/manoeuvre/measured": {
+        "u": ("m/s", "measured surge speed"),
+        "v": ("m/s", "measured sway speed"),
+        "r": ("rad/s", "measured yaw rate"),
+        "psi": ("rad", "measured heading"),
+        "delta": ("rad", "measured rudder angle"),
+    },
+    "/manoeuvre/command": {
+        "delta_c": ("rad", "rudder command after the command-side limiter"),
+        "U": ("m/s", "surge speed of the plant"),
+    },
     "/optimizer/iteration": {
         "iteration": ("1", "iteration index"),
         "best": ("cost", "best cost so far"),

@@ -1,0 +1,93 @@
+"""``sosmc compare-model``: replay trials through a vehicle file; fit and RMS per signal."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+HELP = "replay trials through a vehicle model: fit % and RMS error per trial and signal, PNGs"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``sosmc compare-model``."""
+    from toolbox.commands.options import add_logs_argument
+
+    parser.add_argument("vehicle", metavar="VEHICLE.toml", help="vehicle file (sosmc identify)")
+    parser.add_argument("trials", nargs="+", metavar="TRIAL", help="bag folder, .mcap, .csv or run")
+    parser.add_argument("--mapping", metavar="FILE", default=None, help="trial mapping TOML")
+    parser.add_argument(
+        "--plots", metavar="DIR", type=Path, default=None,
+        help="folder for the PNGs (default: <logs>/compare-model-<UTC time>)",
+    )  # fmt: skip
+    parser.add_argument("--no-plots", action="store_true", help="write no PNG")
+    add_logs_argument(parser, "folder under which the PNG folder goes")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _plot_folder(args: argparse.Namespace) -> Path:
+    from datetime import UTC, datetime
+
+    from toolbox.errors import ConfigError
+
+    if args.plots is not None:
+        folder = Path(args.plots)
+    else:
+        folder = args.logs / f"compare-model-{datetime.now(UTC):%Y%m%dT%H%M%SZ}"
+    if folder.exists() and any(folder.iterdir()):
+        raise ConfigError(f"--plots {folder}: exists and is not empty")
+    return folder
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the vehicle and trials, replay, write PNGs, print the fits."""
+    from toolbox.commands.common import format_table, print_json
+    from toolbox.identification.compare import compare_model, draw_comparison
+    from toolbox.identification.vehicle import load_vehicle
+    from toolbox.sim.background import Forked
+    from toolbox.trials import load_trials
+
+    vehicle = load_vehicle(args.vehicle)
+    folder = None if args.no_plots else _plot_folder(args)
+    trials = load_trials(args.trials, args.mapping)
+    cmp = compare_model(vehicle, trials)
+    plots: dict[str, str] = {}
+    if folder is not None:
+        from toolbox.recording.run_folder import sanitize_name
+
+        plots = {
+            d.name: str(folder / f"{sanitize_name(d.name.replace('/', '_'))}.png") for d in cmp.data
+        }
+        child = Forked(lambda: draw_comparison(cmp, folder), "drawing the comparison PNGs")
+        try:
+            child.join()
+        finally:
+            child.reap()
+    report = cmp.to_dict() | {"plots": plots}
+    if args.json:
+        print_json(report)
+        return 0
+    rows = []
+    for name, fits in report["fits"].items():
+        cells = []
+        for s in ("r", "psi", "v"):
+            f = fits.get(s)
+            cells += (
+                [f["fit_percent"], f["rms"] * (180 / math.pi if s != "v" else 1.0)]
+                if f
+                else [math.nan] * 2
+            )
+        rows.append((name, *cells))
+    headers = [
+        "trial",
+        "r fit %",
+        "r rms deg/s",
+        "psi fit %",
+        "psi rms deg",
+        "v fit %",
+        "v rms m/s",
+    ]
+    print(format_table(headers, rows))
+    if plots:
+        print(f"\nplots in {folder}")
+    return 0

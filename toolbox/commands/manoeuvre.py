@@ -1,0 +1,102 @@
+"""``sosmc manoeuvre``: a standard manoeuvre on the toolbox's plant, recorded as a trial."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+HELP = "run a zig-zag, turning circle, pull-out or multisine on the plant, recorded as a trial"
+KINDS = ("zigzag", "turn", "pullout", "multisine")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``sosmc manoeuvre``."""
+    from toolbox.commands.options import (
+        add_config_argument,
+        add_logs_argument,
+        add_plant_arguments,
+        add_vehicle_argument,
+    )
+
+    parser.add_argument("kind", choices=KINDS, help="the manoeuvre")
+    add_config_argument(parser)
+    add_vehicle_argument(parser)
+    add_plant_arguments(parser)
+    opt = {"type": float, "default": None}
+    parser.add_argument(
+        "--rudder", metavar="DEG", help="rudder (zig-zag, turn, pull-out) or multisine peak", **opt
+    )
+    parser.add_argument(
+        "--heading-change", metavar="DEG", help="zig-zag switching heading change", **opt
+    )
+    parser.add_argument("--duration", metavar="S", help="length after the start, s", **opt)
+    parser.add_argument("--hold", metavar="S", help="pull-out: time at the rudder, s", **opt)
+    parser.add_argument("--seed", type=int, default=0, help="measurement-noise seed")
+    parser.add_argument("--no-noise", action="store_true", help="log the true signals")
+    add_logs_argument(parser)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+#: Per kind: rudder (deg), duration (s), as for the shared trials.
+DEFAULTS: dict[str, tuple[float, float]] = {
+    "zigzag": (20.0, 120.0),
+    "turn": (15.0, 90.0),
+    "pullout": (10.0, 100.0),
+    "multisine": (5.0, 150.0),
+}
+
+
+def manoeuvre_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`~toolbox.trials.manoeuvres.Manoeuvre` of the command line."""
+    from toolbox.trials.manoeuvres import Manoeuvre, ManoeuvreNoise
+
+    rudder, duration = DEFAULTS[args.kind]
+    rudder = args.rudder if args.rudder is not None else rudder
+    kwargs: dict[str, Any] = {
+        "kind": args.kind,
+        "rudder_deg": rudder,
+        "duration_s": args.duration if args.duration is not None else duration,
+        "heading_change_deg": args.heading_change if args.heading_change else abs(rudder),
+    }
+    if args.hold is not None:
+        kwargs["hold_s"] = args.hold
+    if args.no_noise:
+        kwargs["noise"] = ManoeuvreNoise(0.0, 0.0, 0.0, 0.0, 0.0)
+    return Manoeuvre(**kwargs)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check, simulate, add noise, record, print."""
+    from toolbox.commands.common import check_logs, config_from_args, print_json
+    from toolbox.config_io import to_dict
+    from toolbox.plant.model import SwayYawModel
+    from toolbox.trials.manoeuvres import run_manoeuvre
+    from toolbox.trials.record import noise_rng, record_manoeuvre
+
+    m = manoeuvre_from_args(args)
+    cfg = config_from_args(args)
+    check_logs(args.logs)
+    model = SwayYawModel.from_settings(cfg.plant)
+    result = run_manoeuvre(m, model, cfg.simulation.dt)
+    measured = result.measured(noise_rng(args.seed, m.name))
+    rec = record_manoeuvre(args.logs, result, measured, to_dict(cfg), args.seed, args.config)
+    report = {
+        "manoeuvre": m.kind,
+        "scenario": m.name,
+        "rudder_deg": m.rudder_deg,
+        "duration_s": m.duration_s,
+        "speed": model.speed,
+        "coefficients": model.coefficients.name,
+        "seed": args.seed,
+        "samples": int(result.columns["t"].size),
+        "run_dir": str(rec.run_dir),
+        "mcap": str(rec.mcap_path),
+        "rrd": str(rec.rrd_path),
+    }
+    if args.json:
+        print_json(report)
+    else:
+        print(f"{m.name} on {model.coefficients.name} at {model.speed:g} m/s, seed {args.seed}: "
+              f"{report['samples']} samples")  # fmt: skip
+        print(f"run recorded in {rec.run_dir} (read it back: toolbox.trials.load_trial)")
+    return 0

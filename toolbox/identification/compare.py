@@ -1,0 +1,126 @@
+"""``compare_model``: a vehicle file against trials it may never have seen.
+
+Each trial's recorded rudder command and surge speed drive the vehicle's model
+(its coefficients through ``M^-1`` exactly as the simulator uses them, and its
+servo) from the trial's first measured state; per trial and signal (``psi``,
+``r``, ``v``, and the rudder angle when measured) the result holds the fit
+``100 (1 - ||y - y_hat|| / ||y - mean(y)||)`` and the RMS error, and a PNG per
+trial shows measured against predicted.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toolbox.identification.data import TrialData, prepare
+from toolbox.identification.family import NO_RATE_LIMIT, normalised_from_coefficients
+from toolbox.identification.replay import replay, signal_fits
+from toolbox.identification.vehicle import VehicleModel
+from toolbox.trials.trial import Trial
+
+Array = NDArray[np.float64]
+
+
+def model_values(vehicle: VehicleModel) -> dict[str, float]:
+    """Replay parameters of a vehicle: normalised terms from its coefficients, its servo."""
+    rate = vehicle.rudder_rate_max if math.isfinite(vehicle.rudder_rate_max) else NO_RATE_LIMIT
+    return normalised_from_coefficients(vehicle.coefficients) | {
+        "T_delta": vehicle.rudder_time_constant,
+        "rate_max": rate,
+    }
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Model against trials.
+
+    Attributes
+    ----------
+    vehicle : str
+        The vehicle file.
+    fits : dict
+        ``{trial: {signal: {"fit_percent", "rms", "unit"}}}``.
+    speed_ranges : dict
+        Each trial's measured speed range, m/s, and whether it lies inside the
+        vehicle's identified range.
+    plots : dict
+        ``{trial: PNG path}`` (empty without plots).
+    """
+
+    vehicle: str
+    fits: dict[str, Any]
+    speed_ranges: dict[str, Any]
+    plots: dict[str, str] = field(default_factory=dict)
+    data: tuple[TrialData, ...] = ()
+    states: tuple[Array, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """What ``sosmc compare-model --json`` prints."""
+        worst = {
+            s: min((f[s]["fit_percent"] for f in self.fits.values() if s in f), default=None)
+            for s in ("psi", "r", "v")
+        }
+        return {
+            "vehicle": self.vehicle,
+            "fits": self.fits,
+            "worst_fit_percent": worst,
+            "speed_ranges": self.speed_ranges,
+            "plots": self.plots,
+        }
+
+
+def compare_model(vehicle: VehicleModel, trials: Sequence[Trial]) -> Comparison:
+    """Replay ``trials`` through ``vehicle`` (no plots; see :func:`draw_comparison`)."""
+    data = tuple(prepare(t, vehicle.rudder_max) for t in trials)
+    states = tuple(replay(data, model_values(vehicle)))
+    fits = {d.name: signal_fits(d, m) for d, m in zip(data, states, strict=True)}
+    lo, hi = vehicle.speed_range
+    ranges = {
+        d.name: {
+            "speed_range_m_s": list(d.speed),
+            "inside": bool(lo <= d.speed[0] and d.speed[1] <= hi),
+        }
+        for d in data
+    }
+    return Comparison(vehicle.path, fits, ranges, {}, data, states)
+
+
+def draw_comparison(cmp: Comparison, folder: Path) -> dict[str, str]:
+    """One PNG per trial (heading, yaw rate, sway speed, rudder: measured and predicted)."""
+    from matplotlib.figure import Figure
+
+    from toolbox.recording.run_folder import sanitize_name
+
+    folder.mkdir(parents=True, exist_ok=True)
+    out = {}
+    deg = 180 / math.pi
+    rows = (
+        ("psi", 2, "heading [deg]", deg),
+        ("r", 1, "yaw rate [deg/s]", deg),
+        ("v", 0, "sway speed [m/s]", 1.0),
+        ("delta", 3, "rudder [deg]", deg),
+    )
+    for d, m in zip(cmp.data, cmp.states, strict=True):
+        shown = [r for r in rows if d.measured[r[1]]]
+        fig = Figure(figsize=(8, 1.9 * len(shown)), layout="constrained")
+        axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)[:, 0]
+        for ax, (name, i, label, k) in zip(axes, shown, strict=True):
+            ax.plot(d.t, k * d.outputs[:, i], lw=0.6, color="0.55", label="measured")
+            ax.plot(d.t, k * m[:, i], lw=1.1, color="C0", label="predicted")
+            fit = cmp.fits[d.name][name]["fit_percent"]
+            ax.set_ylabel(label)
+            ax.set_title(f"{name}: fit {fit:.1f} %", fontsize=8, loc="left")
+        axes[0].legend(loc="upper right", fontsize=7)
+        axes[-1].set_xlabel("t [s]")
+        fig.suptitle(f"{d.name}: measured and predicted", fontsize=9)
+        path = folder / f"{sanitize_name(d.name.replace('/', '_'))}.png"
+        fig.savefig(path, dpi=90)
+        out[d.name] = str(path)
+    return out

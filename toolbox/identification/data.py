@@ -1,0 +1,110 @@
+"""Trials as the identification sees them: inputs per step, outputs per sample, noise.
+
+The model is replayed on each trial's own (uniform) time base: step ``k`` goes
+from sample ``k`` to ``k + 1`` with the rudder command and surge speed held at
+their mean over the step (``hold = "mid"``, right for the ramps of a rate-limited
+command) or at the start value (``hold = "start"``, a zero-order hold). The
+outputs are the measured ``v, r, psi, delta`` (in the model's state order);
+a signal the trial lacks is left out of the fit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toolbox.errors import ConfigError
+from toolbox.identification.simulator import NU, NX
+from toolbox.trials.trial import Trial
+
+Array = NDArray[np.float64]
+#: Trial columns of the model states, in state order.
+STATE_COLUMNS: tuple[str, ...] = ("v", "r", "psi", "delta")
+#: Largest relative deviation of a sample spacing from the trial's median.
+UNIFORM_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class TrialData:
+    """One trial prepared for the simulator.
+
+    Attributes
+    ----------
+    name : str
+    t : ndarray, shape (N,)
+        Sample times, s.
+    inputs : ndarray, shape (N - 1, NU)
+        ``(delta_c, U, dt, delta_max)`` of each step.
+    outputs : ndarray, shape (N, NX)
+        Measured ``(v, r, psi, delta)``; a missing signal's column is NaN.
+    measured : tuple of bool
+        Which of the four states the trial measures.
+    speed : tuple of float
+        Lowest and highest measured surge speed, m/s.
+    """
+
+    name: str
+    t: Array
+    inputs: Array
+    outputs: Array
+    measured: tuple[bool, ...]
+    speed: tuple[float, float]
+
+    @property
+    def x0(self) -> Array:
+        """The trial's first state as measured (0 for an unmeasured sway, the command
+        for an unmeasured rudder)."""
+        x = np.nan_to_num(self.outputs[0].copy())
+        if not self.measured[3]:
+            x[3] = self.inputs[0, 0]
+        return x
+
+
+def prepare(trial: Trial, delta_max: float, hold: str = "mid") -> TrialData:
+    """:class:`TrialData` of ``trial`` (``delta_max`` rad: the servo's position limit)."""
+    t = trial.t
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    if np.max(np.abs(dt - step)) > UNIFORM_TOLERANCE * max(step, 1e-300) + 1e-9:
+        raise ConfigError(
+            f"trial {trial.name}: samples are not evenly spaced "
+            f"(spacing {dt.min():.6g} to {dt.max():.6g} s); resample it first"
+        )
+    c, u = trial.signal("delta_cmd"), trial.signal("u")
+    if hold == "mid":
+        c_step, u_step = 0.5 * (c[1:] + c[:-1]), 0.5 * (u[1:] + u[:-1])
+    else:
+        c_step, u_step = c[:-1], u[:-1]
+    inputs = np.empty((t.size - 1, NU))
+    inputs[:, 0], inputs[:, 1], inputs[:, 2], inputs[:, 3] = c_step, u_step, dt, delta_max
+    outputs = np.full((t.size, NX), np.nan)
+    measured = []
+    for i, col in enumerate(STATE_COLUMNS):
+        if trial.has(col):
+            outputs[:, i] = trial.signal(col)
+        measured.append(trial.has(col))
+    lo, hi = trial.speed_range()
+    return TrialData(trial.name, t, inputs, outputs, tuple(measured), (lo, hi))
+
+
+def noise_sigma(data: Sequence[TrialData]) -> Array:
+    """Measurement noise of each state signal, pooled over trials (NaN if never measured).
+
+    For white noise on a smooth signal the second difference has variance
+    ``6 sigma^2``; the robust scale (1.4826 x median absolute deviation) of the
+    second differences over ``sqrt(6)`` estimates ``sigma`` without being moved
+    by the manoeuvres themselves or by a few outliers.
+    """
+    out = np.full(NX, np.nan)
+    for i in range(NX):
+        d2 = [np.diff(d.outputs[:, i], 2) for d in data if d.measured[i]]
+        if not d2:
+            continue
+        x = np.concatenate(d2)
+        mad = float(np.median(np.abs(x - np.median(x))))
+        out[i] = 1.4826 * mad / math.sqrt(6.0)
+    return out

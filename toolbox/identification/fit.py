@@ -1,0 +1,236 @@
+"""Output-error (simulation-error) least squares over all trials at once.
+
+The cost is ``sum over trials, signals s and samples k of ((y_model - y)/sigma_s)^2``:
+the model is replayed from each trial's initial state with the recorded rudder
+command and surge speed (:mod:`~toolbox.identification.simulator`), never fed
+the measured states. The free parameters are the structure's mass-normalised
+hull terms, the servo time constant (and rate limit, when asked) and, as
+nuisance parameters, each trial's initial state (the first sample is as noisy
+as any other). ``scipy.optimize.least_squares`` (trust-region reflective, the
+analytic Jacobian from the forward sensitivities, ``x_scale="jac"``) minimises it.
+
+With ``sigma`` the measurement noise, the cost is the negative log-likelihood of
+white Gaussian noise (up to constants), and ``s^2 (J^T J)^-1`` (``s^2`` the
+residual variance per degree of freedom) the asymptotic covariance of the
+estimates; :mod:`~toolbox.identification.stats` turns it into intervals.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+
+from toolbox.identification.data import TrialData
+from toolbox.identification.family import NO_RATE_LIMIT, PARAMETERS, SERVO
+from toolbox.identification.simulator import NX, Batch, simulate
+
+Array = NDArray[np.float64]
+#: Residual that stands for a replay that diverged (in units of sigma).
+DIVERGED = 1e6
+#: Bounds of the servo parameters: time constant (s), rate limit (rad/s).
+SERVO_BOUNDS = {"T_delta": (1e-3, 5.0), "rate_max": (1e-3, NO_RATE_LIMIT)}
+
+
+@dataclass(frozen=True)
+class Fit:
+    """One output-error fit.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Free model parameters (hull terms, servo), in :data:`PARAMETERS` order.
+    values : dict of str to float
+        Every parameter of the superset (absent terms 0, fixed servo values).
+    x0 : ndarray, shape (T, NX)
+        Fitted initial states.
+    cost : float
+        Final cost (sum of squared normalised residuals).
+    samples : int
+        Residuals (samples x signals).
+    jacobian : ndarray, shape (samples, n_free)
+        Weighted Jacobian at the optimum (model parameters then initial states).
+    residuals : list of ndarray
+        Per trial, (N, NX) normalised residuals (NaN where not fitted).
+    nfev : int
+        Replays made.
+    status : str
+        The optimiser's message.
+    """
+
+    names: tuple[str, ...]
+    values: dict[str, float]
+    x0: Array
+    cost: float
+    samples: int
+    jacobian: Array
+    residuals: list[Array]
+    nfev: int
+    status: str
+
+    @property
+    def vector(self) -> Array:
+        """Every parameter in :data:`PARAMETERS` order."""
+        return np.array([self.values[n] for n in PARAMETERS])
+
+
+def parameter_vector(values: Mapping[str, float]) -> Array:
+    """:data:`PARAMETERS` vector of ``values`` (absent hull terms 0, no rate limit)."""
+    base = {n: 0.0 for n in PARAMETERS} | {"rate_max": NO_RATE_LIMIT}
+    return np.array([float((base | dict(values))[n]) for n in PARAMETERS])
+
+
+@dataclass(frozen=True)
+class _Problem:
+    batch: Batch
+    data: tuple[TrialData, ...]
+    free: tuple[int, ...]  # indices into PARAMETERS
+    x0_free: tuple[tuple[int, ...], ...]  # per trial, state indices fitted
+    sigma: Array  # (NX,)
+    fitted: tuple[bool, ...]  # per state: in the cost
+    base: Array
+    stride: int = 1  # residuals at every stride-th sample
+
+    def split(self, z: Array) -> tuple[Array, Array]:
+        p = self.base.copy()
+        p[list(self.free)] = z[: len(self.free)]
+        x0 = np.array([d.x0 for d in self.data])
+        k = len(self.free)
+        for t, idx in enumerate(self.x0_free):
+            x0[t, list(idx)] = z[k : k + len(idx)]
+            k += len(idx)
+        return p, x0
+
+    def masks(self) -> list[Array]:
+        return [np.array([d.measured[i] and self.fitted[i] for i in range(NX)]) for d in self.data]
+
+    def residuals(self, z: Array) -> list[Array]:
+        p, x0 = self.split(z)
+        X, _, _ = simulate(self.batch, p, x0)
+        return [self._trial_residual(t, x0[t], X[t]) for t in range(len(self.data))]
+
+    def _trial_residual(self, t: int, x0: Array, X: Array) -> Array:
+        d = self.data[t]
+        n = d.outputs.shape[0]
+        model = np.vstack([x0, X[: n - 1]])
+        r = (model - d.outputs) / self.sigma
+        r[:, ~self.masks()[t]] = np.nan
+        return r
+
+    def flat(self, z: Array) -> Array:
+        parts = [r[:: self.stride, m] for r, m in zip(self.residuals(z), self.masks(), strict=True)]
+        out = np.concatenate([p.ravel() for p in parts])
+        out[~np.isfinite(out)] = DIVERGED
+        return np.clip(out, -DIVERGED, DIVERGED)
+
+    def jacobian(self, z: Array) -> Array:
+        p, x0 = self.split(z)
+        _, Jp, Jx = simulate(self.batch, p, x0, sensitivities=True)
+        assert Jp is not None and Jx is not None
+        n_z = z.size
+        blocks = []
+        k0 = len(self.free)
+        offsets = np.cumsum([0, *(len(i) for i in self.x0_free)])
+        for t, (d, m) in enumerate(zip(self.data, self.masks(), strict=True)):
+            n = d.outputs.shape[0]
+            J = np.zeros((n, NX, n_z))
+            J[1:, :, : len(self.free)] = Jp[t, : n - 1][:, :, list(self.free)]
+            idx = list(self.x0_free[t])
+            cols = slice(k0 + offsets[t], k0 + offsets[t + 1])
+            J[1:, :, cols] = Jx[t, : n - 1][:, :, idx]
+            J[0, idx, cols] = np.eye(len(idx))
+            J /= self.sigma[None, :, None]
+            blocks.append(J[:: self.stride, m, :].reshape(-1, n_z))
+        out = np.concatenate(blocks)
+        out[~np.isfinite(out)] = 0.0
+        return out
+
+
+def output_error_fit(
+    data: Sequence[TrialData],
+    free: Sequence[str],
+    start: Mapping[str, float],
+    sigma: Array,
+    fitted: Sequence[bool] = (True, True, True, True),
+    x0_start: Array | None = None,
+    max_nfev: int = 60,
+    stride: int = 1,
+    fit_initial_state: bool = False,
+) -> Fit:
+    """Fit the ``free`` parameters (names of :data:`PARAMETERS`) to ``data``.
+
+    Parameters
+    ----------
+    start : mapping
+        Start values of the free parameters and values of the fixed ones
+        (missing hull terms 0, the rate limit off unless given).
+    sigma : ndarray, shape (NX,)
+        Noise (weight) of each state signal ``v, r, psi, delta``.
+    fitted : sequence of 4 bool
+        Which measured signals enter the cost.
+    x0_start : ndarray, shape (T, NX), optional
+        Start values of the initial states (default: the first samples).
+    max_nfev : int
+        Most replays the optimiser may make.
+    stride : int
+        Residuals at every ``stride``-th sample only (a cheaper, slightly less
+        efficient cost; the replay still runs at every sample).
+    fit_initial_state : bool
+        Fit each trial's initial state too (nuisance parameters), instead of
+        starting from the first sample.
+    """
+    data = tuple(data)
+    batch = Batch.of([d.inputs for d in data])
+    free_idx = tuple(PARAMETERS.index(n) for n in PARAMETERS if n in set(free))
+    x0_free = tuple(tuple(i for i in range(NX) if d.measured[i] and fitted[i]) for d in data)
+    problem = _Problem(
+        batch, data, free_idx, x0_free, np.asarray(sigma, float), tuple(fitted),
+        parameter_vector(start), stride,
+    )  # fmt: skip
+    x0 = np.array([d.x0 for d in data]) if x0_start is None else np.asarray(x0_start)
+    z0 = np.concatenate(
+        [problem.base[list(free_idx)], *(x0[t, list(i)] for t, i in enumerate(x0_free))]
+    )
+    lo, hi = np.full(z0.size, -np.inf), np.full(z0.size, np.inf)
+    for k, i in enumerate(free_idx):
+        if PARAMETERS[i] in SERVO:
+            lo[k], hi[k] = SERVO_BOUNDS[PARAMETERS[i]]
+            z0[k] = np.clip(z0[k], lo[k] * 1.0001, hi[k] / 1.0001)
+    sol = least_squares(
+        problem.flat, z0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
+        x_scale="jac", max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+    )  # fmt: skip
+    p, x0_hat = problem.split(sol.x)
+    res = problem.residuals(sol.x)
+    J = problem.jacobian(sol.x)
+    names = tuple(PARAMETERS[i] for i in free_idx)
+    return Fit(
+        names=names,
+        values=dict(zip(PARAMETERS, p.tolist(), strict=True)),
+        x0=x0_hat,
+        cost=float(np.sum(problem.flat(sol.x) ** 2)),
+        samples=int(J.shape[0]),
+        jacobian=J,
+        residuals=res,
+        nfev=int(sol.nfev),
+        status=str(sol.message),
+    )
+
+
+def replay_cost(
+    data: Sequence[TrialData],
+    values: Mapping[str, float],
+    sigma: Array,
+    fitted: Sequence[bool] = (True, True, True, True),
+) -> tuple[float, int]:
+    """Cost and residual count of ``values`` on ``data`` from each trial's first sample."""
+    data = tuple(data)
+    problem = _Problem(
+        Batch.of([d.inputs for d in data]), data, (), tuple(() for _ in data),
+        np.asarray(sigma, float), tuple(fitted), parameter_vector(values),
+    )  # fmt: skip
+    r = problem.flat(np.zeros(0))
+    return float(np.sum(r**2)), int(r.size)

@@ -1,0 +1,242 @@
+"""``identify``: fit the family to trials, choose the structure on held-out trials, report.
+
+1. **Prepare**: trials on their time bases (:mod:`.data`), the noise of each
+   signal (given or estimated), the servo position limit (given).
+2. **Choose the structure** (:func:`select_structure`): every candidate is
+   fitted on all cross-validation folds but one and replayed on the one left
+   out; the lowest held-out cost per residual wins (a candidate within
+   ``parsimony`` of it with fewer parameters wins the tie).
+3. **Fit** the chosen structure on every trial (output error, :mod:`.fit`),
+   from equation-error start values (:mod:`.start`).
+4. **Servo rate limit**: fitted on the rudder channel and kept only when it
+   lowers that channel's cost beyond a chi-square test (p < 0.001) and binds
+   below the fastest servo motion the commands ask for; otherwise the given value.
+5. **Report**: estimates with intervals and correlations (:mod:`.stats`),
+   identifiability warnings, residual whiteness, fit per trial and signal.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from scipy.stats import chi2
+
+from toolbox.errors import ConfigError
+from toolbox.identification.data import TrialData, noise_sigma, prepare
+from toolbox.identification.family import NO_RATE_LIMIT, STRUCTURES, Structure
+from toolbox.identification.fit import Fit, output_error_fit, replay_cost
+from toolbox.identification.replay import replay, trial_fits
+from toolbox.identification.result import IdentificationResult, ServoReport
+from toolbox.identification.settings import IdentificationSettings
+from toolbox.identification.start import hull_start, servo_start
+from toolbox.identification.stats import estimates, ljung_box
+from toolbox.trials.trial import Trial
+
+#: Smallest servo position limit assumed when none is given, rad.
+DEFAULT_DELTA_MAX = math.radians(15.0)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One structure's cross-validation record."""
+
+    structure: Structure
+    cost: float  # held-out cost per residual
+    fold_costs: tuple[float, ...]
+    seconds: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "structure": self.structure.name,
+            "terms": list(self.structure.terms),
+            "parameters": len(self.structure.hull_parameters) + 1,
+            "held_out_cost": self.cost,
+            "fold_costs": list(self.fold_costs),
+            "seconds": self.seconds,
+        }
+
+
+def make_folds(data: Sequence[TrialData], k: int) -> list[list[int]]:
+    """Trial indices of ``k`` folds: sorted by mean speed, then name, dealt round-robin."""
+    order = sorted(range(len(data)), key=lambda i: (sum(data[i].speed), data[i].name))
+    folds = [order[j::k] for j in range(k)]
+    return [f for f in folds if f]
+
+
+def _fit(
+    data: Sequence[TrialData],
+    st: Structure,
+    sigma: np.ndarray,
+    s: IdentificationSettings,
+    fixed: dict[str, float],
+    stride: int,
+    start: dict[str, float] | None = None,
+) -> Fit:
+    guess = dict(start) if start is not None else hull_start(data, st) | fixed
+    return output_error_fit(
+        data, (*st.hull_parameters, "T_delta"), guess, sigma, s.fitted, max_nfev=s.max_nfev,
+        stride=stride, fit_initial_state=s.fit_initial_state,
+    )  # fmt: skip
+
+
+def select_structure(
+    data: Sequence[TrialData], sigma: np.ndarray, s: IdentificationSettings, fixed: dict[str, float]
+) -> tuple[Structure, list[Candidate], str]:
+    """The structure with the lowest held-out cost, every candidate's record, and why."""
+    structures = [STRUCTURES[n] for n in s.structures]
+    folds = make_folds(data, s.folds)
+    if len(structures) == 1 or len(folds) < 2:
+        why = "one candidate" if len(structures) == 1 else "fewer than two folds: no selection"
+        return structures[0], [], why
+    records = []
+    for st in structures:
+        t0 = time.perf_counter()
+        costs, total, count = [], 0.0, 0
+        for held in folds:
+            train = [d for i, d in enumerate(data) if i not in held]
+            test = [data[i] for i in held]
+            fit = _fit(train, st, sigma, s, fixed, s.stride)
+            c, n = replay_cost(test, fit.values, sigma, s.fitted)
+            costs.append(c / n)
+            total, count = total + c, count + n
+        records.append(Candidate(st, total / count, tuple(costs), time.perf_counter() - t0))
+    best = min(records, key=lambda c: c.cost)
+    tied = [c for c in records if c.cost <= best.cost * (1.0 + s.parsimony)]
+    chosen = min(tied, key=lambda c: (len(c.structure.hull_parameters), c.cost))
+    why = (
+        f"lowest held-out cost per residual ({best.cost:.4g}) over {len(folds)} folds"
+        if chosen is best
+        else f"fewest parameters among the candidates within {100 * s.parsimony:g} % of the "
+        f"lowest held-out cost ({best.structure.name}: {best.cost:.4g}; "
+        f"{chosen.structure.name}: {chosen.cost:.4g})"
+    )
+    return chosen.structure, records, why
+
+
+def _delta_max(trials: Sequence[Trial], s: IdentificationSettings) -> float:
+    if s.delta_max_deg > 0:
+        return math.radians(s.delta_max_deg)
+    peak = max(float(np.max(np.abs(t.signal("delta_cmd")))) for t in trials)
+    return max(DEFAULT_DELTA_MAX, peak)
+
+
+def _servo(
+    data: Sequence[TrialData], fit: Fit, sigma: np.ndarray, s: IdentificationSettings
+) -> tuple[Fit | None, ServoReport]:
+    """The rate-limit test (module docstring, step 4)."""
+    given = math.radians(s.rate_max_deg_s)
+    states = replay(data, fit.values)
+    peak = max(
+        float(np.max(np.abs(np.diff(m[:, 3]) / d.inputs[:, 2])))
+        for d, m in zip(data, states, strict=True)
+    )
+    measured = any(d.measured[3] for d in data)
+    if s.rate_limit == "off" or not measured:
+        why = "not tested (rate_limit = off)" if measured else "no trial measures the rudder angle"
+        return None, ServoReport(given, False, peak, why, math.nan)
+    only_delta = (False, False, False, True)
+    base_cost, _ = replay_cost(data, fit.values, sigma, only_delta)
+    start = dict(fit.values) | {"rate_max": 0.9 * peak}
+    limited = output_error_fit(
+        data, ("T_delta", "rate_max"), start, sigma, only_delta, max_nfev=s.max_nfev
+    )
+    rate = limited.values["rate_max"]
+    s2 = limited.cost / max(limited.samples - 2, 1)
+    gain = (base_cost - limited.cost) / s2
+    threshold = float(chi2.ppf(0.999, 1))
+    if gain > threshold and rate < 0.98 * peak:
+        why = (
+            f"identified: it lowers the rudder channel's cost by {gain:.3g} (chi-square "
+            f"threshold {threshold:.3g}) and binds below the {math.degrees(peak):.3g} deg/s "
+            "the commands ask of the servo"
+        )
+        return limited, ServoReport(rate, True, peak, why, gain)
+    why = (
+        f"not identifiable: the commands never drive the servo faster than "
+        f"{math.degrees(peak):.3g} deg/s and a limit below that does not fit the rudder "
+        f"angle better (cost change {gain:.3g}, threshold {threshold:.3g}); the given value is used"
+    )
+    return None, ServoReport(given, False, peak, why, gain)
+
+
+def identify(
+    trials: Sequence[Trial], settings: IdentificationSettings | None = None
+) -> IdentificationResult:
+    """Identify the vehicle of ``trials`` (see the module docstring).
+
+    Raises
+    ------
+    ConfigError
+        No trial, or a trial that cannot be replayed (uneven sampling).
+    """
+    s = settings or IdentificationSettings()
+    if not trials:
+        raise ConfigError("identify needs at least one trial")
+    t_start = time.perf_counter()
+    delta_max = _delta_max(trials, s)
+    data = [prepare(t, delta_max, s.hold) for t in trials]
+    estimated = noise_sigma(data)
+    given = np.array(s.noise.given())
+    sigma = np.where(given > 0, given, estimated)
+    fitted = tuple(f and np.isfinite(sigma[i]) for i, f in enumerate(s.fitted))
+    s = replace(
+        s, signals=tuple(n for n, i in (("v", 0), ("r", 1), ("psi", 2), ("delta", 3)) if fitted[i])
+    )
+    sigma = np.nan_to_num(sigma, nan=1.0)
+    fixed = {"T_delta": servo_start(data), "rate_max": NO_RATE_LIMIT}
+    t_sel = time.perf_counter()
+    structure, candidates, why = select_structure(data, sigma, s, fixed)
+    t_fit = time.perf_counter()
+    coarse = _fit(data, structure, sigma, s, fixed, s.stride)
+    fit = coarse
+    if s.final_stride != s.stride:
+        fit = _fit(data, structure, sigma, s, fixed, s.final_stride, start=coarse.values)
+    limited, servo = _servo(data, fit, sigma, s)
+    if limited is not None:
+        fixed_rate = dict(fit.values) | {
+            "rate_max": limited.values["rate_max"],
+            "T_delta": limited.values["T_delta"],
+        }
+        fit = _fit(data, structure, sigma, s, fixed_rate, s.final_stride, start=fixed_rate)
+        fit = replace(fit, values=fit.values | {"rate_max": servo.rate_max})
+    est = estimates(
+        fit.names, np.array([fit.values[n] for n in fit.names]), fit.jacobian, fit.cost, s.level
+    )
+    residuals = {
+        d.name: {
+            name: ljung_box(res[:, i], s.lags)
+            for name, i in (("v", 0), ("r", 1), ("psi", 2), ("delta", 3))
+            if d.measured[i] and fitted[i]
+        }
+        for d, res in zip(data, fit.residuals, strict=True)
+    }
+    speeds = [d.speed for d in data]
+    model_rate = servo.rate_max if math.isfinite(servo.rate_max) else NO_RATE_LIMIT
+    return IdentificationResult(
+        trials=tuple(t.summary() for t in trials),
+        settings=s,
+        sigma=tuple(float(x) for x in sigma),
+        sigma_estimated=tuple(float(x) for x in estimated),
+        structure=structure,
+        candidates=tuple(candidates),
+        why=why,
+        values=dict(fit.values) | {"rate_max": model_rate},
+        estimates=est,
+        servo=servo,
+        delta_max=delta_max,
+        speed_range=(min(a for a, _ in speeds), max(b for _, b in speeds)),
+        fits=trial_fits(data, dict(fit.values) | {"rate_max": model_rate}),
+        residuals=residuals,
+        cost=fit.cost,
+        samples=fit.samples,
+        timings={
+            "selection_s": t_fit - t_sel,
+            "fit_s": time.perf_counter() - t_fit,
+            "total_s": time.perf_counter() - t_start,
+        },
+    )

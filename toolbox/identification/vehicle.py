@@ -1,0 +1,250 @@
+"""The vehicle file (``sosmc identify --out VEHICLE.toml``) and ``--vehicle FILE``.
+
+Layout (every table strict; unknown keys are errors)::
+
+    [vehicle]                  # what it is and where it came from
+    format = 1
+    structure = "full"         # the family member (docs/identification.md)
+    terms = ["Uv", "Ur", ...]
+    trials = ["A01_zigzag10_U1.0", ...]
+    speed_range = [0.95, 2.05] # m/s, the measured surge speeds of the trials
+    level = 0.95               # coverage of the intervals below
+    given = ["m", "Izz", ...]  # not determined by the data
+
+    [coefficients]             # a coefficient set (ExtendedCoefficients): loads
+    name = "identified"        # anywhere a set does (--coefficients VEHICLE.toml)
+    m = 30.48 ...
+
+    [servo]
+    time_constant = 0.0996     # s
+    rate_max_deg_s = inf       # deg/s (inf = none)
+    rudder_max_deg = 15.0      # deg
+
+    [normalised]               # the mass-normalised estimates the data determine
+    yUv = ...
+
+    [uncertainty]              # the level-% intervals as closed ranges
+    speed_range = [0.95, 2.05]
+    [uncertainty.coefficients] # dimensional coefficient -> [low, high]
+    Yuv = [..., ...]
+    [uncertainty.normalised]   # normalised parameter -> [low, high]
+    [uncertainty.servo]        # time_constant -> [low, high], s
+
+``apply_vehicle(cfg, vehicle)`` sets ``[plant] coefficients`` (the file itself),
+the servo settings and ``[uncertainty] speed_range``; a configured speed outside
+the identified range is an error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from toolbox.config_io import dumps_toml, read_toml
+from toolbox.errors import ConfigError
+from toolbox.plant.coefficients import Coefficients, coefficients_from_dict
+
+if TYPE_CHECKING:
+    from toolbox.config import Config
+
+FORMAT = 1
+_VEHICLE_KEYS = ("format", "structure", "terms", "trials", "speed_range", "level", "given")
+_SERVO_KEYS = ("time_constant", "rate_max_deg_s", "rudder_max_deg")
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """An identified vehicle: the plant's coefficients and servo, and what backs them.
+
+    Attributes
+    ----------
+    coefficients : Coefficients
+        Dimensional coefficients (with the given mass properties).
+    rudder_time_constant : float
+        Servo time constant, s.
+    rudder_rate_max : float
+        Servo rate limit, rad/s (``inf`` = none).
+    rudder_max : float
+        Servo position limit, rad.
+    speed_range : tuple of float
+        Lowest and highest measured surge speed of the trials, m/s.
+    structure : str
+        Name of the family member.
+    terms : tuple of str
+    given : tuple of str
+        Quantities the data do not determine (they were given).
+    normalised : dict
+        Mass-normalised estimates, by parameter name.
+    normalised_box, coefficient_box, servo_box : dict of str to (low, high)
+        The ``level`` intervals of the normalised parameters, the dimensional
+        coefficients and the servo time constant (``T_delta``).
+    level : float
+    trials : tuple of str
+    path : str
+        Where it was read from (``""`` if built in Python).
+    """
+
+    coefficients: Coefficients
+    rudder_time_constant: float
+    rudder_rate_max: float
+    rudder_max: float
+    speed_range: tuple[float, float]
+    structure: str = ""
+    terms: tuple[str, ...] = ()
+    given: tuple[str, ...] = ()
+    normalised: dict[str, float] = field(default_factory=dict)
+    normalised_box: dict[str, tuple[float, float]] = field(default_factory=dict)
+    coefficient_box: dict[str, tuple[float, float]] = field(default_factory=dict)
+    servo_box: dict[str, tuple[float, float]] = field(default_factory=dict)
+    level: float = 0.95
+    trials: tuple[str, ...] = ()
+    path: str = ""
+
+    def coefficient_dict(self) -> dict[str, Any]:
+        """The ``[coefficients]`` table."""
+        return asdict(self.coefficients)
+
+    def uncertainty_dict(self) -> dict[str, Any]:
+        """The ``[uncertainty]`` table."""
+        return {
+            "speed_range": list(self.speed_range),
+            "coefficients": {k: list(v) for k, v in self.coefficient_box.items()},
+            "normalised": {k: list(v) for k, v in self.normalised_box.items()},
+            "servo": {"time_constant": list(self.servo_box.get("T_delta", ()))},
+        }
+
+    def to_toml(self) -> str:
+        """The vehicle file's text."""
+        data = {
+            "vehicle": {
+                "format": FORMAT, "structure": self.structure, "terms": list(self.terms),
+                "trials": list(self.trials), "speed_range": list(self.speed_range),
+                "level": self.level, "given": list(self.given),
+            },
+            "coefficients": self.coefficient_dict(),
+            "servo": {
+                "time_constant": self.rudder_time_constant,
+                "rate_max_deg_s": math.degrees(self.rudder_rate_max),
+                "rudder_max_deg": math.degrees(self.rudder_max),
+            },
+            "normalised": dict(self.normalised),
+            "uncertainty": self.uncertainty_dict(),
+        }  # fmt: skip
+        head = (
+            "# Vehicle model identified from trial logs by `sosmc identify`.\n"
+            "# Use it with --vehicle FILE (or --coefficients FILE for the coefficients alone).\n"
+        )
+        return head + dumps_toml(data)
+
+    def save(self, path: str | Path) -> Path:
+        """Write the file (an existing one is an error)."""
+        out = Path(path)
+        try:
+            with out.open("x", encoding="utf-8") as fh:
+                fh.write(self.to_toml())
+        except FileExistsError:
+            raise ConfigError(f"{out} exists (choose another --out)") from None
+        except OSError as exc:
+            raise ConfigError(f"cannot write {out}: {exc.strerror}") from None
+        return out
+
+
+def _pairs(table: Any, where: str) -> dict[str, tuple[float, float]]:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: expected a table")
+    out = {}
+    for k, v in table.items():
+        ok = isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v)
+        if not ok or not v[0] <= v[1]:
+            raise ConfigError(f"{where}.{k} = {v!r}: expected [low, high] with low <= high")
+        out[k] = (float(v[0]), float(v[1]))
+    return out
+
+
+def _strict(table: Any, keys: tuple[str, ...], where: str) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: missing table")
+    unknown = sorted(set(table) - set(keys))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key '{unknown[0]}' (allowed: {', '.join(keys)})")
+    missing = [k for k in keys if k not in table]
+    if missing:
+        raise ConfigError(f"{where}: missing key '{missing[0]}'")
+    return table
+
+
+def load_vehicle(path: str | Path) -> VehicleModel:
+    """Read a vehicle file; every table is checked (one-line errors naming file and key)."""
+    p = Path(path)
+    data = read_toml(p, "vehicle file")
+    allowed = ("vehicle", "coefficients", "servo", "normalised", "uncertainty")
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        raise ConfigError(f"{p}: unknown table '{unknown[0]}' (allowed: {', '.join(allowed)})")
+    head = _strict(data.get("vehicle"), _VEHICLE_KEYS, f"{p}: vehicle")
+    if head["format"] != FORMAT:
+        raise ConfigError(f"{p}: vehicle.format = {head['format']!r} (this toolbox reads {FORMAT})")
+    servo = _strict(data.get("servo"), _SERVO_KEYS, f"{p}: servo")
+    for key in _SERVO_KEYS:
+        value = servo[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise ConfigError(f"{p}: servo.{key} = {value!r} is out of range (allowed: > 0)")
+    speed = _pairs({"speed_range": head["speed_range"]}, f"{p}: vehicle")["speed_range"]
+    if not speed[0] > 0:
+        raise ConfigError(f"{p}: vehicle.speed_range = {list(speed)} must be positive speeds")
+    unc = data.get("uncertainty", {})
+    _strict(unc, ("speed_range", "coefficients", "normalised", "servo"), f"{p}: uncertainty")
+    coef = coefficients_from_dict(data.get("coefficients", {}), f"{p}: coefficients")
+    normalised = data.get("normalised", {})
+    if not isinstance(normalised, dict) or not all(
+        isinstance(v, (int, float)) for v in normalised.values()
+    ):
+        raise ConfigError(f"{p}: normalised: expected numbers")
+    return VehicleModel(
+        coefficients=coef,
+        rudder_time_constant=float(servo["time_constant"]),
+        rudder_rate_max=math.radians(float(servo["rate_max_deg_s"])),
+        rudder_max=math.radians(float(servo["rudder_max_deg"])),
+        speed_range=speed,
+        structure=str(head["structure"]),
+        terms=tuple(head["terms"]),
+        given=tuple(head["given"]),
+        normalised={k: float(v) for k, v in normalised.items()},
+        normalised_box=_pairs(unc["normalised"], f"{p}: uncertainty.normalised"),
+        coefficient_box=_pairs(unc["coefficients"], f"{p}: uncertainty.coefficients"),
+        servo_box={"T_delta": _pairs(unc["servo"], f"{p}: uncertainty.servo")["time_constant"]},
+        level=float(head["level"]),
+        trials=tuple(head["trials"]),
+        path=str(p),
+    )
+
+
+def apply_vehicle(cfg: Config, vehicle: VehicleModel | str | Path) -> Config:
+    """``cfg`` with the vehicle's plant: coefficients, servo, identified speed range.
+
+    ``[plant] coefficients`` becomes the vehicle file's path (so the recorded
+    config reproduces the run), the servo's time constant, rate limit and
+    position limit replace ``[plant]``'s, and ``[uncertainty] speed_range``
+    becomes the identified range. The configured ``plant.speed`` must lie in
+    that range.
+    """
+    v = vehicle if isinstance(vehicle, VehicleModel) else load_vehicle(vehicle)
+    if not v.path:
+        raise ConfigError("apply_vehicle: the vehicle must be read from a file (load_vehicle)")
+    lo, hi = v.speed_range
+    if not lo <= cfg.plant.speed <= hi:
+        raise ConfigError(
+            f"plant.speed = {cfg.plant.speed!r} m/s is outside the speed range of {v.path} "
+            f"({lo:.4g} to {hi:.4g} m/s, the speeds of its trials); pass --speed within it"
+        )
+    plant = replace(
+        cfg.plant,
+        coefficients=v.path,
+        rudder_time_constant=v.rudder_time_constant,
+        rudder_rate_max_deg_s=math.degrees(v.rudder_rate_max),
+        rudder_max_deg=math.degrees(v.rudder_max),
+    )
+    unc = replace(cfg.uncertainty, speed_range=(lo, hi))
+    return replace(cfg, plant=plant, uncertainty=unc)
