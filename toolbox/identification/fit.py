@@ -31,6 +31,9 @@ from toolbox.identification.simulator import NX, Batch, simulate
 Array = NDArray[np.float64]
 #: Residual that stands for a replay that diverged (in units of sigma).
 DIVERGED = 1e6
+#: Replays and residual stride of each window stage of :func:`staged_fit` (it only
+#: has to bring the estimate into the basin of the whole-trial fit).
+STAGE_NFEV, STAGE_STRIDE = 20, 5
 #: Bounds of the servo parameters: time constant (s), rate limit (rad/s).
 SERVO_BOUNDS = {"T_delta": (1e-3, 5.0), "rate_max": (1e-3, NO_RATE_LIMIT)}
 
@@ -201,7 +204,7 @@ def output_error_fit(
             z0[k] = np.clip(z0[k], lo[k] * 1.0001, hi[k] / 1.0001)
     sol = least_squares(
         problem.flat, z0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
-        x_scale="jac", max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+        x_scale="jac", max_nfev=max_nfev, xtol=1e-9, ftol=1e-9, gtol=1e-9,
     )  # fmt: skip
     p, x0_hat = problem.split(sol.x)
     res = problem.residuals(sol.x)
@@ -234,3 +237,55 @@ def replay_cost(
     )  # fmt: skip
     r = problem.flat(np.zeros(0))
     return float(np.sum(r**2)), int(r.size)
+
+
+def segments(data: Sequence[TrialData], samples: int) -> list[TrialData]:
+    """Each trial cut into windows of ``samples`` samples (a shorter tail is dropped
+    unless it is the whole trial); a window starts from its first measured sample."""
+    out = []
+    for d in data:
+        n = d.outputs.shape[0]
+        if n <= samples:
+            out.append(d)
+            continue
+        for k in range(0, n - samples + 1, samples):
+            out.append(
+                TrialData(
+                    f"{d.name}@{k}", d.t[k : k + samples], d.inputs[k : k + samples - 1],
+                    d.outputs[k : k + samples], d.measured, d.speed,
+                )
+            )  # fmt: skip
+    return out
+
+
+def staged_fit(
+    data: Sequence[TrialData],
+    free: Sequence[str],
+    start: Mapping[str, float],
+    sigma: Array,
+    horizons: Sequence[float],
+    fitted: Sequence[bool] = (True, True, True, True),
+    max_nfev: int = 60,
+    stride: int = 1,
+    fit_initial_state: bool = False,
+) -> Fit:
+    """:func:`output_error_fit` on windows of growing length, then on the whole trials.
+
+    Output error over long trials has many local minima, most of all for an
+    open-loop unstable vehicle whose replay drifts away under a poor start. Each
+    stage fits windows of ``horizons[i]`` seconds (each from its own measured
+    first state, a short-horizon simulation error) and hands its estimate to the
+    next; the last stage is the output-error fit over the whole trials.
+    """
+    values = dict(start)
+    dt = float(np.median([d.inputs[0, 2] for d in data]))
+    for h in horizons:
+        windows = segments(data, max(int(round(h / dt)) + 1, 3))
+        values = output_error_fit(
+            windows, free, values, sigma, fitted, max_nfev=min(max_nfev, STAGE_NFEV),
+            stride=max(stride, STAGE_STRIDE),
+        ).values  # fmt: skip
+    return output_error_fit(
+        data, free, values, sigma, fitted, max_nfev=max_nfev, stride=stride,
+        fit_initial_state=fit_initial_state,
+    )  # fmt: skip

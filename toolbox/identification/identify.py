@@ -29,7 +29,7 @@ from scipy.stats import chi2
 from toolbox.errors import ConfigError
 from toolbox.identification.data import TrialData, noise_sigma, prepare
 from toolbox.identification.family import NO_RATE_LIMIT, STRUCTURES, Structure
-from toolbox.identification.fit import Fit, output_error_fit, replay_cost
+from toolbox.identification.fit import Fit, output_error_fit, replay_cost, staged_fit
 from toolbox.identification.replay import replay, trial_fits
 from toolbox.identification.result import IdentificationResult, ServoReport
 from toolbox.identification.settings import IdentificationSettings
@@ -76,11 +76,17 @@ def _fit(
     fixed: dict[str, float],
     stride: int,
     start: dict[str, float] | None = None,
+    final: bool = False,
 ) -> Fit:
-    guess = dict(start) if start is not None else hull_start(data, st) | fixed
-    return output_error_fit(
-        data, (*st.hull_parameters, "T_delta"), guess, sigma, s.fitted, max_nfev=s.max_nfev,
-        stride=stride, fit_initial_state=s.fit_initial_state,
+    free = (*st.hull_parameters, "T_delta")
+    if start is not None:
+        return output_error_fit(
+            data, free, start, sigma, s.fitted, max_nfev=s.max_nfev, stride=stride,
+            fit_initial_state=final and s.fit_initial_state,
+        )  # fmt: skip
+    return staged_fit(
+        data, free, hull_start(data, st) | fixed, sigma, s.horizons, s.fitted,
+        max_nfev=s.max_nfev, stride=stride, fit_initial_state=final and s.fit_initial_state,
     )  # fmt: skip
 
 
@@ -169,11 +175,25 @@ def identify(
 ) -> IdentificationResult:
     """Identify the vehicle of ``trials`` (see the module docstring).
 
+    The linear algebra of the fits runs on one BLAS thread (``threadpoolctl``):
+    its matrices are tall and narrow (a few thousand rows per trial, about 20
+    columns), where OpenBLAS's threads only add overhead, and on a loaded
+    machine they made each SVD some ten times slower.
+
     Raises
     ------
     ConfigError
         No trial, or a trial that cannot be replayed (uneven sampling).
     """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _identify(trials, settings)
+
+
+def _identify(
+    trials: Sequence[Trial], settings: IdentificationSettings | None
+) -> IdentificationResult:
     s = settings or IdentificationSettings()
     if not trials:
         raise ConfigError("identify needs at least one trial")
@@ -192,17 +212,17 @@ def identify(
     t_sel = time.perf_counter()
     structure, candidates, why = select_structure(data, sigma, s, fixed)
     t_fit = time.perf_counter()
-    coarse = _fit(data, structure, sigma, s, fixed, s.stride)
+    coarse = _fit(data, structure, sigma, s, fixed, s.stride, final=s.stride == s.final_stride)
     fit = coarse
     if s.final_stride != s.stride:
-        fit = _fit(data, structure, sigma, s, fixed, s.final_stride, start=coarse.values)
+        fit = _fit(data, structure, sigma, s, fixed, s.final_stride, coarse.values, True)
     limited, servo = _servo(data, fit, sigma, s)
     if limited is not None:
         fixed_rate = dict(fit.values) | {
             "rate_max": limited.values["rate_max"],
             "T_delta": limited.values["T_delta"],
         }
-        fit = _fit(data, structure, sigma, s, fixed_rate, s.final_stride, start=fixed_rate)
+        fit = _fit(data, structure, sigma, s, fixed_rate, s.final_stride, fixed_rate, True)
         fit = replace(fit, values=fit.values | {"rate_max": servo.rate_max})
     est = estimates(
         fit.names, np.array([fit.values[n] for n in fit.names]), fit.jacobian, fit.cost, s.level

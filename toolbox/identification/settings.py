@@ -70,6 +70,9 @@ class IdentificationSettings:
         Signals in the cost: ``v``, ``r``, ``delta``, ``psi``.
     hold : str
         Inputs over a step: ``mid`` (mean of the two samples) or ``start``.
+    horizons : tuple of float
+        Window lengths (s) of the staged fit before the whole trials
+        (:func:`~toolbox.identification.fit.staged_fit`); empty = none.
     stride : int
         Residuals at every ``stride``-th sample in the cross-validation fits.
     final_stride : int
@@ -77,7 +80,9 @@ class IdentificationSettings:
     max_nfev : int
         Most replays per fit.
     fit_initial_state : bool
-        Fit each trial's initial state (else: its first sample).
+        In the final fit, fit each trial's initial state (nuisance parameters;
+        else it is the trial's first sample, whose noise then biases the fit a
+        little).
     level : float
         Coverage of the reported intervals (and of the ``[uncertainty]`` box).
     lags : int
@@ -99,10 +104,11 @@ class IdentificationSettings:
     parsimony: float = 0.02
     signals: tuple[str, ...] = ("v", "r", "delta")
     hold: str = "mid"
+    horizons: tuple[float, ...] = (2.0, 8.0, 32.0)
     stride: int = 5
     final_stride: int = 1
     max_nfev: int = 60
-    fit_initial_state: bool = False
+    fit_initial_state: bool = True
     level: float = 0.95
     lags: int = 20
     delta_max_deg: float = 0.0
@@ -132,6 +138,12 @@ class IdentificationSettings:
         for key in ("stride", "final_stride"):
             require(1 <= getattr(self, key) <= 100, key, getattr(self, key), "1 to 100")
         require(5 <= self.max_nfev <= 10_000, "max_nfev", self.max_nfev, "5 to 10000")
+        require(
+            all(math.isfinite(h) and h > 0 for h in self.horizons),
+            "horizons",
+            list(self.horizons),
+            "positive window lengths, s",
+        )
         require(0.5 <= self.level < 1.0, "level", self.level, "0.5 <= level < 1")
         require(1 <= self.lags <= 1000, "lags", self.lags, "1 to 1000")
         require(0.0 <= self.delta_max_deg <= 45.0, "delta_max_deg", self.delta_max_deg, "0 to 45")
