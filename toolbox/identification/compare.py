@@ -76,9 +76,12 @@ class Comparison:
         }
 
 
-def compare_model(vehicle: VehicleModel, trials: Sequence[Trial]) -> Comparison:
-    """Replay ``trials`` through ``vehicle`` (no plots; see :func:`draw_comparison`)."""
-    data = tuple(prepare(t, vehicle.rudder_max) for t in trials)
+def compare_model(vehicle: VehicleModel, trials: Sequence[Trial], hold: str = "mid") -> Comparison:
+    """Replay ``trials`` through ``vehicle`` (no plots; see :func:`draw_comparison`).
+
+    ``hold``: the inputs over a step, as in :func:`~toolbox.identification.data.prepare`.
+    """
+    data = tuple(prepare(t, vehicle.rudder_max, hold) for t in trials)
     states = tuple(replay(data, model_values(vehicle)))
     fits = {d.name: signal_fits(d, m) for d, m in zip(data, states, strict=True)}
     lo, hi = vehicle.speed_range

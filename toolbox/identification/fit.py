@@ -289,3 +289,19 @@ def staged_fit(
         data, free, values, sigma, fitted, max_nfev=max_nfev, stride=stride,
         fit_initial_state=fit_initial_state,
     )  # fmt: skip
+
+
+def held_out_cost(
+    data: Sequence[TrialData],
+    values: Mapping[str, float],
+    sigma: Array,
+    fitted: Sequence[bool] = (True, True, True, True),
+) -> tuple[float, int]:
+    """Cost and residual count of the model ``values`` on trials it was not fitted to.
+
+    Only each trial's initial state is fitted (the model is fixed): from a noisy
+    first sample the replay of an open-loop unstable vehicle drifts onto another
+    trajectory within seconds, which would score the noise, not the model.
+    """
+    fit = output_error_fit(data, (), values, sigma, fitted, max_nfev=20, fit_initial_state=True)
+    return fit.cost, fit.samples

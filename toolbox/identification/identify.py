@@ -4,7 +4,8 @@
    signal (given or estimated), the servo position limit (given).
 2. **Choose the structure** (:func:`select_structure`): every candidate is
    fitted on all cross-validation folds but one and replayed on the one left
-   out; the lowest held-out cost per residual wins (a candidate within
+   out (only the initial states fitted there); the lowest held-out cost per
+   residual wins (a candidate within
    ``parsimony`` of it with fewer parameters wins the tie).
 3. **Fit** the chosen structure on every trial (output error, :mod:`.fit`),
    from equation-error start values (:mod:`.start`).
@@ -29,7 +30,13 @@ from scipy.stats import chi2
 from toolbox.errors import ConfigError
 from toolbox.identification.data import TrialData, noise_sigma, prepare
 from toolbox.identification.family import NO_RATE_LIMIT, STRUCTURES, Structure
-from toolbox.identification.fit import Fit, output_error_fit, replay_cost, staged_fit
+from toolbox.identification.fit import (
+    Fit,
+    held_out_cost,
+    output_error_fit,
+    replay_cost,
+    staged_fit,
+)
 from toolbox.identification.replay import replay, trial_fits
 from toolbox.identification.result import IdentificationResult, ServoReport
 from toolbox.identification.settings import IdentificationSettings
@@ -107,7 +114,7 @@ def select_structure(
             train = [d for i, d in enumerate(data) if i not in held]
             test = [data[i] for i in held]
             fit = _fit(train, st, sigma, s, fixed, s.stride)
-            c, n = replay_cost(test, fit.values, sigma, s.fitted)
+            c, n = held_out_cost(test, fit.values, sigma, s.fitted)
             costs.append(c / n)
             total, count = total + c, count + n
         records.append(Candidate(st, total / count, tuple(costs), time.perf_counter() - t0))

@@ -1,0 +1,214 @@
+"""Identification where the truth is known, the model family written once, vehicle files."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from toolbox.errors import ConfigError
+from toolbox.identification.compare import compare_model
+from toolbox.identification.family import (
+    MassProperties,
+    normalised_from_coefficients,
+    normalised_plant,
+    to_coefficients,
+)
+from toolbox.identification.identify import identify
+from toolbox.identification.settings import IdentificationSettings
+from toolbox.identification.vehicle import VehicleModel, apply_vehicle, load_vehicle
+from toolbox.plant.coefficients import ExtendedCoefficients, load_coefficients
+from toolbox.plant.model import SwayYawModel, rhs
+from toolbox.plant.parameters import PlantParameters
+from toolbox.trials.manoeuvres import Manoeuvre, run_manoeuvre
+from toolbox.trials.record import noise_rng
+from toolbox.trials.trial import Trial
+
+REMUS = load_coefficients("remus100")
+
+
+def truth_trials(seed: int, specs: tuple[tuple[str, float, float, float], ...]) -> list[Trial]:
+    """Noisy manoeuvres of REMUS 100 simulated at the log rate (so ``hold = start`` is exact)."""
+    out = []
+    for i, (kind, a, speed, duration) in enumerate(specs):
+        m = Manoeuvre(kind, rudder_deg=a, heading_change_deg=a, duration_s=duration)
+        run = run_manoeuvre(m, SwayYawModel(REMUS, speed=speed), dt=0.02)
+        meas = run.measured(noise_rng(seed, f"{m.name}-{i}"))
+        frame = pd.DataFrame({"t": run.columns["t"], **meas, "delta_cmd": run.columns["delta_cmd"]})
+        out.append(Trial(f"{m.name}@{speed}", frame, {}))
+    return out
+
+
+TRUTH_SETTINGS = IdentificationSettings(structures=("prestero",), hold="start", rate_limit="off")
+TRUTH = normalised_from_coefficients(REMUS) | {"T_delta": 0.1}
+
+
+def coverage(seeds: range, specs: tuple[tuple[str, float, float, float], ...]) -> float:
+    hits = []
+    for seed in seeds:
+        est = identify(truth_trials(seed, specs), TRUTH_SETTINGS).estimates
+        hits += [est.interval(n)[0] <= TRUTH[n] <= est.interval(n)[1] for n in est.names]
+    return float(np.mean(hits))
+
+
+SHORT = (("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 2.0, 40.0), ("turn", 15.0, 1.5, 30.0))
+FULL = (
+    ("zigzag", 20.0, 1.0, 60.0), ("zigzag", 20.0, 1.5, 60.0), ("zigzag", 20.0, 2.0, 60.0),
+    ("turn", 15.0, 1.5, 40.0), ("zigzag", 10.0, 1.5, 60.0),
+)  # fmt: skip
+
+
+def test_identify_recovers_the_toolbox_plant() -> None:
+    res = identify(truth_trials(0, SHORT), TRUTH_SETTINGS)
+    est = res.estimates
+    z = [abs(v - TRUTH[n]) / s for n, v, s in zip(est.names, est.values, est.sd, strict=True)]
+    assert max(z) < 4.5, dict(zip(est.names, z, strict=True))
+    assert np.mean(np.array(z) < 1.96) >= 0.7
+    assert set(res.residuals[res.trials[0]["name"]]) == {"v", "r", "delta"}
+    assert (not res.servo.identified and "not" in res.servo.why) or res.settings.rate_limit == "off"
+
+
+@pytest.mark.slow
+def test_intervals_cover_the_truth_over_ten_noise_seeds() -> None:
+    assert coverage(range(10), FULL) >= 0.90
+
+
+def test_normalised_form_is_the_toolbox_model() -> None:
+    """The mass-normalised plant and its dimensional coefficients give the same rhs."""
+    theta = normalised_from_coefficients(REMUS) | {"T_delta": 0.1}
+    coef = to_coefficients(theta, MassProperties(), "x", "")
+    x = (np.array([0.1, -0.2]), np.array([0.05, 0.3]), np.zeros(2), np.array([0.1, -0.2]))
+    a = rhs(SwayYawModel(REMUS, speed=1.7), x, np.array([0.2, -0.1]), 0.0)
+    b = rhs(normalised_plant(theta, 1.7, math.radians(15), None), x, np.array([0.2, -0.1]), 0.0)
+    c = rhs(SwayYawModel(coef, speed=1.7), x, np.array([0.2, -0.1]), 0.0)
+    for ai, bi, ci in zip(a, b, c, strict=True):
+        assert np.allclose(ai, bi, rtol=1e-12, atol=1e-15)
+        assert np.allclose(ai, ci, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["remus100", "nomoto_stable"])
+def test_built_in_sets_keep_their_parameters_bit_for_bit(name: str) -> None:
+    """hull_products forms the products as the model always did; no extended term appears."""
+    c, U = load_coefficients(name), 1.37
+    p = SwayYawModel(c, speed=U).parameters
+    assert (p.Yuv_U, p.Yur_m_U, p.Nuv_U, p.Nur_U) == (
+        c.Yuv * U, (c.Yur - c.m) * U, c.Nuv * U, c.Nur * U,
+    )  # fmt: skip
+    assert (p.Yuu_delta_U2, p.Nuu_delta_U2) == (c.Yuu_delta * U**2, c.Nuu_delta * U**2)
+    assert p.Yvr is p.Nvr is p.Yrv is p.Nrv is None
+    zero = ExtendedCoefficients(**asdict(c))
+    assert SwayYawModel(zero, speed=U).parameters == p
+
+
+def test_extended_terms_enter_the_equations() -> None:
+    ext = ExtendedCoefficients(**asdict(REMUS) | {"Yv": -5.0, "Nr": -1.0, "Nvr": -20.0})
+    p = SwayYawModel(ext, speed=1.5).parameters
+    base = SwayYawModel(REMUS, speed=1.5).parameters
+    assert p.Yuv_U == base.Yuv_U + -5.0 and p.Nur_U == base.Nur_U + -1.0
+    assert p.Nvr == -20.0 and p.Yvr == 0.0 and p.Yrv is None
+    v, r = 0.2, 0.1
+    Y, N = p.hull_forces(v, r, 0.0, 0.0)
+    Y0, N0 = base.hull_forces(v, r, 0.0, 0.0)
+    assert math.isclose(Y - Y0, -5.0 * v, rel_tol=1e-12)
+    assert math.isclose(N - N0, -1.0 * r - 20.0 * abs(v) * r, rel_tol=1e-12)
+
+
+def test_compiled_kernel_runs_an_extended_plant_like_numpy() -> None:
+    from toolbox.config import Config
+    from toolbox.sim.compiled import PlantCase, compiled_available, evaluate
+    from toolbox.sim.setup import build_closed_loop
+
+    loop = build_closed_loop(Config())
+    if not compiled_available(loop):
+        pytest.skip("no C compiler")
+    ext = ExtendedCoefficients(**asdict(REMUS) | {"Nvr": -30.0, "Yrv": 5.0, "Nr": -0.5})
+    cases = [PlantCase(replace(loop.model, coefficients=ext))]
+    gains = loop.default_gains[None, :]
+    native = evaluate(loop, gains, backend="compiled", plants=cases)
+    reference = evaluate(loop, gains, backend="numpy", plants=cases)
+    plain = evaluate(loop, gains, backend="compiled")
+    for a, b, c in zip(native, reference, plain, strict=True):
+        assert np.allclose(a.final_state, b.final_state, rtol=1e-9, atol=1e-12)
+        assert not np.allclose(a.final_state, c.final_state)
+
+
+def test_vehicle_file_round_trip_and_apply(tmp_path: Path) -> None:
+    res = identify(truth_trials(1, SHORT[:2]), TRUTH_SETTINGS)
+    path = res.vehicle("truth").save(tmp_path / "v.toml")
+    with pytest.raises(ConfigError, match="exists"):
+        res.vehicle().save(path)
+    v = load_vehicle(path)
+    assert v.structure == "prestero" and v.coefficients.name == "truth"
+    assert math.isclose(v.rudder_time_constant, res.values["T_delta"])
+    assert v.coefficient_box["Nuv"][0] <= v.coefficients.Nuv <= v.coefficient_box["Nuv"][1]
+    assert load_coefficients(str(path)) == v.coefficients
+    from toolbox.config import Config
+
+    cfg = apply_vehicle(Config(), v)
+    assert cfg.plant.coefficients == str(path) and cfg.uncertainty.speed_range == v.speed_range
+    with pytest.raises(ConfigError, match="outside the speed range"):
+        apply_vehicle(replace(Config(), plant=replace(Config().plant, speed=3.0)), v)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(path.read_text().replace("rudder_max_deg", "rudder_mx_deg"))
+    with pytest.raises(ConfigError, match="servo: unknown key 'rudder_mx_deg'"):
+        load_vehicle(bad)
+
+
+def test_compare_model_with_the_true_plant_fits_to_the_noise() -> None:
+    """Exact on noise-free trials; on noisy ones of a stable plant, errors near the noise.
+
+    (REMUS 100 is open-loop unstable: from a noisy first state its replay drifts
+    onto another trajectory within seconds, so the noisy check uses the stable set.)
+    """
+    stable = load_coefficients("nomoto_stable")
+    for coef, noisy in ((REMUS, False), (stable, True)):
+        vehicle = VehicleModel(coef, 0.1, math.inf, math.radians(15), (0.9, 2.1))
+        trials = []
+        for kind in ("zigzag", "turn"):
+            run = run_manoeuvre(Manoeuvre(kind, duration_s=30.0), SwayYawModel(coef), dt=0.02)
+            cols = dict(run.columns)
+            if noisy:
+                cols |= run.measured(noise_rng(4, kind))
+            trials.append(Trial(kind, pd.DataFrame(cols), {}))
+        for fits in compare_model(vehicle, trials, hold="start").fits.values():
+            if noisy:
+                assert fits["r"]["fit_percent"] > 97.0
+                assert fits["r"]["rms"] < 3.0 * math.radians(0.05)
+            else:
+                assert fits["r"]["fit_percent"] > 99.999 and fits["psi"]["rms"] < 1e-9
+
+
+def test_structure_selection_prefers_the_true_family_member() -> None:
+    s = replace(TRUTH_SETTINGS, structures=("linear", "prestero"), folds=2, horizons=(4.0,))
+    res = identify(truth_trials(3, SHORT[:2]), s)
+    assert res.structure.name == "prestero"
+    costs = {c.structure.name: c.cost for c in res.candidates}
+    assert costs["prestero"] < costs["linear"]
+
+
+def test_settings_are_strict(tmp_path: Path) -> None:
+    from toolbox.identification.settings import load_identification_settings
+
+    f = tmp_path / "s.toml"
+    f.write_text('structures = ["prestero", "bogus"]\n')
+    with pytest.raises(ConfigError, match="structures"):
+        load_identification_settings(str(f))
+    f.write_text("foldz = 3\n")
+    with pytest.raises(ConfigError, match="unknown key 'foldz'"):
+        load_identification_settings(str(f))
+    f.write_text("[mass]\nm = -1.0\n")
+    with pytest.raises(ConfigError, match=r"m = -1\.0"):
+        load_identification_settings(str(f))
+
+
+def test_plant_parameters_absent_couplings_not_in_kernel_structure() -> None:
+    from toolbox.sim.compiled.plants import PlantStructure
+
+    assert PlantStructure.of(SwayYawModel(REMUS)).couplings == ()
+    ext = ExtendedCoefficients(**asdict(REMUS) | {"Nvr": -3.0})
+    assert PlantStructure.of(SwayYawModel(ext)).couplings == ("Yvr",)
+    assert isinstance(SwayYawModel(ext).parameters, PlantParameters)
