@@ -145,7 +145,8 @@ class _Problem:
             cols = slice(k0 + offsets[t], k0 + offsets[t + 1])
             J[1:, :, cols] = Jx[t, : n - 1][:, :, idx]
             J[0, idx, cols] = np.eye(len(idx))
-            J /= self.sigma[None, :, None]
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverged replay: 0 below
+                J /= self.sigma[None, :, None]
             blocks.append(J[:: self.stride, m, :].reshape(-1, n_z))
         out = np.concatenate(blocks)
         out[~np.isfinite(out)] = 0.0

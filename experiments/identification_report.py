@@ -1,0 +1,190 @@
+"""The identification workflow end to end, with the figures and numbers of docs/identification.md.
+
+Part 1, the shared trials (``../shared/data/trials`` beside the checkout, or
+``--trials DIR``): identify on the zig-zags and turning circles (A01-A09), write
+the vehicle file, replay the pull-out, multisine and autopilot trials
+(A10-A12, never seen by the fit or the structure choice) through it::
+
+    python experiments/identification_report.py shared --out results/
+
+Part 2, where the truth is known: noisy manoeuvres of the toolbox's own REMUS
+100 plant, identified for ``--seeds`` noise seeds, and the share of the 95 %
+intervals that cover the true coefficients::
+
+    python experiments/identification_report.py coverage --seeds 10 --out results/
+
+Each part writes ``<out>/identification_<part>.json`` and its PNGs into
+``docs/figures/`` (``--figures DIR``), and prints the timings with the CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+FIT = [
+    "A01_zigzag10_U1.0", "A02_zigzag10_U1.5", "A03_zigzag10_U2.0", "A04_zigzag20_U1.0",
+    "A05_zigzag20_U1.5", "A06_zigzag20_U2.0", "A07_turn+15_U1.0", "A08_turn+15_U1.5",
+    "A09_turn+15_U2.0",
+]  # fmt: skip
+TEST = ["A10_pullout10_U1.5", "A11_multisine_U1.5", "A12_autopilot_U1.5"]
+
+
+def cpu() -> str:
+    """The CPU model (lscpu), for the timings."""
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
+        for line in out.splitlines():
+            if line.startswith("Model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def shared(args: argparse.Namespace) -> dict[str, Any]:
+    """Part 1 (module docstring)."""
+    from toolbox.identification.compare import compare_model, draw_comparison
+    from toolbox.identification.identify import identify
+    from toolbox.identification.vehicle import load_vehicle
+    from toolbox.trials import load_trials
+
+    trials_dir = Path(args.trials)
+    t0 = time.perf_counter()
+    fit_trials = load_trials([trials_dir / n for n in FIT])
+    t_load = time.perf_counter() - t0
+    result = identify(fit_trials)
+    report = result.to_dict()
+    vehicle_path = Path(args.out) / "shared_A_vehicle.toml"
+    vehicle_path.unlink(missing_ok=True)
+    result.vehicle("shared_A").save(vehicle_path)
+    vehicle = load_vehicle(vehicle_path)
+    test_trials = load_trials([trials_dir / n for n in TEST])
+    t1 = time.perf_counter()
+    cmp = compare_model(vehicle, test_trials)
+    t_cmp = time.perf_counter() - t1
+    figures = Path(args.figures)
+    pngs = draw_comparison(cmp, figures / "identification_test")
+    candidates_png = draw_candidates(report, figures / "identification_candidates.png")
+    return {
+        "cpu": cpu(),
+        "load_s": t_load,
+        "identify": report,
+        "vehicle": str(vehicle_path),
+        "compare": cmp.to_dict() | {"plots": pngs},
+        "compare_s": t_cmp,
+        "figures": [*pngs.values(), candidates_png],
+    }
+
+
+def draw_candidates(report: dict[str, Any], path: Path) -> str:
+    """Held-out cost of each candidate structure (bar chart, log scale)."""
+    from matplotlib.figure import Figure
+
+    cands = report["candidates"]
+    if not cands:
+        return ""
+    fig = Figure(figsize=(7, 3), layout="constrained")
+    ax = fig.subplots()
+    names = [c["structure"] for c in cands]
+    costs = [c["held_out_cost"] for c in cands]
+    colors = ["C1" if n == report["structure"] else "C0" for n in names]
+    ax.bar(names, costs, color=colors)
+    ax.set_yscale("log")
+    ax.set_ylabel("held-out cost per residual")
+    ax.set_title("candidate structures, cross-validated (chosen in orange)", fontsize=9)
+    ax.tick_params(axis="x", labelsize=7)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    return str(path)
+
+
+def coverage(args: argparse.Namespace) -> dict[str, Any]:
+    """Part 2 (module docstring): the toolbox's REMUS 100 identified over noise seeds."""
+    import pandas as pd
+
+    from toolbox.identification.family import normalised_from_coefficients
+    from toolbox.identification.identify import identify
+    from toolbox.identification.settings import IdentificationSettings
+    from toolbox.plant.coefficients import load_coefficients
+    from toolbox.plant.model import SwayYawModel
+    from toolbox.trials.manoeuvres import Manoeuvre, run_manoeuvre
+    from toolbox.trials.record import noise_rng
+    from toolbox.trials.trial import Trial
+
+    coef = load_coefficients("remus100")
+    specs = [("zigzag", 20.0, 1.0, 60.0), ("zigzag", 20.0, 1.5, 60.0), ("zigzag", 20.0, 2.0, 60.0),
+             ("turn", 15.0, 1.5, 40.0), ("zigzag", 10.0, 1.5, 60.0)]  # fmt: skip
+    runs = []
+    for kind, a, speed, duration in specs:
+        m = Manoeuvre(kind, rudder_deg=a, heading_change_deg=a, duration_s=duration)
+        runs.append(run_manoeuvre(m, SwayYawModel(coef, speed=speed), dt=0.02))
+    truth = normalised_from_coefficients(coef) | {"T_delta": 0.1}
+    settings = IdentificationSettings(structures=("prestero",), hold="start", rate_limit="off")
+    rows, seconds = [], []
+    for seed in range(args.seeds):
+        trials = []
+        for i, run in enumerate(runs):
+            meas = run.measured(noise_rng(seed, f"{run.manoeuvre.name}-{i}"))
+            cols = {"t": run.columns["t"], **meas, "delta_cmd": run.columns["delta_cmd"]}
+            trials.append(Trial(f"{run.manoeuvre.name}@{run.speed}", pd.DataFrame(cols), {}))
+        t0 = time.perf_counter()
+        est = identify(trials, settings).estimates
+        seconds.append(time.perf_counter() - t0)
+        for n, v, sd in zip(est.names, est.values, est.sd, strict=True):
+            lo, hi = est.interval(n)
+            flagged = any(w.startswith(f"{n} is not") for w in est.warnings())
+            rows.append({"seed": seed, "name": n, "estimate": float(v), "sd": float(sd),
+                         "truth": truth[n], "covered": bool(lo <= truth[n] <= hi),
+                         "flagged": flagged})  # fmt: skip
+        print(f"seed {seed}: {sum(r['covered'] for r in rows[-len(est.names) :])}/{len(est.names)}")
+    identifiable = [r for r in rows if not r["flagged"]]
+    return {
+        "cpu": cpu(),
+        "seeds": args.seeds,
+        "trials": [f"{k} {a:g} deg at {u:g} m/s, {d:g} s" for k, a, u, d in specs],
+        "coverage_all": float(np.mean([r["covered"] for r in rows])),
+        "coverage_identifiable": float(np.mean([r["covered"] for r in identifiable])),
+        "identifiable_count": len(identifiable),
+        "per_parameter": {
+            n: float(np.mean([r["covered"] for r in rows if r["name"] == n]))
+            for n in dict.fromkeys(r["name"] for r in rows)
+        },
+        "seconds_per_identification": float(np.median(seconds)),
+        "rows": rows,
+    }
+
+
+def main() -> None:
+    """Command line (module docstring)."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("part", choices=("shared", "coverage"))
+    p.add_argument("--trials", default=str(ROOT.parent / "shared" / "data" / "trials"))
+    p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--out", default="results")
+    p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
+    args = p.parse_args()
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    out = shared(args) if args.part == "shared" else coverage(args)
+    out["wall_s"] = time.perf_counter() - t0
+    path = Path(args.out) / f"identification_{args.part}.json"
+    path.write_text(json.dumps(out, indent=1, default=lambda x: None if x != x else str(x)))
+    print(f"{args.part}: {out['wall_s']:.1f} s on {out['cpu']}; written {path}")
+    if args.part == "coverage":
+        print(f"coverage {out['coverage_identifiable']:.3f} of {out['identifiable_count']}")
+    else:
+        for name, fits in out["compare"]["fits"].items():
+            print(name, {s: round(f["fit_percent"], 1) for s, f in fits.items()})
+
+
+if __name__ == "__main__":
+    main()
