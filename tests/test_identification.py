@@ -212,3 +212,27 @@ def test_plant_parameters_absent_couplings_not_in_kernel_structure() -> None:
     ext = ExtendedCoefficients(**asdict(REMUS) | {"Nvr": -3.0})
     assert PlantStructure.of(SwayYawModel(ext)).couplings == ("Yvr",)
     assert isinstance(SwayYawModel(ext).parameters, PlantParameters)
+
+
+@pytest.mark.slow
+def test_shared_trials_acceptance() -> None:
+    """Identify on the zig-zags and turning circles; yaw-rate fit >= 85 % on the others."""
+    import os
+
+    default = Path(__file__).resolve().parents[2] / "shared/data/trials"
+    SHARED = Path(os.environ.get("SOSMC_TRIALS_DIR", default))
+    if not SHARED.is_dir():
+        pytest.skip("shared trials not present")
+    from toolbox.trials import load_trials
+
+    names = sorted(p.name for p in SHARED.iterdir() if p.is_dir())
+    fit = [SHARED / n for n in names if "zigzag" in n or "turn" in n]
+    test = [SHARED / n for n in names if not ("zigzag" in n or "turn" in n)]
+    res = identify(load_trials(fit))
+    vehicle = VehicleModel(
+        to_coefficients(res.values, MassProperties(), "shared", ""), res.values["T_delta"],
+        res.servo.rate_max, res.delta_max, res.speed_range,
+    )  # fmt: skip
+    cmp = compare_model(vehicle, load_trials(test))
+    for name, fits in cmp.fits.items():
+        assert fits["r"]["fit_percent"] >= 85.0, (name, fits)
