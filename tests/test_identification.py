@@ -19,6 +19,7 @@ from toolbox.identification.family import (
     to_coefficients,
 )
 from toolbox.identification.identify import identify
+from toolbox.identification.result import IdentificationResult
 from toolbox.identification.settings import IdentificationSettings
 from toolbox.identification.vehicle import VehicleModel, apply_vehicle, load_vehicle
 from toolbox.plant.coefficients import ExtendedCoefficients, load_coefficients
@@ -62,8 +63,14 @@ FULL = (
 )  # fmt: skip
 
 
-def test_identify_recovers_the_toolbox_plant() -> None:
-    res = identify(truth_trials(0, SHORT), TRUTH_SETTINGS)
+@pytest.fixture(scope="module")
+def truth_result() -> IdentificationResult:
+    """REMUS 100 identified from three short noisy manoeuvres (seed 0)."""
+    return identify(truth_trials(0, SHORT), TRUTH_SETTINGS)
+
+
+def test_identify_recovers_the_toolbox_plant(truth_result: IdentificationResult) -> None:
+    res = truth_result
     est = res.estimates
     z = [abs(v - TRUTH[n]) / s for n, v, s in zip(est.names, est.values, est.sd, strict=True)]
     assert max(z) < 4.5, dict(zip(est.names, z, strict=True))
@@ -136,8 +143,10 @@ def test_compiled_kernel_runs_an_extended_plant_like_numpy() -> None:
         assert not np.allclose(a.final_state, c.final_state)
 
 
-def test_vehicle_file_round_trip_and_apply(tmp_path: Path) -> None:
-    res = identify(truth_trials(1, SHORT[:2]), TRUTH_SETTINGS)
+def test_vehicle_file_round_trip_and_apply(
+    tmp_path: Path, truth_result: IdentificationResult
+) -> None:
+    res = truth_result
     path = res.vehicle("truth").save(tmp_path / "v.toml")
     with pytest.raises(ConfigError, match="exists"):
         res.vehicle().save(path)
