@@ -21,6 +21,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder for the PNGs (default: <logs>/compare-model-<UTC time>)",
     )  # fmt: skip
     parser.add_argument("--no-plots", action="store_true", help="write no PNG")
+    parser.add_argument(
+        "--hold", choices=("mid", "start"), default="mid",
+        help="inputs over a step: mean of its two samples (default) or the first",
+    )  # fmt: skip
     add_logs_argument(parser, "folder under which the PNG folder goes")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -50,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     vehicle = load_vehicle(args.vehicle)
     folder = None if args.no_plots else _plot_folder(args)
     trials = load_trials(args.trials, args.mapping)
-    cmp = compare_model(vehicle, trials)
+    cmp = compare_model(vehicle, trials, args.hold)
     plots: dict[str, str] = {}
     if folder is not None:
         from toolbox.recording.run_folder import sanitize_name
