@@ -46,7 +46,7 @@ def _plot_folder(args: argparse.Namespace) -> Path:
 def run(args: argparse.Namespace) -> int:
     """Load the vehicle and trials, replay, write PNGs, print the fits."""
     from toolbox.commands.common import format_table, print_json
-    from toolbox.identification.compare import compare_model, draw_comparison
+    from toolbox.identification.compare import compare_model, draw_comparison, plot_path
     from toolbox.identification.vehicle import load_vehicle
     from toolbox.sim.background import Forked
     from toolbox.trials import load_trials
@@ -57,13 +57,14 @@ def run(args: argparse.Namespace) -> int:
     cmp = compare_model(vehicle, trials, args.hold)
     plots: dict[str, str] = {}
     if folder is not None:
-        from toolbox.recording.run_folder import sanitize_name
-
-        plots = {
-            d.name: str(folder / f"{sanitize_name(d.name.replace('/', '_'))}.png") for d in cmp.data
-        }
-        child = Forked(lambda: draw_comparison(cmp, folder), "drawing the comparison PNGs")
+        plots = {d.name: str(plot_path(folder, d.name)) for d in cmp.data}
+        n = len(cmp.data)
+        # half the figures in a forked child, half here: two cores draw at once
+        child = Forked(
+            lambda: draw_comparison(cmp, folder, range(0, n, 2)), "drawing the comparison PNGs"
+        )
         try:
+            draw_comparison(cmp, folder, range(1, n, 2))
             child.join()
         finally:
             child.reap()

@@ -95,11 +95,19 @@ def compare_model(vehicle: VehicleModel, trials: Sequence[Trial], hold: str = "m
     return Comparison(vehicle.path, fits, ranges, {}, data, states)
 
 
-def draw_comparison(cmp: Comparison, folder: Path) -> dict[str, str]:
-    """One PNG per trial (heading, yaw rate, sway speed, rudder: measured and predicted)."""
-    from matplotlib.figure import Figure
-
+def plot_path(folder: Path, name: str) -> Path:
+    """The PNG of trial ``name`` in ``folder``."""
     from toolbox.recording.run_folder import sanitize_name
+
+    return folder / f"{sanitize_name(name.replace('/', '_'))}.png"
+
+
+def draw_comparison(
+    cmp: Comparison, folder: Path, which: Sequence[int] | None = None
+) -> dict[str, str]:
+    """One PNG per trial (heading, yaw rate, sway speed, rudder: measured and predicted);
+    ``which``: the trials' indices (default all)."""
+    from matplotlib.figure import Figure
 
     folder.mkdir(parents=True, exist_ok=True)
     out = {}
@@ -110,7 +118,8 @@ def draw_comparison(cmp: Comparison, folder: Path) -> dict[str, str]:
         ("v", 0, "sway speed [m/s]", 1.0),
         ("delta", 3, "rudder [deg]", deg),
     )
-    for d, m in zip(cmp.data, cmp.states, strict=True):
+    chosen = range(len(cmp.data)) if which is None else which
+    for d, m in ((cmp.data[i], cmp.states[i]) for i in chosen):
         shown = [r for r in rows if d.measured[r[1]]]
         fig = Figure(figsize=(8, 1.9 * len(shown)), layout="constrained")
         axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)[:, 0]
@@ -123,7 +132,7 @@ def draw_comparison(cmp: Comparison, folder: Path) -> dict[str, str]:
         axes[0].legend(loc="upper right", fontsize=7)
         axes[-1].set_xlabel("t [s]")
         fig.suptitle(f"{d.name}: measured and predicted", fontsize=9)
-        path = folder / f"{sanitize_name(d.name.replace('/', '_'))}.png"
+        path = plot_path(folder, d.name)
         fig.savefig(path, dpi=90)
         out[d.name] = str(path)
     return out
