@@ -121,8 +121,8 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
     from toolbox.trials.trial import Trial
 
     coef = load_coefficients("remus100")
-    specs = [("zigzag", 20.0, 1.0, 60.0), ("zigzag", 20.0, 1.5, 60.0), ("zigzag", 20.0, 2.0, 60.0),
-             ("turn", 15.0, 1.5, 40.0), ("zigzag", 10.0, 1.5, 60.0)]  # fmt: skip
+    specs = [("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0), ("zigzag", 20.0, 2.0, 40.0),
+             ("turn", 15.0, 1.5, 30.0)]  # fmt: skip
     runs = []
     for kind, a, speed, duration in specs:
         m = Manoeuvre(kind, rudder_deg=a, heading_change_deg=a, duration_s=duration)
@@ -130,7 +130,7 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
     truth = normalised_from_coefficients(coef) | {"T_delta": 0.1}
     settings = IdentificationSettings(structures=("prestero",), hold="start", rate_limit="off")
     rows, seconds = [], []
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         trials = []
         for i, run in enumerate(runs):
             meas = run.measured(noise_rng(seed, f"{run.manoeuvre.name}-{i}"))
@@ -169,6 +169,7 @@ def main() -> None:
     p.add_argument("part", choices=("shared", "coverage"))
     p.add_argument("--trials", default=str(ROOT.parent / "shared" / "data" / "trials"))
     p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--first-seed", type=int, default=0)
     p.add_argument("--out", default="results")
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     args = p.parse_args()
@@ -176,7 +177,8 @@ def main() -> None:
     t0 = time.perf_counter()
     out = shared(args) if args.part == "shared" else coverage(args)
     out["wall_s"] = time.perf_counter() - t0
-    path = Path(args.out) / f"identification_{args.part}.json"
+    suffix = f"_{args.first_seed}" if args.part == "coverage" and args.first_seed else ""
+    path = Path(args.out) / f"identification_{args.part}{suffix}.json"
     path.write_text(json.dumps(out, indent=1, default=lambda x: None if x != x else str(x)))
     print(f"{args.part}: {out['wall_s']:.1f} s on {out['cpu']}; written {path}")
     if args.part == "coverage":

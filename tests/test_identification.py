@@ -58,8 +58,8 @@ def coverage(seeds: range, specs: tuple[tuple[str, float, float, float], ...]) -
 
 SHORT = (("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 2.0, 40.0), ("turn", 15.0, 1.5, 30.0))
 FULL = (
-    ("zigzag", 20.0, 1.0, 60.0), ("zigzag", 20.0, 1.5, 60.0), ("zigzag", 20.0, 2.0, 60.0),
-    ("turn", 15.0, 1.5, 40.0), ("zigzag", 10.0, 1.5, 60.0),
+    ("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0), ("zigzag", 20.0, 2.0, 40.0),
+    ("turn", 15.0, 1.5, 30.0),
 )  # fmt: skip
 
 

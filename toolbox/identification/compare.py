@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.identification.data import TrialData, prepare
+from toolbox.identification.data import SPEED_WINDOW, TrialData, prepare
 from toolbox.identification.family import NO_RATE_LIMIT, normalised_from_coefficients
 from toolbox.identification.replay import replay, signal_fits
 from toolbox.identification.vehicle import VehicleModel
@@ -76,12 +76,18 @@ class Comparison:
         }
 
 
-def compare_model(vehicle: VehicleModel, trials: Sequence[Trial], hold: str = "mid") -> Comparison:
+def compare_model(
+    vehicle: VehicleModel,
+    trials: Sequence[Trial],
+    hold: str = "mid",
+    speed_window: float = SPEED_WINDOW,
+) -> Comparison:
     """Replay ``trials`` through ``vehicle`` (no plots; see :func:`draw_comparison`).
 
-    ``hold``: the inputs over a step, as in :func:`~toolbox.identification.data.prepare`.
+    ``hold``, ``speed_window``: the inputs over a step and the smoothing of the
+    measured speed, as in :func:`~toolbox.identification.data.prepare`.
     """
-    data = tuple(prepare(t, vehicle.rudder_max, hold) for t in trials)
+    data = tuple(prepare(t, vehicle.rudder_max, hold, speed_window) for t in trials)
     states = tuple(replay(data, model_values(vehicle)))
     fits = {d.name: signal_fits(d, m) for d, m in zip(data, states, strict=True)}
     lo, hi = vehicle.speed_range

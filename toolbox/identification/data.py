@@ -6,6 +6,13 @@ their mean over the step (``hold = "mid"``, right for the ramps of a rate-limite
 command) or at the start value (``hold = "start"``, a zero-order hold). The
 outputs are the measured ``v, r, psi, delta`` (in the model's state order);
 a signal the trial lacks is left out of the fit.
+
+The measured surge speed is an *input*, and its noise would drive the model
+(``U v``, ``U r``, ``U^2 delta``) like a process noise the cost does not know:
+with the shared trials' 0.01 m/s it moves the replayed yaw rate about as much
+as the yaw-rate sensor's own noise, and the intervals come out too narrow. So
+``u`` is smoothed first (Savitzky-Golay, quadratic, ``speed_window`` seconds,
+default 2 s: a turn's speed loss takes tens of seconds).
 """
 
 from __future__ import annotations
@@ -64,8 +71,25 @@ class TrialData:
         return x
 
 
-def prepare(trial: Trial, delta_max: float, hold: str = "mid") -> TrialData:
-    """:class:`TrialData` of ``trial`` (``delta_max`` rad: the servo's position limit)."""
+#: Default smoothing window of the measured surge speed, s.
+SPEED_WINDOW = 2.0
+
+
+def smooth_speed(u: Array, dt: float, window: float) -> Array:
+    """The surge speed smoothed over ``window`` s (Savitzky-Golay, quadratic); 0 = as is."""
+    n = int(round(window / dt)) | 1
+    if window <= 0.0 or n < 5 or u.size < 5:
+        return u
+    from scipy.signal import savgol_filter
+
+    return savgol_filter(u, min(n, u.size if u.size % 2 else u.size - 1), 2)
+
+
+def prepare(
+    trial: Trial, delta_max: float, hold: str = "mid", speed_window: float = SPEED_WINDOW
+) -> TrialData:
+    """:class:`TrialData` of ``trial`` (``delta_max`` rad: the servo's position limit;
+    ``speed_window`` s: the smoothing of the measured speed)."""
     t = trial.t
     dt = np.diff(t)
     step = float(np.median(dt))
@@ -74,7 +98,7 @@ def prepare(trial: Trial, delta_max: float, hold: str = "mid") -> TrialData:
             f"trial {trial.name}: samples are not evenly spaced "
             f"(spacing {dt.min():.6g} to {dt.max():.6g} s); resample it first"
         )
-    c, u = trial.signal("delta_cmd"), trial.signal("u")
+    c, u = trial.signal("delta_cmd"), smooth_speed(trial.signal("u"), step, speed_window)
     if hold == "mid":
         c_step, u_step = 0.5 * (c[1:] + c[:-1]), 0.5 * (u[1:] + u[:-1])
     else:
@@ -87,7 +111,7 @@ def prepare(trial: Trial, delta_max: float, hold: str = "mid") -> TrialData:
         if trial.has(col):
             outputs[:, i] = trial.signal(col)
         measured.append(trial.has(col))
-    lo, hi = trial.speed_range()
+    lo, hi = float(u.min()), float(u.max())
     return TrialData(trial.name, t, inputs, outputs, tuple(measured), (lo, hi))
 
 

@@ -206,7 +206,7 @@ def _identify(
         raise ConfigError("identify needs at least one trial")
     t_start = time.perf_counter()
     delta_max = _delta_max(trials, s)
-    data = [prepare(t, delta_max, s.hold) for t in trials]
+    data = [prepare(t, delta_max, s.hold, s.speed_window) for t in trials]
     estimated = noise_sigma(data)
     given = np.array(s.noise.given())
     sigma = np.where(given > 0, given, estimated)

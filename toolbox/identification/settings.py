@@ -70,6 +70,9 @@ class IdentificationSettings:
         Signals in the cost: ``v``, ``r``, ``delta``, ``psi``.
     hold : str
         Inputs over a step: ``mid`` (mean of the two samples) or ``start``.
+    speed_window : float
+        Smoothing window of the measured surge speed, s (0 = as measured;
+        :func:`~toolbox.identification.data.smooth_speed`).
     horizons : tuple of float
         Window lengths (s) of the staged fit before the whole trials
         (:func:`~toolbox.identification.fit.staged_fit`); empty = none.
@@ -104,6 +107,7 @@ class IdentificationSettings:
     parsimony: float = 0.02
     signals: tuple[str, ...] = ("v", "r", "delta")
     hold: str = "mid"
+    speed_window: float = 2.0
     horizons: tuple[float, ...] = (2.0, 8.0, 32.0)
     stride: int = 5
     final_stride: int = 1
@@ -135,6 +139,7 @@ class IdentificationSettings:
             "v, r, psi, delta (r included)",
         )
         require(self.hold in ("mid", "start"), "hold", self.hold, "mid, start")
+        require(0.0 <= self.speed_window <= 60.0, "speed_window", self.speed_window, "0 to 60 s")
         for key in ("stride", "final_stride"):
             require(1 <= getattr(self, key) <= 100, key, getattr(self, key), "1 to 100")
         require(5 <= self.max_nfev <= 10_000, "max_nfev", self.max_nfev, "5 to 10000")
