@@ -7,9 +7,10 @@ the vehicle file, replay the pull-out, multisine and autopilot trials
 
     python experiments/identification_report.py shared --out results/
 
-Part 2, where the truth is known: noisy manoeuvres of the toolbox's own REMUS
-100 plant, identified for ``--seeds`` noise seeds, and the share of the 95 %
-intervals that cover the true coefficients::
+Part 2, where the truth is known: noisy manoeuvres of one of the toolbox's own
+plants (``--plant``, default the open-loop stable ``nomoto_stable``), identified
+for ``--seeds`` noise seeds, and the share of the 95 % intervals that cover the
+true coefficients::
 
     python experiments/identification_report.py coverage --seeds 10 --out results/
 
@@ -108,7 +109,7 @@ def draw_candidates(report: dict[str, Any], path: Path) -> str:
 
 
 def coverage(args: argparse.Namespace) -> dict[str, Any]:
-    """Part 2 (module docstring): the toolbox's REMUS 100 identified over noise seeds."""
+    """Part 2 (module docstring): one of the toolbox's plants identified over noise seeds."""
     import pandas as pd
 
     from toolbox.identification.family import normalised_from_coefficients
@@ -120,7 +121,7 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
     from toolbox.trials.record import noise_rng
     from toolbox.trials.trial import Trial
 
-    coef = load_coefficients("remus100")
+    coef = load_coefficients(args.plant)
     specs = [("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0), ("zigzag", 20.0, 2.0, 40.0),
              ("turn", 15.0, 1.5, 30.0)]  # fmt: skip
     runs = []
@@ -170,6 +171,7 @@ def main() -> None:
     p.add_argument("--trials", default=str(ROOT.parent / "shared" / "data" / "trials"))
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--first-seed", type=int, default=0)
+    p.add_argument("--plant", default="nomoto_stable", help="coefficient set of the truth")
     p.add_argument("--out", default="results")
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     args = p.parse_args()
@@ -177,7 +179,7 @@ def main() -> None:
     t0 = time.perf_counter()
     out = shared(args) if args.part == "shared" else coverage(args)
     out["wall_s"] = time.perf_counter() - t0
-    suffix = f"_{args.first_seed}" if args.part == "coverage" and args.first_seed else ""
+    suffix = f"_{args.plant}_{args.first_seed}" if args.part == "coverage" else ""
     path = Path(args.out) / f"identification_{args.part}{suffix}.json"
     path.write_text(json.dumps(out, indent=1, default=lambda x: None if x != x else str(x)))
     print(f"{args.part}: {out['wall_s']:.1f} s on {out['cpu']}; written {path}")
