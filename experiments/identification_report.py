@@ -129,7 +129,11 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
         m = Manoeuvre(kind, rudder_deg=a, heading_change_deg=a, duration_s=duration)
         runs.append(run_manoeuvre(m, SwayYawModel(coef, speed=speed), dt=0.02))
     truth = normalised_from_coefficients(coef) | {"T_delta": 0.1}
-    settings = IdentificationSettings(structures=("prestero",), hold="start", rate_limit="off")
+    # The plant runs at a constant speed: the measured speed, an input whose noise the
+    # cost does not model, is smoothed over 20 s (docs/identification.md, section 6).
+    settings = IdentificationSettings(
+        structures=("prestero",), hold="start", rate_limit="off", speed_window=20.0
+    )
     rows, seconds = [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         trials = []

@@ -48,7 +48,9 @@ def truth_trials(seed: int, specs: tuple[tuple[str, float, float, float], ...]) 
     return out
 
 
-TRUTH_SETTINGS = IdentificationSettings(structures=("prestero",), hold="start", rate_limit="off")
+TRUTH_SETTINGS = IdentificationSettings(
+    structures=("prestero",), hold="start", rate_limit="off", speed_window=20.0
+)
 TRUTH = normalised_from_coefficients(STABLE) | {"T_delta": 0.1}
 
 
