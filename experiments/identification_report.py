@@ -124,6 +124,8 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
     coef = load_coefficients(args.plant)
     specs = [("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0), ("zigzag", 20.0, 2.0, 40.0),
              ("turn", 15.0, 1.5, 30.0)]  # fmt: skip
+    if args.long:
+        specs = [(k, a, u, 1.5 * d) for k, a, u, d in specs] + [("zigzag", 10.0, 1.5, 60.0)]
     runs = []
     for kind, a, speed, duration in specs:
         m = Manoeuvre(kind, rudder_deg=a, heading_change_deg=a, duration_s=duration)
@@ -176,6 +178,7 @@ def main() -> None:
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--first-seed", type=int, default=0)
     p.add_argument("--plant", default="nomoto_stable", help="coefficient set of the truth")
+    p.add_argument("--long", action="store_true", help="longer trials and a 10/10 zig-zag")
     p.add_argument("--out", default="results")
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     args = p.parse_args()
@@ -183,7 +186,8 @@ def main() -> None:
     t0 = time.perf_counter()
     out = shared(args) if args.part == "shared" else coverage(args)
     out["wall_s"] = time.perf_counter() - t0
-    suffix = f"_{args.plant}_{args.first_seed}" if args.part == "coverage" else ""
+    size = "_long" if args.long else ""
+    suffix = f"_{args.plant}{size}_{args.first_seed}" if args.part == "coverage" else ""
     path = Path(args.out) / f"identification_{args.part}{suffix}.json"
     path.write_text(json.dumps(out, indent=1, default=lambda x: None if x != x else str(x)))
     print(f"{args.part}: {out['wall_s']:.1f} s on {out['cpu']}; written {path}")
