@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import subprocess
 import time
@@ -132,9 +133,9 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
         runs.append(run_manoeuvre(m, SwayYawModel(coef, speed=speed), dt=0.02))
     truth = normalised_from_coefficients(coef) | {"T_delta": 0.1}
     # The plant runs at a constant speed: the measured speed, an input whose noise the
-    # cost does not model, is smoothed over 20 s (docs/identification.md, section 6).
+    # cost does not model, is each trial's mean (docs/identification.md, section 6).
     settings = IdentificationSettings(
-        structures=("prestero",), hold="start", rate_limit="off", speed_window=20.0
+        structures=("prestero",), hold="start", rate_limit="off", speed_window=math.inf
     )
     rows, seconds = [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):

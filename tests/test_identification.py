@@ -49,7 +49,7 @@ def truth_trials(seed: int, specs: tuple[tuple[str, float, float, float], ...]) 
 
 
 TRUTH_SETTINGS = IdentificationSettings(
-    structures=("prestero",), hold="start", rate_limit="off", speed_window=20.0
+    structures=("prestero",), hold="start", rate_limit="off", speed_window=math.inf
 )
 TRUTH = normalised_from_coefficients(STABLE) | {"T_delta": 0.1}
 

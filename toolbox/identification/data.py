@@ -76,7 +76,10 @@ SPEED_WINDOW = 2.0
 
 
 def smooth_speed(u: Array, dt: float, window: float) -> Array:
-    """The surge speed smoothed over ``window`` s (Savitzky-Golay, quadratic); 0 = as is."""
+    """The surge speed smoothed over ``window`` s (Savitzky-Golay, quadratic); 0 = as is,
+    ``inf`` = the trial's mean (a constant-speed trial, e.g. the toolbox's frozen surge)."""
+    if math.isinf(window):
+        return np.full_like(u, float(np.mean(u)))
     n = int(round(window / dt)) | 1
     if window <= 0.0 or n < 5 or u.size < 5:
         return u

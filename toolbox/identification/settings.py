@@ -71,8 +71,8 @@ class IdentificationSettings:
     hold : str
         Inputs over a step: ``mid`` (mean of the two samples) or ``start``.
     speed_window : float
-        Smoothing window of the measured surge speed, s (0 = as measured;
-        :func:`~toolbox.identification.data.smooth_speed`).
+        Smoothing window of the measured surge speed, s (0 = as measured, ``inf``
+        = each trial's mean; :func:`~toolbox.identification.data.smooth_speed`).
     horizons : tuple of float
         Window lengths (s) of the staged fit before the whole trials
         (:func:`~toolbox.identification.fit.staged_fit`); empty = none.
