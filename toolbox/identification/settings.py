@@ -139,7 +139,12 @@ class IdentificationSettings:
             "v, r, psi, delta (r included)",
         )
         require(self.hold in ("mid", "start"), "hold", self.hold, "mid, start")
-        require(0.0 <= self.speed_window <= 60.0, "speed_window", self.speed_window, "0 to 60 s")
+        require(
+            0.0 <= self.speed_window <= 60.0 or self.speed_window == math.inf,
+            "speed_window",
+            self.speed_window,
+            "0 to 60 s, or inf (the trial's mean)",
+        )
         for key in ("stride", "final_stride"):
             require(1 <= getattr(self, key) <= 100, key, getattr(self, key), "1 to 100")
         require(5 <= self.max_nfev <= 10_000, "max_nfev", self.max_nfev, "5 to 10000")
