@@ -26,6 +26,8 @@ from toolbox.identification.vehicle import VehicleModel
 from toolbox.trials.trial import Trial
 
 Array = NDArray[np.float64]
+#: Most points per line of a comparison PNG (the trial is decimated for drawing only).
+PLOT_POINTS = 800
 
 
 def model_values(vehicle: VehicleModel) -> dict[str, float]:
@@ -127,11 +129,13 @@ def draw_comparison(
     chosen = range(len(cmp.data)) if which is None else which
     for d, m in ((cmp.data[i], cmp.states[i]) for i in chosen):
         shown = [r for r in rows if d.measured[r[1]]]
-        fig = Figure(figsize=(8, 1.9 * len(shown)), layout="constrained")
+        fig = Figure(figsize=(8, 1.9 * len(shown)))
+        fig.subplots_adjust(left=0.1, right=0.98, top=0.93, bottom=0.08, hspace=0.35)
         axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)[:, 0]
+        every = max(1, d.t.size // PLOT_POINTS)  # a line of a few hundred points per panel
         for ax, (name, i, label, k) in zip(axes, shown, strict=True):
-            ax.plot(d.t, k * d.outputs[:, i], lw=0.6, color="0.55", label="measured")
-            ax.plot(d.t, k * m[:, i], lw=1.1, color="C0", label="predicted")
+            ax.plot(d.t[::every], k * d.outputs[::every, i], lw=0.6, color="0.55", label="measured")
+            ax.plot(d.t[::every], k * m[::every, i], lw=1.1, color="C0", label="predicted")
             fit = cmp.fits[d.name][name]["fit_percent"]
             ax.set_ylabel(label)
             ax.set_title(f"{name}: fit {fit:.1f} %", fontsize=8, loc="left")
@@ -139,6 +143,6 @@ def draw_comparison(
         axes[-1].set_xlabel("t [s]")
         fig.suptitle(f"{d.name}: measured and predicted", fontsize=9)
         path = plot_path(folder, d.name)
-        fig.savefig(path, dpi=90)
+        fig.savefig(path, dpi=80)
         out[d.name] = str(path)
     return out
