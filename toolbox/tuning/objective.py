@@ -64,7 +64,7 @@ def make_evaluator(
         raise ConfigError(f"threads = {threads!r} is out of range (allowed: >= 1)")
     if backend == "compiled" or (backend == "auto" and compiled_available(loop)):
         extra = {} if threads is None else {"threads": threads}
-        return CompiledSimulator(loop, **extra).run, "compiled"
+        return CompiledSimulator(loop, **extra), "compiled"
     return partial(numpy_results, loop), "numpy"
 
 
@@ -107,6 +107,11 @@ class TuningObjective:
     ensemble: Ensemble | None = None
     constraint: Constraint | None = None
     noise_evaluators: tuple[Evaluator, ...] = ()
+
+    @property
+    def steps_per_evaluation(self) -> int:
+        """Closed-loop steps one evaluation (FE) simulates: cases x steps of every scenario."""
+        return self.members * sum(sig.n_steps for sig in self.loop.signals)
 
     @property
     def members(self) -> int:

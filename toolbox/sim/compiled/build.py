@@ -23,35 +23,49 @@ Cache directory: the ``cache_dir`` argument, else ``$SOSMC_CACHE_DIR``, else
 
 from __future__ import annotations
 
-import ctypes
-import itertools
+import contextlib
+import functools
 import os
 import shutil
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from toolbox import APP_ID
 from toolbox.control.base import HeadingLaw
 from toolbox.errors import ToolboxError
 from toolbox.plant.model import SwayYawModel
-from toolbox.sim.compiled.kernel import state_size
+from toolbox.sim.compiled.blocking import (
+    BLOCKINGS,
+    DEFAULT_VECTORS,
+    SAMPLE_ROWS,
+    BlockingChoice,
+    choice_path,
+    choose,
+    fastest,
+    pinned_vectors,
+    read_choice,
+    sample_repeats,
+    write_choice,
+)
+from toolbox.sim.compiled.kernel import RECORDS, state_size
+from toolbox.sim.compiled.library import Kernel, input_stack, load_library
 from toolbox.sim.compiled.plants import PlantStructure
 from toolbox.sim.compiled.source import (
     FUNCTION_NAME,
     SOURCE_NAME,
-    SimdTarget,
-    cpu_id,
+    compiler_version,
     kernel_key,
     kernel_source,
-    target_for,
 )
+from toolbox.sim.compiled.targets import SimdTarget, cpu_id, isa_target, target_for
 
 #: Default compiler flags. No ``-ffast-math``: it would reorder floating point and
 #: break agreement with the numpy reference; ``-ffp-contract=off`` forbids fused
@@ -61,75 +75,6 @@ DEFAULT_FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffp-contract=off")
 
 class CompilerNotFoundError(ToolboxError):
     """No C compiler (``$CC``, ``gcc`` or ``cc``) is available."""
-
-
-@dataclass(frozen=True)
-class Kernel:
-    """A loaded compiled kernel.
-
-    Attributes
-    ----------
-    path : Path
-        The shared library.
-    n_state : int
-        Length of the carried vector of one candidate.
-    cache_hit : bool
-        True when the library was found in the cache (nothing compiled).
-    build_seconds : float
-        Wall time of compilation, s (0 on a cache hit).
-    load_seconds : float
-        Wall time of loading the library, s.
-    library : ctypes.CDLL
-        The loaded library; its ``closed_loop_batch`` runs candidates in a C loop.
-    source_seconds : float
-        Wall time of generating (or recalling from the memo) the C source, s.
-    width : int
-        Candidates per vector block (1: the scalar CasADi reference).
-    """
-
-    path: Path
-    n_state: int
-    cache_hit: bool
-    build_seconds: float
-    load_seconds: float
-    library: ctypes.CDLL
-    source_seconds: float = 0.0
-    width: int = 1
-
-    def run(self, s0: NDArray[np.float64], u: NDArray[np.float64], threads: int = 2) -> NDArray:
-        """Carried vectors after N steps, shape (B, n_state), from ``s0`` (B, n_state).
-
-        ``u`` is the per-step input matrix (rows x N). The batch is split into
-        ``threads`` contiguous parts run concurrently (the C call releases the GIL),
-        cut at multiples of :attr:`width` so that only the last block is padded.
-        """
-        s0 = np.ascontiguousarray(s0, dtype=float)
-        u = np.asfortranarray(u, dtype=float)
-        out = np.empty_like(s0)
-        blocks = -(-s0.shape[0] // self.width)
-        cuts = np.linspace(0, blocks, max(1, threads) + 1).astype(int) * self.width
-        bounds = np.minimum(cuts, s0.shape[0])
-        parts = [(a, b) for a, b in itertools.pairwise(bounds) if b > a]
-        if len(parts) == 1:  # one thread: no pool (its start-up costs more than a small batch)
-            flags = [self._call(s0, u, out, *parts[0])]
-        else:
-            with ThreadPoolExecutor(max_workers=len(parts)) as pool:
-                flags = list(pool.map(lambda ab: self._call(s0, u, out, *ab), parts))
-        if any(flags):
-            raise ToolboxError(f"compiled kernel {self.path.name} failed (flag {max(flags)})")
-        return out
-
-    def _call(self, s0: NDArray, u: NDArray, out: NDArray, start: int, stop: int) -> int:
-        fn = self.library.closed_loop_batch
-        ptr = ctypes.POINTER(ctypes.c_double)
-        return int(
-            fn(
-                ctypes.c_longlong(stop - start),
-                s0[start:stop].ctypes.data_as(ptr),
-                u.ctypes.data_as(ptr),
-                out[start:stop].ctypes.data_as(ptr),
-            )
-        )
 
 
 def find_compiler() -> str | None:
@@ -160,6 +105,27 @@ def kernel_path(cache: Path, law_name: str, key: str, cpu: str) -> Path:
     return cache / f"{FUNCTION_NAME}_{law_name}_{key}_{cpu}.so"
 
 
+@contextlib.contextmanager
+def build_lock(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``.<name>.lock`` beside ``path`` (where ``fcntl`` exists).
+
+    Processes that need the same library at once (test workers, campaign workers)
+    then compile it once: the others wait and load it. Without ``fcntl`` (Windows)
+    each compiles, and the atomic rename keeps the result whole.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    with open(path.with_name(f".{path.name}.lock"), "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 def _compile(source: str, target: Path, compiler: str, flags: tuple[str, ...]) -> None:
     """Compile ``source`` to ``target`` atomically (temporary folder, then rename)."""
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
@@ -182,6 +148,9 @@ def build_kernel(
     cache_dir: str | os.PathLike[str] | None = None,
     flags: tuple[str, ...] = DEFAULT_FLAGS,
     width: int | None = None,
+    isa: str = "native",
+    sample: Sample | None = None,
+    trace: bool = False,
 ) -> Kernel:
     """Load the kernel for these settings, compiling it first on a cache miss.
 
@@ -203,23 +172,99 @@ def build_kernel(
         Cache directory (default: see :func:`cache_directory`).
     flags : tuple of str
         Compiler flags; the vectorised kernel adds those of its
-        :class:`~toolbox.sim.compiled.source.SimdTarget`.
+        :class:`~toolbox.sim.compiled.targets.SimdTarget` (and an instruction
+        set other than ``native`` replaces ``-march=native``).
     width : int, optional
-        Candidates per vector block: None picks it from this CPU
-        (:func:`~toolbox.sim.compiled.source.host_target`), 1 builds the scalar
-        CasADi reference (bit-identical results).
+        Candidates per block: None takes the vector lanes of ``isa`` times the
+        blocking of this CPU (:mod:`toolbox.sim.compiled.blocking`: measured on
+        ``sample`` at the first build, then recorded), 1 builds the scalar
+        CasADi reference; any width gives bit-identical results.
+    isa : str
+        ``native`` (this CPU), ``avx2`` or ``avx512``
+        (:data:`~toolbox.sim.compiled.targets.ISAS`).
+    sample : tuple (s0, u, groups), optional
+        A batch of the kind the kernel will run (arguments of :meth:`Kernel.run`);
+        without it and without a recorded choice the blocking is
+        :data:`~toolbox.sim.compiled.blocking.DEFAULT_VECTORS`.
+    trace : bool
+        Build the trace kernel (:meth:`Kernel.run_records`: the
+        :data:`~toolbox.sim.compiled.kernel.RECORDS` of every step), one vector
+        per block (it runs a few rows: one candidate's scenarios).
 
     Raises
     ------
     CompilerNotFoundError
         When no C compiler is available.
     """
+    build = functools.partial(_build_one, plant, law, dt, hold, n_steps, cache_dir, flags, trace)
+    if width is not None:
+        return build(target_for(width, isa))
+    base = isa_target(isa)
+    if trace:
+        return build(base)
+    vectors = pinned_vectors()
+    if vectors is None:
+        one = kernel_source(plant, law, dt, hold, n_steps, base.width)
+        record = choice_path(_locate(one, law.name, cache_dir, flags, base)[0])
+        choice = read_choice(record)
+        if choice is None and sample is not None:
+            with build_lock(record):  # one process measures, the others read its choice
+                choice = read_choice(record)
+                if choice is None:
+                    return _measure(build, base, sample, record)
+        if choice is not None:
+            return replace(build(base.blocked(choice.vectors)), choice=choice)
+    return build(base.blocked(DEFAULT_VECTORS if vectors is None else vectors))
+
+
+#: A batch to time a kernel on: ``(s0, u, groups)`` as :meth:`Kernel.run` takes them.
+Sample = tuple[NDArray[np.float64], NDArray[np.float64], ArrayLike | None]
+
+
+def _build_one(
+    plant: SwayYawModel | PlantStructure,
+    law: HeadingLaw,
+    dt: float,
+    hold: int,
+    n_steps: int,
+    cache_dir: str | os.PathLike[str] | None,
+    flags: tuple[str, ...],
+    trace: bool,
+    target: SimdTarget,
+) -> Kernel:
+    """The kernel of one target (width and flags)."""
     t0 = time.perf_counter()
-    target = target_for(width)
-    source = kernel_source(plant, law, dt, hold, n_steps, target.width)
+    source = kernel_source(plant, law, dt, hold, n_steps, target.width, trace)
     seconds = time.perf_counter() - t0
-    kernel = load_source(source, law.name, state_size(law), cache_dir, flags, target)
-    return replace(kernel, source_seconds=seconds)
+    name = f"{law.name}_trace" if trace else law.name
+    kernel = load_source(source, name, state_size(law), cache_dir, flags, target)
+    n_record = len(RECORDS) if trace else 0
+    return replace(kernel, source_seconds=seconds, n_steps=n_steps, n_record=n_record)
+
+
+def _measure(
+    build: Callable[[SimdTarget], Kernel],
+    base: SimdTarget,
+    sample: Sample,
+    record: Path,
+) -> Kernel:
+    """Build every blocking (compiles in parallel), time each on ``sample``, record the
+    fastest in ``record`` and return its kernel."""
+    targets = [base.blocked(v) for v in BLOCKINGS]
+    with ThreadPoolExecutor(max_workers=len(targets)) as pool:  # the compilers run at once
+        kernels = dict(zip(BLOCKINGS, pool.map(build, targets), strict=True))
+    s0, u, groups = sample
+    rows = np.resize(np.arange(len(s0)), SAMPLE_ROWS)  # the same rows for every blocking
+    view = input_stack(u).transpose(0, 2, 1)  # converted once, not per timed run
+    part = None if groups is None else np.asarray(groups)[rows]
+    runs = {v: functools.partial(k.run, s0[rows], view, 1, part) for v, k in kernels.items()}
+    seconds = fastest(runs, sample_repeats(SAMPLE_ROWS * view.shape[2]))
+    choice = BlockingChoice(choose(seconds), seconds, SAMPLE_ROWS, view.shape[2], 1)
+    write_choice(record, choice)
+    for vectors, kernel in kernels.items():  # only the chosen library stays in the cache
+        if vectors != choice.vectors:
+            kernel.path.unlink(missing_ok=True)
+    return replace(kernels[choice.vectors], choice=choice)
 
 
 def load_source(
@@ -236,28 +281,53 @@ def load_source(
     ``target`` the vector width the source was generated for and its flags (default
     the scalar reference). Raises :class:`CompilerNotFoundError` without a compiler.
     """
-    compiler = find_compiler()
-    if compiler is None:
-        raise CompilerNotFoundError("no C compiler found (set CC or install gcc)")
     target = target or target_for(1)
-    flags = (*flags, *target.flags)
-    path = kernel_path(
-        cache_directory(cache_dir), name, kernel_key(source, compiler, flags), cpu_id()
-    )
+    path, compiler, full = _locate(source, name, cache_dir, flags, target)
     hit = path.exists()
     t1 = time.perf_counter()
     if not hit:
-        _compile(source, path, compiler, flags)
+        with build_lock(path):  # another process building the same library: wait for it
+            hit = path.exists()
+            if not hit:
+                _compile(source, path, compiler, full)
     t2 = time.perf_counter()
-    lib = _load(path)
+    lib = load_library(path)
     seconds = 0.0 if hit else t2 - t1
-    return Kernel(path, n_state, hit, seconds, time.perf_counter() - t2, lib, 0.0, target.width)
+    return Kernel(
+        path, n_state, hit, seconds, time.perf_counter() - t2, lib, 0.0, target.width, target.lanes
+    )
 
 
-def _load(path: Path) -> ctypes.CDLL:
-    """Open the shared library and declare the batch entry point."""
-    lib = ctypes.CDLL(str(path))
-    ptr = ctypes.POINTER(ctypes.c_double)
-    lib.closed_loop_batch.argtypes = [ctypes.c_longlong, ptr, ptr, ptr]
-    lib.closed_loop_batch.restype = ctypes.c_int
-    return lib
+#: Flags added when the compiler is GCC: ``-fno-code-hoisting`` keeps its code
+#: hoisting (GVN-PRE) from moving arithmetic between the arms of the selects in a
+#: way its if-conversion then refuses (a lane loop of the implicit law stayed
+#: scalar on AVX2 and AVX-512). Pure code motion: no value changes.
+GCC_FLAGS: tuple[str, ...] = ("-fno-code-hoisting",)
+
+
+def compile_flags(target: SimdTarget, flags: tuple[str, ...], compiler: str) -> tuple[str, ...]:
+    """Every flag a kernel of ``target`` is compiled with by ``compiler``: ``flags`` with
+    the target's (:meth:`SimdTarget.build_flags`), and :data:`GCC_FLAGS` for a
+    vectorised kernel when the compiler is GCC."""
+    full = target.build_flags(flags)
+    gcc = "gcc" in compiler_version(compiler).lower() or "GCC" in compiler_version(compiler)
+    return (*full, *GCC_FLAGS) if target.width > 1 and gcc else full
+
+
+def _locate(
+    source: str,
+    name: str,
+    cache_dir: str | os.PathLike[str] | None,
+    flags: tuple[str, ...],
+    target: SimdTarget,
+) -> tuple[Path, str, tuple[str, ...]]:
+    """The library path of ``source`` built for ``target``, the compiler and the full flags.
+
+    Raises :class:`CompilerNotFoundError` without a compiler.
+    """
+    compiler = find_compiler()
+    if compiler is None:
+        raise CompilerNotFoundError("no C compiler found (set CC or install gcc)")
+    full = compile_flags(target, flags, compiler)
+    key = kernel_key(source, compiler, full)
+    return kernel_path(cache_directory(cache_dir), name, key, cpu_id()), compiler, full

@@ -13,11 +13,19 @@ subexpressions (the SX graph repeats some) are computed once.
 Each value falls in one of four classes, by what it depends on:
 
 * constants only: a scalar, computed once per block;
-* constants and the step's inputs ``u`` (shared by all candidates): a scalar,
-  computed once per step;
+* constants and the shared entries of ``u`` (the same for every row of a call):
+  a scalar, computed once per step;
 * constants and the carried entries that pass through unchanged (gains,
   parameters): a lane array, computed once per block;
-* anything else: per lane, every step, inside the lane loops.
+* anything else: per lane, every step, inside the lane loops. The ``grouped``
+  entries of ``u`` (those that differ between the scenarios and noise
+  realisations of one call) are gathered per lane at every step from each
+  row's own input matrix.
+
+The lane loops hold at most :data:`~toolbox.sim.compiled.simd_plan.LOOP_NODES`
+operations each and stay loops (``#pragma GCC unroll 1``), so that gcc turns
+each whole loop into vector code on AVX2 as on AVX-512. A step with a second
+output (``rec``, the trace kernels) writes it at every step.
 
 Every operation is the IEEE operation CasADi's own code generator emits for it
 (the scalar reference, :func:`toolbox.sim.compiled.source.kernel_source` with
@@ -40,41 +48,10 @@ differently, with the same results:
 
 from __future__ import annotations
 
-import math
-from collections.abc import Iterator
-from dataclasses import dataclass, field
-
 import casadi as ca
 
 from toolbox.errors import ToolboxError
-
-#: Binary operations written as C infix expressions of operands ``x`` and ``y``.
-_BINARY: dict[int, str] = {
-    ca.OP_ADD: "({x}+{y})", ca.OP_SUB: "({x}-{y})", ca.OP_MUL: "({x}*{y})",
-    ca.OP_DIV: "({x}/{y})", ca.OP_LT: "(double)({x}<{y})", ca.OP_LE: "(double)({x}<={y})",
-    ca.OP_EQ: "(double)({x}=={y})", ca.OP_NE: "(double)({x}!={y})",
-    ca.OP_AND: "({x}!=0?(double)({y}!=0):0.)", ca.OP_OR: "({x}!=0?1.:(double)({y}!=0))",
-    ca.OP_IF_ELSE_ZERO: "({x}!=0?{y}:0.)", ca.OP_COPYSIGN: "copysign({x},{y})",
-}  # fmt: skip
-#: Unary operations that are exact in any vector width.
-_UNARY: dict[int, str] = {
-    ca.OP_ASSIGN: "{x}", ca.OP_NEG: "(-{x})", ca.OP_SQ: "({x}*{x})", ca.OP_TWICE: "(2.*{x})",
-    ca.OP_INV: "(1./{x})", ca.OP_NOT: "(double)({x}==0)", ca.OP_FABS: "fabs({x})",
-    ca.OP_SQRT: "sqrt({x})", ca.OP_FLOOR: "floor({x})", ca.OP_CEIL: "ceil({x})",
-    ca.OP_SIGN: "({x}<0?-1.:({x}>0?1.:{x}))",
-}  # fmt: skip
-#: Selects equal to the x86-64 C library's ``fmin``/``fmax`` (see the module docstring).
-_MINMAX_SELECT: dict[int, str] = {
-    ca.OP_FMIN: "(({x}<{y})|({y}!={y})?{x}:{y})",
-    ca.OP_FMAX: "(({x}>{y})|({y}!={y})?{x}:{y})",
-}
-#: Operations left to the C library, lane by lane (``fmin``/``fmax`` off x86-64).
-_LIBM: dict[int, str] = {
-    getattr(ca, f"OP_{name.upper()}"): name
-    for name in ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "asinh",
-                 "acosh", "atanh", "exp", "log", "erf", "log1p", "expm1", "pow", "atan2",
-                 "hypot", "remainder", "fmin", "fmax")
-} | {ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod"}  # fmt: skip
+from toolbox.sim.compiled.simd_plan import LIBM, Node, Plan, Value, expression, make_plan
 
 _PRELUDE = """#include <float.h>
 #include <math.h>
@@ -82,19 +59,23 @@ _PRELUDE = """#include <float.h>
 #define NS {n_s}
 #define NU {n_u}
 #define NSTEPS {n_steps}
-#define LANES for (int i = 0; i < W; ++i)
-typedef double lane[W] __attribute__((aligned(W * 8)));
+#define LANES _Pragma("GCC unroll 1") for (int i = 0; i < W; ++i)
+typedef double lane[W] __attribute__((aligned({align})));
 """
 
 _DRIVER = """
-int closed_loop_batch(long long n, const double* s0, const double* u, double* s_out) {
+int closed_loop_batch(long long n, const double* s0, const double* u, const long long* grp,
+                      double* s_out, double* rec) {
   for (long long b0 = 0; b0 < n; b0 += W) {
     lane st[NS];
+    long long go[W] __attribute__((aligned(__alignof__(lane))));
     for (int i = 0; i < W; ++i) {
-      const double* src = s0 + (b0 + i < n ? b0 + i : n - 1) * NS;  /* pad: repeat the last */
+      const long long row = b0 + i < n ? b0 + i : n - 1;  /* pad: repeat the last */
+      const double* src = s0 + row * NS;
       for (int j = 0; j < NS; ++j) st[j][i] = src[j];
+      go[i] = grp ? grp[row] * (long long)(NSTEPS * NU) : 0;
     }
-    closed_loop_block(st, u);
+    closed_loop_block(st, u, go{rec_arg});
     for (int i = 0; i < W && b0 + i < n; ++i)
       for (int j = 0; j < NS; ++j) s_out[(b0 + i) * NS + j] = st[j][i];
   }
@@ -103,168 +84,9 @@ int closed_loop_batch(long long n, const double* s0, const double* u, double* s_
 """
 
 
-@dataclass(eq=False)
-class Value:
-    """One value of the algorithm as C.
-
-    Attributes
-    ----------
-    name : str
-        C identifier (or literal) of the value.
-    per_lane : bool
-        Depends on a candidate's carried vector, else a scalar for the block.
-    per_step : bool
-        Changes from step to step (depends on ``u`` or on a carried entry that
-        does not pass through unchanged).
-    array : bool
-        Held in a lane array (``name[i]``), else a scalar C variable.
-    segment : int
-        Lane loop of the step that computes it (-1 outside the lane loops).
-    """
-
-    name: str
-    per_lane: bool
-    per_step: bool
-    array: bool = False
-    segment: int = -1
-
-    def at(self) -> str:
-        """The value in lane ``i``."""
-        return f"{self.name}[i]" if self.array else self.name
-
-
-@dataclass(frozen=True)
-class Node:
-    """One operation: ``out = op(*args)``."""
-
-    out: Value
-    op: int
-    args: tuple[Value, ...]
-
-
-def _literal(value: float) -> str:
-    """A C double literal that parses back to exactly ``value``."""
-    if math.isnan(value):
-        return "NAN"
-    if math.isinf(value):
-        return "INFINITY" if value > 0 else "(-INFINITY)"
-    return repr(float(value))
-
-
-def _instructions(step: ca.Function) -> Iterator[tuple[int, int, list[int], list[int]]]:
-    """``(index, operation, inputs, outputs)`` of every instruction of ``step``, in order."""
-    for k in range(step.n_instructions()):
-        yield k, step.instruction_id(k), step.instruction_input(k), step.instruction_output(k)
-
-
-def _pass_through(step: ca.Function) -> set[int]:
-    """Carried entries the step copies unchanged (``s_next[k] = s[k]``)."""
-    held: dict[int, int] = {}
-    same: set[int] = set()
-    for _, op, ins, outs in _instructions(step):
-        if op == ca.OP_INPUT:
-            held[outs[0]] = ins[1] if ins[0] == 0 else -1
-        elif op == ca.OP_OUTPUT:
-            if held.get(ins[0], -2) == outs[1]:
-                same.add(outs[1])
-        else:
-            held[outs[0]] = -1
-    return same
-
-
-@dataclass
-class _Plan:
-    """The step's operations sorted by where they run.
-
-    ``block``: once per block (constants, pass-through entries); ``uniform``:
-    scalars once per step; ``pieces``: the step's lane loops in order, each a
-    list of nodes, or a node run lane by lane through the C library (a cut).
-    """
-
-    select_minmax: bool
-    block: list[Node] = field(default_factory=list)
-    uniform: list[Node] = field(default_factory=list)
-    pieces: list[list[Node] | Node] = field(default_factory=lambda: [[]])
-    outputs: dict[int, Value] = field(default_factory=dict)
-    memo: dict[tuple[int, tuple[str, ...]], Value] = field(default_factory=dict)
-
-    def add(self, k: int, op: int, args: tuple[Value, ...]) -> Value:
-        """The value of ``op(*args)`` (instruction ``k``), reusing an identical one."""
-        key = (op, tuple(a.name for a in args))
-        if key in self.memo:
-            return self.memo[key]
-        per_lane, per_step = any(a.per_lane for a in args), any(a.per_step for a in args)
-        out = Value(f"{'v' if per_lane else 'c'}{k}", per_lane, per_step, per_lane and not per_step)
-        node = Node(out, op, args)
-        if not per_step:
-            self.block.append(node)
-        elif not per_lane:
-            self.uniform.append(node)
-        elif _expression(node, self.select_minmax) is None and op != ca.OP_FMOD:
-            self._cut(node)
-        else:
-            self._in_loop(node)
-        self.memo[key] = out
-        return out
-
-    def _in_loop(self, node: Node) -> None:
-        """Append to the current lane loop; an ``fmod`` then cuts for its slow lanes."""
-        segment = len(self.pieces) - 1
-        node.out.segment = segment
-        for arg in node.args:
-            self.use(arg, segment)
-        self.pieces[-1].append(node)  # type: ignore[union-attr]
-        if node.op == ca.OP_FMOD:
-            self._cut(node, computed=True)
-
-    def _cut(self, node: Node, computed: bool = False) -> None:
-        """Run ``node`` lane by lane between two lane loops; its values live in arrays."""
-        for value in (node.out, *node.args):
-            value.array = value.array or value.per_lane
-        if not computed:
-            node.out.segment = len(self.pieces)
-        self.pieces += [node, []]
-
-    def use(self, value: Value, segment: int) -> None:
-        """A use in lane loop ``segment``: a value from another loop must be an array."""
-        if value.per_lane and value.segment != segment:
-            value.array = True
-
-
-def _plan(step: ca.Function, select_minmax: bool) -> _Plan:
-    """Walk the algorithm once (work slots renamed to one C name per value)."""
-    plan, slots, fixed = _Plan(select_minmax), {}, _pass_through(step)
-    for k, op, ins, outs in _instructions(step):
-        if op == ca.OP_OUTPUT:
-            plan.outputs[outs[1]] = slots[ins[0]]
-        elif op == ca.OP_INPUT:
-            at = f"st[{ins[1]}]" if ins[0] == 0 else f"uk[{ins[1]}]"
-            slots[outs[0]] = Value(at, ins[0] == 0, ins[0] != 0 or ins[1] not in fixed, ins[0] == 0)
-        elif op == ca.OP_CONST:
-            slots[outs[0]] = Value(_literal(step.instruction_constant(k)), False, False)
-        else:
-            slots[outs[0]] = plan.add(k, op, tuple(slots[i] for i in ins))
-    last = len(plan.pieces) - 1
-    for value in plan.outputs.values():
-        plan.use(value, last)
-    return plan
-
-
-def _expression(node: Node, select_minmax: bool) -> str | None:
-    """Infix C of an operation exact in any width, lane ``i``; None for the others."""
-    ops = [a.at() for a in node.args]
-    if node.op in _UNARY:
-        return _UNARY[node.op].format(x=ops[0])
-    if node.op in _BINARY:
-        return _BINARY[node.op].format(x=ops[0], y=ops[1])
-    if select_minmax and node.op in _MINMAX_SELECT:
-        return _MINMAX_SELECT[node.op].format(x=ops[0], y=ops[1])
-    return None
-
-
 def _call(node: Node) -> str:
     """The C library call of ``node`` in lane ``i``."""
-    name = _LIBM.get(node.op)
+    name = LIBM.get(node.op)
     if name is None:
         raise ToolboxError(f"SIMD kernel: CasADi operation {node.op} is not supported")
     return f"{name}({', '.join(a.at() for a in node.args)})"
@@ -280,10 +102,14 @@ def _statement(node: Node, select_minmax: bool) -> str:
     """C computing ``node.out`` in lane ``i`` (or as a scalar)."""
     out = node.out
     lhs = f"{out.name}[i]" if out.array else f"const double {out.name}"
-    if node.op == ca.OP_FMOD and out.per_lane:
+    if node.op == ca.OP_FMOD and out.per_lane:  # both arms computed, then a select
         x, y = (a.at() for a in node.args)
-        return f"{lhs} = fabs({x}) < fabs({y}) ? {x} : copysign(fabs({x}) - fabs({y}), {x});"
-    expr = _expression(node, select_minmax)
+        near = f"{out.name}_near"
+        return (
+            f"const double {near} = copysign(fabs({x}) - fabs({y}), {x}); "
+            f"{lhs} = fabs({x}) < fabs({y}) ? {x} : {near};"
+        )
+    expr = expression(node, select_minmax)
     return f"{lhs} = {expr if expr is not None else _call(node)};"
 
 
@@ -292,7 +118,7 @@ def _block_lines(nodes: list[Node], select_minmax: bool) -> list[str]:
     lines = []
     for node in nodes:
         if node.out.per_lane:
-            expr = _expression(node, select_minmax)
+            expr = expression(node, select_minmax)
             lines += [f"lane {node.out.name};", f"LANES {node.out.name}[i] = "
                       f"{expr if expr is not None else _call(node)};"]  # fmt: skip
         else:
@@ -300,18 +126,20 @@ def _block_lines(nodes: list[Node], select_minmax: bool) -> list[str]:
     return lines
 
 
-def _step_lines(plan: _Plan) -> list[str]:
+def _step_lines(plan: Plan) -> list[str]:
     """One step: the uniform scalars, then the lane loops and cuts, then the writes."""
     nodes = [n for p in plan.pieces for n in (p if isinstance(p, list) else [p])]
     arrays = dict.fromkeys(n.out.name for n in nodes if n.out.array)
-    lines = [_statement(n, plan.select_minmax) for n in plan.uniform]
+    lines = [f"lane ug{j}; LANES ug{j}[i] = u[go[i] + k * NU + {j}];" for j in sorted(plan.gathers)]
+    lines += [_statement(n, plan.select_minmax) for n in plan.uniform]
     lines += [f"lane {name};" for name in arrays]
     for piece in plan.pieces[:-1]:
         if isinstance(piece, Node):
             lines.append(_cut_line(piece))
         elif piece:
             lines += _loop(piece, plan.select_minmax, [])
-    return lines + _loop(plan.pieces[-1], plan.select_minmax, _writes(plan.outputs))
+    tail = [f"rec[(k * NREC + {j}) * W + i] = {v.at()};" for j, v in sorted(plan.records.items())]
+    return lines + _loop(plan.pieces[-1], plan.select_minmax, tail + _writes(plan.outputs))
 
 
 def _cut_line(node: Node) -> str:
@@ -338,42 +166,70 @@ def _writes(outputs: dict[int, Value]) -> list[str]:
     return reads + [f"st[{j}][i] = o{j};" for j in changed]
 
 
-def simd_source(step: ca.Function, n_steps: int, width: int, select_minmax: bool) -> str:
+def _alignment(width: int) -> int:
+    """Bytes a lane array is aligned to: the largest power of two dividing its size, at
+    most a cache line (an array's alignment may not exceed its size)."""
+    size = 8 * width
+    return min(64, size & -size)
+
+
+def simd_source(
+    step: ca.Function,
+    n_steps: int,
+    width: int,
+    select_minmax: bool,
+    grouped: frozenset[int] = frozenset(),
+) -> str:
     """C of ``closed_loop_batch`` running ``step`` over ``n_steps`` steps, ``width`` lanes.
 
     Parameters
     ----------
     step : casadi.Function
-        SX function ``(s, u) -> s_next``, dense column vectors; ``s_next`` has the
-        length of ``s``.
+        SX function ``(s, u) -> s_next`` or ``(s, u) -> (s_next, rec)``, dense
+        column vectors; ``s_next`` has the length of ``s``, ``rec`` (NREC entries)
+        is written at every step.
     n_steps : int
         Horizon N (steps).
     width : int
         Lanes W (candidates per block).
     select_minmax : bool
         Write ``fmin``/``fmax`` as selects (exact for the x86-64 C library).
+    grouped : frozenset of int
+        Entries of ``u`` that each row takes from its own group's inputs (the
+        others are shared by every row and read from group 0).
 
     Returns
     -------
     str
-        C source. ``closed_loop_batch(n, s0, U, s_out)``: ``s0`` and ``s_out`` are
-        (n, n_s) row-major, ``U`` is (n_u, N) column-major (one column per step).
+        C source. ``closed_loop_batch(n, s0, U, grp, s_out, rec)``: ``s0`` and
+        ``s_out`` are (n, n_s) row-major; ``U`` holds G input matrices one after
+        the other, each (n_u, N) column-major (one column per step); ``grp`` (n,)
+        gives each row's group (NULL: every row on group 0); ``rec`` (a step with
+        records only, else ignored) receives them block by block, shape
+        (ceil(n / W), N, NREC, W): room for the padded last block is needed.
     """
     if not step.is_a("SXFunction"):
         raise ToolboxError("SIMD kernel: the step must be an SX function")
     n_s, n_u = step.nnz_in(0), step.nnz_in(1)
-    if step.nnz_out(0) != n_s or step.n_in() != 2 or step.n_out() != 1:
+    if step.nnz_out(0) != n_s or step.n_in() != 2 or step.n_out() not in (1, 2):
         raise ToolboxError("SIMD kernel: the step must map (s, u) to s_next of the size of s")
-    plan = _plan(step, select_minmax)
+    n_rec = step.nnz_out(1) if step.n_out() == 2 else 0
+    plan = make_plan(step, select_minmax, grouped)
+    rec_param = ", double* restrict rec" if n_rec else ""
+    rec_arg = ", rec + b0 * (long long)(NSTEPS * NREC)" if n_rec else ""
+    prelude = _PRELUDE.format(
+        width=width, n_s=n_s, n_u=n_u, n_steps=n_steps, align=_alignment(width)
+    )
     lines = [
-        _PRELUDE.format(width=width, n_s=n_s, n_u=n_u, n_steps=n_steps),
-        "static void closed_loop_block(lane* restrict st, const double* restrict u) {",
+        prelude + f"#define NREC {n_rec}\n",
+        "static void closed_loop_block(lane* restrict st, const double* restrict u,",
+        f"                              const long long* restrict go{rec_param}) {{",
         *(f"  {line}" for line in _block_lines(plan.block, select_minmax)),
         "  for (long k = 0; k < NSTEPS; ++k) {",
         "    const double* uk = u + k * NU;",
         *(f"    {line}" for line in _step_lines(plan)),
         "  }",
         "}",
-        _DRIVER,
+        _DRIVER.replace("{rec_arg}", rec_arg),
     ]
     return "\n".join(lines)
