@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from toolbox.config_io import require
 from toolbox.control.base import Array, HeadingLaw, NominalModel
 from toolbox.control.fosmc import DEFAULT_SWITCHING, FirstOrderSMC
@@ -13,9 +15,15 @@ from toolbox.plant.model import SwayYawModel
 
 
 def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None) -> HeadingLaw:
-    """The law named ``kind`` (default ``s.kind``), nominal model from the linearisation."""
+    """The law named ``kind`` (default ``s.kind``), nominal model from the linearisation.
+
+    ``model`` is the controller's model of the plant at the measured speed (the
+    nominal coefficients); a speed-scheduled law also gets ``C3h0``, the same model's
+    rudder effectiveness at ``s.design_speed``.
+    """
     kind = kind or s.kind
     nominal = NominalModel.from_paper_form(model.paper_form, s.nominal_scale)  # type: ignore[arg-type]
+    schedule = s.schedule(kind)
     return build_law(
         kind,
         nominal,
@@ -25,7 +33,17 @@ def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None
         anti_windup=s.anti_windup,
         discretisation=s.sosmc.discretisation,
         switching=s.fosmc.switching,
+        schedule=schedule,
+        feedforward=s.pid.feedforward,
+        design_C3h=design_rudder_gain(s, model) if schedule == "speed" else None,
     )
+
+
+def design_rudder_gain(s: ControllerSettings, model: SwayYawModel) -> float:
+    """``C3h0``: the nominal rudder effectiveness at ``s.design_speed`` (1/s^2), from the
+    same coefficients and ``nominal_scale`` as the model at the measured speed."""
+    at_design = replace(model, speed=s.design_speed)
+    return NominalModel.from_paper_form(at_design.paper_form, s.nominal_scale).C3h  # type: ignore[arg-type]
 
 
 def build_law(
@@ -38,21 +56,33 @@ def build_law(
     anti_windup: bool = True,
     discretisation: str = "explicit",
     switching: str = DEFAULT_SWITCHING,
+    schedule: str = "none",
+    feedforward: str = "none",
+    design_C3h: float | None = None,
 ) -> HeadingLaw:
     """The law named ``kind`` from its settings.
 
-    ``nominal`` is needed by ``sosmc`` and ``fosmc`` (PID has none); ``delta_max``
-    (rad) is the rudder limit the anti-windup knows, ``dt`` the sample period (s).
-    ``discretisation`` applies to ``sosmc``, ``switching`` to ``fosmc``.
+    ``nominal`` is needed by ``sosmc`` and ``fosmc``, and by ``pid`` when it is
+    scheduled or fed forward (the plain PID ignores it); ``delta_max`` (rad) is the
+    rudder limit the anti-windup knows, ``dt`` the sample period (s).
+    ``discretisation`` applies to ``sosmc``, ``switching`` to ``fosmc``, ``schedule``
+    (with ``design_C3h``, 1/s^2) to ``fosmc`` and ``pid``, ``feedforward`` to ``pid``.
     """
     require(kind in CONTROLLERS, "controller", kind, ", ".join(CONTROLLERS))
     if kind == "pid":
-        return PID(delta_max, dt, anti_windup)
+        if schedule == "none" and feedforward == "none":
+            return PID(delta_max, dt, anti_windup)  # the plain PID reads no model
+        if nominal is None:
+            raise ConfigError(
+                "controller pid: the speed schedule and the feed-forward need a nominal model "
+                "(C1, C2, C3)"
+            )
+        return PID(delta_max, dt, anti_windup, nominal, use_beta, schedule, feedforward, design_C3h)
     if nominal is None:
         raise ConfigError(f"controller {kind} needs a nominal model (C1, C2, C3)")
     if kind == "sosmc":
         return SuperTwisting(nominal, delta_max, dt, use_beta, anti_windup, discretisation)
-    return FirstOrderSMC(nominal, delta_max, dt, use_beta, switching)
+    return FirstOrderSMC(nominal, delta_max, dt, use_beta, switching, schedule, design_C3h)
 
 
 def default_gains(s: ControllerSettings, kind: str | None = None) -> Array:

@@ -3,10 +3,16 @@
 ::
 
     x       = lam e + e_dot
-    delta_c = U_eq - k s(x / phi)
+    delta_c = U_eq - sigma k s(x / phi)
 
 with the switching function ``s`` = ``sign`` (pure SMC), ``sat`` or ``tanh``
-(boundary layer of width ``phi``, rad/s). ``U_eq`` as for the super-twisting law.
+(boundary layer of width ``phi``, rad/s). ``U_eq`` as for the super-twisting law
+(the nominal model at the measured speed). ``schedule = "none"`` gives ``sigma = 1``:
+``k`` is a rudder amplitude (rad) whatever the speed; ``"speed"`` gives
+``sigma = C3h0 / C3h(U)`` (:mod:`toolbox.control.schedule`): the switching term is the
+yaw acceleration ``k C3h0`` (rad/s^2) divided by the model's rudder effectiveness at
+the measured speed, as ``U_eq`` divides its acceleration, and ``k`` is the rudder
+amplitude at the design speed.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from toolbox.control.base import (
 )
 from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
+from toolbox.control.schedule import check_schedule, scheduled
 
 SWITCHING = ("sign", "sat", "tanh")
 #: The one default switching function (the law's and ``[controller.fosmc]``'s).
@@ -43,13 +50,34 @@ FOSMC_GAINS = (
 
 @dataclass(frozen=True)
 class FirstOrderSMC:
-    """First-order SMC law; gains ``(lam, k, phi)``; ``phi`` is unused with ``sign``."""
+    """First-order SMC law; gains ``(lam, k, phi)``; ``phi`` is unused with ``sign``.
+
+    Parameters
+    ----------
+    nominal : NominalModel
+        C1h, C2h, C3h at the measured speed (U_eq and the schedule).
+    delta_max : float
+        Rudder saturation, rad.
+    dt : float
+        Controller sample period, s.
+    use_beta : bool
+        Use the measured sideslip in U_eq.
+    switching : {"sign", "sat", "tanh"}
+        Switching function.
+    schedule : {"none", "speed"}
+        ``speed``: the switching term times ``C3h0 / C3h(U)``.
+    design_C3h : float, optional
+        ``C3h0``, the nominal rudder effectiveness at the design speed, 1/s^2
+        (``schedule = "speed"``).
+    """
 
     nominal: NominalModel
     delta_max: float
     dt: float = 0.01
     use_beta: bool = True
     switching: str = DEFAULT_SWITCHING
+    schedule: str = "none"
+    design_C3h: float | None = None
 
     name = "fosmc"
     gain_specs = FOSMC_GAINS
@@ -63,6 +91,7 @@ class FirstOrderSMC:
             self.switching,
             ", ".join(SWITCHING),
         )
+        check_schedule(self.name, self.schedule, self.design_C3h)
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 3); all finite and > 0."""
@@ -82,7 +111,7 @@ class FirstOrderSMC:
             switch = ops.clip(x / phi, -1.0, 1.0)
         else:
             switch = ops.tanh(x / phi)
-        u_sw = -k * switch
+        u_sw = scheduled(self.name, -k * switch, self.nominal, self.design_C3h, self.schedule)
         aux = {"e": e, "e_dot": e_dot, "x": x, "nu": 0.0, "u_eq": u_eq, "u_st": u_sw}
         return u_eq + u_sw, z0, aux
 

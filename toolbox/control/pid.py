@@ -1,13 +1,21 @@
-"""PID heading autopilot (baseline).
+"""PID heading autopilot (baseline), optionally speed-scheduled with model feed-forward.
 
 ::
 
-    delta_c = -(kp e + ki I + kd e_dot),   I_dot = e
+    delta_c = delta_ff - sigma (kp e + ki I + kd e_dot),   I_dot = e
 
 with ``e = ssa(psi - psi_d)``, ``e_dot = r - psi_d_dot`` (derivative on the
 measured yaw rate, no derivative kick) and conditional integration while the
 command saturates. The minus sign: a positive rudder turns the vehicle to
 starboard (positive yaw acceleration).
+
+``sigma`` and ``delta_ff`` come from the controller's nominal model at the measured
+speed (:mod:`toolbox.control.schedule`): ``schedule = "none"`` gives ``sigma = 1``
+(the gains act on the rudder directly), ``"speed"`` gives ``sigma = C3h0 / C3h(U)``
+(the gains are those of the design speed ``U0``); ``feedforward = "none"`` gives
+``delta_ff = 0``, ``"reference"`` ``psi_d_ddot / C3h``, ``"model"``
+``(psi_d_ddot - C1h r - C2h beta) / C3h``. With both off (the default) the law is the
+plain PID and needs no model.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ from typing import Any
 from toolbox.control.base import (
     Array,
     Measurement,
+    NominalModel,
     Reference,
     batch_step,
     check_gain_matrix,
@@ -27,6 +36,12 @@ from toolbox.control.base import (
 )
 from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
+from toolbox.control.schedule import (
+    check_feedforward,
+    check_schedule,
+    feedforward_rudder,
+    scheduled,
+)
 
 #: The gains of the PID law, in column order.
 PID_GAINS = (
@@ -38,16 +53,46 @@ PID_GAINS = (
 
 @dataclass(frozen=True)
 class PID:
-    """PID law; gains ``(kp, ki, kd)`` (kp > 0, ki >= 0, kd >= 0)."""
+    """PID law; gains ``(kp, ki, kd)`` (kp > 0, ki >= 0, kd >= 0).
+
+    Parameters
+    ----------
+    delta_max : float
+        Rudder saturation, rad (for anti-windup).
+    dt : float
+        Controller sample period, s.
+    anti_windup : bool
+        Conditional integration of ``I`` while saturated.
+    nominal : NominalModel, optional
+        C1h, C2h, C3h at the measured speed; needed by the schedule and the feed-forward.
+    use_beta : bool
+        ``model`` feed-forward uses the measured sideslip (``C2h beta``).
+    schedule : {"none", "speed"}
+        ``speed``: the feedback times ``C3h0 / C3h(U)``.
+    feedforward : {"none", "reference", "model"}
+        The model-based feed-forward ``delta_ff`` (module docstring).
+    design_C3h : float, optional
+        ``C3h0``, the nominal rudder effectiveness at the design speed, 1/s^2
+        (``schedule = "speed"``).
+    """
 
     delta_max: float
     dt: float = 0.01
     anti_windup: bool = True
+    nominal: NominalModel | None = None
+    use_beta: bool = True
+    schedule: str = "none"
+    feedforward: str = "none"
+    design_C3h: float | None = None
 
     name = "pid"
     gain_specs = PID_GAINS
     gain_names = names_of(PID_GAINS)
     n_states = 1
+
+    def __post_init__(self) -> None:
+        check_schedule(self.name, self.schedule, self.design_C3h)
+        check_feedforward(self.name, self.feedforward)
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 3): kp > 0, ki >= 0, kd >= 0, all finite."""
@@ -59,12 +104,19 @@ class PID:
         """The law for gain columns ``g = (kp, ki, kd)`` and state ``z0`` = the integral of e."""
         kp, ki, kd = g[0], g[1], g[2]
         e, e_dot = tracking_errors(meas, ref, ops)
-        delta_c = -(kp * e + ki * z0 + kd * e_dot)
+        u_fb = -(kp * e + ki * z0 + kd * e_dot)
+        u_fb = scheduled(self.name, u_fb, self.nominal, self.design_C3h, self.schedule)
+        u_ff = feedforward_rudder(
+            self.name, self.nominal, meas, ref, self.feedforward, self.use_beta
+        )
+        delta_c = u_fb if u_ff is None else u_ff + u_fb
+        # The integral enters delta_c with the sign of -ki (sigma > 0).
         integral_next = conditional_integration(
             z0, e, -ki, delta_c, self.delta_max, self.dt, self.anti_windup, ops
         )
-        # PID has no sliding variable: x is reported as zero.
-        aux = {"e": e, "e_dot": e_dot, "x": 0.0, "nu": z0, "u_eq": 0.0, "u_st": delta_c}
+        # PID has no sliding variable: x is reported as zero; u_eq is the feed-forward.
+        u_eq = 0.0 if u_ff is None else u_ff
+        aux = {"e": e, "e_dot": e_dot, "x": 0.0, "nu": z0, "u_eq": u_eq, "u_st": u_fb}
         return delta_c, integral_next, aux
 
     def step(

@@ -15,6 +15,7 @@ from toolbox.control.base import Array
 from toolbox.control.fosmc import DEFAULT_SWITCHING, FirstOrderSMC
 from toolbox.control.gains import default_values, gains_to_array
 from toolbox.control.pid import PID
+from toolbox.control.schedule import check_feedforward, check_schedule
 from toolbox.control.sosmc import DISCRETISATIONS, SuperTwisting
 
 #: Law class by controller name.
@@ -55,21 +56,41 @@ class SoSMCGains:
 
 @dataclass(frozen=True)
 class FoSMCGains:
-    """First-order SMC: ``lam`` 1/s, switching gain ``k`` rad, layer ``phi`` rad/s."""
+    """First-order SMC: ``lam`` 1/s, switching gain ``k`` rad, layer ``phi`` rad/s.
+
+    ``schedule``: ``none`` (``k`` a rudder amplitude at any speed, the default) or
+    ``speed`` (``k`` the amplitude at ``[controller] design_speed``, scheduled with the
+    nominal model's rudder effectiveness, :mod:`toolbox.control.schedule`).
+    """
 
     lam: float = _FOSMC["lam"]
     k: float = _FOSMC["k"]
     phi: float = _FOSMC["phi"]
     switching: str = DEFAULT_SWITCHING
+    schedule: str = "none"
+
+    def __post_init__(self) -> None:
+        check_schedule("fosmc", self.schedule, 1.0)
 
 
 @dataclass(frozen=True)
 class PIDGains:
-    """PID: ``kp`` (rad/rad), ``ki`` (1/s), ``kd`` (s)."""
+    """PID: ``kp`` (rad/rad), ``ki`` (1/s), ``kd`` (s), their schedule and feed-forward.
+
+    ``schedule``: ``none`` (the default) or ``speed`` (the gains are those of
+    ``[controller] design_speed``); ``feedforward``: ``none`` (the default),
+    ``reference`` or ``model`` (:mod:`toolbox.control.schedule`).
+    """
 
     kp: float = _PID["kp"]
     ki: float = _PID["ki"]
     kd: float = _PID["kd"]
+    schedule: str = "none"
+    feedforward: str = "none"
+
+    def __post_init__(self) -> None:
+        check_schedule("pid", self.schedule, 1.0)
+        check_feedforward("pid", self.feedforward)
 
 
 @dataclass(frozen=True)
@@ -78,6 +99,8 @@ class ControllerSettings:
 
     ``nominal_scale`` multiplies (C1h, C2h, C3h) of the linearisation, for
     robustness studies; ``use_beta`` feeds the measured sideslip to U_eq.
+    ``design_speed`` (m/s) is the speed ``U0`` at which the gains of a speed-scheduled
+    law (``schedule = "speed"``) are expressed: its nominal model's ``C3h0``.
     """
 
     kind: str = "sosmc"
@@ -85,6 +108,7 @@ class ControllerSettings:
     use_beta: bool = True
     anti_windup: bool = True
     nominal_scale: tuple[float, ...] = (1.0, 1.0, 1.0)
+    design_speed: float = 1.5
     sosmc: SoSMCGains = field(default_factory=SoSMCGains)
     fosmc: FoSMCGains = field(default_factory=FoSMCGains)
     pid: PIDGains = field(default_factory=PIDGains)
@@ -106,6 +130,16 @@ class ControllerSettings:
         require(
             self.nominal_scale[2] > 0, "controller.nominal_scale[2]", self.nominal_scale[2], "> 0"
         )
+        require(
+            0.0 < self.design_speed <= 10.0,
+            "controller.design_speed",
+            self.design_speed,
+            "0 < speed <= 10 m/s",
+        )
+
+    def schedule(self, kind: str | None = None) -> str:
+        """The ``schedule`` of law ``kind`` (default ``self.kind``; ``none`` for sosmc)."""
+        return getattr(getattr(self, kind or self.kind), "schedule", "none")
 
     def gains(self, kind: str | None = None) -> dict[str, float]:
         """The configured gains of law ``kind`` (default ``self.kind``), by name."""
