@@ -36,6 +36,9 @@ def _config(
     switching: str = "sat",
     rate_hz: float = 100.0,
     discretisation: str = "explicit",
+    schedule: str = "none",
+    feedforward: str = "none",
+    prefilter: bool = False,
     **plant: float,
 ) -> Config:
     cfg = Config()
@@ -43,10 +46,12 @@ def _config(
         cfg.controller,
         kind=kind,
         rate_hz=rate_hz,
-        fosmc=replace(cfg.controller.fosmc, switching=switching),
+        fosmc=replace(cfg.controller.fosmc, switching=switching, schedule=schedule),
         sosmc=replace(cfg.controller.sosmc, discretisation=discretisation),
+        pid=replace(cfg.controller.pid, schedule=schedule, feedforward=feedforward),
     )
-    return replace(cfg, controller=ctrl, plant=replace(cfg.plant, **plant))
+    sim = replace(cfg.simulation, prefilter=replace(cfg.simulation.prefilter, enabled=prefilter))
+    return replace(cfg, controller=ctrl, plant=replace(cfg.plant, **plant), simulation=sim)
 
 
 CASES = {
@@ -59,6 +64,16 @@ CASES = {
     "fosmc_sign": _config("fosmc", "sign"),
     "fosmc_tanh": _config("fosmc", "tanh"),
     "pid": _config("pid"),
+    # Speed-scheduled laws away from the design speed (sigma = (1.5 / 1.8)^2), model and
+    # reference feed-forward (a prefiltered reference, so psi_d_ddot is not zero).
+    "fosmc_sat_speed": _config("fosmc", "sat", schedule="speed", speed=1.8),
+    "pid_speed_model": _config("pid", schedule="speed", feedforward="model", speed=1.8),
+    "pid_speed_reference_prefilter": _config(
+        "pid", schedule="speed", feedforward="reference", prefilter=True, speed=1.2
+    ),
+    "pid_model_hold2_rate_limit": _config(
+        "pid", rate_hz=50.0, feedforward="model", rudder_rate_max_deg_s=20.0
+    ),
 }
 
 

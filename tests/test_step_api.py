@@ -77,7 +77,34 @@ def foreign_loop(
 def test_the_step_api_reproduces_the_simulator(
     kind: str, discretisation: str, rate_hz: float
 ) -> None:
-    loop = quiet_loop(kind, discretisation, rate_hz, prefilter=False)
+    assert_step_api_reproduces(quiet_loop(kind, discretisation, rate_hz, prefilter=False))
+
+
+#: Speed-scheduled laws with feed-forward (``[controller.<law>]`` keys), off the design speed.
+SCHEDULED = [
+    ("pid", {"schedule": "speed", "feedforward": "model"}),
+    ("pid", {"schedule": "speed", "feedforward": "reference"}),
+    ("pid", {"schedule": "none", "feedforward": "model"}),
+    ("fosmc", {"schedule": "speed"}),
+]
+
+
+@pytest.mark.parametrize(("kind", "options"), SCHEDULED)
+def test_the_step_api_reproduces_the_simulator_for_scheduled_laws(
+    kind: str, options: dict[str, str]
+) -> None:
+    base = quiet_loop(kind, "explicit", 100.0, prefilter=True).config
+    ctrl = replace(base.controller, **{kind: replace(getattr(base.controller, kind), **options)})
+    # A brisk prefilter: psi_d_ddot, which the feed-forward reads, is far from zero.
+    sim = replace(base.simulation, prefilter=Prefilter(enabled=True, omega=1.5))
+    cfg = replace(base, controller=ctrl, plant=replace(base.plant, speed=1.8), simulation=sim)
+    loop = build_closed_loop(cfg, kind, ("turn",))
+    assert loop.law.schedule == options["schedule"]
+    assert_step_api_reproduces(loop)
+
+
+def assert_step_api_reproduces(loop: ClosedLoop) -> None:
+    """A foreign loop around :class:`HeadingController` gives the simulator's traces."""
     sig = loop.signals[0]
     gains = loop.default_gains * 1.2
     batch = simulate(loop.model, loop.law, gains[None, :], sig)

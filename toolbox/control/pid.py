@@ -13,9 +13,10 @@ starboard (positive yaw acceleration).
 speed (:mod:`toolbox.control.schedule`): ``schedule = "none"`` gives ``sigma = 1``
 (the gains act on the rudder directly), ``"speed"`` gives ``sigma = C3h0 / C3h(U)``
 (the gains are those of the design speed ``U0``); ``feedforward = "none"`` gives
-``delta_ff = 0``, ``"reference"`` ``psi_d_ddot / C3h``, ``"model"``
-``(psi_d_ddot - C1h r - C2h beta) / C3h``. With both off (the default) the law is the
-plain PID and needs no model.
+``delta_ff = 0``, ``"reference"`` ``psi_d_ddot / C3h`` (the reference's yaw
+acceleration), ``"model"`` ``(psi_d_ddot - C1h r - C2h beta) / C3h`` (the model inverted
+on the measured state, as in the super-twisting ``U_eq``). With both off (the default)
+the law is the plain PID and needs no model.
 """
 
 from __future__ import annotations

@@ -14,9 +14,9 @@ the same way:
   scheduled law reproduces the unscheduled one bit for bit there.
 * **feed-forward** (PID, ``feedforward``): ``reference`` adds the reference's yaw
   acceleration through the model, ``psi_d_ddot / C3h``; ``model`` also cancels the
-  model's damping, ``(psi_d_ddot - C1h r - C2h beta) / C3h`` (``C2h beta`` only when
-  the sideslip is measured, ``use_beta``), the equivalent control of the
-  super-twisting law without its ``lam e_dot`` term.
+  model's damping on the measured state, ``(psi_d_ddot - C1h r - C2h beta) / C3h``
+  (``C2h beta`` only when the sideslip is measured, ``use_beta``): the super-twisting
+  law's equivalent control without its ``lam e_dot`` term, i.e. the same information.
 
 Both use arithmetic alone (``+ - * /``), so numpy arrays, floats and CasADi symbols
 all pass through: the numpy simulator, the compiled kernel, the symbolic layer and the
@@ -83,14 +83,15 @@ def feedforward_rudder(
 ) -> Any:
     """The model-based feed-forward rudder, rad (``None`` for ``mode = "none"``).
 
-    ``reference``: ``psi_d_ddot / C3h``; ``model``: ``(psi_d_ddot - C1h r - C2h beta) / C3h``.
+    ``reference``: ``psi_d_ddot / C3h``; ``model``: ``(psi_d_ddot - C1h r - C2h beta) / C3h``
+    (``C2h beta`` with ``use_beta``).
     """
     if mode == "none":
         return None
     model = model_of(law, nominal)
-    acc = ref.psi_d_ddot
-    if mode == "model":
-        acc = acc - model.C1h * meas.r
-        if use_beta:
-            acc = acc - model.C2h * meas.beta
+    if mode == "reference":
+        return ref.psi_d_ddot / model.C3h
+    acc = ref.psi_d_ddot - model.C1h * meas.r
+    if use_beta:
+        acc = acc - model.C2h * meas.beta
     return acc / model.C3h

@@ -1,0 +1,165 @@
+"""Speed-scheduled PID and first-order SMC with model feed-forward (control/schedule.py).
+
+At the design speed with the feed-forward off the scheduled laws are the plain ones,
+bit for bit; away from it the schedule is the nominal model's rudder effectiveness
+ratio, (U0 / U)^2; the scheduled PID with model feed-forward keeps its step response
+across speeds where the plain PID does not; bad settings are one-line errors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from toolbox.cli import main
+from toolbox.config import Config, load_config
+from toolbox.control.base import NominalModel
+from toolbox.control.factory import build_law
+from toolbox.control.pid import PID
+from toolbox.errors import ConfigError
+from toolbox.plant.params import DisturbanceSettings
+from toolbox.profiles import load_profile
+from toolbox.sim.scenarios import Prefilter
+from toolbox.sim.setup import ClosedLoop, build_closed_loop
+from toolbox.sim.signals import SensorSettings
+from toolbox.tuning.ensemble import TUNING_STREAM, draw_members
+
+QUIET = SensorSettings(0.0, 0.0, 0.0)
+CALM = DisturbanceSettings(bias=0.0, amplitude=0.0)
+
+
+def loop(
+    kind: str,
+    speed: float = 1.5,
+    schedule: str = "none",
+    feedforward: str = "none",
+    scenarios: tuple[str, ...] = ("setpoint2",),
+    **cfg_fields: object,
+) -> ClosedLoop:
+    """The default problem with law ``kind``, its schedule and feed-forward, at ``speed``."""
+    cfg = replace(Config(), **cfg_fields)  # type: ignore[arg-type]
+    c = cfg.controller
+    ctrl = replace(
+        c,
+        kind=kind,
+        pid=replace(c.pid, schedule=schedule, feedforward=feedforward),
+        fosmc=replace(c.fosmc, schedule=schedule),
+    )
+    cfg = replace(cfg, controller=ctrl, plant=replace(cfg.plant, speed=speed))
+    return build_closed_loop(cfg, scenarios=scenarios)
+
+
+@pytest.mark.parametrize("kind", ["pid", "fosmc"])
+def test_at_the_design_speed_the_scheduled_law_is_the_plain_one_bit_for_bit(kind: str) -> None:
+    plain, sched = loop(kind), loop(kind, schedule="speed")
+    assert sched.law.schedule == "speed" and sched.law.design_C3h == sched.law.nominal.C3h
+    gains = np.array([plain.default_gains, 2.5 * plain.default_gains])  # linear and saturating
+    for a, b in zip(plain.simulate(gains), sched.simulate(gains), strict=True):
+        for name, trace in a.traces.items():
+            np.testing.assert_array_equal(trace, b.traces[name], err_msg=name)
+
+
+@pytest.mark.parametrize("kind", ["pid", "fosmc"])
+def test_away_from_it_the_schedule_is_the_models_rudder_ratio(kind: str) -> None:
+    """On the speed-scaled nominal model ``C3h0 / C3h(U) = (U0 / U)^2``, and the scheduled
+    command is the plain one's scheduled term times it (plain arithmetic, no model copy)."""
+    for speed in (1.0, 2.0):
+        sched = loop(kind, speed, "speed")
+        ratio = sched.law.design_C3h / sched.law.nominal.C3h
+        assert ratio == pytest.approx((1.5 / speed) ** 2, rel=1e-12)
+        plain = loop(kind, speed)
+        g = plain.default_gains[None, :]
+        a, b = plain.simulate(g)[0], sched.simulate(g)[0]
+        assert np.abs(a.traces["delta_c"] - b.traces["delta_c"]).max() > 0.05, "it schedules"
+    # The ensemble's members get their own speed's model and the design C3h0.
+    eng = load_profile("engineering")
+    for case in draw_members(eng, "pid", 3, TUNING_STREAM):
+        law = case.law
+        assert law.design_C3h == pytest.approx(1.5958140719212808, rel=1e-12)
+        assert law.design_C3h / law.nominal.C3h == pytest.approx((1.5 / case.model.speed) ** 2)
+
+
+def test_model_feedforward_is_the_equivalent_control_without_its_lam_term() -> None:
+    pid = loop("pid", 1.8, "none", "model", sensors=QUIET)
+    tr = pid.simulate(pid.default_gains[None, :])[0].traces
+    # U_eq = (psi_d_ddot - lam e_dot - C1h r - C2h beta) / C3h with lam = 0, psi_d_ddot = 0
+    # (a step), on the run's own measurements and the model at 1.8 m/s.
+    n = pid.law.nominal
+    assert n.C3h == pytest.approx(1.5958140719212808 * (1.8 / 1.5) ** 2, rel=1e-12)
+    expected = (-n.C1h * tr["r_meas"][0] - n.C2h * tr["beta"][0]) / n.C3h
+    np.testing.assert_allclose(tr["u_eq"][0], expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(tr["delta_c"][0], tr["u_eq"][0] + tr["u_st"][0])
+    # The reference feed-forward reads the reference alone: psi_d_ddot / C3h.
+    sim = replace(Config().simulation, prefilter=Prefilter(enabled=True, omega=1.0))
+    ref = loop("pid", 1.8, "none", "reference", sensors=QUIET, simulation=sim)
+    got = ref.simulate(ref.default_gains[None, :])[0].traces["u_eq"][0]
+    sig = ref.signals[0]
+    np.testing.assert_array_equal(got, sig.ref[2] / n.C3h)
+    assert np.abs(got).max() > 0.01, "the prefiltered reference accelerates"
+
+
+def _step_shape(kind: str, speed: float, schedule: str, feedforward: str) -> tuple[float, float]:
+    """Overshoot (%) and settling time (s) of a 10 deg step, noise and disturbance off."""
+    cl = loop(kind, speed, schedule, feedforward, ("setpoint1",), sensors=QUIET, disturbance=CALM)
+    gains = np.array([[0.5, 0.05, 1.5]])  # moderate: the rudder never saturates
+    m = cl.metrics(cl.simulate(gains))[0]
+    assert m["saturated_fraction"][0] == 0.0
+    return float(m["overshoot_pct"][0]), float(m["settling_time_s"][0])
+
+
+def test_the_scheduled_pid_keeps_its_step_response_across_speeds() -> None:
+    """Speeds 1-2 m/s on the nominal model: with the schedule and the model feed-forward
+    (the engineering profile's PID) overshoot and settling stay put; the plain PID's
+    overshoot more than doubles from 2 m/s to 1 m/s; the schedule alone is not enough
+    (the hull's damping C1 ~ U and Munk term C2 ~ U^2 do not follow C3h0 / C3h)."""
+    speeds = (1.0, 1.5, 2.0)
+    shapes = {
+        form: np.array([_step_shape("pid", u, *form) for u in speeds])
+        for form in (("speed", "model"), ("none", "none"), ("speed", "none"))
+    }
+    over, settle = shapes[("speed", "model")].T
+    assert np.ptp(over) < 1.0 and np.ptp(settle) < 0.5
+    plain = shapes[("none", "none")][:, 0]
+    assert plain[0] > 2.0 * plain[-1] and np.ptp(plain) > 20.0
+    assert np.ptp(shapes[("speed", "none")][:, 0]) > 5.0
+
+
+@pytest.mark.parametrize(
+    ("text", "culprit"),
+    [
+        ("[controller.pid]\nschedule = 'gain'\n", "controller.pid.schedule = 'gain'"),
+        ("[controller.pid]\nfeedforward = true\n", "controller.pid.feedforward"),
+        ("[controller.pid]\nfeedforward = 'psi'\n", "allowed: none, reference, model"),
+        ("[controller.fosmc]\nschedule = 'Speed'\n", "controller.fosmc.schedule"),
+        ("[controller.fosmc]\nfeedforward = 'model'\n", "unknown key 'feedforward'"),
+        ("[controller]\ndesign_speed = 0.0\n", "controller.design_speed = 0.0"),
+        ("[controller]\ndesign_speed = 'cruise'\n", "controller.design_speed"),
+    ],
+)
+def test_bad_schedule_settings_name_the_file_and_key(
+    tmp_path: Path, text: str, culprit: str
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    assert culprit in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_scheduled_law_without_its_model_is_refused_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(ConfigError, match="pid: the speed schedule and the feed-forward need"):
+        build_law("pid", None, 0.26, 0.01, feedforward="model")
+    with pytest.raises(ConfigError, match=r"controller.pid: schedule = 'speed' needs the design"):
+        PID(0.26, 0.01, nominal=NominalModel(-0.5, -6.8, 1.6), schedule="speed")
+    with pytest.raises(ConfigError, match=r"design C3h0 = -1.0 must be > 0"):
+        PID(0.26, schedule="speed", design_C3h=-1.0)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[controller.pid]\nschedule = 'fast'\n")
+    code = main(["simulate", "--controller", "pid", "--config", str(bad), "--json"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "controller.pid.schedule = 'fast'" in err and "\n" not in err
