@@ -35,6 +35,10 @@ ROW_KEYS = {
     "out_of_sample",
     "rudder_rate_rms_deg_s",
     "rudder_travel_deg",
+    "needs",
+    "deployable",
+    "deployable_reasons",
+    "certificate",
 }
 MARGIN_KEYS = {"min_margin", "binding", "deployable", "reasons"}
 
@@ -53,6 +57,12 @@ def test_compare_laws_tunes_every_law_alike() -> None:
         assert row["cost"] == res.cost and row["gains"] == res.best
         assert row["oos_mean"] == res.out_of_sample["mean"]
         assert row["in_sample"]["deployable"] == res.to_dict()["deployable"]
+        # The verdict is the tuning result's own, reasons and certificate included.
+        own = res.to_dict()
+        assert row["deployable"] == own["deployable"]
+        assert list(row["deployable_reasons"]) == list(own["deployable_reasons"])
+        assert row["certificate"] == own.get("certificate")
+        assert row["needs"]["gains"] == list(res.loop.law.gain_names)
         assert row["rudder_rate_rms_deg_s"] > 0 and row["rudder_travel_deg"] > 0
     json.dumps(rep, allow_nan=True)
     # The same as one plain tune() of that law: nothing in the comparison favours a law.

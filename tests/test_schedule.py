@@ -18,6 +18,7 @@ from toolbox.cli import main
 from toolbox.config import Config, load_config
 from toolbox.control.base import NominalModel
 from toolbox.control.factory import build_law
+from toolbox.control.needs import law_needs, needs_text
 from toolbox.control.pid import PID
 from toolbox.errors import ConfigError
 from toolbox.plant.params import DisturbanceSettings
@@ -163,3 +164,22 @@ def test_a_scheduled_law_without_its_model_is_refused_in_one_line(
     code = main(["simulate", "--controller", "pid", "--config", str(bad), "--json"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "controller.pid.schedule = 'fast'" in err and "\n" not in err
+
+
+def test_what_each_law_needs_is_read_off_the_law() -> None:
+    eng, paper = load_profile("engineering"), Config()
+    plain = law_needs(build_closed_loop(paper, "pid", ("setpoint1",)).law)
+    assert plain["model"] == [] and plain["measured"] == ["psi", "r"]
+    assert needs_text(plain).startswith("measured psi, r; reference psi_d, psi_d_dot; no model")
+    pid = law_needs(build_closed_loop(eng, "pid", ("setpoint1",)).law)
+    assert pid["measured"] == ["psi", "r", "beta"] and pid["reference"][-1] == "psi_d_ddot"
+    assert pid["model"] == ["C1h", "C2h", "C3h at the measured speed U", "C3h0 at the design speed"]
+    assert pid["settings"] == {"schedule": "speed", "feedforward": "model"}
+    fo = law_needs(build_closed_loop(eng, "fosmc", ("setpoint1",)).law)
+    assert fo["model"][-1] == "C3h0 at the design speed" and fo["settings"]["switching"] == "sat"
+    st = law_needs(build_closed_loop(eng, "sosmc", ("setpoint1",)).law)
+    assert st["model"] == ["C1h", "C2h", "C3h at the measured speed U"]
+    assert st["settings"] == {"discretisation": "implicit"}
+    sched_only = replace(eng.controller, pid=replace(eng.controller.pid, feedforward="none"))
+    law = build_closed_loop(replace(eng, controller=sched_only), "pid", ("setpoint1",)).law
+    assert law_needs(law)["model"] == ["C3h at the measured speed U", "C3h0 at the design speed"]

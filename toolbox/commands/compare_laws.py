@@ -59,13 +59,29 @@ def _yes(m: dict[str, Any]) -> str:
     return "yes" if m["deployable"] else "no"
 
 
+def _verdicts(rows: list[dict[str, Any]]) -> list[str]:
+    """Per law: what it needs, and its tuning result's verdict with the reasons."""
+    from toolbox.control.needs import needs_text
+
+    lines = []
+    for r in rows:
+        law = r["controller"]
+        lines.append(f"{law} needs: {needs_text(r['needs'])}")
+        if r["deployable"]:
+            lines.append(f"{law}: deployable")
+        else:
+            reasons = "; ".join(r["deployable_reasons"]) or "no reason given"
+            lines.append(f"{law}: NOT deployable: {reasons}")
+    return lines
+
+
 def format_comparison(rep: dict[str, Any]) -> str:
     """The plain-text report of a ``compare-laws`` dict: settings, table, legend."""
     from toolbox.commands.common import format_table, requirements_mode_text
 
     headers = [
         "law", "gains", "J in", "RMSE deg", "J out mean", "J out worst",
-        "min margin in", "min margin out", "deploy in", "deploy out",
+        "min margin in", "min margin out", "deploy in", "deploy out", "deployable",
         "rate RMS deg/s", "travel deg",
     ]  # fmt: skip
     rows = [
@@ -80,6 +96,7 @@ def format_comparison(rep: dict[str, Any]) -> str:
             _margin(r["out_of_sample"]),
             _yes(r["in_sample"]),
             _yes(r["out_of_sample"]),
+            _yes(r),
             r["rudder_rate_rms_deg_s"],
             r["rudder_travel_deg"],
         ]
@@ -93,6 +110,9 @@ def format_comparison(rep: dict[str, Any]) -> str:
     legend = (
         "min margin: smallest (limit - value) / limit over the active requirements, worst "
         "over scenarios x plants (negative: violated), and the requirement that binds; "
+        "deploy in / out: the requirements on the tuning plants / held-out plants; "
+        "deployable: the tuning result's own verdict; "
         "rudder effort on the nominal plant, mean over the scenarios"
     )
-    return f"{head}\n\n{format_table(headers, rows)}\n\n{legend}"
+    verdicts = "\n".join(_verdicts(rep["rows"]))
+    return f"{head}\n\n{format_table(headers, rows)}\n\n{verdicts}\n\n{legend}"

@@ -5,6 +5,12 @@ config (profile, requirements, ensemble), optimizer, budget, population and
 seed, on its ``full`` space (every gain of the law: the ``paper`` space exists
 for the super-twisting law only). One :class:`LawRow` per law summarises it.
 
+Each row says what the law needs (:func:`~toolbox.control.needs.law_needs`: measured
+signals, reference, nominal model, settings) and whether it is deployable with the
+reasons, exactly as the law's tuning result says it (``deployable`` and
+``deployable_reasons`` of :meth:`~toolbox.tuning.result.TuningResult.to_dict`, with
+its ``certificate`` block when the result has one): compare-laws adds no verdict of its own.
+
 Requirement margins are compared across requirements of different units as
 *relative* margins, ``(limit - value) / limit`` over the active requirements
 (finite limit); the binding requirement is the one with the smallest. Rudder
@@ -31,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from toolbox.config import Config
+from toolbox.control.needs import law_needs
 from toolbox.errors import ConfigError
 from toolbox.tuning.result import TuningResult
 from toolbox.tuning.run import check_tuning, resolve, tune
@@ -105,6 +112,14 @@ class LawRow:
         not scored).
     rudder_rate_rms_deg_s, rudder_travel_deg : float
         Rudder effort on the nominal plant, mean over the scenarios.
+    needs : dict
+        What the law reads besides its gains (:func:`~toolbox.control.needs.law_needs`).
+    deployable : bool
+        The tuning result's own verdict (``TuningResult.to_dict()["deployable"]``).
+    deployable_reasons : tuple of str
+        Its reasons (empty when deployable).
+    certificate : dict or None
+        The tuning result's ``certificate`` block, when it has one.
     """
 
     controller: str
@@ -118,6 +133,10 @@ class LawRow:
     out_of_sample: Margins
     rudder_rate_rms_deg_s: float
     rudder_travel_deg: float
+    needs: dict[str, Any]
+    deployable: bool
+    deployable_reasons: tuple[str, ...]
+    certificate: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able row (the margins as nested dicts)."""
@@ -141,9 +160,10 @@ def rudder_effort(res: TuningResult) -> tuple[float, float]:
 
 
 def law_row(res: TuningResult) -> LawRow:
-    """The :class:`LawRow` of one tuning result."""
+    """The :class:`LawRow` of one tuning result (its verdict is the result's own)."""
     oos = res.out_of_sample
     rate, travel = rudder_effort(res)
+    rep = res.to_dict()
     return LawRow(
         controller=res.controller,
         gains=res.best,
@@ -156,6 +176,10 @@ def law_row(res: TuningResult) -> LawRow:
         out_of_sample=NOT_SCORED if oos is None else margins(oos),
         rudder_rate_rms_deg_s=rate,
         rudder_travel_deg=travel,
+        needs=law_needs(res.loop.law),
+        deployable=bool(rep["deployable"]),
+        deployable_reasons=tuple(rep["deployable_reasons"]),
+        certificate=rep.get("certificate"),
     )
 
 
@@ -205,7 +229,7 @@ class LawComparison:
 
         records = []
         for row in self.rows:
-            rec = {k: v for k, v in row.to_dict().items() if not isinstance(v, dict)}
+            rec = {k: v for k, v in row.to_dict().items() if not isinstance(v, dict | list | tuple)}
             for tag, m in (("in", row.in_sample), ("out", row.out_of_sample)):
                 rec |= {f"{tag}_min_margin": m.min_margin, f"{tag}_binding": m.binding}
                 rec[f"{tag}_deployable"] = m.deployable
