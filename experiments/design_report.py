@@ -3,7 +3,10 @@
 Run from the repository root: ``python experiments/design_report.py [--budget N]``
 (a few minutes at the defaults). It tunes sosmc, fosmc and pid on the
 ``engineering`` profile with one optimizer, budget and seed
-(:func:`toolbox.tuning.compare_laws.compare_laws`), draws their step responses
+(:func:`toolbox.tuning.compare_laws.compare_laws`; the profile gives every law the
+same nominal model: the baselines speed-scheduled, PID with model feed-forward),
+says what each law needs and whether it is deployable by its tuning result's own
+verdict (certified, once the results carry a certificate), draws their step responses
 with the rate-limited rudder (``docs/figures/design_<law>.png``), traces the
 trade-off curve (``sosmc pareto``), tunes the super-twisting law on the
 ``paper`` profile, and compares the two verdicts.
@@ -65,6 +68,10 @@ def profile_settings(cfg: Any) -> dict[str, Any]:
         "noise_seeds": r.noise_seeds,
         "noise_pairing": r.noise_pairing,
         "sosmc_discretisation": cfg.controller.sosmc.discretisation,
+        "pid_schedule": cfg.controller.pid.schedule,
+        "pid_feedforward": cfg.controller.pid.feedforward,
+        "fosmc_schedule": cfg.controller.fosmc.schedule,
+        "design_speed": cfg.controller.design_speed,
     }
 
 
@@ -181,6 +188,7 @@ def problem_section(d: dict[str, Any]) -> str:
         f"+-{fmt(p['rudder_max_deg'])} deg and {fmt(p['rudder_rate_max_deg_s'])} deg/s\n"
         f"- set points: {', '.join(p['scenarios'])}\n"
         f"- super-twisting law: {p.get('sosmc_discretisation', 'explicit')} discretisation\n"
+        f"- {schedule_phrase(p)}\n"
         f"- robust ensemble: cost and requirements over {p['members']} plants{noise_phrase(p)} "
         f"(cost: {p['aggregate']} over them)\n"
         f"- requirements ({c['requirements_mode']}d), worst over set points x plants: "
@@ -191,8 +199,24 @@ def problem_section(d: dict[str, Any]) -> str:
     )
 
 
+def schedule_phrase(p: dict[str, Any]) -> str:
+    """How the baselines use the nominal model (section 1)."""
+    sched = {"speed": "speed-scheduled", "none": "unscheduled"}
+    ff = p.get("pid_feedforward", "none")
+    pid = f"PID {sched[p.get('pid_schedule', 'none')]}, feed-forward {ff}"
+    fo = f"first-order SMC {sched[p.get('fosmc_schedule', 'none')]}"
+    u0 = p.get("design_speed")
+    design = f" (gains expressed at the design speed {fmt(u0)} m/s)" if u0 else ""
+    return f"baselines: {pid}; {fo}{design}"
+
+
+def yes(flag: bool) -> str:
+    """``yes`` / ``no``."""
+    return "yes" if flag else "no"
+
+
 def designs_section(d: dict[str, Any]) -> str:
-    """Section 2: gains, costs, deployability, rudder effort of each law."""
+    """Section 2: gains, costs, deployability (the tuning result's verdict), rudder effort."""
     rows = [
         [
             LAW_NAMES[r["controller"]],
@@ -200,20 +224,83 @@ def designs_section(d: dict[str, Any]) -> str:
             fmt(r["cost"]),
             fmt(r["default_cost"]),
             fmt(r["oos_mean"]),
-            "yes" if r["in_sample"]["deployable"] else "no",
-            "yes" if r["out_of_sample"]["deployable"] else "no",
+            "**yes**" if r["deployable"] else "no",
+            yes(r["in_sample"]["deployable"]),
+            yes(r["out_of_sample"]["deployable"]),
             fmt(r["rudder_rate_rms_deg_s"], 3),
             fmt(r["rudder_travel_deg"], 3),
         ]
         for r in d["comparison"]["rows"]
     ]
-    heads = ["law", "tuned gains", "J", "J default gains", "J held out (mean)"]
-    heads += ["deployable", "deployable held out", "RMS rudder rate deg/s", "rudder travel deg"]
+    heads = ["law", "tuned gains", "J", "J default gains", "J held out (mean)", "deployable"]
+    heads += ["requirements met in sample", "held out", "RMS rudder rate deg/s"]
+    heads += ["rudder travel deg"]
     return (
         "## 2. The designs (`sosmc compare-laws --profile engineering`)\n\n"
-        "J: mean RMSE over the set points and tuning plants, deg. Rudder effort: nominal "
-        "plant, mean over the set points.\n\n" + table(heads, rows) + "\n"
+        "J: mean RMSE over the set points and tuning plants, deg. *Deployable* is the "
+        f"tuning result's own verdict ({verdict_basis(d)}); beside it, whether the "
+        "requirements hold on every tuning plant and on every held-out case. Rudder "
+        "effort: nominal plant, mean over the set points.\n\n"
+        + table(heads, rows)
+        + "\n\n"
+        + needs_table(d["comparison"]["rows"])
+        + "\n\n"
+        + deployability_lines(d["comparison"]["rows"])
     )
+
+
+def verdict_basis(d: dict[str, Any]) -> str:
+    """What the tuning results' ``deployable`` rests on: the certificate, when they carry one."""
+    certs = [r.get("certificate") for r in d["comparison"]["rows"]]
+    cert = next((c for c in certs if c), None)
+    if cert is None:
+        return "the requirements on every tuning plant; the results carry no certificate"
+    return (
+        "every requirement on the nominal plant and a certificate on "
+        f"{cert['plants']} fresh plants: violation probability <= {fmt(cert['epsilon'])} at "
+        f"confidence {fmt(cert['confidence'])}"
+    )
+
+
+def needs_table(rows: list[dict[str, Any]]) -> str:
+    """What each law reads besides its gains (``needs`` of the compare-laws rows)."""
+    heads = ["law", "gains", "measured", "reference", "nominal model", "settings"]
+    body = []
+    for r in rows:
+        n = r["needs"]
+        settings = ", ".join(f"{k} = {v}" for k, v in n["settings"].items()) or "-"
+        body.append(
+            [
+                LAW_NAMES[r["controller"]],
+                ", ".join(n["gains"]),
+                ", ".join(n["measured"]),
+                ", ".join(n["reference"]),
+                ", ".join(n["model"]) or "none",
+                settings,
+            ]
+        )
+    return "What each law needs besides its gains:\n\n" + table(heads, body)
+
+
+def deployability_lines(rows: list[dict[str, Any]]) -> str:
+    """Per law: deployable or not, with the tuning result's reasons and certificate."""
+    lines = []
+    for r in rows:
+        name = LAW_NAMES[r["controller"]]
+        cert = r.get("certificate")
+        bound = ""
+        if cert:
+            bound = (
+                f" (certificate: {cert['violations']} violations in {cert['cases']} cases on "
+                f"{cert['plants']} plants, bound {fmt(cert['violation_rate_upper'], 3)} "
+                f"against {fmt(cert['epsilon'])})"
+            )
+        if r["deployable"]:
+            lines.append(f"- {name}: deployable{bound}.")
+            continue
+        why = "; ".join(r["deployable_reasons"]) or "no reason given"
+        lines.append(f"- {name}: not deployable{bound}: {why}.")
+    return "\n".join(lines) + "\n"
 
 
 def requirement_rows(block_in: dict[str, Any], block_out: dict[str, Any] | None) -> list[list[str]]:
@@ -314,26 +401,28 @@ def paper_verdict(pap: dict[str, Any]) -> str:
     )
 
 
-def engineering_verdict(rows: list[dict[str, Any]]) -> str:
-    """The engineering verdict from the ``compare-laws`` rows."""
-    ok = [r for r in rows if r["out_of_sample"]["deployable"]]
+def engineering_verdict(rows: list[dict[str, Any]], basis: str) -> str:
+    """The engineering verdict from the ``compare-laws`` rows: the tuning results' own
+    ``deployable`` first (``basis`` says what it rests on), then held-out J."""
+    ok = [r for r in rows if r["deployable"]]
     if ok:  # the lowest held-out J among the deployable designs
         best = min(ok, key=lambda r: r["oos_mean"])
     else:  # the least violated: the largest smallest relative margin held out
         best = max(rows, key=lambda r: np.nan_to_num(r["out_of_sample"]["min_margin"], nan=-np.inf))
     names = ", ".join(LAW_NAMES[r["controller"]] for r in ok)
     if len(ok) == 1:
-        who = "only one law does, and it"
+        who = "only one law is, and it"
     elif ok:
-        who = f"{names} do, and the best of them"
+        who = f"{names} are, and the best of them"
     else:
-        who = "no law does in this run; the closest"
+        who = "no law is in this run; the closest"
     m = best["out_of_sample"]
     text = (
-        "On the `engineering` profile the question becomes which law meets the requirements "
-        f"on plants and noise it never saw: {who} is {LAW_NAMES[best['controller']]} "
-        f"(held-out J {fmt(best['oos_mean'])}, binding requirement {m['binding'] or 'none'}, "
-        f"relative margin {fmt(100.0 * m['min_margin'], 3)} %)."
+        "On the `engineering` profile, with every law given the same nominal model, the "
+        f"question becomes which law is deployable ({basis}): {who} is "
+        f"{LAW_NAMES[best['controller']]} (held-out J {fmt(best['oos_mean'])}, binding "
+        f"requirement held out {m['binding'] or 'none'}, relative margin "
+        f"{fmt(100.0 * m['min_margin'], 3)} %)."
     )
     sosmc = next((r for r in rows if r["controller"] == "sosmc"), None)
     if sosmc is not None:
@@ -352,7 +441,8 @@ def engineering_verdict(rows: list[dict[str, Any]]) -> str:
 
 def verdict_paragraph(d: dict[str, Any]) -> str:
     """Section 7: how the paper profile's verdict and the engineering verdict differ."""
-    text = paper_verdict(d["paper"]) + " " + engineering_verdict(d["comparison"]["rows"])
+    rows = d["comparison"]["rows"]
+    text = paper_verdict(d["paper"]) + " " + engineering_verdict(rows, verdict_basis(d))
     return "## 7. Paper verdict and engineering verdict\n\n" + text + "\n"
 
 

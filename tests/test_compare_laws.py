@@ -186,6 +186,16 @@ def fake_data(out_values: dict[str, float]) -> dict[str, Any]:
                     "deployable": v <= 2.0,
                     "reasons": [],
                 },
+                "needs": {
+                    "gains": ["k"],
+                    "measured": ["psi", "r"],
+                    "reference": ["psi_d", "psi_d_dot"],
+                    "model": [],
+                    "settings": {"schedule": "none"},
+                },
+                "deployable": v <= 2.0,
+                "deployable_reasons": [] if v <= 2.0 else [f"p2p is {v} deg > 2 deg"],
+                "certificate": None,
             }
         )
     paper = {
@@ -237,15 +247,29 @@ def test_design_markdown_from_a_fake_result() -> None:
     assert "not traced: no pareto here." in text
     # Paper: 4 % lower J, not deployable; engineering: the deployable law of lowest held-out J.
     assert "by 4 % against the default gains" in text and "not deployable" in text
-    assert "super-twisting SMC, PID do, and the best of them is super-twisting SMC" in text
+    assert "super-twisting SMC, PID are, and the best of them is super-twisting SMC" in text
+    assert "| PID | k | psi, r | psi_d, psi_d_dot | none | schedule = none |" in text
+    assert "- first-order SMC: not deployable: p2p is 3.0 deg > 2 deg." in text
+    assert "the results carry no certificate" in text
 
 
 def test_design_verdict_without_a_deployable_law_names_the_least_violated() -> None:
     dr = design_report()
     text = dr.build_markdown(fake_data({"sosmc": 5.0, "fosmc": 3.0, "pid": 4.0}))
-    assert "no law does in this run; the closest is first-order SMC" in text
+    assert "no law is in this run; the closest is first-order SMC" in text
     alone = dr.build_markdown(fake_data({"sosmc": 1.0, "fosmc": 3.0, "pid": 4.0}))
-    assert "never saw: only one law does, and it is super-twisting SMC" in alone
+    assert "only one law is, and it is super-twisting SMC" in alone
+
+
+def test_design_markdown_shows_the_certified_verdict_when_the_results_carry_one() -> None:
+    dr = design_report()
+    d = fake_data({"sosmc": 1.0, "pid": 3.0})
+    cert = {"plants": 90, "cases": 360, "violations": 0, "violation_rate_upper": 0.0499}
+    cert |= {"epsilon": 0.05, "confidence": 0.99}
+    d["comparison"]["rows"][0]["certificate"] = cert
+    text = dr.build_markdown(d)
+    assert "a certificate on 90 fresh plants: violation probability <= 0.05" in text
+    assert "- super-twisting SMC: deployable (certificate: 0 violations in 360 cases" in text
 
 
 def test_design_markdown_with_a_trade_off_curve() -> None:
