@@ -183,3 +183,16 @@ def test_what_each_law_needs_is_read_off_the_law() -> None:
     sched_only = replace(eng.controller, pid=replace(eng.controller.pid, feedforward="none"))
     law = build_closed_loop(replace(eng, controller=sched_only), "pid", ("setpoint1",)).law
     assert law_needs(law)["model"] == ["C3h at the measured speed U", "C3h0 at the design speed"]
+
+
+def test_the_scheduled_first_order_smc_has_no_limit_cycle_at_high_speed() -> None:
+    """At 2 m/s with the 20 deg/s rudder (default noise and disturbance) the plain
+    law's boundary layer, a rudder amplitude, is too steep: the rudder limit-cycles.
+    Scheduled, the layer keeps the design speed's slope in yaw acceleration."""
+    gains = np.array([[0.29, 0.875, 0.047]])
+    p2p = {}
+    for schedule in ("none", "speed"):
+        plant = replace(Config().plant, speed=2.0, rudder_rate_max_deg_s=20.0)
+        cl = loop("fosmc", 2.0, schedule, scenarios=("setpoint1",), plant=plant)
+        p2p[schedule] = float(cl.metrics(cl.simulate(gains))[0]["final_rudder_p2p_deg"][0])
+    assert p2p["none"] > 10.0 and p2p["speed"] < 3.0
