@@ -23,6 +23,7 @@ from toolbox.control.pid import PID
 from toolbox.errors import ConfigError
 from toolbox.plant.params import DisturbanceSettings
 from toolbox.profiles import load_profile
+from toolbox.sim.compiled import CompiledSimulator, find_compiler
 from toolbox.sim.scenarios import Prefilter
 from toolbox.sim.setup import ClosedLoop, build_closed_loop
 from toolbox.sim.signals import SensorSettings
@@ -61,6 +62,20 @@ def test_at_the_design_speed_the_scheduled_law_is_the_plain_one_bit_for_bit(kind
     for a, b in zip(plain.simulate(gains), sched.simulate(gains), strict=True):
         for name, trace in a.traces.items():
             np.testing.assert_array_equal(trace, b.traces[name], err_msg=name)
+
+
+@pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
+@pytest.mark.parametrize("kind", ["pid", "fosmc"])
+def test_the_compiled_kernel_reduces_bit_for_bit_too(kind: str, tmp_path: Path) -> None:
+    """``C3h0`` is a constant of the kernel, ``C3h`` a run-time input: their ratio is
+    exactly 1 at the design speed, so every metric is the plain kernel's."""
+    plain, sched = loop(kind), loop(kind, schedule="speed")
+    gains = np.array([plain.default_gains, 2.5 * plain.default_gains])
+    a = CompiledSimulator(plain, tmp_path).run(gains)
+    b = CompiledSimulator(sched, tmp_path).run(gains)
+    for x, y in zip(a, b, strict=True):
+        for name, value in x.metrics.items():
+            np.testing.assert_array_equal(value, y.metrics[name], err_msg=name)
 
 
 @pytest.mark.parametrize("kind", ["pid", "fosmc"])

@@ -34,7 +34,7 @@ from toolbox.control.base import (
 )
 from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
-from toolbox.control.schedule import check_schedule, scheduled
+from toolbox.control.schedule import check_design, scheduled
 
 SWITCHING = ("sign", "sat", "tanh")
 #: The one default switching function (the law's and ``[controller.fosmc]``'s).
@@ -91,7 +91,7 @@ class FirstOrderSMC:
             self.switching,
             ", ".join(SWITCHING),
         )
-        check_schedule(self.name, self.schedule, self.design_C3h)
+        check_design(self.name, self.schedule, self.design_C3h)
 
     def check_gains(self, gains: Array) -> Array:
         """Gains as (B, 3); all finite and > 0."""

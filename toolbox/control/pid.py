@@ -38,8 +38,8 @@ from toolbox.control.base import (
 from toolbox.control.gains import GainSpec, names_of
 from toolbox.control.ops import NUMPY, Ops
 from toolbox.control.schedule import (
+    check_design,
     check_feedforward,
-    check_schedule,
     feedforward_rudder,
     scheduled,
 )
@@ -92,7 +92,7 @@ class PID:
     n_states = 1
 
     def __post_init__(self) -> None:
-        check_schedule(self.name, self.schedule, self.design_C3h)
+        check_design(self.name, self.schedule, self.design_C3h)
         check_feedforward(self.name, self.feedforward)
 
     def check_gains(self, gains: Array) -> Array:

@@ -37,10 +37,15 @@ SCHEDULES: tuple[str, ...] = ("none", "speed")
 FEEDFORWARDS: tuple[str, ...] = ("none", "reference", "model")
 
 
-def check_schedule(law: str, schedule: str, design_C3h: Any) -> None:
+def check_schedule(law: str, schedule: str) -> None:
+    """A one-line error for a ``schedule`` of law ``law`` not in :data:`SCHEDULES`."""
+    require(schedule in SCHEDULES, f"controller.{law}.schedule", schedule, ", ".join(SCHEDULES))
+
+
+def check_design(law: str, schedule: str, design_C3h: Any) -> None:
     """One-line errors for a bad ``schedule`` or design ``C3h0`` (1/s^2) of law ``law``."""
+    check_schedule(law, schedule)
     key = f"controller.{law}"
-    require(schedule in SCHEDULES, f"{key}.schedule", schedule, ", ".join(SCHEDULES))
     if schedule == "speed":
         if design_C3h is None:
             raise ConfigError(f"{key}: schedule = 'speed' needs the design C3h0 (1/s^2)")

@@ -70,7 +70,7 @@ class FoSMCGains:
     schedule: str = "none"
 
     def __post_init__(self) -> None:
-        check_schedule("fosmc", self.schedule, 1.0)
+        check_schedule("fosmc", self.schedule)
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ class PIDGains:
     feedforward: str = "none"
 
     def __post_init__(self) -> None:
-        check_schedule("pid", self.schedule, 1.0)
+        check_schedule("pid", self.schedule)
         check_feedforward("pid", self.feedforward)
 
 
