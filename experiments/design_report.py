@@ -29,9 +29,27 @@ from typing import Any
 
 import numpy as np
 
+from toolbox.tuning.laws_report import (
+    LAW_NAMES,
+    ablation_section,
+    deployability_lines,
+    fmt,
+    gains_text,
+    needs_table,
+    table,
+    verdict_basis,
+    yes,
+)
+
 OUT = Path("docs/design.md")
 FIGURES = Path("docs/figures")
-LAW_NAMES = {"sosmc": "super-twisting SMC", "fosmc": "first-order SMC", "pid": "PID"}
+#: The baselines' forms tuned beside the profile's own (``--ablation``): law and the
+#: ``[controller.<law>]`` settings that differ, the nominal model taken away step by step.
+ABLATIONS: tuple[tuple[str, dict[str, str]], ...] = (
+    ("fosmc", {"schedule": "none"}),
+    ("pid", {"schedule": "speed", "feedforward": "none"}),
+    ("pid", {"schedule": "none", "feedforward": "none"}),
+)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -44,6 +62,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--pareto-points", type=int, default=6, help="points of the trade-off curve")
     p.add_argument("--pareto-budget", type=int, default=400, help="FEs per trade-off point")
     p.add_argument("--out", type=Path, default=OUT, help="markdown file to write")
+    p.add_argument(
+        "--no-ablation",
+        dest="ablation",
+        action="store_false",
+        help="skip tuning the baselines without the nominal model",
+    )
     return p.parse_args(argv)
 
 
@@ -133,6 +157,7 @@ def collect(args: argparse.Namespace) -> dict[str, Any]:
         load_profile("paper"), "sosmc", args.optimizer, budget=args.paper_budget, seed=args.seed
     )
     pareto, pareto_note = pareto_data(args, args.out.parent / FIGURES.name)
+    forms = ablation_forms(eng, cmp, args) if args.ablation else []
     return {
         "profile": profile_settings(eng),
         "comparison": cmp.to_dict(),
@@ -141,28 +166,39 @@ def collect(args: argparse.Namespace) -> dict[str, Any]:
         "paper": paper.to_dict(),
         "pareto": pareto,
         "pareto_note": pareto_note,
+        "ablation": forms,
         "elapsed_s": time.perf_counter() - start,
     }
 
 
+def _form(law: str, row: Any, rep: dict[str, Any]) -> dict[str, Any]:
+    """One law form of the ablation: its schedule settings, compare-laws row and result."""
+    keep = ("schedule", "feedforward")
+    settings = {k: v for k, v in row["needs"]["settings"].items() if k in keep}
+    return {"controller": law, "settings": settings, "row": row, "tune": rep}
+
+
+def ablation_forms(eng: Any, cmp: Any, args: argparse.Namespace) -> list[dict[str, Any]]:
+    """The profile's baselines and their :data:`ABLATIONS`, each tuned as compare-laws
+    tunes (same optimizer, budget, population and seed), in table order."""
+    from dataclasses import replace
+
+    from toolbox.tuning.compare_laws import compare_laws
+
+    rows = {r["controller"]: r for r in cmp.to_dict()["rows"]}
+    reps = {res.controller: res.to_dict() for res in cmp.results}
+    forms = [_form(law, rows[law], reps[law]) for law in ("fosmc", "pid") if law in rows]
+    for law, options in ABLATIONS:
+        c = eng.controller
+        cfg = replace(eng, controller=replace(c, **{law: replace(getattr(c, law), **options)}))
+        one = compare_laws(
+            cfg, (law,), optimizer=args.optimizer, budget=args.budget, seed=args.seed
+        )
+        forms.append(_form(law, one.to_dict()["rows"][0], one.results[0].to_dict()))
+    return sorted(forms, key=lambda f: f["controller"])
+
+
 # ----------------------------------------------------------------------------- markdown
-
-
-def fmt(v: Any, digits: int = 4) -> str:
-    """A number with ``digits`` significant digits (``-`` for NaN: does not apply)."""
-    v = float(v)  # also JSON's "inf" / "nan"
-    return "-" if math.isnan(v) else f"{v:.{digits}g}"
-
-
-def table(headers: list[str], rows: list[list[str]]) -> str:
-    """A markdown table."""
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
-
-
-def gains_text(gains: dict[str, float]) -> str:
-    """``lam = 0.5, mu1 = 0.5``."""
-    return ", ".join(f"{k} = {fmt(v)}" for k, v in gains.items())
 
 
 def problem_section(d: dict[str, Any]) -> str:
@@ -210,11 +246,6 @@ def schedule_phrase(p: dict[str, Any]) -> str:
     return f"baselines: {pid}; {fo}{design}"
 
 
-def yes(flag: bool) -> str:
-    """``yes`` / ``no``."""
-    return "yes" if flag else "no"
-
-
 def designs_section(d: dict[str, Any]) -> str:
     """Section 2: gains, costs, deployability (the tuning result's verdict), rudder effort."""
     rows = [
@@ -238,7 +269,8 @@ def designs_section(d: dict[str, Any]) -> str:
     return (
         "## 2. The designs (`sosmc compare-laws --profile engineering`)\n\n"
         "J: mean RMSE over the set points and tuning plants, deg. *Deployable* is the "
-        f"tuning result's own verdict ({verdict_basis(d)}); beside it, whether the "
+        f"tuning result's own verdict ({verdict_basis(d['comparison']['rows'])}); beside it, "
+        "whether the "
         "requirements hold on every tuning plant and on every held-out case. Rudder "
         "effort: nominal plant, mean over the set points.\n\n"
         + table(heads, rows)
@@ -247,60 +279,6 @@ def designs_section(d: dict[str, Any]) -> str:
         + "\n\n"
         + deployability_lines(d["comparison"]["rows"])
     )
-
-
-def verdict_basis(d: dict[str, Any]) -> str:
-    """What the tuning results' ``deployable`` rests on: the certificate, when they carry one."""
-    certs = [r.get("certificate") for r in d["comparison"]["rows"]]
-    cert = next((c for c in certs if c), None)
-    if cert is None:
-        return "the requirements on every tuning plant; the results carry no certificate"
-    return (
-        "every requirement on the nominal plant and a certificate on "
-        f"{cert['plants']} fresh plants: violation probability <= {fmt(cert['epsilon'])} at "
-        f"confidence {fmt(cert['confidence'])}"
-    )
-
-
-def needs_table(rows: list[dict[str, Any]]) -> str:
-    """What each law reads besides its gains (``needs`` of the compare-laws rows)."""
-    heads = ["law", "gains", "measured", "reference", "nominal model", "settings"]
-    body = []
-    for r in rows:
-        n = r["needs"]
-        settings = ", ".join(f"{k} = {v}" for k, v in n["settings"].items()) or "-"
-        body.append(
-            [
-                LAW_NAMES[r["controller"]],
-                ", ".join(n["gains"]),
-                ", ".join(n["measured"]),
-                ", ".join(n["reference"]),
-                ", ".join(n["model"]) or "none",
-                settings,
-            ]
-        )
-    return "What each law needs besides its gains:\n\n" + table(heads, body)
-
-
-def deployability_lines(rows: list[dict[str, Any]]) -> str:
-    """Per law: deployable or not, with the tuning result's reasons and certificate."""
-    lines = []
-    for r in rows:
-        name = LAW_NAMES[r["controller"]]
-        cert = r.get("certificate")
-        bound = ""
-        if cert:
-            bound = (
-                f" (certificate: {cert['violations']} violations in {cert['cases']} cases on "
-                f"{cert['plants']} plants, bound {fmt(cert['violation_rate_upper'], 3)} "
-                f"against {fmt(cert['epsilon'])})"
-            )
-        if r["deployable"]:
-            lines.append(f"- {name}: deployable{bound}.")
-            continue
-        why = "; ".join(r["deployable_reasons"]) or "no reason given"
-        lines.append(f"- {name}: not deployable{bound}: {why}.")
-    return "\n".join(lines) + "\n"
 
 
 def requirement_rows(block_in: dict[str, Any], block_out: dict[str, Any] | None) -> list[list[str]]:
@@ -442,8 +420,13 @@ def engineering_verdict(rows: list[dict[str, Any]], basis: str) -> str:
 def verdict_paragraph(d: dict[str, Any]) -> str:
     """Section 7: how the paper profile's verdict and the engineering verdict differ."""
     rows = d["comparison"]["rows"]
-    text = paper_verdict(d["paper"]) + " " + engineering_verdict(rows, verdict_basis(d))
+    text = paper_verdict(d["paper"]) + " " + engineering_verdict(rows, verdict_basis(rows))
     return "## 7. Paper verdict and engineering verdict\n\n" + text + "\n"
+
+
+def ablation(d: dict[str, Any]) -> str:
+    """Section 8: the baselines with and without the nominal model."""
+    return ablation_section(d.get("ablation") or [])
 
 
 def build_markdown(d: dict[str, Any]) -> str:
@@ -452,7 +435,7 @@ def build_markdown(d: dict[str, Any]) -> str:
     head += "Generated by `experiments/design_report.py`; do not edit by hand"
     head += f" (run time {fmt(d['elapsed_s'], 3)} s).\n\n"
     sections = [problem_section, designs_section, requirements_section, figures_section]
-    sections += [pareto_section, robustness_section, verdict_paragraph]
+    sections += [pareto_section, robustness_section, verdict_paragraph, ablation]
     return head + "\n".join(s(d) for s in sections)
 
 

@@ -16,7 +16,7 @@ from toolbox.cli import main
 from toolbox.config import Config
 from toolbox.errors import ConfigError
 from toolbox.sim.settings import SimulationSettings
-from toolbox.tuning.compare_laws import LAWS, compare_laws, margins
+from toolbox.tuning.compare_laws import IN_SAMPLE_BASIS, LAWS, compare_laws, margins
 from toolbox.tuning.run import tune
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,6 +39,7 @@ ROW_KEYS = {
     "deployable",
     "deployable_reasons",
     "certificate",
+    "deployable_basis",
 }
 MARGIN_KEYS = {"min_margin", "binding", "deployable", "reasons"}
 
@@ -62,6 +63,7 @@ def test_compare_laws_tunes_every_law_alike() -> None:
         assert row["deployable"] == own["deployable"]
         assert list(row["deployable_reasons"]) == list(own["deployable_reasons"])
         assert row["certificate"] == own.get("certificate")
+        assert row["deployable_basis"] == own.get("deployable_basis", IN_SAMPLE_BASIS)
         assert row["needs"]["gains"] == list(res.loop.law.gain_names)
         assert row["rudder_rate_rms_deg_s"] > 0 and row["rudder_travel_deg"] > 0
     json.dumps(rep, allow_nan=True)
@@ -104,6 +106,9 @@ def test_compare_laws_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert all(f"\n{law:>5}  " in text for law in LAWS) and "min margin" in text
+    assert "\npid needs: measured psi, r; reference psi_d, psi_d_dot; no model" in text
+    assert "\nfosmc needs: measured psi, r, beta; reference psi_d, psi_d_dot, psi_d_ddot" in text
+    assert "deployable (requirements on every tuning plant; no certificate)" in text
 
 
 # ------------------------------------------------------------------ design report
@@ -196,6 +201,7 @@ def fake_data(out_values: dict[str, float]) -> dict[str, Any]:
                 "deployable": v <= 2.0,
                 "deployable_reasons": [] if v <= 2.0 else [f"p2p is {v} deg > 2 deg"],
                 "certificate": None,
+                "deployable_basis": "requirements on every tuning plant; no certificate",
             }
         )
     paper = {
@@ -250,7 +256,7 @@ def test_design_markdown_from_a_fake_result() -> None:
     assert "super-twisting SMC, PID are, and the best of them is super-twisting SMC" in text
     assert "| PID | k | psi, r | psi_d, psi_d_dot | none | schedule = none |" in text
     assert "- first-order SMC: not deployable: p2p is 3.0 deg > 2 deg." in text
-    assert "the results carry no certificate" in text
+    assert "verdict (requirements on every tuning plant; no certificate)" in text
 
 
 def test_design_verdict_without_a_deployable_law_names_the_least_violated() -> None:
@@ -266,9 +272,11 @@ def test_design_markdown_shows_the_certified_verdict_when_the_results_carry_one(
     d = fake_data({"sosmc": 1.0, "pid": 3.0})
     cert = {"plants": 90, "cases": 360, "violations": 0, "violation_rate_upper": 0.0499}
     cert |= {"epsilon": 0.05, "confidence": 0.99}
+    for row in d["comparison"]["rows"]:
+        row["deployable_basis"] = "nominal plant and certificate (90 fresh plants)"
     d["comparison"]["rows"][0]["certificate"] = cert
     text = dr.build_markdown(d)
-    assert "a certificate on 90 fresh plants: violation probability <= 0.05" in text
+    assert "(90 fresh plants): violation probability <= 0.05 at confidence 0.99" in text
     assert "- super-twisting SMC: deployable (certificate: 0 violations in 360 cases" in text
 
 
@@ -285,3 +293,27 @@ def test_design_markdown_with_a_trade_off_curve() -> None:
     text = dr.build_markdown(d)
     assert "| 12.5 | 9 | eps | wt = 1 |\n| 12 | 9.2 | min_cost | wt = 2 |" in text  # by effort
     assert "| 13 |" not in text and "![trade-off curve](figures/pareto_sosmc.png)" in text
+
+
+def test_the_ablation_section_compares_forms_by_their_own_numbers() -> None:
+    dr = design_report()
+    d = fake_data({"sosmc": 1.0, "fosmc": 3.0, "pid": 4.0})
+    forms = []
+    for law, sched, held_out in (
+        ("pid", "speed", 2.5),
+        ("pid", "none", 6.0),
+        ("fosmc", "none", 3.0),
+    ):
+        row = next(r for r in d["comparison"]["rows"] if r["controller"] == law)
+        rep = dict(d["tunes"][law], out_of_sample=_block(held_out))
+        forms.append({"controller": law, "settings": {"schedule": sched}, "row": row, "tune": rep})
+    text = dr.build_markdown(d | {"ablation": forms})
+    assert "\n## 8. What the nominal model changes" in text
+    assert (
+        "| PID | schedule speed | k = 1 | 11 | 12 | no | - / - | - / - | 1 / 2.5 | 3 / 3 |" in text
+    )
+    # p2p 2.5 and 6 against 2 deg: relative excesses 0.25 and 2.
+    assert "PID: none of its 2 forms deployable; the least held-out violation (sum of " in text
+    assert "excesses 0.25) with schedule speed, the most (2) with schedule none." in text
+    assert "first-order SMC:" not in text.split("## 8.")[1]  # one form: nothing to compare
+    assert "Not run" in dr.build_markdown(d)

@@ -67,11 +67,12 @@ def _verdicts(rows: list[dict[str, Any]]) -> list[str]:
     for r in rows:
         law = r["controller"]
         lines.append(f"{law} needs: {needs_text(r['needs'])}")
+        basis = r.get("deployable_basis") or "basis not stated"
         if r["deployable"]:
-            lines.append(f"{law}: deployable")
+            lines.append(f"{law}: deployable ({basis})")
         else:
             reasons = "; ".join(r["deployable_reasons"]) or "no reason given"
-            lines.append(f"{law}: NOT deployable: {reasons}")
+            lines.append(f"{law}: NOT deployable ({basis}): {reasons}")
     return lines
 
 

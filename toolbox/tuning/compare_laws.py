@@ -49,6 +49,9 @@ if TYPE_CHECKING:
 LAWS: tuple[str, ...] = ("sosmc", "fosmc", "pid")
 #: The search space every law is tuned on.
 SPACE = "full"
+#: The basis of a tuning result's ``deployable`` when it does not state one: its
+#: requirements on the tuning plants (in sample), no certificate.
+IN_SAMPLE_BASIS = "requirements on every tuning plant; no certificate"
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,9 @@ class LawRow:
         Its reasons (empty when deployable).
     certificate : dict or None
         The tuning result's ``certificate`` block, when it has one.
+    deployable_basis : str
+        What the verdict rests on: the result's ``deployable_basis`` when it says,
+        else :data:`IN_SAMPLE_BASIS`.
     """
 
     controller: str
@@ -137,6 +143,7 @@ class LawRow:
     deployable: bool
     deployable_reasons: tuple[str, ...]
     certificate: dict[str, Any] | None = None
+    deployable_basis: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able row (the margins as nested dicts)."""
@@ -180,6 +187,7 @@ def law_row(res: TuningResult) -> LawRow:
         deployable=bool(rep["deployable"]),
         deployable_reasons=tuple(rep["deployable_reasons"]),
         certificate=rep.get("certificate"),
+        deployable_basis=rep.get("deployable_basis", IN_SAMPLE_BASIS),
     )
 
 
