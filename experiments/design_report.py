@@ -9,7 +9,9 @@ says what each law needs and whether it is deployable by its tuning result's own
 verdict (certified, once the results carry a certificate), draws their step responses
 with the rate-limited rudder (``docs/figures/design_<law>.png``), traces the
 trade-off curve (``sosmc pareto``), tunes the super-twisting law on the
-``paper`` profile, and compares the two verdicts.
+``paper`` profile, compares the two verdicts, and tunes the baselines again without
+the nominal model (section 8; ``--no-ablation`` skips it). ``--save-data FILE``
+keeps the collected numbers, ``--from-data FILE`` rebuilds the document from them.
 The document is generated, never edited by hand; :func:`build_markdown` turns
 the collected numbers (plain dicts) into it.
 """
@@ -62,6 +64,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--pareto-points", type=int, default=6, help="points of the trade-off curve")
     p.add_argument("--pareto-budget", type=int, default=400, help="FEs per trade-off point")
     p.add_argument("--out", type=Path, default=OUT, help="markdown file to write")
+    p.add_argument("--save-data", type=Path, help="also write the collected numbers (JSON) here")
+    p.add_argument(
+        "--from-data",
+        type=Path,
+        help="build the document from numbers saved by --save-data (no tuning)",
+    )
     p.add_argument(
         "--no-ablation",
         dest="ablation",
@@ -442,7 +450,13 @@ def build_markdown(d: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> None:
     """Collect, build and write the document."""
     args = parse_args(argv)
-    text = build_markdown(collect(args))
+    if args.from_data:
+        data = json.loads(args.from_data.read_text(encoding="utf-8"))
+    else:
+        data = collect(args)
+        if args.save_data:
+            args.save_data.write_text(json.dumps(data, indent=1), encoding="utf-8")
+    text = build_markdown(data)
     args.out.write_text(text, encoding="utf-8")
     print(f"wrote {args.out}")
 

@@ -184,7 +184,8 @@ def ablation_section(forms: Sequence[dict[str, Any]]) -> str:
         head + "Each baseline tuned as in section 2 (same optimizer, budget, population, seed, "
         "ensemble and requirements), with the profile's settings and with the nominal model "
         "taken away (`schedule none`: the gains act on the rudder at every speed; PID "
-        "`feedforward none`). Worst over set points x plants, in sample / held out. These "
+        "`feedforward none`). Worst over set points x plants, in sample / held out (the "
+        "rudder peak-to-peak as the requirement counts it, section 1). These "
         "are tuning and held-out numbers: the profile's settings were not chosen from them "
         "(they give every law the super-twisting law's information).\n\n"
         + ablation_table(forms)
