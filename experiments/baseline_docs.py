@@ -40,20 +40,23 @@ baselines can read the same numbers (`toolbox.control.schedule`, written once on
 plain arithmetic, so the numpy path, the compiled kernel, the symbolic layer and the
 step API run the same law):
 
-    sigma    = C3h0 / C3h(U)              schedule = "speed"  (1 with "none")        [-]
+    sigma    = C3h_design / C3h(U)           schedule = "speed"  (1 with "none")     [-]
     delta_ff = psi_d_ddot / C3h                           feedforward = "reference"  [rad]
              = (psi_d_ddot - C1h r - C2h beta) / C3h      feedforward = "model"      [rad]
              = 0                                          feedforward = "none"
 
     PID:   delta_c = delta_ff - sigma (kp e + ki I + kd e_dot),   I_dot = e
-           kp [rad/rad], ki [1/s], kd [s]: the gains at the design speed U0
+           kp [rad/rad], ki [1/s], kd [s]: the gains at the design speed U_design
     SMC-1: delta_c = U_eq - sigma k s(x / phi),   x = lam e + e_dot
-           lam [1/s], phi [rad/s], k [rad] at U0; k C3h0 [rad/s^2] is the switching
-           term's yaw acceleration, which sigma k = k C3h0 / C3h(U) turns into rudder
+           lam [1/s], phi [rad/s], k [rad] at U_design; k C3h_design [rad/s^2] is the
+           switching term's yaw acceleration, which sigma k = k C3h_design / C3h(U)
+           turns into rudder
 
-`C3h0` is the nominal rudder effectiveness at `[controller] design_speed = U0`
-({U0} m/s, {C3h0:.4f} 1/s^2 here), from the same coefficients and `nominal_scale`. On
-the speed-scaled model `sigma = (U0/U)^2`, and at `U = U0` `sigma = 1` exactly, so a
+`C3h_design` is the nominal rudder effectiveness at the design speed `U_design =
+[controller] design_speed` ({U_design} m/s, {C3h_design:.4f} 1/s^2 here), from the same
+coefficients and `nominal_scale` (the step API's and the export's `C3h0` is the model at
+the speed it was built for, another number in general). On the speed-scaled model
+`sigma = (U_design/U)^2`, and at `U = U_design` `sigma = 1` exactly, so a
 scheduled law reproduces the unscheduled one bit for bit there. The `model`
 feed-forward is the super-twisting `U_eq` without its `lam e_dot` term: the same
 information; `C2h beta` only with `[controller] use_beta`. PID's anti-windup freezes
@@ -92,7 +95,7 @@ The plain PID's overshoot changes by {plain_spread:.0f} points over 1-2 m/s (its
 gain follows `C3 ~ U^2`). The schedule alone does not make the response speed-invariant:
 it holds the rudder's yaw acceleration per unit of error constant, but the hull's
 damping (`C1 ~ U`) and Munk moment (`C2 beta ~ U^2`) are left to the feedback. With the
-model feed-forward too, the loop sees `e_ddot = -C3h0 (kp e + ki I + kd e_dot)` on the
+model feed-forward too, the loop sees `e_ddot = -C3h_design (kp e + ki I + kd e_dot)` on the
 nominal model at every speed, and overshoot and settling stay within {inv_over:.2f}
 points and {inv_settle:.2f} s (`tests/test_schedule.py` checks this).
 
@@ -122,7 +125,7 @@ def _symbols() -> dict[str, ca.SX]:
 
 def rendered() -> tuple[str, str, float, float]:
     """LaTeX of the engineering PID's command and the first-order SMC's switching term
-    with the nominal model a function of ``U``; also ``U0`` and ``C3h0``."""
+    with the nominal model a function of ``U``; also ``U_design`` and ``C3h_design``."""
     cfg = load_profile("engineering")
     model = SwayYawModel.from_settings(cfg.plant)
     sym = _symbols()
@@ -196,8 +199,8 @@ def section() -> str:
     inv = np.array([[m["overshoot_pct"], m["settling_time_s"]] for m in pid["speed", "model"]])
     plain = [m["overshoot_pct"] for m in pid["none", "none"]]
     return TEXT.format(
-        U0=u0,
-        C3h0=c3h0,
+        U_design=u0,
+        C3h_design=c3h0,
         pid=pid_tex,
         fosmc=fo_tex,
         pid_gains=", ".join(map(str, PID_GAINS)),

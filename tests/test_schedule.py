@@ -2,7 +2,7 @@
 
 At the design speed with the feed-forward off the scheduled laws are the plain ones,
 bit for bit; away from it the schedule is the nominal model's rudder effectiveness
-ratio, (U0 / U)^2; the scheduled PID with model feed-forward keeps its step response
+ratio, (U_design / U)^2; the scheduled PID with model feed-forward keeps its step response
 across speeds where the plain PID does not; bad settings are one-line errors.
 """
 
@@ -67,7 +67,7 @@ def test_at_the_design_speed_the_scheduled_law_is_the_plain_one_bit_for_bit(kind
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 @pytest.mark.parametrize("kind", ["pid", "fosmc"])
 def test_the_compiled_kernel_reduces_bit_for_bit_too(kind: str, tmp_path: Path) -> None:
-    """``C3h0`` is a constant of the kernel, ``C3h`` a run-time input: their ratio is
+    """``C3h_design`` is a constant of the kernel, ``C3h`` a run-time input: their ratio is
     exactly 1 at the design speed, so every metric is the plain kernel's."""
     plain, sched = loop(kind), loop(kind, schedule="speed")
     gains = np.array([plain.default_gains, 2.5 * plain.default_gains])
@@ -80,8 +80,8 @@ def test_the_compiled_kernel_reduces_bit_for_bit_too(kind: str, tmp_path: Path) 
 
 @pytest.mark.parametrize("kind", ["pid", "fosmc"])
 def test_away_from_it_the_schedule_is_the_models_rudder_ratio(kind: str) -> None:
-    """On the speed-scaled nominal model ``C3h0 / C3h(U) = (U0 / U)^2``, and the scheduled
-    command is the plain one's scheduled term times it (plain arithmetic, no model copy)."""
+    """On the speed-scaled nominal model ``C3h_design / C3h(U) = (U_design / U)^2``, and
+    the scheduled command is the plain one's scheduled term times it."""
     for speed in (1.0, 2.0):
         sched = loop(kind, speed, "speed")
         ratio = sched.law.design_C3h / sched.law.nominal.C3h
@@ -90,7 +90,7 @@ def test_away_from_it_the_schedule_is_the_models_rudder_ratio(kind: str) -> None
         g = plain.default_gains[None, :]
         a, b = plain.simulate(g)[0], sched.simulate(g)[0]
         assert np.abs(a.traces["delta_c"] - b.traces["delta_c"]).max() > 0.05, "it schedules"
-    # The ensemble's members get their own speed's model and the design C3h0.
+    # The ensemble's members get their own speed's model and the C3h_design.
     eng = load_profile("engineering")
     for case in draw_members(eng, "pid", 3, TUNING_STREAM):
         law = case.law
@@ -130,7 +130,7 @@ def test_the_scheduled_pid_keeps_its_step_response_across_speeds() -> None:
     """Speeds 1-2 m/s on the nominal model: with the schedule and the model feed-forward
     (the engineering profile's PID) overshoot and settling stay put; the plain PID's
     overshoot more than doubles from 2 m/s to 1 m/s; the schedule alone is not enough
-    (the hull's damping C1 ~ U and Munk term C2 ~ U^2 do not follow C3h0 / C3h)."""
+    (the hull's damping C1 ~ U and Munk term C2 ~ U^2 do not follow C3h_design / C3h)."""
     speeds = (1.0, 1.5, 2.0)
     shapes = {
         form: np.array([_step_shape("pid", u, *form) for u in speeds])
@@ -170,9 +170,12 @@ def test_a_scheduled_law_without_its_model_is_refused_in_one_line(
 ) -> None:
     with pytest.raises(ConfigError, match="pid: the speed schedule and the feed-forward need"):
         build_law("pid", None, 0.26, 0.01, feedforward="model")
-    with pytest.raises(ConfigError, match=r"controller.pid: schedule = 'speed' needs the design"):
+    with pytest.raises(
+        ConfigError,
+        match=r"controller.pid: schedule = 'speed' needs C3h_design, the model's C3h at the",
+    ):
         PID(0.26, 0.01, nominal=NominalModel(-0.5, -6.8, 1.6), schedule="speed")
-    with pytest.raises(ConfigError, match=r"design C3h0 = -1.0 must be > 0"):
+    with pytest.raises(ConfigError, match=r"C3h_design = -1.0 must be > 0"):
         PID(0.26, schedule="speed", design_C3h=-1.0)
     bad = tmp_path / "bad.toml"
     bad.write_text("[controller.pid]\nschedule = 'fast'\n")
@@ -188,16 +191,16 @@ def test_what_each_law_needs_is_read_off_the_law() -> None:
     assert needs_text(plain).startswith("measured psi, r; reference psi_d, psi_d_dot; no model")
     pid = law_needs(build_closed_loop(eng, "pid", ("setpoint1",)).law)
     assert pid["measured"] == ["psi", "r", "beta"] and pid["reference"][-1] == "psi_d_ddot"
-    assert pid["model"] == ["C1h", "C2h", "C3h at the measured speed U", "C3h0 at the design speed"]
+    assert pid["model"] == ["C1h", "C2h", "C3h at the measured speed U", "C3h at the design speed"]
     assert pid["settings"] == {"schedule": "speed", "feedforward": "model"}
     fo = law_needs(build_closed_loop(eng, "fosmc", ("setpoint1",)).law)
-    assert fo["model"][-1] == "C3h0 at the design speed" and fo["settings"]["switching"] == "sat"
+    assert fo["model"][-1] == "C3h at the design speed" and fo["settings"]["switching"] == "sat"
     st = law_needs(build_closed_loop(eng, "sosmc", ("setpoint1",)).law)
     assert st["model"] == ["C1h", "C2h", "C3h at the measured speed U"]
     assert st["settings"] == {"discretisation": "implicit"}
     sched_only = replace(eng.controller, pid=replace(eng.controller.pid, feedforward="none"))
     law = build_closed_loop(replace(eng, controller=sched_only), "pid", ("setpoint1",)).law
-    assert law_needs(law)["model"] == ["C3h at the measured speed U", "C3h0 at the design speed"]
+    assert law_needs(law)["model"] == ["C3h at the measured speed U", "C3h at the design speed"]
 
 
 def test_the_scheduled_first_order_smc_has_no_limit_cycle_at_high_speed() -> None:

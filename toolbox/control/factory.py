@@ -18,7 +18,7 @@ def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None
     """The law named ``kind`` (default ``s.kind``), nominal model from the linearisation.
 
     ``model`` is the controller's model of the plant at the measured speed (the
-    nominal coefficients); a speed-scheduled law also gets ``C3h0``, the same model's
+    nominal coefficients); a speed-scheduled law also gets ``C3h_design``, the same model's
     rudder effectiveness at ``s.design_speed``.
     """
     kind = kind or s.kind
@@ -40,7 +40,7 @@ def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None
 
 
 def design_rudder_gain(s: ControllerSettings, model: SwayYawModel) -> float:
-    """``C3h0``: the nominal rudder effectiveness at ``s.design_speed`` (1/s^2), from the
+    """``C3h_design``: the nominal rudder effectiveness at ``s.design_speed`` (1/s^2), from the
     same coefficients and ``nominal_scale`` as the model at the measured speed."""
     at_design = replace(model, speed=s.design_speed)
     return NominalModel.from_paper_form(at_design.paper_form, s.nominal_scale).C3h  # type: ignore[arg-type]

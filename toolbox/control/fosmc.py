@@ -9,8 +9,8 @@ with the switching function ``s`` = ``sign`` (pure SMC), ``sat`` or ``tanh``
 (boundary layer of width ``phi``, rad/s). ``U_eq`` as for the super-twisting law
 (the nominal model at the measured speed). ``schedule = "none"`` gives ``sigma = 1``:
 ``k`` is a rudder amplitude (rad) whatever the speed; ``"speed"`` gives
-``sigma = C3h0 / C3h(U)`` (:mod:`toolbox.control.schedule`): the switching term is the
-yaw acceleration ``k C3h0`` (rad/s^2) divided by the model's rudder effectiveness at
+``sigma = C3h_design / C3h(U)`` (:mod:`toolbox.control.schedule`): the switching term is the
+yaw acceleration ``k C3h_design`` (rad/s^2) divided by the model's rudder effectiveness at
 the measured speed, as ``U_eq`` divides its acceleration, and ``k`` is the rudder
 amplitude at the design speed.
 """
@@ -65,9 +65,9 @@ class FirstOrderSMC:
     switching : {"sign", "sat", "tanh"}
         Switching function.
     schedule : {"none", "speed"}
-        ``speed``: the switching term times ``C3h0 / C3h(U)``.
+        ``speed``: the switching term times ``C3h_design / C3h(U)``.
     design_C3h : float, optional
-        ``C3h0``, the nominal rudder effectiveness at the design speed, 1/s^2
+        ``C3h_design``, the nominal rudder effectiveness at the design speed, 1/s^2
         (``schedule = "speed"``).
     """
 

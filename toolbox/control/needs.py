@@ -39,7 +39,7 @@ def _model_terms(law: HeadingLaw) -> list[str]:
         terms = ["C1h", "C2h", "C3h"] if use_beta else ["C1h", "C3h"]
     terms[-1] += " at the measured speed U"
     if getattr(law, "schedule", "none") == "speed":
-        terms.append("C3h0 at the design speed")
+        terms.append("C3h at the design speed")
     return terms
 
 

@@ -11,8 +11,8 @@ starboard (positive yaw acceleration).
 
 ``sigma`` and ``delta_ff`` come from the controller's nominal model at the measured
 speed (:mod:`toolbox.control.schedule`): ``schedule = "none"`` gives ``sigma = 1``
-(the gains act on the rudder directly), ``"speed"`` gives ``sigma = C3h0 / C3h(U)``
-(the gains are those of the design speed ``U0``); ``feedforward = "none"`` gives
+(the gains act on the rudder directly), ``"speed"`` gives ``sigma = C3h_design / C3h(U)``
+(the gains are those of the design speed ``U_design``); ``feedforward = "none"`` gives
 ``delta_ff = 0``, ``"reference"`` ``psi_d_ddot / C3h`` (the reference's yaw
 acceleration), ``"model"`` ``(psi_d_ddot - C1h r - C2h beta) / C3h`` (the model inverted
 on the measured state, as in the super-twisting ``U_eq``). With both off (the default)
@@ -69,11 +69,11 @@ class PID:
     use_beta : bool
         ``model`` feed-forward uses the measured sideslip (``C2h beta``).
     schedule : {"none", "speed"}
-        ``speed``: the feedback times ``C3h0 / C3h(U)``.
+        ``speed``: the feedback times ``C3h_design / C3h(U)``.
     feedforward : {"none", "reference", "model"}
         The model-based feed-forward ``delta_ff`` (module docstring).
     design_C3h : float, optional
-        ``C3h0``, the nominal rudder effectiveness at the design speed, 1/s^2
+        ``C3h_design``, the nominal rudder effectiveness at the design speed, 1/s^2
         (``schedule = "speed"``).
     """
 

@@ -7,11 +7,11 @@ equivalent control uses: the linearisation at the measured speed ``U`` (``C1h ~ 
 the same way:
 
 * **speed schedule** (``schedule = "speed"``): a term in rudder units is multiplied by
-  ``sigma = C3h0 / C3h(U)``, ``C3h0`` the nominal rudder effectiveness at the design
-  speed ``U0`` (``[controller] design_speed``). Equivalently the term is a commanded
-  yaw acceleration ``C3h0 (...)`` divided by ``C3h(U)``; on the speed-scaled model
-  ``sigma = (U0 / U)^2``. At ``U = U0``, ``sigma = 1`` exactly (``x / x``), so the
-  scheduled law reproduces the unscheduled one bit for bit there.
+  ``sigma = C3h_design / C3h(U)``, ``C3h_design`` the nominal rudder effectiveness at
+  the design speed ``U_design`` (``[controller] design_speed``). Equivalently the term
+  is a commanded yaw acceleration ``C3h_design (...)`` divided by ``C3h(U)``; on the
+  speed-scaled model ``sigma = (U_design / U)^2``. At ``U = U_design``, ``sigma = 1``
+  exactly (``x / x``), so the scheduled law reproduces the unscheduled one bit for bit.
 * **feed-forward** (PID, ``feedforward``): ``reference`` adds the reference's yaw
   acceleration through the model, ``psi_d_ddot / C3h``; ``model`` also cancels the
   model's damping on the measured state, ``(psi_d_ddot - C1h r - C2h beta) / C3h``
@@ -43,14 +43,17 @@ def check_schedule(law: str, schedule: str) -> None:
 
 
 def check_design(law: str, schedule: str, design_C3h: Any) -> None:
-    """One-line errors for a bad ``schedule`` or design ``C3h0`` (1/s^2) of law ``law``."""
+    """One-line errors for a bad ``schedule`` or ``C3h_design`` (1/s^2) of law ``law``."""
     check_schedule(law, schedule)
     key = f"controller.{law}"
     if schedule == "speed":
         if design_C3h is None:
-            raise ConfigError(f"{key}: schedule = 'speed' needs the design C3h0 (1/s^2)")
+            raise ConfigError(
+                f"{key}: schedule = 'speed' needs C3h_design, the model's C3h at the design "
+                "speed (1/s^2)"
+            )
         if isinstance(design_C3h, (int, float)) and not design_C3h > 0.0:
-            raise ConfigError(f"{key}: design C3h0 = {design_C3h!r} must be > 0 (1/s^2)")
+            raise ConfigError(f"{key}: C3h_design = {design_C3h!r} must be > 0 (1/s^2)")
 
 
 def check_feedforward(law: str, mode: str) -> None:
@@ -72,7 +75,7 @@ def scheduled(
     law: str, term: Any, nominal: NominalModel | None, design_C3h: Any, schedule: str
 ) -> Any:
     """``term`` (rad of rudder at the design speed) scheduled to the measured speed:
-    ``(C3h0 / C3h(U)) term`` with ``schedule = "speed"``, ``term`` itself with ``none``."""
+    ``(C3h_design / C3h(U)) term`` with ``schedule = "speed"``, ``term`` itself with ``none``."""
     if schedule == "none":
         return term
     return (design_C3h / model_of(law, nominal).C3h) * term

@@ -99,8 +99,8 @@ class ControllerSettings:
 
     ``nominal_scale`` multiplies (C1h, C2h, C3h) of the linearisation, for
     robustness studies; ``use_beta`` feeds the measured sideslip to U_eq.
-    ``design_speed`` (m/s) is the speed ``U0`` at which the gains of a speed-scheduled
-    law (``schedule = "speed"``) are expressed: its nominal model's ``C3h0``.
+    ``design_speed`` (m/s) is the speed ``U_design`` at which the gains of a speed-scheduled
+    law (``schedule = "speed"``) are expressed: its nominal model's ``C3h_design``.
     """
 
     kind: str = "sosmc"
