@@ -3,10 +3,15 @@
 Run from the repository root: ``python experiments/design_report.py [--budget N]``
 (a few minutes at the defaults). It tunes sosmc, fosmc and pid on the
 ``engineering`` profile with one optimizer, budget and seed
-(:func:`toolbox.tuning.compare_laws.compare_laws`), draws their step responses
+(:func:`toolbox.tuning.compare_laws.compare_laws`; the profile gives every law the
+same nominal model: the baselines speed-scheduled, PID with model feed-forward),
+says what each law needs and whether it is deployable by its tuning result's own
+verdict (certified, once the results carry a certificate), draws their step responses
 with the rate-limited rudder (``docs/figures/design_<law>.png``), traces the
 trade-off curve (``sosmc pareto``), tunes the super-twisting law on the
-``paper`` profile, and compares the two verdicts.
+``paper`` profile, compares the two verdicts, and tunes the baselines again without
+the nominal model (section 8; ``--no-ablation`` skips it). ``--save-data FILE``
+keeps the collected numbers, ``--from-data FILE`` rebuilds the document from them.
 The document is generated, never edited by hand; :func:`build_markdown` turns
 the collected numbers (plain dicts) into it.
 """
@@ -26,9 +31,27 @@ from typing import Any
 
 import numpy as np
 
+from toolbox.tuning.laws_report import (
+    LAW_NAMES,
+    ablation_section,
+    deployability_lines,
+    fmt,
+    gains_text,
+    needs_table,
+    table,
+    verdict_basis,
+    yes,
+)
+
 OUT = Path("docs/design.md")
 FIGURES = Path("docs/figures")
-LAW_NAMES = {"sosmc": "super-twisting SMC", "fosmc": "first-order SMC", "pid": "PID"}
+#: The baselines' forms tuned beside the profile's own (``--ablation``): law and the
+#: ``[controller.<law>]`` settings that differ, the nominal model taken away step by step.
+ABLATIONS: tuple[tuple[str, dict[str, str]], ...] = (
+    ("fosmc", {"schedule": "none"}),
+    ("pid", {"schedule": "speed", "feedforward": "none"}),
+    ("pid", {"schedule": "none", "feedforward": "none"}),
+)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -41,6 +64,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--pareto-points", type=int, default=6, help="points of the trade-off curve")
     p.add_argument("--pareto-budget", type=int, default=400, help="FEs per trade-off point")
     p.add_argument("--out", type=Path, default=OUT, help="markdown file to write")
+    p.add_argument("--save-data", type=Path, help="also write the collected numbers (JSON) here")
+    p.add_argument(
+        "--from-data",
+        type=Path,
+        help="build the document from numbers saved by --save-data (no tuning)",
+    )
+    p.add_argument(
+        "--no-ablation",
+        dest="ablation",
+        action="store_false",
+        help="skip tuning the baselines without the nominal model",
+    )
     return p.parse_args(argv)
 
 
@@ -65,6 +100,10 @@ def profile_settings(cfg: Any) -> dict[str, Any]:
         "noise_seeds": r.noise_seeds,
         "noise_pairing": r.noise_pairing,
         "sosmc_discretisation": cfg.controller.sosmc.discretisation,
+        "pid_schedule": cfg.controller.pid.schedule,
+        "pid_feedforward": cfg.controller.pid.feedforward,
+        "fosmc_schedule": cfg.controller.fosmc.schedule,
+        "design_speed": cfg.controller.design_speed,
     }
 
 
@@ -126,6 +165,7 @@ def collect(args: argparse.Namespace) -> dict[str, Any]:
         load_profile("paper"), "sosmc", args.optimizer, budget=args.paper_budget, seed=args.seed
     )
     pareto, pareto_note = pareto_data(args, args.out.parent / FIGURES.name)
+    forms = ablation_forms(eng, cmp, args) if args.ablation else []
     return {
         "profile": profile_settings(eng),
         "comparison": cmp.to_dict(),
@@ -134,28 +174,39 @@ def collect(args: argparse.Namespace) -> dict[str, Any]:
         "paper": paper.to_dict(),
         "pareto": pareto,
         "pareto_note": pareto_note,
+        "ablation": forms,
         "elapsed_s": time.perf_counter() - start,
     }
 
 
+def _form(law: str, row: Any, rep: dict[str, Any]) -> dict[str, Any]:
+    """One law form of the ablation: its schedule settings, compare-laws row and result."""
+    keep = ("schedule", "feedforward")
+    settings = {k: v for k, v in row["needs"]["settings"].items() if k in keep}
+    return {"controller": law, "settings": settings, "row": row, "tune": rep}
+
+
+def ablation_forms(eng: Any, cmp: Any, args: argparse.Namespace) -> list[dict[str, Any]]:
+    """The profile's baselines and their :data:`ABLATIONS`, each tuned as compare-laws
+    tunes (same optimizer, budget, population and seed), in table order."""
+    from dataclasses import replace
+
+    from toolbox.tuning.compare_laws import compare_laws
+
+    rows = {r["controller"]: r for r in cmp.to_dict()["rows"]}
+    reps = {res.controller: res.to_dict() for res in cmp.results}
+    forms = [_form(law, rows[law], reps[law]) for law in ("fosmc", "pid") if law in rows]
+    for law, options in ABLATIONS:
+        c = eng.controller
+        cfg = replace(eng, controller=replace(c, **{law: replace(getattr(c, law), **options)}))
+        one = compare_laws(
+            cfg, (law,), optimizer=args.optimizer, budget=args.budget, seed=args.seed
+        )
+        forms.append(_form(law, one.to_dict()["rows"][0], one.results[0].to_dict()))
+    return sorted(forms, key=lambda f: f["controller"])
+
+
 # ----------------------------------------------------------------------------- markdown
-
-
-def fmt(v: Any, digits: int = 4) -> str:
-    """A number with ``digits`` significant digits (``-`` for NaN: does not apply)."""
-    v = float(v)  # also JSON's "inf" / "nan"
-    return "-" if math.isnan(v) else f"{v:.{digits}g}"
-
-
-def table(headers: list[str], rows: list[list[str]]) -> str:
-    """A markdown table."""
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
-
-
-def gains_text(gains: dict[str, float]) -> str:
-    """``lam = 0.5, mu1 = 0.5``."""
-    return ", ".join(f"{k} = {fmt(v)}" for k, v in gains.items())
 
 
 def problem_section(d: dict[str, Any]) -> str:
@@ -181,6 +232,7 @@ def problem_section(d: dict[str, Any]) -> str:
         f"+-{fmt(p['rudder_max_deg'])} deg and {fmt(p['rudder_rate_max_deg_s'])} deg/s\n"
         f"- set points: {', '.join(p['scenarios'])}\n"
         f"- super-twisting law: {p.get('sosmc_discretisation', 'explicit')} discretisation\n"
+        f"- {schedule_phrase(p)}\n"
         f"- robust ensemble: cost and requirements over {p['members']} plants{noise_phrase(p)} "
         f"(cost: {p['aggregate']} over them)\n"
         f"- requirements ({c['requirements_mode']}d), worst over set points x plants: "
@@ -191,8 +243,19 @@ def problem_section(d: dict[str, Any]) -> str:
     )
 
 
+def schedule_phrase(p: dict[str, Any]) -> str:
+    """How the baselines use the nominal model (section 1)."""
+    sched = {"speed": "speed-scheduled", "none": "unscheduled"}
+    ff = p.get("pid_feedforward", "none")
+    pid = f"PID {sched[p.get('pid_schedule', 'none')]}, feed-forward {ff}"
+    fo = f"first-order SMC {sched[p.get('fosmc_schedule', 'none')]}"
+    u0 = p.get("design_speed")
+    design = f" (gains expressed at the design speed {fmt(u0)} m/s)" if u0 else ""
+    return f"baselines: {pid}; {fo}{design}"
+
+
 def designs_section(d: dict[str, Any]) -> str:
-    """Section 2: gains, costs, deployability, rudder effort of each law."""
+    """Section 2: gains, costs, deployability (the tuning result's verdict), rudder effort."""
     rows = [
         [
             LAW_NAMES[r["controller"]],
@@ -200,19 +263,29 @@ def designs_section(d: dict[str, Any]) -> str:
             fmt(r["cost"]),
             fmt(r["default_cost"]),
             fmt(r["oos_mean"]),
-            "yes" if r["in_sample"]["deployable"] else "no",
-            "yes" if r["out_of_sample"]["deployable"] else "no",
+            "**yes**" if r["deployable"] else "no",
+            yes(r["in_sample"]["deployable"]),
+            yes(r["out_of_sample"]["deployable"]),
             fmt(r["rudder_rate_rms_deg_s"], 3),
             fmt(r["rudder_travel_deg"], 3),
         ]
         for r in d["comparison"]["rows"]
     ]
-    heads = ["law", "tuned gains", "J", "J default gains", "J held out (mean)"]
-    heads += ["deployable", "deployable held out", "RMS rudder rate deg/s", "rudder travel deg"]
+    heads = ["law", "tuned gains", "J", "J default gains", "J held out (mean)", "deployable"]
+    heads += ["requirements met in sample", "held out", "RMS rudder rate deg/s"]
+    heads += ["rudder travel deg"]
     return (
         "## 2. The designs (`sosmc compare-laws --profile engineering`)\n\n"
-        "J: mean RMSE over the set points and tuning plants, deg. Rudder effort: nominal "
-        "plant, mean over the set points.\n\n" + table(heads, rows) + "\n"
+        "J: mean RMSE over the set points and tuning plants, deg. *Deployable* is the "
+        f"tuning result's own verdict ({verdict_basis(d['comparison']['rows'])}); beside it, "
+        "whether the "
+        "requirements hold on every tuning plant and on every held-out case. Rudder "
+        "effort: nominal plant, mean over the set points.\n\n"
+        + table(heads, rows)
+        + "\n\n"
+        + needs_table(d["comparison"]["rows"])
+        + "\n\n"
+        + deployability_lines(d["comparison"]["rows"])
     )
 
 
@@ -314,26 +387,28 @@ def paper_verdict(pap: dict[str, Any]) -> str:
     )
 
 
-def engineering_verdict(rows: list[dict[str, Any]]) -> str:
-    """The engineering verdict from the ``compare-laws`` rows."""
-    ok = [r for r in rows if r["out_of_sample"]["deployable"]]
+def engineering_verdict(rows: list[dict[str, Any]], basis: str) -> str:
+    """The engineering verdict from the ``compare-laws`` rows: the tuning results' own
+    ``deployable`` first (``basis`` says what it rests on), then held-out J."""
+    ok = [r for r in rows if r["deployable"]]
     if ok:  # the lowest held-out J among the deployable designs
         best = min(ok, key=lambda r: r["oos_mean"])
     else:  # the least violated: the largest smallest relative margin held out
         best = max(rows, key=lambda r: np.nan_to_num(r["out_of_sample"]["min_margin"], nan=-np.inf))
     names = ", ".join(LAW_NAMES[r["controller"]] for r in ok)
     if len(ok) == 1:
-        who = "only one law does, and it"
+        who = "only one law is, and it"
     elif ok:
-        who = f"{names} do, and the best of them"
+        who = f"{names} are, and the best of them"
     else:
-        who = "no law does in this run; the closest"
+        who = "no law is in this run; the closest"
     m = best["out_of_sample"]
     text = (
-        "On the `engineering` profile the question becomes which law meets the requirements "
-        f"on plants and noise it never saw: {who} is {LAW_NAMES[best['controller']]} "
-        f"(held-out J {fmt(best['oos_mean'])}, binding requirement {m['binding'] or 'none'}, "
-        f"relative margin {fmt(100.0 * m['min_margin'], 3)} %)."
+        "On the `engineering` profile, with every law given the same nominal model, the "
+        f"question becomes which law is deployable ({basis}): {who} is "
+        f"{LAW_NAMES[best['controller']]} (held-out J {fmt(best['oos_mean'])}, binding "
+        f"requirement held out {m['binding'] or 'none'}, relative margin "
+        f"{fmt(100.0 * m['min_margin'], 3)} %)."
     )
     sosmc = next((r for r in rows if r["controller"] == "sosmc"), None)
     if sosmc is not None:
@@ -352,8 +427,14 @@ def engineering_verdict(rows: list[dict[str, Any]]) -> str:
 
 def verdict_paragraph(d: dict[str, Any]) -> str:
     """Section 7: how the paper profile's verdict and the engineering verdict differ."""
-    text = paper_verdict(d["paper"]) + " " + engineering_verdict(d["comparison"]["rows"])
+    rows = d["comparison"]["rows"]
+    text = paper_verdict(d["paper"]) + " " + engineering_verdict(rows, verdict_basis(rows))
     return "## 7. Paper verdict and engineering verdict\n\n" + text + "\n"
+
+
+def ablation(d: dict[str, Any]) -> str:
+    """Section 8: the baselines with and without the nominal model."""
+    return ablation_section(d.get("ablation") or [])
 
 
 def build_markdown(d: dict[str, Any]) -> str:
@@ -362,14 +443,20 @@ def build_markdown(d: dict[str, Any]) -> str:
     head += "Generated by `experiments/design_report.py`; do not edit by hand"
     head += f" (run time {fmt(d['elapsed_s'], 3)} s).\n\n"
     sections = [problem_section, designs_section, requirements_section, figures_section]
-    sections += [pareto_section, robustness_section, verdict_paragraph]
+    sections += [pareto_section, robustness_section, verdict_paragraph, ablation]
     return head + "\n".join(s(d) for s in sections)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Collect, build and write the document."""
     args = parse_args(argv)
-    text = build_markdown(collect(args))
+    if args.from_data:
+        data = json.loads(args.from_data.read_text(encoding="utf-8"))
+    else:
+        data = collect(args)
+        if args.save_data:
+            args.save_data.write_text(json.dumps(data, indent=1), encoding="utf-8")
+    text = build_markdown(data)
     args.out.write_text(text, encoding="utf-8")
     print(f"wrote {args.out}")
 

@@ -110,6 +110,12 @@ CASES: list[Case] = [
     ),
     Case("pid-no-anti-windup", "pid", {}, {"anti_windup": False}),
     Case("sosmc-explicit-paper", "sosmc", {}, {}, profile="paper"),
+    # The engineering profile's baselines are speed-scheduled (PID with the model
+    # feed-forward); the plain forms and PID's reference feed-forward as well.
+    Case("pid-plain-paper", "pid", {}, {}, profile="paper"),
+    Case("fosmc-plain", "fosmc", {"schedule": "none"}, {}),
+    Case("pid-speed-reference-prefilter", "pid", {"feedforward": "reference"}, {}, None, True),
+    Case("pid-model-unscheduled-rate", "pid", {"schedule": "none"}, {}, 20.0),
 ]
 IDS = [c.name for c in CASES]
 
