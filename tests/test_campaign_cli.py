@@ -59,10 +59,11 @@ def test_quick_json_has_statistics_improvements_report_and_plots(
     assert (
         "### Out of sample: every winner re-scored on 4 fresh noise seeds x 4 fresh plants" in text
     )
-    assert "| RANDOM (calibration) |" in text
+    assert "RANDOM (same budget and seeds, outside the tests above)" in text
     oos = paper["out_of_sample"]
-    # 2 seeds: no test could reach 5 %, so the out-of-sample claims never say "not held"
-    assert {r["verdict"] for r in oos["improvement"]} <= {"tie", "insufficient seeds"}
+    # 2 seeds: no test could reach 5 %, so every comparison says so
+    assert {r["verdict"] for r in oos["improvement"]} == {"insufficient seeds"}
+    assert "**insufficient seeds**; the claim cannot be decided with 2 seeds" in text
     assert (out / "figures" / "results_convergence_paper.png").stat().st_size > 1000
     assert (out / "figures" / "results_spread.png").is_file()
 
@@ -130,7 +131,9 @@ def test_quick_campaign_with_a_budget_ladder_reports_every_rung(
     assert 10 <= sar["fes_to_best"]["median"] <= 40
     text = Path(rep["report"]).read_text()
     table = text.split("### Budget ladder")[1]
-    oos = f"{sar['out_of_sample']['mean']:.7g}"
-    assert f"| SAR | 40 | {sar['J']['mean']:.7g} | {sar['J']['std']:.3g} | {oos} |" in table
-    assert "| RANDOM (calibration) | 60 |" in table
+    st = sar["standing"]
+    J = st["J_feasible"]
+    cells = f"{J['mean']:.7g} | {J['std']:.3g}" if J else "no feasible winner | -"
+    assert f"| 40 | SAR | {st['feasible']}/{st['n']} | {cells} |" in table
+    assert "| 60 | RANDOM (calibration) |" in table
     assert rep["tasks"]["total"] == 2 * 3 * 2 + 1  # two budgets x three names x two seeds, a draw

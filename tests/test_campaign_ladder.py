@@ -15,9 +15,17 @@ def run(seed: int, budget: int, best: list[float], oos: float | None = None) -> 
         "cost": best[-1],
         "evaluations": fes[-1],
         "history": {"best": best, "fes": fes, "mean": best},
+        "feasible": True,
+        "violation": 0.0,
+        "rmse_deg": [best[-1]],
     }
     if oos is not None:
-        out["out_of_sample"] = {"cost": oos}
+        out["out_of_sample"] = {
+            "cost": oos,
+            "feasible": oos < 2,
+            "violation": 0.0 if oos < 2 else 0.5,
+            "rmse_deg": [oos],
+        }
     return out
 
 
@@ -37,3 +45,15 @@ def test_ladder_summary_orders_budgets_and_keeps_held_out_costs() -> None:
     assert list(out["paper"]) == ["50", "200"]  # ascending; 70 is not on the ladder
     assert out["paper"]["50"]["sar"]["out_of_sample"]["mean"] == 2.5
     assert out["paper"]["200"]["sar"]["fes_to_best"]["median"] == 10.0
+    # held out, the 50-FE run breaks a requirement: no J of a feasible winner there
+    assert out["paper"]["50"]["sar"]["out_of_sample_standing"]["J_feasible"] is None
+    assert out["paper"]["200"]["sar"]["out_of_sample_standing"]["feasible_share"] == 1.0
+
+
+def test_each_rung_ranks_feasibility_first() -> None:
+    cheap = {**run(0, 50, [1.0]), "feasible": False, "violation": 0.2}
+    cheap["task"] = {**cheap["task"], "optimizer": "random"}
+    good = run(0, 50, [3.0])
+    cells = ladder_summary([cheap, good], ["sar", "random"], (50,))["paper"]["50"]
+    assert cells["sar"]["mean_rank"] == 1.0 and cells["random"]["mean_rank"] == 2.0
+    assert cells["random"]["standing"]["infeasible"]["violation"]["mean"] == 0.2

@@ -138,12 +138,13 @@ def test_winners_are_rescored_out_of_sample(pool_run: tuple, short_config: Confi
     assert task["out_of_sample"]["cost"] == res.out_of_sample["cost"]
     assert task["cost"] == res.cost != task["out_of_sample"]["cost"]
     assert oos["algorithms"]["sar"]["runs"][0] == task["out_of_sample"]["cost"]
-    # 2 seeds can never be significant: the verdict says so (or a tie), never "not held"
-    row = oos["improvement"][0]
-    assert row["decision"] in ("tie", "insufficient seeds")
-    assert row["verdict"] == row["decision"]
-    # the in-sample verdicts keep the paper's rule
-    assert paper["improvement"][0]["verdict"] in ("held", "direction only", "not held")
+    # the held-out standing is the task's, on every held-out case
+    assert task["out_of_sample"]["feasible"] == oos["algorithms"]["sar"]["feasible_runs"][0]
+    assert task["out_of_sample"]["deployable"] == res.out_of_sample["deployable"]
+    # 2 seeds can never be significant: the verdict says so, in sample and out of sample
+    for row in (oos["improvement"][0], paper["improvement"][0]):
+        assert row["decision"] == row["verdict"] == "insufficient seeds"
+        assert row["claim_held"] is None
 
 
 def test_random_search_is_a_calibration_row_outside_the_tests(pool_run: tuple) -> None:
@@ -158,7 +159,11 @@ def test_random_search_is_a_calibration_row_outside_the_tests(pool_run: tuple) -
     ]
     assert cal["in_sample"]["runs"] == [r["cost"] for r in stored]
     assert cal["out_of_sample"]["runs"] == [r["out_of_sample"]["cost"] for r in stored]
-    assert cal["in_sample"]["decision"] in ("tie", "insufficient seeds")  # 2 seeds
+    assert cal["in_sample"]["feasible_share"] == sum(r["feasible"] for r in stored) / 2
+    # every optimizer against random search, not only the reference
+    against = cal["in_sample"]["against"]
+    assert [r["optimizer"] for r in against] == ["sar", "ga"]
+    assert {r["decision"] for r in against} == {"insufficient seeds"}  # 2 seeds
 
 
 def test_fixed_target_is_met_by_the_run_that_found_the_best(pool_run: tuple) -> None:

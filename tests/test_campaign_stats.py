@@ -14,10 +14,9 @@ from toolbox.campaign.stats import (
     holm,
     improvement_pct,
     min_attainable_p,
-    pairwise_vs,
+    sign_p,
+    signed_rank_p,
 )
-from toolbox.campaign.summary import verdict
-from toolbox.campaign.verdicts import claim_verdict, decision
 from toolbox.errors import ConfigError
 
 
@@ -34,30 +33,41 @@ def test_holm_caps_at_one_and_keeps_single_p() -> None:
 
 def test_friedman_consistent_ranks() -> None:
     # 4 blocks, always ranked 1, 2, 3: chi^2 = 12/(n k (k+1)) sum R^2 - 3 n (k+1) = 8
-    X = np.array([[1.0, 2.0, 3.0], [1.1, 2.5, 3.2], [0.9, 2.1, 3.9], [1.0, 1.5, 2.0]])
+    X = np.array([[1.0, 2.0, 3.0]] * 4)
     res = friedman(X)
     assert res["statistic"] == pytest.approx(8.0)
-    assert res["p_value"] == pytest.approx(math.exp(-4.0))  # chi^2 with 2 dof
+    assert res["p_asymptotic"] == pytest.approx(math.exp(-4.0))  # chi^2 with 2 dof
+    # exact: only the 3! outcomes where all 4 blocks agree reach R = (4, 8, 12): 6 / 6^4
+    assert res["method"] == "exact" and res["permutations"] == 6**4
+    assert res["p_value"] == pytest.approx(1 / 216)
     assert res["mean_ranks"] == pytest.approx([1.0, 2.0, 3.0])
 
 
 def test_friedman_not_applicable_for_two_algorithms_or_ties() -> None:
     assert friedman(np.ones((5, 2)) * [1, 2])["p_value"] is None
-    assert friedman(np.ones((5, 3)))["p_value"] is None
+    assert friedman(np.ones((5, 3)) * 2.0)["p_value"] is None
 
 
-def test_wilcoxon_exact_all_positive_differences() -> None:
-    # 5 positive differences: exact two-sided p = 2 / 2^5
-    rows = pairwise_vs([0.0] * 5, {"x": [1.0, 2.0, 3.0, 4.0, 5.0]})
-    assert rows[0]["p_value"] == pytest.approx(2 / 32)
-    assert rows[0]["reference_wins"] == 5
-    assert rows[0]["median_diff"] == pytest.approx(3.0)
+def test_signed_rank_exact_all_positive_differences() -> None:
+    # 5 positive differences: exact two-sided p = 2 / 2^5, one-sided 1 / 2^5
+    d = [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert signed_rank_p(d) == pytest.approx(2 / 32)
+    assert signed_rank_p(d, "greater") == pytest.approx(1 / 32)
+    assert signed_rank_p(d, "less") == pytest.approx(1.0)
 
 
-def test_wilcoxon_identical_samples_give_one() -> None:
-    rows = pairwise_vs([1.0, 2.0, 3.0], {"same": [1.0, 2.0, 3.0]})
-    assert rows[0]["p_value"] == 1.0
-    assert not rows[0]["significant"]
+def test_signed_rank_counts_ties_over_the_sign_flips() -> None:
+    # |d| = 1, 1, 1, 3, 4: ranks 2, 2, 2, 4, 5; T+ = 13 of 15 when the -1 is negative.
+    # T- <= 2 in 4 of the 32 flips (none, or one of the three rank-2 values): p = 1/8
+    assert signed_rank_p([1.0, 1.0, 3.0, 4.0, -1.0], "greater") == pytest.approx(4 / 32)
+    assert signed_rank_p([0.0, 0.0]) == 1.0  # no non-zero difference
+    assert signed_rank_p([2.0], "greater") == 0.5 and signed_rank_p([2.0]) == 1.0
+
+
+def test_sign_test_of_discordant_pairs() -> None:
+    assert sign_p(3, 0) == pytest.approx(2 / 8)
+    assert sign_p(0, 0) == 1.0
+    assert sign_p(5, 5) == pytest.approx(1.0)
 
 
 def test_improvement_and_describe() -> None:
@@ -66,13 +76,6 @@ def test_improvement_and_describe() -> None:
     assert (d["mean"], d["median"], d["n"]) == (3.0, 2.0, 3)
     assert d["std"] == pytest.approx(math.sqrt(7.0))
     assert describe([4.0])["std"] == 0.0
-
-
-def test_verdicts() -> None:
-    assert verdict(20.0, 22.0, True) == "held"
-    assert verdict(1.0, 22.0, True) == "direction only"
-    assert verdict(30.0, 22.0, False) == "not held"
-    assert verdict(-1.0, 22.0, True) == "not held"
 
 
 @pytest.mark.parametrize(
@@ -94,37 +97,20 @@ def test_bad_settings_are_one_line_errors(kwargs: dict) -> None:
 
 
 def test_friedman_has_no_information_when_every_block_is_tied() -> None:
-    out = friedman(np.array([[1.0, 1.0, 1.0], [2.0, 2.0, 2.0]]))
+    out = friedman(np.array([[2.0, 2.0, 2.0], [2.0, 2.0, 2.0]]))
     assert out["statistic"] is None and out["p_value"] is None
     with pytest.raises(ValueError, match="finite"):
         friedman(np.array([[1.0, np.nan, 2.0], [1.0, 2.0, 3.0]]))
 
 
-def test_min_attainable_p_matches_the_exact_test() -> None:
+def test_min_attainable_p_matches_the_exact_tests() -> None:
     # 5 same-sign differences reach the exact floor 2 / 2^5; Holm over 5 tests: 5 times that
-    rows = pairwise_vs([0.0] * 5, {"x": [1.0, 2.0, 3.0, 4.0, 5.0]})
-    assert min_attainable_p(5) == pytest.approx(rows[0]["p_value"])
+    d = [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert min_attainable_p(5) == pytest.approx(signed_rank_p(d))
+    assert min_attainable_p(5, sides=1) == pytest.approx(signed_rank_p(d, "greater"))
     assert min_attainable_p(5, comparisons=5) == pytest.approx(5 * 2 / 32)
     assert min_attainable_p(3, comparisons=5) == 1.0 and min_attainable_p(0) == 1.0
-
-
-def test_decision_order_tie_then_power_then_significance() -> None:
-    # under 0.1 % of J: a tie even when significant
-    assert decision(0.05, True, 30, 5, 0.001) == "tie"
-    # 3 seeds, 5 tests: p can never fall below 5 %
-    assert decision(20.0, False, 3, 5, 0.001) == "insufficient seeds"
-    assert decision(20.0, True, 30, 5, 0.001) == "better"
-    assert decision(-20.0, True, 30, 5, 0.001) == "worse"
-    assert decision(20.0, False, 30, 5, 0.001) == "no significant difference"
-    # margin 0: only an exact equality is a tie
-    assert decision(0.05, False, 30, 5, 0.0) == "no significant difference"
-
-
-def test_claim_verdict_says_tie_or_insufficient_instead_of_not_held() -> None:
-    assert claim_verdict("not held", "insufficient seeds") == "insufficient seeds"
-    assert claim_verdict("not held", "tie") == "tie"
-    assert claim_verdict("held", "better") == "held"
-    assert claim_verdict("-", "tie") == "-"
+    assert min_attainable_p(5) == pytest.approx(sign_p(5, 0))
 
 
 def _run(name: str, seed: int, fes: list[int], best: list[float]) -> dict:

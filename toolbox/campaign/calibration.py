@@ -1,29 +1,33 @@
 """Calibration rows: baselines such as random search, tuned like the optimizers but
 kept out of the paper's comparison (its Friedman test and Holm family).
 
-A baseline answers "is the landscape hard at all?": when random search ties the
-metaheuristics, their differences say little about the algorithms.
+A baseline answers "is the landscape hard at all?": every optimizer is compared
+with it (paired by seed, feasibility first, the optimizer as the reference;
+:func:`toolbox.campaign.comparison.pairs_family`), Holm over the optimizers. When random
+search is equivalent to the metaheuristics, their differences say little about
+the algorithms.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-import numpy as np
+from toolbox.campaign.comparison import Method, outcomes, pairs_family
+from toolbox.campaign.ranking import Reader, held_out, in_sample, standing_summary
+from toolbox.campaign.stats import describe
 
-from toolbox.campaign.stats import describe, improvement_pct, pairwise_vs
-from toolbox.campaign.verdicts import decision
+Rows = Sequence[dict[str, Any]]
 
 
 def calibration_rows(
-    rows: Sequence[dict[str, Any]],
+    rows: Rows,
     baselines: Sequence[str],
-    reference: str,
-    reference_rows: Sequence[dict[str, Any]],
-    margin: float,
+    groups: Mapping[str, Rows],
+    method: Method,
 ) -> dict[str, Any]:
-    """Per baseline: its costs and the reference's improvement over it, in and out of sample.
+    """Per baseline: its scores and every optimizer's comparison with it, in and out
+    of sample.
 
     Parameters
     ----------
@@ -31,20 +35,21 @@ def calibration_rows(
         The baselines' task results of one space.
     baselines : sequence of str
         Their registry names (e.g. ``random``).
-    reference, reference_rows
-        The reference optimizer and its task results of the same space.
-    margin : float
-        Practical-equivalence margin, a share of J.
+    groups : mapping
+        The optimizers' task results of the same space, by name, each sorted by seed.
+    method : Method
+        Ranking rule and tests.
 
     Returns
     -------
     dict
         ``{name: {"label", "in_sample", "out_of_sample"}}``; each score block has
-        ``J`` (summary), ``runs``, ``improvement_pct`` (of the reference over the
-        baseline, %), ``p_value`` (Wilcoxon, paired by seed, a single test) and
-        ``decision``. ``out_of_sample`` is None without held-out scores.
+        ``J`` (every run), ``runs``, the baseline's standing
+        (:func:`~toolbox.campaign.ranking.standing_summary`: ``feasible_share``,
+        ``J_feasible``, ...) and ``against``: one comparison row per optimizer
+        (the optimizer the reference, ``baseline`` naming it). ``out_of_sample``
+        is None without held-out scores.
     """
-    ref = sorted(reference_rows, key=lambda r: r["task"]["seed"])
     out: dict[str, Any] = {}
     for name in baselines:
         mine = sorted(
@@ -52,30 +57,22 @@ def calibration_rows(
         )
         if not mine:
             continue
-        held = all("out_of_sample" in r for r in (*mine, *ref))
+        held = all("out_of_sample" in r for v in (mine, *groups.values()) for r in v)
         out[name] = {
             "label": "calibration baseline (not in the comparison's tests)",
-            "in_sample": _block(ref, mine, lambda r: r["cost"], margin),
-            "out_of_sample": (
-                _block(ref, mine, lambda r: r["out_of_sample"]["cost"], margin) if held else None
-            ),
+            "in_sample": _block(mine, groups, in_sample, method),
+            "out_of_sample": _block(mine, groups, held_out, method) if held else None,
         }
     return out
 
 
-def _block(
-    ref: Sequence[dict[str, Any]], mine: Sequence[dict[str, Any]], cost: Any, margin: float
-) -> dict[str, Any]:
-    """Costs of a baseline and the reference's improvement over it (paired by seed)."""
-    n = min(len(ref), len(mine))
-    a = np.array([cost(r) for r in ref[:n]])
-    b = np.array([cost(r) for r in mine[:n]])
-    test = pairwise_vs(a, {"baseline": b})[0]
-    measured = improvement_pct(float(a.mean()), float(b.mean()))
+def _block(mine: Rows, groups: Mapping[str, Rows], reader: Reader, method: Method) -> dict:
+    """A baseline's scores and every optimizer against it (one Holm family)."""
+    got = outcomes(mine, reader)
+    pairs = {name: (v, mine) for name, v in groups.items()}
     return {
-        "J": describe(b),
-        "runs": b.tolist(),
-        "improvement_pct": measured,
-        "p_value": test["p_value"],
-        "decision": decision(measured, test["significant"], test["n_pairs"], 1, margin),
+        "J": describe([o.cost for o in got]),
+        "runs": [o.cost for o in got],
+        **standing_summary(got, method.rule),
+        "against": pairs_family(pairs, reader, method, key="optimizer"),
     }

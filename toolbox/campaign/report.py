@@ -2,13 +2,26 @@
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from toolbox.campaign.plots import convergence_plot, spread_plot
+from toolbox.campaign.report_sections import (
+    calibration_section,
+    fixed_target_section,
+    held_out_section,
+    label_counts,
+    ladder_section,
+)
+from toolbox.campaign.report_tables import (
+    friedman_line,
+    improvement_table,
+    md_table,
+    setpoint_table,
+    standing_table,
+)
 from toolbox.campaign.report_text import (
     chattering_intro,
     chattering_outro,
@@ -19,177 +32,31 @@ from toolbox.campaign.report_text import (
 )
 
 
-def fmt(v: Any, digits: int = 4) -> str:
-    """A table cell: floats with ``digits`` significant digits, None/NaN as ``-``."""
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.{digits}g}"
-    return str(v)
-
-
-def md_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """A GitHub-flavoured markdown table."""
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(fmt(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-def algorithm_table(summ: dict[str, Any]) -> str:
-    """Per algorithm: J and every set point's RMSE as mean, std, median (deg)."""
-    scen = summ["scenarios"]
-    headers = ["optimizer", "J mean", "J std", "J median"]
-    headers += [f"{s} mean / std / median" for s in scen]
-    rows = []
-    for name, a in summ["algorithms"].items():
-        J = a["J"]
-        cells = [
-            f"{fmt(c['mean'], 6)} / {fmt(c['std'], 2)} / {fmt(c['median'], 6)}"
-            for c in (a["setpoints"][s] for s in scen)
-        ]
-        rows.append(
-            [name.upper(), fmt(J["mean"], 7), fmt(J["std"], 3), fmt(J["median"], 7), *cells]
-        )
-    return md_table(headers, rows)
-
-
-def improvement_table(summ: dict[str, Any]) -> str:
-    """The reference's improvement over each baseline next to the paper's figure."""
-    scen = summ["scenarios"]
-    headers = ["baseline", "measured %", "paper %", *[f"{s} %" for s in scen]]
-    headers += ["p (Wilcoxon, Holm)", f"{summ['reference'].upper()} wins", "claim"]
-    rows = [
-        [
-            r["baseline"].upper(),
-            fmt(r["improvement_pct"], 3),
-            fmt(r["paper_pct"]),
-            *[fmt(r["setpoints_pct"][s], 3) for s in scen],
-            fmt(r["p_holm"], 3),
-            f"{r['reference_wins']}/{summ['algorithms'][r['baseline']]['J']['n']}",
-            r["verdict"],
-        ]
-        for r in summ["improvement"]
-    ]
-    return md_table(headers, rows)
-
-
-def held_out_section(summ: dict[str, Any]) -> list[str]:
-    """The labelled out-of-sample comparison of one space (empty without held-out scores)."""
-    oos = summ.get("out_of_sample")
-    if oos is None:
-        return []
+def space_section(space: str, summ: dict[str, Any], conv: str) -> list[str]:
+    """One space: standings, set points, the reference's comparisons, Friedman, the
+    convergence figure, then held out, calibration, fixed target."""
     ref = summ["reference"].upper()
-    plants = f"{oos['members']} fresh plants" if oos["members"] else "the nominal plant"
-    headers = ["optimizer", "J mean (out of sample)", "J std", "J median"]
-    algs = [
-        [n.upper(), fmt(a["J"]["mean"], 7), fmt(a["J"]["std"], 3), fmt(a["J"]["median"], 7)]
-        for n, a in oos["algorithms"].items()
-    ]
-    imp_headers = ["baseline", "measured %", "p (Wilcoxon, Holm)", "decision", "claim"]
-    imp = [
-        [r["baseline"].upper(), fmt(r["improvement_pct"], 3), fmt(r["p_holm"], 3),
-         r["decision"], r["verdict"]]
-        for r in oos["improvement"]
-    ]  # fmt: skip
-    rho = oos["rank_correlation"]
     return [
-        f"### Out of sample: every winner re-scored on {len(oos['noise_seeds'])} fresh noise "
-        f"seeds x {plants}",
+        f"## {space.capitalize()} space",
         "",
-        "Verdicts on costs tuning never saw. A difference of mean J under the "
-        "equivalence margin is a *tie*; *insufficient seeds* means no Holm-adjusted "
-        "Wilcoxon p-value could reach 5 % with this many seeds.",
+        f"Winners ranked {summ['ranking']['rule']}; optimizers by mean rank.",
         "",
-        md_table(headers, algs),
+        standing_table(summ),
         "",
-        f"{ref}'s improvement out of sample:",
+        setpoint_table(summ),
         "",
-        md_table(imp_headers, imp),
+        f"{ref} against each optimizer ({label_counts(summ['improvement'])}); measured % is "
+        f"`100 (other - {ref}) / other` of the basis's mean over the pairs compared:",
         "",
-        _friedman_line({**summ, **oos}).replace("Friedman test", "Friedman test (out of sample)"),
-        f"Rank correlation of in-sample and out-of-sample J over all runs: {fmt(rho, 3)}.",
+        improvement_table(summ),
         "",
-    ]
-
-
-def calibration_section(summ: dict[str, Any]) -> list[str]:
-    """The calibration baselines of one space (empty without any)."""
-    cal = summ.get("calibration")
-    if not cal:
-        return []
-    ref = summ["reference"].upper()
-    headers = ["baseline", "J mean", f"{ref} better by %", "decision"]
-    headers += ["J mean (out of sample)", f"{ref} better by % (out of sample)", "decision (oos)"]
-    rows = []
-    for name, c in cal.items():
-        ins, oos = c["in_sample"], c["out_of_sample"] or {}
-        rows.append(
-            [name.upper() + " (calibration)", fmt(ins["J"]["mean"], 7),
-             fmt(ins["improvement_pct"], 3), ins["decision"],
-             fmt(oos.get("J", {}).get("mean"), 7), fmt(oos.get("improvement_pct"), 3),
-             oos.get("decision", "-")]
-        )  # fmt: skip
-    return [
-        "### Calibration",
+        friedman_line(summ),
         "",
-        "Baselines tuned with the same budget and seeds, outside the tests above: "
-        "an optimizer that does not beat random search is not shown to be better.",
+        conv,
         "",
-        md_table(headers, rows),
-        "",
-    ]
-
-
-def fixed_target_section(summ: dict[str, Any]) -> list[str]:
-    """FEs to come within the tolerance of the best J of any run (empty without)."""
-    ft = summ.get("fixed_target")
-    if not ft:
-        return []
-    headers = ["optimizer", "runs that hit", "median FEs of the hits", "ERT (FEs)"]
-    rows = [
-        [n.upper(), f"{a['hits']}/{a['runs']}", fmt(a["median_fes"]), fmt(a["ert"])]
-        for n, a in ft["algorithms"].items()
-    ]
-    return [
-        "### Fixed target",
-        "",
-        f"FEs to come within {100 * ft['tolerance']:.2g} % of the best J of any run "
-        f"(J* = {fmt(ft['best'], 7)}); ERT counts a run that never hits with its whole "
-        "budget.",
-        "",
-        md_table(headers, rows),
-        "",
-    ]
-
-
-def ladder_section(rungs: dict[str, Any] | None, baselines: Sequence[str] = ()) -> list[str]:
-    """One space's budget ladder: J, held-out J and FEs per optimizer and budget (empty
-    without a ladder; ``baselines`` are labelled as calibration rows)."""
-    if not rungs:
-        return []
-    headers = ["optimizer", "FEs", "J mean", "J std", "J mean (out of sample)"]
-    headers.append("FEs to the run's final best (median)")
-    rows = []
-    for name in dict.fromkeys(n for cells in rungs.values() for n in cells):
-        label = name.upper() + (" (calibration)" if name in baselines else "")
-        for c in (cells[name] for cells in rungs.values() if name in cells):
-            oos = (c["out_of_sample"] or {}).get("mean")
-            J = c["J"]
-            rows.append(
-                [label, fmt(c["fes"]["mean"], 7), fmt(J["mean"], 7), fmt(J["std"], 3),
-                 fmt(oos, 7), fmt(c["fes_to_best"]["median"], 7)]
-            )  # fmt: skip
-    return [
-        "### Budget ladder",
-        "",
-        "The same runs (seeds, optimizers and baselines) repeated at each budget of "
-        "`[campaign] budget_ladder`: whether a ranking holds as the budget grows. A run "
-        "whose final best comes late was still improving.",
-        "",
-        md_table(headers, rows),
-        "",
+        *held_out_section(summ),
+        *calibration_section(summ),
+        *fixed_target_section(summ),
     ]
 
 
@@ -249,25 +116,8 @@ def write_report(summary: dict[str, Any], path: str | Path, folder: str | Path) 
     settings = summary["settings"]
     for space, summ in summary["tuning"].items():
         conv = convergence_plot(space, summ, figdir / f"results_convergence_{space}.png")
-        parts += [
-            f"## {space.capitalize()} space",
-            "",
-            algorithm_table(summ),
-            "",
-            f"{summ['reference'].upper()}'s improvement in mean RMSE over each "
-            "baseline, `100 (baseline - ref) / baseline`:",
-            "",
-            improvement_table(summ),
-            "",
-            _friedman_line(summ),
-            "",
-            _image(conv, path, f"convergence, {space}"),
-            "",
-            *held_out_section(summ),
-            *calibration_section(summ),
-            *fixed_target_section(summ),
-            *ladder_section(summary.get("ladder", {}).get(space), settings["baselines"]),
-        ]
+        parts += space_section(space, summ, _image(conv, path, f"convergence, {space}"))
+        parts += ladder_section(summary.get("ladder", {}).get(space), settings["baselines"])
     spread = spread_plot(summary["tuning"], figdir / "results_spread.png")
     parts += ["## Spread of the final cost", "", _image(spread, path, "final J per run"), ""]
     parts += findings_section(summary)
@@ -282,21 +132,6 @@ def write_report(summary: dict[str, Any], path: str | Path, folder: str | Path) 
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(parts).rstrip() + "\n")
     return path
-
-
-def _friedman_line(summ: dict[str, Any]) -> str:
-    """One sentence: the Friedman statistic, p-value and mean ranks."""
-    fr = summ["friedman"]
-    ranks = ", ".join(
-        f"{n.upper()} {r:.2f}" for n, r in zip(summ["algorithms"], fr["mean_ranks"], strict=True)
-    )
-    if fr["p_value"] is None:
-        return f"Friedman test: not applicable. Mean ranks (1 = best): {ranks}."
-    return (
-        f"Friedman test over the {len(summ['algorithms'])} optimizers (blocks = seeds): "
-        f"chi^2 = {fr['statistic']:.3g}, p = {fr['p_value']:.3g}. Mean ranks (1 = best): "
-        f"{ranks}."
-    )
 
 
 def _image(png: Path, report: Path, alt: str) -> str:

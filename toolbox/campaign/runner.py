@@ -21,14 +21,17 @@ from typing import Any
 
 from toolbox.campaign.calibration import calibration_rows
 from toolbox.campaign.chattering import chatter_cases
+from toolbox.campaign.comparison import Method
 from toolbox.campaign.executors import Executor, TaskFn
 from toolbox.campaign.fixed_target import fixed_target
 from toolbox.campaign.ladder import ladder_budgets, ladder_summary
+from toolbox.campaign.ranking import Rule
 from toolbox.campaign.robustness import RobustDraw, summarise_draws
 from toolbox.campaign.settings import CampaignSettings
 from toolbox.campaign.store import CampaignStore, record_results
 from toolbox.campaign.summary import space_summary
 from toolbox.campaign.tasks import execute, make_tasks
+from toolbox.campaign.verdicts import ALPHA
 from toolbox.config import Config
 from toolbox.config_io import to_dict
 from toolbox.control.gains import gains_to_array
@@ -143,7 +146,10 @@ def _run(
     tasks = make_tasks(names, s.spaces, s.seeds, s.budget, s.population, chash)
     every, ran = run_phase(store, executor, execute, tasks, cfg_dict, progress, "tuning")
     results = [r for r in every if r["task"]["optimizer"] in s.optimizers]
-    tuning = {sp: _space(s, [r for r in every if r["task"]["space"] == sp]) for sp in s.spaces}
+    method = comparison_method(cfg, s)
+    tuning = {
+        sp: _space(s, [r for r in every if r["task"]["space"] == sp], method) for sp in s.spaces
+    }
     rungs = [
         t
         for b in ladder_budgets(s.budget_ladder, s.budget)
@@ -162,7 +168,7 @@ def _run(
     }
     if s.budget_ladder:
         budgets = (s.budget, *ladder_budgets(s.budget_ladder, s.budget))
-        summary["ladder"] = ladder_summary([*every, *rung_rows], names, budgets)
+        summary["ladder"] = ladder_summary([*every, *rung_rows], names, budgets, method.rule)
     studies = study_items(cfg, s, winners(tuning), chash)
     rows, ran_now = run_phase(store, executor, execute, studies, cfg_dict, progress, "studies")
     ran += ran_now
@@ -184,14 +190,29 @@ def _run(
     return summary
 
 
-def _space(s: CampaignSettings, rows: list[dict[str, Any]]) -> dict[str, Any]:
+def comparison_method(cfg: Config, s: CampaignSettings) -> Method:
+    """The ranking rule and the tests' settings of a campaign (``[campaign]``; the
+    ``auto`` rule follows ``[requirements] mode``)."""
+    by = s.infeasible_rank
+    if by == "auto":
+        by = "violation" if cfg.requirements.mode == "enforce" else "cost"
+    return Method(
+        Rule(by_violation=by == "violation"), s.equivalence_margin, ALPHA, s.seed,
+        s.permutations, s.exact_permutations,
+    )  # fmt: skip
+
+
+def _space(s: CampaignSettings, rows: list[dict[str, Any]], method: Method) -> dict[str, Any]:
     """One space's summary of the optimizers, with the baselines' ``calibration`` rows."""
     main = [r for r in rows if r["task"]["optimizer"] in s.optimizers]
-    summ = space_summary(main, s.optimizers, s.budget, s.equivalence_margin)
+    summ = space_summary(main, s.optimizers, s.budget, method)
     if s.baselines:
-        ref = summ["reference"]
-        mine = [r for r in main if r["task"]["optimizer"] == ref]
-        summ["calibration"] = calibration_rows(rows, s.baselines, ref, mine, s.equivalence_margin)
+        groups = {
+            name: sorted((r for r in main if r["task"]["optimizer"] == name),
+                         key=lambda r: r["task"]["seed"])
+            for name in s.optimizers
+        }  # fmt: skip
+        summ["calibration"] = calibration_rows(rows, s.baselines, groups, method)
     summ["fixed_target"] = fixed_target(rows, (*s.optimizers, *s.baselines))
     return summ
 
@@ -230,11 +251,13 @@ def study_summary(rows: Sequence[dict[str, Any]], controllers: tuple) -> dict[st
 
 
 def headline_metrics(summary: dict[str, Any]) -> dict[str, Any]:
-    """Run metrics: the reference's mean J and Friedman p per space."""
+    """Run metrics: the reference's mean J (every winner), feasible share and Friedman
+    p per space."""
     out: dict[str, Any] = {"wall_s": summary["wall_s"]}
     for space, summ in summary["tuning"].items():
         ref = summ["reference"]
         out[f"{space}_{ref}_mean_J"] = summ["algorithms"][ref]["J"]["mean"]
+        out[f"{space}_{ref}_feasible_share"] = summ["algorithms"][ref]["feasible_share"]
         out[f"{space}_friedman_p"] = summ["friedman"]["p_value"]
     return out
 

@@ -10,6 +10,9 @@ from toolbox.errors import ConfigError
 from toolbox.optim.registry import BASELINES, OPTIMIZERS
 from toolbox.tuning.settings import SPACES, TuningSettings
 
+#: Values of ``[campaign] infeasible_rank``.
+INFEASIBLE_RANKS = ("auto", "violation", "cost")
+
 #: Campaign spaces by CLI name.
 SPACE_CHOICES: dict[str, tuple[str, ...]] = {
     "paper": ("paper",),
@@ -57,9 +60,24 @@ class CampaignSettings:
         Extra budgets (FEs) at which every run is repeated (e.g. 200, 1000,
         2000); empty: none (see :mod:`toolbox.campaign.ladder`).
     equivalence_margin : float
-        Practical-equivalence margin, a share of J: two optimizers whose mean
-        costs differ by less are a tie (0.001 = 0.1 %; see
+        Equivalence margin of the paired comparisons, a share of the compared
+        quantity (J, or the total violation of infeasible designs): two
+        optimizers are ``equivalent`` when the equivalence test (TOST) puts
+        their per-seed difference inside +-margin (0.001 = 0.1 %; see
         :mod:`toolbox.campaign.verdicts`).
+    infeasible_rank : str
+        What orders two infeasible winners (:mod:`toolbox.campaign.ranking`):
+        ``violation`` (total violation), ``cost`` (J) or ``auto`` (violation when
+        ``[requirements] mode = "enforce"``, J when the requirements are only
+        reported). A feasible winner always ranks above an infeasible one.
+    seed : int
+        Seed of the campaign's own random draws: the permutation tests
+        (the tuning runs use the seeds ``0 .. seeds - 1``).
+    permutations : int
+        Random permutations of a Friedman test that is not enumerated exactly.
+    exact_permutations : int
+        A Friedman test over k optimizers and n seeds is exact (every one of the
+        ``(k!)^n`` rank assignments) when there are at most this many.
     """
 
     optimizers: tuple[str, ...] = tuple(OPTIMIZERS)
@@ -80,6 +98,10 @@ class CampaignSettings:
     baselines: tuple[str, ...] = tuple(BASELINES)
     budget_ladder: tuple[int, ...] = ()
     equivalence_margin: float = 0.001
+    infeasible_rank: str = "auto"
+    seed: int = 0
+    permutations: int = 9999
+    exact_permutations: int = 1_000_000
 
     def __post_init__(self) -> None:
         allowed = ", ".join(OPTIMIZERS)
@@ -128,6 +150,20 @@ class CampaignSettings:
             "campaign.equivalence_margin",
             self.equivalence_margin,
             "0 <= margin < 1 (a share of J)",
+        )
+        require(
+            self.infeasible_rank in INFEASIBLE_RANKS,
+            "campaign.infeasible_rank",
+            self.infeasible_rank,
+            ", ".join(INFEASIBLE_RANKS),
+        )
+        require(self.seed >= 0, "campaign.seed", self.seed, ">= 0")
+        require(self.permutations >= 99, "campaign.permutations", self.permutations, ">= 99")
+        require(
+            self.exact_permutations >= 0,
+            "campaign.exact_permutations",
+            self.exact_permutations,
+            ">= 0 (0: never exact)",
         )
 
     def resolved(self, tuning: TuningSettings, quick: bool = False) -> CampaignSettings:

@@ -1,8 +1,9 @@
-"""Statistics of the comparison: summaries, Friedman, Wilcoxon and Holm's correction."""
+"""Statistics of the comparison: summaries, Friedman (exact or permutation), signed-rank
+and sign tests, Holm's correction."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,8 @@ from scipy import stats
 def describe(values: ArrayLike) -> dict[str, float]:
     """Mean, sample standard deviation (ddof 1; 0 for one value), median, min, max."""
     x = np.asarray(values, dtype=float)
-    std = float(np.std(x, ddof=1)) if x.size > 1 else 0.0
+    with np.errstate(invalid="ignore"):  # an infinite violation: std NaN, not a warning
+        std = float(np.std(x, ddof=1)) if x.size > 1 else 0.0
     return {
         "mean": float(np.mean(x)),
         "std": std,
@@ -48,72 +50,133 @@ def holm(p_values: ArrayLike) -> np.ndarray:
     return adjusted
 
 
-def friedman(samples: np.ndarray) -> dict[str, Any]:
-    """Friedman test over algorithms (columns), blocks = rows (seeds).
+#: Non-zero paired differences up to which a signed-rank p is exact (scipy's exact
+#: distribution; without ties).
+EXACT_PAIRS = 50
+#: ... and up to which it is exact over every sign flip (2^n) when ranks tie.
+TIED_EXACT_PAIRS = 10
 
-    Returns ``statistic``, ``p_value`` and the mean rank of every column (rank 1 =
-    lowest value); both None when fewer than 3 columns or 2 rows, or when every
-    block is tied (no information). NaN input is an error.
+
+def friedman(
+    ranks: ArrayLike,
+    rng: np.random.Generator | None = None,
+    permutations: int = 9999,
+    exact_limit: int = 1_000_000,
+) -> dict[str, Any]:
+    """Friedman test over algorithms (columns), blocks = rows (seeds), on given ranks.
+
+    ``ranks`` are the ranks within each block (1 = best; ties as mid-ranks), e.g.
+    :meth:`toolbox.campaign.ranking.Rule.block_ranks`. The p-value is a
+    permutation p of ``sum_j R_j^2`` (``R_j`` the rank sum of column j), under the
+    null that every assignment of a block's ranks to the columns is equally
+    likely: exact, over all ``(k!)^n`` assignments, when there are at most
+    ``exact_limit`` of them, else from ``permutations`` random assignments drawn
+    from ``rng`` (``p = (1 + hits) / (1 + permutations)``). Ties within a block
+    stay ties (the permutations move the block's mid-ranks), so the test is exact
+    with ties as well.
+
+    Returns
+    -------
+    dict
+        ``statistic`` (chi^2 with the tie correction, scipy's), ``p_value`` (the
+        permutation p), ``p_asymptotic`` (chi^2 with k - 1 degrees of freedom),
+        ``method`` (``exact`` or ``permutation``), ``permutations`` (assignments
+        counted) and ``mean_ranks``; the tests are None when fewer than 3 columns
+        or 2 rows, or when every block is tied (no information). Non-finite
+        input is an error.
     """
-    X = np.asarray(samples, dtype=float)
-    if not np.isfinite(X).all():
-        raise ValueError("friedman: samples must be finite")
-    ranks = stats.rankdata(X, axis=1).mean(axis=0)
-    out: dict[str, Any] = {"statistic": None, "p_value": None, "mean_ranks": ranks.tolist()}
-    if X.shape[1] < 3 or X.shape[0] < 2 or bool(np.all(np.ptp(X, axis=1) == 0)):
+    R = np.asarray(ranks, dtype=float)
+    if not np.isfinite(R).all():
+        raise ValueError("friedman: ranks must be finite")
+    out: dict[str, Any] = {
+        "statistic": None,
+        "p_value": None,
+        "p_asymptotic": None,
+        "method": None,
+        "permutations": None,
+        "mean_ranks": R.mean(axis=0).tolist(),
+    }
+    n, k = R.shape
+    if k < 3 or n < 2 or bool(np.all(np.ptp(R, axis=1) == 0)):
         return out
-    res = stats.friedmanchisquare(*X.T)
-    out.update(statistic=float(res.statistic), p_value=float(res.pvalue))
+    chi2 = stats.friedmanchisquare(*R.T)
+    total = math.factorial(k) ** n
+    exact = total <= exact_limit
+    if not exact and rng is None:
+        raise ValueError("friedman: a random generator is needed above the exact limit")
+    res = stats.permutation_test(
+        tuple(R.T),
+        _rank_sum_squares,
+        permutation_type="samples",
+        vectorized=True,
+        alternative="greater",
+        n_resamples=total if exact else permutations,
+        batch=100_000,
+        rng=rng,
+    )
+    out.update(
+        statistic=float(chi2.statistic),
+        p_value=float(res.pvalue),
+        p_asymptotic=float(chi2.pvalue),
+        method="exact" if exact else "permutation",
+        permutations=int(total if exact else permutations),
+    )
     return out
 
 
-def wilcoxon_p(a: ArrayLike, b: ArrayLike) -> float:
-    """Two-sided Wilcoxon signed-rank p-value of paired ``a - b``; 1 when all differences are 0."""
-    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    if np.all(d == 0):
-        return 1.0
-    return float(stats.wilcoxon(d, zero_method="wilcox").pvalue)
+def _rank_sum_squares(*columns: np.ndarray, axis: int = -1) -> np.ndarray:
+    """``sum_j R_j^2`` of rank columns (each (..., n)): monotone in Friedman's chi^2
+    for a fixed tie pattern."""
+    return (np.stack(columns).sum(axis=axis) ** 2).sum(axis=0)
 
 
-def pairwise_vs(
-    reference: ArrayLike, others: dict[str, ArrayLike], alpha: float = 0.05
-) -> list[dict[str, Any]]:
-    """Wilcoxon tests of ``reference`` against each of ``others`` (paired by seed), Holm-adjusted.
+def signed_rank_p(d: ArrayLike, alternative: str = "two-sided") -> float:
+    """Wilcoxon signed-rank p-value of paired differences ``d`` (zeros dropped).
 
-    Each row: ``name``, ``p_value``, ``p_holm``, ``significant`` (at ``alpha``),
-    ``median_diff`` (median of other - reference) and ``reference_wins`` (seeds
-    where the reference is strictly lower) and ``n_pairs`` (seeds with a non-zero
-    difference, what the test uses).
+    Exact for n non-zero differences: scipy's exact distribution when no two
+    ``|d|`` tie (n <= :data:`EXACT_PAIRS`), the distribution over all ``2^n`` sign
+    flips when some tie (n <= :data:`TIED_EXACT_PAIRS`; scipy's permutation
+    method, exact at that many resamples); scipy's normal approximation with
+    the tie correction beyond. 1 when every difference is 0. ``alternative`` as
+    in :func:`scipy.stats.wilcoxon` (``greater``: the differences tend to be
+    positive).
     """
-    ref = np.asarray(reference, dtype=float)
-    names: Sequence[str] = list(others)
-    p = [wilcoxon_p(ref, others[n]) for n in names]
-    adj = holm(p) if names else np.array([])
-    return [
-        {
-            "name": n,
-            "p_value": p[i],
-            "p_holm": float(adj[i]),
-            "significant": bool(adj[i] < alpha),
-            "median_diff": float(np.median(np.asarray(others[n], dtype=float) - ref)),
-            "reference_wins": int(np.sum(ref < np.asarray(others[n], dtype=float))),
-            "n_pairs": int(np.count_nonzero(np.asarray(others[n], dtype=float) - ref)),
-        }
-        for i, n in enumerate(names)
-    ]
+    x = np.asarray(d, dtype=float)
+    x = x[x != 0]
+    if x.size == 0:
+        return 1.0
+    if x.size == 1:  # the two sign flips of one difference
+        hit = {"greater": x[0] > 0, "less": x[0] < 0}.get(alternative, True)
+        return 0.5 if hit and alternative != "two-sided" else 1.0
+    tied = np.unique(np.abs(x)).size < x.size
+    method: Any = "approx"
+    if x.size <= EXACT_PAIRS and not tied:
+        method = "exact"
+    elif x.size <= TIED_EXACT_PAIRS:
+        method = stats.PermutationMethod(n_resamples=2**x.size)
+    return float(stats.wilcoxon(x, alternative=alternative, method=method).pvalue)
 
 
-def min_attainable_p(n_pairs: int, comparisons: int = 1) -> float:
-    """Smallest Holm-adjusted p-value a two-sided Wilcoxon test on ``n_pairs`` can reach.
+def sign_p(wins: int, losses: int) -> float:
+    """Exact two-sided p of ``wins`` against ``losses`` discordant pairs (McNemar's
+    exact test: binomial with p = 1/2); 1 without a discordant pair."""
+    if wins + losses == 0:
+        return 1.0
+    return float(stats.binomtest(wins, wins + losses, 0.5).pvalue)
 
-    The exact signed-rank test is most extreme when every difference has the
-    same sign: ``p = 2 / 2**n``. Holm's step-down multiplies the smallest p of
-    a family of ``comparisons`` tests by their number, so no test of the family
-    gets below ``min(1, comparisons * 2**(1 - n))`` (1 for no pair).
+
+def min_attainable_p(n_pairs: int, comparisons: int = 1, sides: int = 2) -> float:
+    """Smallest Holm-adjusted p-value an exact paired test on ``n_pairs`` can reach.
+
+    The exact signed-rank and sign tests are most extreme when every pair goes
+    the same way: ``p = sides / 2**n`` (two-sided: 2, one-sided: 1). Holm's
+    step-down multiplies the smallest p of a family of ``comparisons`` tests by
+    their number, so no test of the family gets below
+    ``min(1, comparisons * sides * 2**-n)`` (1 for no pair).
     """
     if n_pairs < 1:
         return 1.0
-    return float(min(1.0, comparisons * 2.0 ** (1 - n_pairs)))
+    return float(min(1.0, comparisons * sides * 2.0 ** (-n_pairs)))
 
 
 def rank_correlation(a: ArrayLike, b: ArrayLike) -> float | None:

@@ -172,7 +172,8 @@ def record_results(
 
     Topic ``/campaign/results`` holds one message per tuning task (scenario =
     space; message time = task number in s): ``optimizer``, ``optimizer_index``
-    (position in ``optimizers``), ``seed``, ``space``, ``cost`` and
+    (position in ``optimizers``), ``seed``, ``space``, ``cost``, ``feasible`` and
+    ``violation`` (the winner's standing under the requirements, in sample) and
     ``rmse_<scenario>_deg`` per set point. Returns the run id.
     """
     labels = {"controller": "sosmc", "optimizer": ",".join(optimizers)}
@@ -210,6 +211,8 @@ def _result_fields(
         "seed": np.array([r["task"]["seed"] for r in rows]),
         "space": np.array([r["task"]["space"] for r in rows]),
         "cost": np.array([r["cost"] for r in rows], dtype=float),
+        "feasible": np.array([bool(r["feasible"]) for r in rows]),
+        "violation": np.array([float(r["violation"]) for r in rows], dtype=float),
     }
     for j, name in enumerate(rows[0]["scenarios"]):
         fields[f"rmse_{name}_deg"] = np.array([r["rmse_deg"][j] for r in rows], dtype=float)

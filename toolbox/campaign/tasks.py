@@ -13,7 +13,14 @@ from typing import Any
 
 from toolbox.config import config_from_dict
 from toolbox.jsonio import config_hash
+from toolbox.requirements import rows_violation
 from toolbox.tuning.run import tune
+
+#: What a task keeps of the tuning result's ``certificate`` block (when it has one).
+CERTIFICATE_KEYS = (
+    "plants", "cases", "violations", "violation_rate_upper", "epsilon", "confidence", "seed",
+    "deployable",
+)  # fmt: skip
 
 
 def stable_id(prefix: str, fields: dict[str, Any]) -> str:
@@ -38,6 +45,9 @@ class Task:
     held_out : bool
         The result carries the winner's out-of-sample scores (part of the id,
         so results stored without them are not reused).
+    standing : bool
+        The result carries the winner's standing under the requirements
+        (:func:`standing`; part of the id like ``held_out``).
     """
 
     optimizer: str
@@ -47,6 +57,7 @@ class Task:
     population: int
     config_hash: str
     held_out: bool = True
+    standing: bool = True
 
     @property
     def task_id(self) -> str:
@@ -72,7 +83,11 @@ def run_task(task: Task, cfg_dict: dict[str, Any]) -> dict[str, Any]:
     dict
         ``task`` (its fields), ``best`` (gains by name), ``cost`` (J), ``rmse_deg``
         (per scenario, deg), ``scenarios``, ``history`` (``fes``, ``best``, ``mean``
-        per batch), ``evaluations``, ``backend`` and ``elapsed_s`` (wall time, s).
+        per batch), ``evaluations``, ``backend``, ``elapsed_s`` (wall time, s), the
+        winner's in-sample standing (:func:`standing`), ``deployable`` and
+        ``deployable_reasons`` as the tuning result reports them, ``certificate``
+        (:data:`CERTIFICATE_KEYS`) when the result has one, and ``out_of_sample``
+        (:func:`held_out_scores`).
     """
     cfg = config_from_dict(cfg_dict)
     res = tune(
@@ -88,18 +103,49 @@ def run_task(task: Task, cfg_dict: dict[str, Any]) -> dict[str, Any]:
     report = res.to_dict()
     keep = ("best", "cost", "rmse_deg", "scenarios", "evaluations", "backend", "elapsed_s")
     out = {"task": asdict(task), **{k: report[k] for k in keep}, "history": res.history()}
+    out.update(standing(report.get("in_sample") or report))
+    out["tuning_violation"] = (report.get("in_sample") or {}).get("violation")
+    out["deployable"] = bool(report["deployable"])
+    out["deployable_reasons"] = list(report["deployable_reasons"])
+    if isinstance(report.get("certificate"), dict):
+        cert = report["certificate"]
+        out["certificate"] = {k: cert[k] for k in CERTIFICATE_KEYS if k in cert}
     if res.out_of_sample is not None:
         out["out_of_sample"] = held_out_scores(res.out_of_sample)
     return out
+
+
+def standing(block: dict[str, Any]) -> dict[str, Any]:
+    """A winner's standing under the ``[requirements]`` limits themselves, from a
+    block with ``requirements`` rows and ``requirements_mode`` (``in_sample`` or
+    ``out_of_sample`` of a tuning result): ``requirements_mode``, ``feasible`` (every
+    requirement met) and ``violation`` (their total normalised violation,
+    :func:`toolbox.requirements.rows_violation`; 0 when feasible).
+
+    The limits, not the tuning constraint: the constraint keeps ``[requirements]
+    tuning_margin`` free, and a report checks the limits (``docs/tuning.md``).
+    """
+    rows = block["requirements"]
+    return {
+        "requirements_mode": block["requirements_mode"],
+        "feasible": all(bool(r["met"]) for r in rows),
+        "violation": rows_violation(rows),
+    }
 
 
 def held_out_scores(oos: dict[str, Any]) -> dict[str, Any]:
     """What a task keeps of the winner's out-of-sample scores (see
     :func:`toolbox.tuning.scores.out_of_sample`): ``cost`` (the ``[robust]``
     aggregate of the held-out costs J), ``mean``, ``worst``, ``rmse_deg`` (per
-    scenario, deg), ``noise_seeds`` and ``members``."""
+    scenario, deg), ``noise_seeds``, ``members``, the winner's held-out standing
+    (:func:`standing`: ``feasible`` and ``violation`` on every held-out case),
+    ``deployable`` and ``deployable_reasons`` as the scores report them."""
     keep = ("cost", "mean", "worst", "rmse_deg", "noise_seeds", "members")
-    return {k: oos[k] for k in keep}
+    out = {k: oos[k] for k in keep}
+    out.update(standing(oos))
+    out["deployable"] = bool(oos["deployable"])
+    out["deployable_reasons"] = list(oos["deployable_reasons"])
+    return out
 
 
 def execute(item: Any, cfg_dict: dict[str, Any]) -> dict[str, Any]:

@@ -173,28 +173,54 @@ def compact(summary: dict[str, Any], folder: Path, report: Path) -> dict[str, An
 
 
 def text_summary(summary: dict[str, Any], folder: Path, report: Path) -> str:
-    """The comparison tables as plain text."""
-    from toolbox.commands.common import format_table
-
+    """The comparison tables as plain text, feasibility first."""
     parts = []
     for space, summ in summary["tuning"].items():
-        rows = [
-            (k, f"{a['J']['mean']:.6f}", f"{a['J']['std']:.2e}", f"{a['J']['median']:.6f}")
-            for k, a in summ["algorithms"].items()
-        ]
-        parts.append(f"{space} space: mean RMSE over the set points (J), deg")
-        parts.append(format_table(["optimizer", "mean", "std", "median"], rows))
-        imp = [
-            (r["baseline"], f"{r['improvement_pct']:.2e}", r["paper_pct"] or float("nan"),
-             r["p_holm"], r["verdict"])
-            for r in summ["improvement"]
-        ]  # fmt: skip
-        ref = summ["reference"]
-        parts.append(f"\n{ref}'s improvement over each baseline, %")
-        parts.append(format_table(["baseline", "measured", "paper", "p (Holm)", "claim"], imp))
-        fr = summ["friedman"]["p_value"]
-        parts.append(f"Friedman p = {fr:.3g}\n" if fr is not None else "Friedman: n/a\n")
+        parts += _space_text(space, summ)
     t = summary["tasks"]
     parts.append(f"{t['ran']} tasks ran, {t['skipped']} reused, in {summary['wall_s']:.1f} s")
     parts.append(f"campaign folder {folder}; report {report}")
     return "\n".join(parts)
+
+
+def _space_text(space: str, summ: dict[str, Any]) -> list[str]:
+    """One space: standings (best mean rank first), the reference's comparisons, Friedman."""
+    from toolbox.commands.common import format_table
+
+    by = "violation" if summ["ranking"]["infeasible_by"] == "violation" else "J"
+    rows = []
+    for name in summ["order"]:
+        a = summ["algorithms"][name]
+        J, bad = a["J_feasible"], a["infeasible"]
+        cells = (
+            (f"{J['mean']:.6f}", f"{J['std']:.2e}", f"{J['median']:.6f}") if J
+            else ("none feasible", "-", "-")
+        )  # fmt: skip
+        worse = f"{bad[bad['by']]['mean']:.6f}" if bad else "-"
+        rows.append((name, f"{a['feasible']}/{a['n']}", *cells, worse, f"{a['mean_rank']:.2f}"))
+    headers = ["optimizer", "feasible", "J mean", "std", "median", f"infeasible {by}", "rank"]
+    ref = summ["reference"]
+    imp = [
+        (r["baseline"], r["basis"], _pct(r["improvement_pct"]), r["paper_pct"] or float("nan"),
+         r["p_holm"], r["p_equivalence_holm"] if r["p_equivalence_holm"] is not None else "-",
+         r["decision"])
+        for r in summ["improvement"]
+    ]  # fmt: skip
+    fr = summ["friedman"]
+    return [
+        f"{space} space: winners ranked {summ['ranking']['rule']}",
+        "(J mean, std, median: the feasible winners; mean J over the set points' RMSE, deg)",
+        format_table(headers, rows),
+        f"\n{ref} against each optimizer (paired by seed, Holm); measured %: on the basis",
+        format_table(
+            ["baseline", "basis", "measured %", "paper %", "p diff", "p equiv", "decision"], imp
+        ),
+        f"Friedman p = {fr['p_value']:.3g} ({fr['method']}, {fr['permutations']})\n"
+        if fr["p_value"] is not None
+        else "Friedman: n/a\n",
+    ]
+
+
+def _pct(v: float | None) -> str:
+    """An improvement in %, or ``-`` (a comparison decided by feasibility has none)."""
+    return "-" if v is None else f"{v:.2e}"

@@ -11,6 +11,7 @@ from toolbox.requirements.evaluate import (
     evaluate,
     evaluate_on_plant,
     reasons,
+    rows_violation,
     summary,
 )
 from toolbox.requirements.need import holding_p2p, p2p_need
@@ -27,5 +28,6 @@ __all__ = [
     "holding_p2p",
     "p2p_need",
     "reasons",
+    "rows_violation",
     "summary",
 ]

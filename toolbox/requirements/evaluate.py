@@ -296,3 +296,12 @@ def summary(
         "deployable": bool(report.feasible[b]),
         "deployable_reasons": reasons(report, b, steady_window_s, labels),
     }
+
+
+def rows_violation(rows: Sequence[Mapping[str, Any]]) -> float:
+    """Total normalised violation (the module docstring's sum) of one candidate's
+    :meth:`RequirementReport.to_list` rows, e.g. the ``requirements`` of a tuning
+    result; a value of None (NaN written to JSON: applies nowhere) adds nothing."""
+    value = np.array([[math.nan if r["value"] is None else float(r["value"])] for r in rows])
+    limit = np.array([float(r["limit"]) for r in rows])
+    return float(_violation(value, limit)[0])
