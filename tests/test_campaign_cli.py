@@ -101,7 +101,56 @@ def test_logs_holds_the_campaign_folder_and_its_run(
     assert rep["run_id"] in capsys.readouterr().out
 
 
-def test_engineering_profile_campaign_tunes_on_the_ensemble(
+LABELS = {"better", "worse", "equivalent", "inconclusive", "insufficient seeds"}
+
+
+def comparisons(summ: dict) -> list[tuple[dict, dict, dict]]:
+    """Every comparison row of a space with the standings of its two sides (reference,
+    other): in sample, out of sample, and every optimizer against each baseline."""
+    out = []
+    for block in (summ, summ.get("out_of_sample")):
+        if block:
+            algs = block["algorithms"]
+            ref = algs[summ["reference"]]
+            out += [(r, ref, algs[r["baseline"]]) for r in block["improvement"]]
+    for cal in summ.get("calibration", {}).values():
+        for key, algs in (
+            ("in_sample", summ["algorithms"]),
+            ("out_of_sample", (summ.get("out_of_sample") or {}).get("algorithms")),
+        ):
+            if cal[key]:
+                out += [(r, algs[r["optimizer"]], cal[key]) for r in cal[key]["against"]]
+    return out  # fmt: skip
+
+
+def mixed_cost_comparisons(summary: dict) -> list[str]:
+    """Comparisons that set J (or violation) of a feasible winner against an infeasible
+    one's, or that compare on J or violation although the winners differ in feasibility."""
+    bad = []
+    for space, summ in summary["tuning"].items():
+        for r, a, b in comparisons(summ):
+            fa, fb = a["feasible_runs"], b["feasible_runs"]
+            discordant = any(x != y for x, y in zip(fa, fb, strict=False))
+            if r["basis"] != "feasibility" and discordant:
+                bad.append(f"{space} {r}: winners differ in feasibility, compared on {r['basis']}")
+            used = [fa[s] for s in r["seeds"]] + [fb[s] for s in r["seeds"]]
+            if r["basis"] == "J" and any(used) and not all(used):
+                bad.append(f"{space} {r}: J of feasible and infeasible winners")
+            if r["basis"] == "feasibility" and r["improvement_pct"] is not None:
+                bad.append(f"{space} {r}: a J improvement on the feasibility basis")
+    return bad
+
+
+def test_the_mixed_comparison_check_fails_on_a_doctored_summary() -> None:
+    row = {"baseline": "ga", "basis": "J", "seeds": [0, 1], "improvement_pct": 1.0}
+    algs = {"sar": {"feasible_runs": [True, False]}, "ga": {"feasible_runs": [False, False]}}
+    summ = {"reference": "sar", "algorithms": algs, "improvement": [row]}
+    assert len(mixed_cost_comparisons({"tuning": {"paper": summ}})) == 2
+    row["basis"], row["improvement_pct"] = "feasibility", None
+    assert mixed_cost_comparisons({"tuning": {"paper": summ}}) == []
+
+
+def test_engineering_profile_campaign_ranks_feasibility_first(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     (tmp_path / "c.toml").write_text(CONFIG + CAMPAIGN)
@@ -109,9 +158,20 @@ def test_engineering_profile_campaign_tunes_on_the_ensemble(
     args += ["--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "camp")]
     assert main(args) == 0
     rep = json.loads(capsys.readouterr().out)
-    oos = rep["tuning"]["paper"]["out_of_sample"]
+    paper = rep["tuning"]["paper"]
+    oos = paper["out_of_sample"]
     assert oos["members"] == 8 and len(oos["noise_seeds"]) == 4  # the engineering held-out set
-    assert rep["tuning"]["paper"]["algorithms"]["sar"]["J"]["n"] == 2
+    assert paper["algorithms"]["sar"]["J"]["n"] == 2
+    assert paper["ranking"]["infeasible_by"] == "violation"  # requirements enforced
+    for block in (paper, oos, paper["calibration"]["random"]["in_sample"]):
+        for a in block["algorithms"].values() if "algorithms" in block else [block]:
+            assert 0.0 <= a["feasible_share"] <= 1.0
+            assert (a["J_feasible"] is None) == (a["feasible"] == 0)
+    rows = [r for r, _, _ in comparisons(paper)]
+    assert len(rows) == 2 + 2 + 3 + 3  # 2 baselines in and out of sample, 3 vs random twice
+    assert {r["decision"] for r in rows} <= LABELS
+    assert all(r["verdict"] == r["decision"] for r in rows)
+    assert mixed_cost_comparisons(rep) == []
 
 
 def test_quick_campaign_with_a_budget_ladder_reports_every_rung(

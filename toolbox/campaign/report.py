@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from toolbox.campaign.plots import convergence_plot, spread_plot
+from toolbox.campaign.report_claims import claims_section
 from toolbox.campaign.report_sections import (
     calibration_section,
     fixed_target_section,
@@ -25,7 +26,6 @@ from toolbox.campaign.report_tables import (
 from toolbox.campaign.report_text import (
     chattering_intro,
     chattering_outro,
-    claims_section,
     findings_section,
     robustness_intro,
     setup_section,
