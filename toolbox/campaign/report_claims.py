@@ -57,13 +57,13 @@ def claims_section(summary: dict[str, Any]) -> list[str]:
         rows_all += rows
         out += [claim_line(space, r, seeds) for r in rows]
         if rows:
-            out.append(f"- {space} space: {_tally(rows)}.")
+            out.append(f"- {space} space: {tally(rows)}.")
     out += _overall(rows_all)
     out.append("")
     return out
 
 
-def _tally(rows: Sequence[dict[str, Any]]) -> str:
+def tally(rows: Sequence[dict[str, Any]]) -> str:
     """``k of m claims held, j do not hold, u undecided; labels: ...``."""
     held = [r["baseline"].upper() for r in rows if r["claim_held"] is True]
     refuted = sum(r["claim_held"] is False for r in rows)
@@ -91,4 +91,4 @@ def _overall(rows: Sequence[dict[str, Any]]) -> list[str]:
         )
     else:
         tail = "No comparison in J is significant."
-    return ["", f"Overall: {_tally(rows)}. {tail}"]
+    return ["", f"Overall: {tally(rows)}. {tail}"]

@@ -102,7 +102,17 @@ def _upper_share(summary: dict[str, Any], space: str) -> tuple[int, int]:
 
 
 def feasibility_sentence(space: str, summ: dict[str, Any]) -> str:
-    """How many winners meet the requirements, per optimizer."""
+    """``- <space> space: ...``: :func:`feasibility_words` as a bullet."""
+    return f"- {space} space: {feasibility_words(summ)}."
+
+
+def spread_sentence(space: str, summ: dict[str, Any], margin: float) -> str:
+    """``- <space> space: ...``: :func:`spread_words` as a bullet."""
+    return f"- {space} space: {spread_words(summ, margin)}"
+
+
+def feasibility_words(summ: dict[str, Any]) -> str:
+    """How many winners meet the requirements, per optimizer (no full stop)."""
     algs = summ["algorithms"]
     ok = sum(a["feasible"] for a in algs.values())
     total = sum(a["n"] for a in algs.values())
@@ -110,11 +120,11 @@ def feasibility_sentence(space: str, summ: dict[str, Any]) -> str:
     mode = summ["ranking"]["requirements_mode"]
     why = "" if mode == "enforce" else " (requirements only reported: the runs tuned J alone)"
     if ok == 0:
-        return f"- {space} space: none of the {total} winners meets the requirements{why}."
-    return f"- {space} space: {ok} of {total} winners meet the requirements ({each}){why}."
+        return f"none of the {total} winners meets the requirements{why}"
+    return f"{ok} of {total} winners meet the requirements ({each}){why}"
 
 
-def spread_sentence(space: str, summ: dict[str, Any], margin: float) -> str:
+def spread_words(summ: dict[str, Any], margin: float) -> str:
     """How far apart the optimizers end, inside the best class present, and whether
     that is inside the equivalence margin (a plateau) or not."""
     algs = summ["algorithms"]
@@ -133,7 +143,7 @@ def spread_sentence(space: str, summ: dict[str, Any], margin: float) -> str:
     lo, hi = min(values.values()), max(values.values())
     spread = 100 * (hi - lo) / lo if lo > 0 else float("inf")
     if len(values) < 2:
-        return f"- {space} space: only {next(iter(values)).upper()} has a value to compare."
+        return f"only {next(iter(values)).upper()} has a value to compare."
     if spread < 100 * margin:
         verdict = (f"inside the equivalence margin ({100 * margin:g} %): on this measure the "
                    "optimizers end on one plateau")  # fmt: skip
@@ -141,7 +151,7 @@ def spread_sentence(space: str, summ: dict[str, Any], margin: float) -> str:
         verdict = (f"{spread / (100 * margin):.3g} times the equivalence margin "
                    f"({100 * margin:g} %): not a plateau at this budget")  # fmt: skip
     return (
-        f"- {space} space: {head} spans {lo:.6g} to {hi:.6g}, a spread of {spread:.3g} %, "
+        f"{head} spans {lo:.6g} to {hi:.6g}, a spread of {spread:.3g} %, "
         f"{verdict}; the best mean rank is {summ['order'][0].upper()}'s "
         f"({summ['algorithms'][summ['order'][0]]['mean_rank']:.2f}). {_friedman_words(summ)}"
     )
