@@ -123,7 +123,8 @@ def comparison_table(rows: Sequence[dict[str, Any]], key: str = "baseline") -> s
 
 
 def improvement_table(summ: dict[str, Any]) -> str:
-    """The reference against each baseline, next to the paper's figure and per set point."""
+    """The reference against each baseline, next to the paper's figure (on the J basis
+    only: the claim is about RMSE) and per set point."""
     scen = summ["scenarios"]
     headers = ["baseline", "basis", "pairs", "measured %", "paper %"]
     headers += [*[f"{s} %" for s in scen], "p difference (Holm)", "p equivalence (Holm)"]
@@ -133,7 +134,8 @@ def improvement_table(summ: dict[str, Any]) -> str:
         sp = r["setpoints_pct"] or {}
         rows.append(
             [r["baseline"].upper(), r["basis"], r["pairs"], fmt(r["improvement_pct"], 3),
-             fmt(r["paper_pct"]), *[fmt(sp.get(s), 3) for s in scen], fmt(r["p_holm"], 3),
+             fmt(r["paper_pct"] if r["basis"] == "J" else None),
+             *[fmt(sp.get(s), 3) for s in scen], fmt(r["p_holm"], 3),
              fmt(r["p_equivalence_holm"], 3), f"{r['reference_wins']}/{r['pairs']}",
              r["decision"]]
         )  # fmt: skip

@@ -201,7 +201,7 @@ def _space_text(space: str, summ: dict[str, Any]) -> list[str]:
     headers = ["optimizer", "feasible", "J mean", "std", "median", f"infeasible {by}", "rank"]
     ref = summ["reference"]
     imp = [
-        (r["baseline"], r["basis"], _pct(r["improvement_pct"]), r["paper_pct"] or float("nan"),
+        (r["baseline"], r["basis"], _pct(r["improvement_pct"]), _paper(r),
          r["p_holm"], r["p_equivalence_holm"] if r["p_equivalence_holm"] is not None else "-",
          r["decision"])
         for r in summ["improvement"]
@@ -219,6 +219,12 @@ def _space_text(space: str, summ: dict[str, Any]) -> list[str]:
         if fr["p_value"] is not None
         else "Friedman: n/a\n",
     ]
+
+
+def _paper(row: dict[str, Any]) -> Any:
+    """The paper's figure beside a comparison in J; ``-`` on another basis (the claim is
+    about RMSE) or without a figure."""
+    return row["paper_pct"] if row["paper_pct"] is not None and row["basis"] == "J" else "-"
 
 
 def _pct(v: float | None) -> str:
