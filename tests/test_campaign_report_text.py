@@ -32,13 +32,20 @@ def task(name: str, seed: int, J: float, feasible: bool, mode: str) -> dict[str,
     }
 
 
-def summary(costs: dict[str, list[float]], feasible: bool, mode: str, seeds: int) -> dict:
-    """A whole-campaign summary of one space built by the real summary code."""
+def summary(
+    costs: dict[str, list[float]], feasible: bool, mode: str, seeds: int, cert: bool = False
+) -> dict:
+    """A whole-campaign summary of one space built by the real summary code (``cert``:
+    every winner has a certificate, certified on even seeds)."""
     rows = [
         task(name, s, J, feasible and s != 1, mode)
         for name, Js in costs.items()
         for s, J in enumerate(Js)
     ]
+    for r in rows if cert else []:
+        bound = 0.03 if r["task"]["seed"] % 2 == 0 else 0.2
+        r["certificate"] = {"violation_rate_upper": bound, "epsilon": 0.05, "confidence": 0.99,
+                            "plants": 90, "certified": bound <= 0.05}  # fmt: skip
     method = Method(Rule(by_violation=mode == "enforce"), 0.001)
     summ = space_summary(rows, NAMES, 40, method)
     settings = {"equivalence_margin": 0.001, "seeds": seeds, "infeasible_rank": "auto"}
@@ -104,3 +111,19 @@ def test_the_method_lines_compute_the_power_at_this_seed_count() -> None:
     assert "no outcome can be significant (*insufficient seeds*)" in few
     many = summary({k: v * 4 for k, v in SPREAD.items()}, True, "enforce", 12)
     assert "insufficient seeds*)" not in text(method_lines(many))
+
+
+def test_certificates_are_carried_per_winner() -> None:
+    plain = text(findings_section(summary(SPREAD, True, "enforce", 3)))
+    assert "6 of 9 winners are deployable as their tuning reports it." in plain
+    assert "certified" not in plain
+    s = summary(SPREAD, True, "enforce", 3, cert=True)
+    out = text(findings_section(s))
+    # seeds 0 and 2 certified for every optimizer
+    assert "6 of 9 are certified (violation rate at most 5 % at confidence 99 %: SAR 2/3" in out
+    assert s["tuning"]["full"]["algorithms"]["ga"]["certificate"]["certified"] == [
+        True, False, True,
+    ]  # fmt: skip
+    from toolbox.campaign.report_tables import standing_table
+
+    assert standing_table(s["tuning"]["full"]).splitlines()[0].endswith("| certified |")

@@ -78,7 +78,7 @@ def standing_table(summ: dict[str, Any], scores: dict[str, Any] | None = None) -
         row = [name.upper(), share(a), *feasible_cells(a), infeasible_cell(a)]
         row += [f"{sum(a['deployable_runs'])}/{a['n']}", fmt(a["mean_rank"], 3)]
         if certified:
-            row.append(f"{sum(a['certificate']['deployable'])}/{a['n']}")
+            row.append(f"{sum(a['certificate']['certified'])}/{a['n']}")
         rows.append(row)
     return md_table(headers, rows)
 

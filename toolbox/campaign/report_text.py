@@ -124,6 +124,27 @@ def feasibility_words(summ: dict[str, Any]) -> str:
     return f"{ok} of {total} winners meet the requirements ({each}){why}"
 
 
+def deployability_sentence(space: str, summ: dict[str, Any]) -> str:
+    """How many winners the tuning calls deployable and, with certificates, how many
+    are certified (bound on the violation rate at most epsilon)."""
+    algs = summ["algorithms"]
+    total = sum(a["n"] for a in algs.values())
+    dep = sum(sum(a["deployable_runs"]) for a in algs.values())
+    out = f"- {space} space: {dep} of {total} winners are deployable as their tuning reports it"
+    if all("certificate" in a for a in algs.values()):
+        c = next(iter(algs.values()))["certificate"]
+        ok = sum(sum(a["certificate"]["certified"]) for a in algs.values())
+        each = ", ".join(
+            f"{n.upper()} {sum(algs[n]['certificate']['certified'])}/{algs[n]['n']}"
+            for n in summ["order"]
+        )
+        out += (
+            f"; {ok} of {total} are certified (violation rate at most {100 * c['epsilon']:g} % "
+            f"at confidence {100 * c['confidence']:g} %: {each})"
+        )
+    return out + "."
+
+
 def spread_words(summ: dict[str, Any], margin: float) -> str:
     """How far apart the optimizers end, inside the best class present, and whether
     that is inside the equivalence margin (a plateau) or not."""
@@ -174,6 +195,7 @@ def findings_section(summary: dict[str, Any]) -> list[str]:
         hits, total = _upper_share(summary, space)
         out += [
             feasibility_sentence(space, summ),
+            deployability_sentence(space, summ),
             spread_sentence(space, summ, margin)
             + f" {hits} of {total} median-seed gains sit within 1 % of their upper bound.",
         ]

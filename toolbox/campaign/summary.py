@@ -179,8 +179,10 @@ def _setpoints(got: Sequence[Any], scenarios: Sequence[str]) -> dict[str, Any]:
 
 
 def _deployability(rows: Sequence[dict[str, Any]], block: str | None = None) -> dict[str, Any]:
-    """``deployable_share`` (the winners' ``deployable`` as the tuning reports it) and,
-    when every winner has one, ``certificate``: per run its verdict and bound."""
+    """``deployable_runs`` and ``deployable_share`` (the winners' ``deployable`` as the
+    tuning reports it, whatever it means there) and, when every winner has one,
+    ``certificate``: per run its verdict (``certified``: bound <= epsilon), bound and
+    plants, and the share certified."""
     src = [r[block] if block else r for r in rows]
     out: dict[str, Any] = {
         "deployable_runs": [bool(s.get("deployable")) for s in src],
@@ -188,11 +190,21 @@ def _deployability(rows: Sequence[dict[str, Any]], block: str | None = None) -> 
     }
     certs = [r.get("certificate") for r in rows]
     if block is None and certs and all(isinstance(c, dict) for c in certs):
+        verdicts = [_certified(c) for c in certs]
         out["certificate"] = {
-            "deployable": [bool(c.get("deployable")) for c in certs],
-            "share": float(np.mean([bool(c.get("deployable")) for c in certs])),
+            "certified": verdicts,
+            "share": float(np.mean(verdicts)),
             "violation_rate_upper": [c.get("violation_rate_upper") for c in certs],
+            "plants": [c.get("plants") for c in certs],
             "epsilon": certs[0].get("epsilon"),
             "confidence": certs[0].get("confidence"),
         }
     return out
+
+
+def _certified(cert: dict[str, Any]) -> bool:
+    """The certificate's own verdict: its bound at most epsilon (``certified``; a block
+    without that key: ``violation_rate_upper <= epsilon``)."""
+    if "certified" in cert:
+        return bool(cert["certified"])
+    return float(cert["violation_rate_upper"]) <= float(cert["epsilon"])

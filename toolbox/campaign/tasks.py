@@ -19,7 +19,7 @@ from toolbox.tuning.run import tune
 #: What a task keeps of the tuning result's ``certificate`` block (when it has one).
 CERTIFICATE_KEYS = (
     "plants", "cases", "violations", "violation_rate_upper", "epsilon", "confidence", "seed",
-    "deployable",
+    "certified", "deployable",
 )  # fmt: skip
 
 
