@@ -49,7 +49,7 @@ def held_out_section(summ: dict[str, Any]) -> list[str]:
         "",
         f"{ref} against each optimizer out of sample ({label_counts(oos['improvement'])}):",
         "",
-        comparison_table(oos["improvement"]),
+        comparison_table(oos["improvement"], order=oos["order"]),
         "",
         friedman_line({**summ, **oos}, " (out of sample)"),
         "",
@@ -73,7 +73,7 @@ def calibration_section(summ: dict[str, Any]) -> list[str]:
             + (f"; better than {name}: {', '.join(better)}." if better else
                f"; no optimizer is shown better than {name}."),
             "",
-            comparison_table(ins["against"], "optimizer"),
+            comparison_table(ins["against"], "optimizer", summ["order"]),
             "",
         ]  # fmt: skip
         if oos is not None:
@@ -81,7 +81,7 @@ def calibration_section(summ: dict[str, Any]) -> list[str]:
                 f"Out of sample: {share(oos)} feasible winners of {name.upper()}; "
                 f"{label_counts(oos['against'])}.",
                 "",
-                comparison_table(oos["against"], "optimizer"),
+                comparison_table(oos["against"], "optimizer", summ["out_of_sample"]["order"]),
                 "",
             ]
     return out

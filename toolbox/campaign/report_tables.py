@@ -106,13 +106,22 @@ def setpoint_table(summ: dict[str, Any]) -> str:
     return md_table(headers, rows)
 
 
-def comparison_table(rows: Sequence[dict[str, Any]], key: str = "baseline") -> str:
-    """One row per comparison: basis, pairs, measured improvement (or the feasible
-    shares), Holm p of the difference and equivalence tests, decision."""
+def by_order(rows: Sequence[dict[str, Any]], order: Sequence[str], key: str) -> list[dict]:
+    """Comparison rows in the optimizers' ``order`` (names not in it last, as given)."""
+    rank = {name: i for i, name in enumerate(order)}
+    return sorted(rows, key=lambda r: rank.get(r[key], len(rank)))
+
+
+def comparison_table(
+    rows: Sequence[dict[str, Any]], key: str = "baseline", order: Sequence[str] = ()
+) -> str:
+    """One row per comparison (in ``order``, the optimizers by mean rank): basis, pairs,
+    measured improvement (or the feasible shares), Holm p of the difference and
+    equivalence tests, decision."""
     headers = [key, "basis", "pairs", "measured %", "feasible (ref / other)"]
     headers += ["p difference (Holm)", "p equivalence (Holm)", "decision"]
     out = []
-    for r in rows:
+    for r in by_order(rows, order, key):
         f = r["feasible_share"]
         out.append(
             [r[key].upper(), r["basis"], r["pairs"], fmt(r["improvement_pct"], 3),
@@ -130,7 +139,7 @@ def improvement_table(summ: dict[str, Any]) -> str:
     headers += [*[f"{s} %" for s in scen], "p difference (Holm)", "p equivalence (Holm)"]
     headers += [f"{summ['reference'].upper()} wins", "decision"]
     rows = []
-    for r in summ["improvement"]:
+    for r in by_order(summ["improvement"], summ["order"], "baseline"):
         sp = r["setpoints_pct"] or {}
         rows.append(
             [r["baseline"].upper(), r["basis"], r["pairs"], fmt(r["improvement_pct"], 3),

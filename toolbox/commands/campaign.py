@@ -185,6 +185,7 @@ def text_summary(summary: dict[str, Any], folder: Path, report: Path) -> str:
 
 def _space_text(space: str, summ: dict[str, Any]) -> list[str]:
     """One space: standings (best mean rank first), the reference's comparisons, Friedman."""
+    from toolbox.campaign.report_tables import by_order
     from toolbox.commands.common import format_table
 
     by = "violation" if summ["ranking"]["infeasible_by"] == "violation" else "J"
@@ -204,7 +205,7 @@ def _space_text(space: str, summ: dict[str, Any]) -> list[str]:
         (r["baseline"], r["basis"], _pct(r["improvement_pct"]), _paper(r),
          r["p_holm"], r["p_equivalence_holm"] if r["p_equivalence_holm"] is not None else "-",
          r["decision"])
-        for r in summ["improvement"]
+        for r in by_order(summ["improvement"], summ["order"], "baseline")
     ]  # fmt: skip
     fr = summ["friedman"]
     return [
