@@ -251,3 +251,19 @@ def test_the_peak_to_peak_row_says_what_it_counts() -> None:
     assert row["basis"] == "excess" and row["value"] == pytest.approx(1.2) and row["met"]
     worse = evaluate(RequirementSettings(p2p_basis="excess"), metrics, None, [0.5])
     assert "beyond the holding need is 2.5 deg > 2 deg" in reasons(worse, 0, 10.0)[0]
+
+
+def test_rows_violation_is_the_reports_total_violation() -> None:
+    """The campaign recomputes a winner's violation from its stored rows."""
+    import json
+
+    from toolbox.jsonio import dumps
+    from toolbox.requirements import rows_violation
+
+    metrics = [_dict(final_rudder_p2p_deg=9.8), _dict(rudder_rate_rms_deg_s=30.0, overshoot_pct=7)]
+    rep = evaluate(RequirementSettings(), metrics)
+    rows = json.loads(dumps(rep.to_list(0)))  # as stored: NaN as null, inf as "inf"
+    assert rows_violation(rows) == pytest.approx(rep.violation[0])
+    assert rows_violation(evaluate(RequirementSettings(), [_dict()]).to_list(0)) == 0.0
+    never = evaluate(RequirementSettings(), [_dict(final_max_abs_error_deg=math.nan)])
+    assert rows_violation(json.loads(dumps(never.to_list(0)))) == math.inf
