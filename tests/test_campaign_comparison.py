@@ -94,19 +94,25 @@ def test_labels_with_known_answers() -> None:
 
 
 def test_insufficient_seeds_is_computed_from_the_exact_floors() -> None:
+    def near(n: int, at: float = 0.0) -> list[float]:  # distinct, 0.001 % apart
+        return [at + 0.001 * i for i in range(n)]
+
     # 3 seeds, 5 comparisons: floors 5 * 2/8 and 5 * 1/8, both >= 5 %
-    three = _family({f"b{i}": [0.0, 0.0, 0.0] for i in range(5)})
+    three = _family({f"b{i}": near(3) for i in range(5)})
     assert {r["decision"] for r in three.values()} == {"insufficient seeds"}
     # 7 seeds: the difference floor 5 * 2/128 = 0.078 is out of reach, the equivalence
-    # floor 5/128 = 0.039 is not: identical winners are equivalent, a clear gain inconclusive
-    rest = {f"b{i}": [0.0] * 7 for i in range(3)}
-    seven = _family({"same": [0.0] * 7, "gain": [5.0] * 7, **rest})
+    # floor 5/128 = 0.039 is not: near-identical winners are equivalent, a clear gain
+    # inconclusive
+    rest = {f"b{i}": near(7) for i in range(3)}
+    seven = _family({"same": near(7), "gain": near(7, 5.0), **rest})
     assert seven["same"]["decision"] == "equivalent"
     assert seven["gain"]["decision"] == "inconclusive"
     assert seven["gain"]["min_p"] == pytest.approx(5 / 128)
     # 8 seeds: 5 * 2/256 = 0.039 < 5 %, the gain is now decided
-    eight = _family({"gain": [5.0] * 8, **{f"b{i}": [0.0] * 8 for i in range(4)}})
+    eight = _family({"gain": near(8, 5.0), **{f"b{i}": near(8) for i in range(4)}})
     assert eight["gain"]["decision"] == "better"
+    # identical winners (every improvement 0, tied): equivalent over the sign flips
+    assert _family({"same": [0.0] * 6})["same"]["decision"] == "equivalent"
 
 
 def test_claims_follow_the_label_and_the_basis() -> None:
@@ -127,6 +133,21 @@ def test_exact_friedman_against_the_published_table() -> None:
     assert res["statistic"] == pytest.approx(14 / 3)
     assert res["p_value"] == pytest.approx(7 / 36)
     assert res["p_value"] > res["p_asymptotic"]  # chi^2 is optimistic at 3 seeds
+
+
+def test_exact_friedman_enumeration_matches_scipys_full_enumeration() -> None:
+    # the first block held fixed gives the same p as scipy enumerating all (k!)^n
+    from toolbox.campaign.stats import _rank_sum_squares, exact_rank_sum_tail
+
+    rng = np.random.default_rng(5)
+    tied = np.array([[1.0, 2.5, 2.5, 4.0], [1.5, 1.5, 3.0, 4.0], [2.0, 1.0, 4.0, 3.0]])
+    for R in (stats.rankdata(rng.random((4, 3)), axis=1), tied, [[1.0, 2, 3, 4]] * 3):
+        R = np.asarray(R, dtype=float)
+        full = stats.permutation_test(
+            tuple(R.T), _rank_sum_squares, permutation_type="samples", vectorized=True,
+            alternative="greater", n_resamples=10**6,
+        )  # fmt: skip
+        assert exact_rank_sum_tail(R) == pytest.approx(full.pvalue, rel=1e-12)
 
 
 def test_permutation_friedman_is_seeded_and_close_to_chi2_at_many_seeds() -> None:

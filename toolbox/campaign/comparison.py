@@ -41,7 +41,7 @@ class Method:
     permutations : int
         Random permutations of a Friedman test above ``exact_limit``.
     exact_limit : int
-        Largest number of rank assignments a Friedman test enumerates exactly.
+        Largest ``(k!)^(n-1)`` at which a Friedman test is exact.
     """
 
     rule: Rule = field(default_factory=Rule)

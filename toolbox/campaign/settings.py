@@ -76,8 +76,9 @@ class CampaignSettings:
     permutations : int
         Random permutations of a Friedman test that is not enumerated exactly.
     exact_permutations : int
-        A Friedman test over k optimizers and n seeds is exact (every one of the
-        ``(k!)^n`` rank assignments) when there are at most this many.
+        A Friedman test over k optimizers and n seeds is exact (over every one of
+        the ``(k!)^n`` rank assignments, enumerating ``(k!)^(n-1)`` of them with
+        the first seed fixed) when ``(k!)^(n-1)`` is at most this.
     """
 
     optimizers: tuple[str, ...] = tuple(OPTIMIZERS)

@@ -3,6 +3,7 @@ and sign tests, Holm's correction."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
@@ -69,9 +70,10 @@ def friedman(
     :meth:`toolbox.campaign.ranking.Rule.block_ranks`. The p-value is a
     permutation p of ``sum_j R_j^2`` (``R_j`` the rank sum of column j), under the
     null that every assignment of a block's ranks to the columns is equally
-    likely: exact, over all ``(k!)^n`` assignments, when there are at most
-    ``exact_limit`` of them, else from ``permutations`` random assignments drawn
-    from ``rng`` (``p = (1 + hits) / (1 + permutations)``). Ties within a block
+    likely: exact, over all ``(k!)^n`` assignments (:func:`exact_rank_sum_tail`,
+    which enumerates ``(k!)^(n-1)`` of them), when ``(k!)^(n-1) <= exact_limit``,
+    else scipy's ``permutation_test`` with ``permutations`` random assignments
+    drawn from ``rng`` (``p = (1 + hits) / (1 + permutations)``). Ties within a block
     stay ties (the permutations move the block's mid-ranks), so the test is exact
     with ties as well.
 
@@ -100,28 +102,54 @@ def friedman(
     if k < 3 or n < 2 or bool(np.all(np.ptp(R, axis=1) == 0)):
         return out
     chi2 = stats.friedmanchisquare(*R.T)
-    total = math.factorial(k) ** n
-    exact = total <= exact_limit
-    if not exact and rng is None:
+    exact = math.factorial(k) ** (n - 1) <= exact_limit
+    if exact:
+        p = exact_rank_sum_tail(R)
+    elif rng is None:
         raise ValueError("friedman: a random generator is needed above the exact limit")
-    res = stats.permutation_test(
-        tuple(R.T),
-        _rank_sum_squares,
-        permutation_type="samples",
-        vectorized=True,
-        alternative="greater",
-        n_resamples=total if exact else permutations,
-        batch=100_000,
-        rng=rng,
-    )
+    else:
+        p = stats.permutation_test(
+            tuple(R.T),
+            _rank_sum_squares,
+            permutation_type="samples",
+            vectorized=True,
+            alternative="greater",
+            n_resamples=permutations,
+            batch=100_000,
+            rng=rng,
+        ).pvalue
     out.update(
         statistic=float(chi2.statistic),
-        p_value=float(res.pvalue),
+        p_value=float(p),
         p_asymptotic=float(chi2.pvalue),
         method="exact" if exact else "permutation",
-        permutations=int(total if exact else permutations),
+        permutations=int(math.factorial(k) ** n if exact else permutations),
     )
     return out
+
+
+def exact_rank_sum_tail(ranks: ArrayLike) -> float:
+    """``P(sum_j R_j^2 >= observed)`` over every assignment of each block's ranks to the
+    columns (rows: blocks, columns: algorithms; mid-ranks allowed), enumerated exactly.
+
+    The statistic does not change when the columns are relabelled, so the first
+    block can stay as it is: the other blocks' ``(k!)^(n-1)`` assignments give the
+    same distribution as all ``(k!)^n`` (scipy's ``permutation_test`` enumerates
+    every one, k! = 720 times the work for six algorithms). Equal rank-sum vectors
+    are merged after each block, so the work grows with the distinct sums.
+    """
+    twice = np.rint(2.0 * np.asarray(ranks, dtype=float)).astype(np.int64)  # mid-ranks: k/2
+    k = twice.shape[1]
+    order = np.array(list(itertools.permutations(range(k))))
+    sums, counts = twice[:1], np.ones(1)
+    for i, row in enumerate(twice[1:], start=2):
+        sums = (sums[:, None, :] + row[order][None, :, :]).reshape(-1, k)
+        counts = np.repeat(counts, len(order))
+        if i < len(twice):  # merge equal sums before the next block (not after the last)
+            sums, inverse = np.unique(sums, axis=0, return_inverse=True)
+            counts = np.bincount(inverse.reshape(-1), weights=counts)
+    observed = int((twice.sum(axis=0) ** 2).sum())
+    return float(counts[(sums**2).sum(axis=1) >= observed].sum() / counts.sum())
 
 
 def _rank_sum_squares(*columns: np.ndarray, axis: int = -1) -> np.ndarray:
