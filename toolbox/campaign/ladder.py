@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from toolbox.campaign.comparison import block_table
 from toolbox.campaign.ranking import Rule, held_out, in_sample, standing_summary
 from toolbox.campaign.stats import describe
 
@@ -49,9 +50,8 @@ def ladder_summary(
 def _rung(groups: dict[str, list[dict[str, Any]]], rule: Rule) -> dict[str, Any]:
     """The cells of one budget, each with its mean rank (feasibility first)."""
     ordered = {k: sorted(v, key=lambda r: r["task"]["seed"]) for k, v in groups.items()}
-    n = min(len(v) for v in ordered.values())
-    table = [[in_sample(v[i]) for v in ordered.values()] for i in range(n)]
-    ranks = rule.block_ranks(table).mean(axis=0) if n else np.full(len(ordered), np.nan)
+    table = block_table(ordered, in_sample)
+    ranks = rule.block_ranks(table).mean(axis=0) if table else np.full(len(ordered), np.nan)
     return {
         k: {**ladder_cell(v, rule), "mean_rank": float(r)}
         for (k, v), r in zip(ordered.items(), ranks, strict=True)
