@@ -68,7 +68,8 @@ def calibration_section(summ: dict[str, Any]) -> list[str]:
         out += [
             f"{name.upper()} (same budget and seeds, outside the tests above): {share(ins)} "
             f"feasible winners, J mean of the feasible ones {feasible_cells(ins)[0]}, "
-            f"infeasible ones {infeasible_cell(ins)}. Every optimizer against it, in sample: "
+            f"mean of the infeasible ones {infeasible_cell(ins, 4, named=True)}. Every "
+            "optimizer against it, in sample: "
             f"{label_counts(ins['against'])}"
             + (f"; better than {name}: {', '.join(better)}." if better else
                f"; no optimizer is shown better than {name}."),
@@ -131,7 +132,7 @@ def ladder_section(rungs: dict[str, Any] | None, baselines: Sequence[str] = ()) 
             st, ho = c["standing"], c["out_of_sample_standing"]
             label = name.upper() + (" (calibration)" if name in baselines else "")
             rows.append(
-                [budget, label, share(st), *feasible_cells(st), infeasible_cell(st),
+                [budget, label, share(st), *feasible_cells(st), infeasible_cell(st, named=True),
                  share(ho) if ho else "-", feasible_cells(ho)[0] if ho else "-",
                  fmt(c["fes_to_best"]["median"], 7), fmt(c["mean_rank"], 3)]
             )  # fmt: skip

@@ -46,12 +46,14 @@ def feasible_cells(a: dict[str, Any], digits: int = 7) -> list[str]:
     return [fmt(J["mean"], digits), fmt(J["std"], 3), fmt(J["median"], digits)]
 
 
-def infeasible_cell(a: dict[str, Any], digits: int = 7) -> str:
-    """The infeasible winners' ranking quantity (mean), ``-`` when every winner is feasible."""
+def infeasible_cell(a: dict[str, Any], digits: int = 7, named: bool = False) -> str:
+    """The infeasible winners' ranking quantity (mean), ``-`` when every winner is
+    feasible; ``named``: prefixed by what it is (``violation 1.47``, ``J 13.3``)."""
     bad = a["infeasible"]
     if bad is None:
         return "-"
-    return fmt(bad[bad["by"]]["mean"], digits)
+    value = fmt(bad[bad["by"]]["mean"], digits)
+    return f"{bad['by']} {value}" if named else value
 
 
 def infeasible_header(summ: dict[str, Any]) -> str:
