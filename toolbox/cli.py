@@ -37,6 +37,9 @@ COMMANDS: dict[str, str] = {
     "campaign": "campaign",
     "profile": "profile",
     "export": "export",
+    "identify": "identify",
+    "compare-model": "compare_model",
+    "manoeuvre": "manoeuvre",
 }
 
 
