@@ -149,8 +149,9 @@ def test_simulate_with_the_engineering_profile(
 def test_tune_reports_the_winners_requirements(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    """The winner's requirements are those `simulate` gives for its gains, and the
-    text output says whether it is deployable and why not."""
+    """The winner's requirements are those `simulate` gives for its gains (the nominal
+    plant), deployable needs them and the certificate, and the text output says
+    whether it is deployable and why not."""
     common = ["--scenario", "setpoint2"]
     cfg = tmp_path / "one.toml"
     cfg.write_text('[simulation]\nscenarios = ["setpoint2"]\n')
@@ -159,7 +160,12 @@ def test_tune_reports_the_winners_requirements(
     assert code == 0
     rep = json.loads(out)
     unmet = [r for r in rep["requirements"] if not r["met"]]
-    assert rep["deployable"] == (not unmet) and len(rep["deployable_reasons"]) == len(unmet)
+    cert = rep["certificate"]
+    assert rep["deployable"] == (not unmet and cert["certified"]) == cert["deployable"]
+    tag = "nominal plant: "
+    nominal = [r.removeprefix(tag) for r in cert["reasons"] if r.startswith(tag)]
+    box = [r for r in cert["reasons"] if not r.startswith(tag)]
+    assert len(nominal) == len(unmet) and rep["deployable_reasons"] == nominal + box
     gains = ",".join(str(v) for v in rep["best"].values())
     code, out, _ = _cli(
         capsys, "simulate", *common, "--gains", gains, "--json", "--logs", str(tmp_path)

@@ -13,6 +13,7 @@ so ``import toolbox`` is cheap)::
     lin = toolbox.linearise(cfg)                    # Nomoto K, T1, T2, T3, poles
     sim = toolbox.simulate(cfg, scenarios="all")    # step responses; .to_frame()
     res = toolbox.tune(cfg, optimizer="sar", budget=400)   # .best, .to_frame()
+    cert = toolbox.certify(cfg, res.best)           # fresh plants: .deployable, .to_frame()
     rep = toolbox.check_conditions(cfg, res.best_gains)    # eq. 15, with margins
     ctrl = toolbox.HeadingController(...)           # one vehicle, in your own loop
     ref = toolbox.ReferenceModel(dt=0.01)           # smooth psi_d for it (docs/step_api.md)
@@ -40,6 +41,8 @@ _EXPORTS: dict[str, str] = {
     "SimulationResult": "toolbox.sim.run",
     "tune": "toolbox.tuning.run",
     "TuningResult": "toolbox.tuning.run",
+    "certify": "toolbox.certificate.run",
+    "CertificateResult": "toolbox.certificate.run",
     "check_conditions": "toolbox.symbolic.report",
     "ConditionsReport": "toolbox.symbolic.report",
     "HeadingController": "toolbox.control.controller",

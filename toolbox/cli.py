@@ -27,6 +27,7 @@ COMMANDS: dict[str, str] = {
     "simulate": "simulate",
     "conditions": "conditions",
     "tune": "tune",
+    "certify": "certify",
     "pareto": "pareto",
     "bench": "bench",
     "runs": "runs",

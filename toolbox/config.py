@@ -10,7 +10,9 @@ optional ``[[simulation.custom]]`` scenarios and ``[simulation.prefilter]``
 ``[robust]`` (:mod:`toolbox.tuning.settings`) and ``[campaign]``
 (:mod:`toolbox.campaign.settings`) and ``[uncertainty]``, the set of plants a
 design must work on (:mod:`toolbox.plant.uncertainty`), and ``[requirements]``, the
-limits a deployable design meets (:mod:`toolbox.requirements.settings`). Every
+limits a deployable design meets (:mod:`toolbox.requirements.settings`), and
+``[certificate]``, how a design is certified on fresh plants
+(:mod:`toolbox.certificate.settings`). Every
 key has a default; unknown keys are errors. The shipped default is
 ``experiments/configs/default.toml`` (the same values as these defaults), the
 shipped profiles are in :mod:`toolbox.profiles`. :class:`Config` holds only the
@@ -24,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from toolbox.campaign.settings import CampaignSettings
+from toolbox.certificate.settings import CertificateSettings
 from toolbox.config_io import from_dict, read_toml
 from toolbox.control.settings import ControllerSettings
 from toolbox.errors import ConfigError
@@ -54,6 +57,7 @@ class Config:
     uncertainty: PlantUncertainty = field(default_factory=PlantUncertainty)
     requirements: RequirementSettings = field(default_factory=RequirementSettings)
     robust: RobustSettings = field(default_factory=RobustSettings)
+    certificate: CertificateSettings = field(default_factory=CertificateSettings)
 
     def __post_init__(self) -> None:
         hold = 1.0 / (self.controller.rate_hz * self.simulation.dt)

@@ -41,6 +41,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_discretisation_argument(parser)
     add_logs_argument(parser, "folder for run output")
     parser.add_argument(
+        "--record",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="record a run folder (default: yes; --no-record for a quick look, no files)",
+    )
+    parser.add_argument(
         "--plot",
         action=argparse.BooleanOptionalAction,
         default=True,
@@ -74,12 +80,14 @@ def run(args: argparse.Namespace) -> int:
     )
     from toolbox.sim.run import simulate
 
-    check_logs(args.logs)
+    if args.record:
+        check_logs(args.logs)
     cfg = config_from_args(args)
     gains = None if args.gains is None else parse_gains(args.gains, cfg.controller.kind)
     res = simulate(cfg, None, gains, args.scenario, args.seed)
     report = res.to_dict()
-    report.update(res.record(args.logs, config_path(args), plot=args.plot))
+    if args.record:
+        report.update(res.record(args.logs, config_path(args), plot=args.plot))
     if args.json:
         print_json(report)
         return 0
@@ -90,7 +98,11 @@ def run(args: argparse.Namespace) -> int:
     rows = [[s["name"], s["command_deg"], *(s[c] for c in TABLE)] for s in report["scenarios"]]
     print(format_table(["scenario", "cmd deg", *TABLE.values()], rows))
     print(f"\nmean RMSE {report['mean_rmse_deg']:.4g} deg")
-    print(deployable_text(report))
+    print(deployable_text(report).replace("deployable", "deployable on this plant", 1))
+    print(f"  (deployability covers the {report['deployable_basis']})")
+    if not args.record:
+        print("not recorded (--no-record)")
+        return 0
     plot = "" if report["plot"] is None else f" (plot: {report['plot']})"
     print(f"run recorded in {report['run_dir']}{plot}")
     print(f"replay it: sosmc replay {report['run_dir']}")

@@ -71,6 +71,7 @@ class Progress:
 
 def tune_report(args: argparse.Namespace) -> dict[str, Any]:
     """Run, record and check one tuning run; the report dict."""
+    from toolbox.certificate.record import record_certificate
     from toolbox.commands.common import (
         check_logs,
         check_trace_memory,
@@ -110,6 +111,8 @@ def tune_report(args: argparse.Namespace) -> dict[str, Any]:
         finally:
             progress.close()
         record_winner(rec, res)
+        if res.certificate is not None:
+            record_certificate(rec, res.certificate)
         report = res.to_dict()
         if envelope is not None:
             report["conditions"] = _conditions(cfg, envelope, res)
@@ -133,6 +136,7 @@ def _conditions(cfg: Any, envelope: Any, res: Any) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Tune and print the result as text or JSON."""
+    from toolbox.commands.certify import certificate_line
     from toolbox.commands.common import deployable_text, format_table, print_json
 
     rep = tune_report(args)
@@ -156,21 +160,41 @@ def run(args: argparse.Namespace) -> int:
         )
     )
     print("\n" + deployable_text(rep))
+    print(f"  (deployable means: {rep['deployable_basis']})")
+    if "in_sample" in rep:
+        print(_in_sample_line(rep["in_sample"]))
     if "out_of_sample" in rep:
         print(_held_out_line(rep["out_of_sample"]))
+    if "certificate" in rep:
+        print(certificate_line(rep["certificate"]))
     if "conditions" in rep:
         print(_conditions_line(rep["conditions"]))
     print(f"\nrun recorded in {rep['run_dir']}")
     return 0
 
 
+def _met_text(block: dict[str, Any]) -> str:
+    """``requirements met`` or ``N requirement(s) not met`` of a scores block."""
+    unmet = len(block["deployable_reasons"])
+    return "requirements met" if not unmet else f"{unmet} requirement(s) not met"
+
+
+def _in_sample_line(ins: dict[str, Any]) -> str:
+    """One line: what tuning saw (the data it may not be judged on)."""
+    plants = f"{ins['members']} plants" if ins["members"] else "the nominal plant"
+    return (
+        f"\ntuning data (in sample, {plants}, {len(ins['noise_seeds'])} noise seed(s)): "
+        f"J {ins['aggregate']} = {ins['cost']:.5g} deg, {_met_text(ins)}"
+    )
+
+
 def _held_out_line(oos: dict[str, Any]) -> str:
-    """One line: the winner and the default gains re-scored on held-out noise and plants."""
+    """One line: the winner and the default gains re-scored on the validation set."""
     plants = f"{oos['members']} fresh plants" if oos["members"] else "the nominal plant"
     return (
-        f"\nout of sample ({len(oos['noise_seeds'])} fresh noise seeds x {plants}): "
+        f"validation (out of sample, {len(oos['noise_seeds'])} fresh noise seeds x {plants}): "
         f"J {oos['aggregate']} = {oos['cost']:.5g} deg (worst {oos['worst']:.5g}), "
-        f"default gains {oos['default']['cost']:.5g} deg"
+        f"default gains {oos['default']['cost']:.5g} deg, {_met_text(oos)}"
     )
 
 

@@ -78,6 +78,23 @@ TOPICS: dict[str, dict[str, tuple[str, str]]] = {
         "violation": ("1", "total normalised requirement violation (0: feasible)"),
         "feasible": ("1", "the candidate meets every requirement"),
     },
+    # One message per certificate plant; the time axis is the plant index.
+    "/certificate/plants": {
+        "plant": ("1", "plant index in the certificate stream"),
+        "noise_seed": ("1", "seed of the plant's sensor noise"),
+        "speed": ("m/s", "surge speed U"),
+        "rudder_scale": ("1", "factor on the rudder effectiveness"),
+        "disturbance_scale": ("1", "factor on the disturbance amplitude"),
+        "cost": ("cost", "J of the design on the plant"),
+        "diverged": ("1", "a scenario diverged"),
+        "violates": ("1", "some scenario breaks some requirement"),
+        "overshoot_pct": ("%", "worst overshoot over the scenarios"),
+        "settling_time_s": ("s", "worst settling time over the scenarios"),
+        "final_max_abs_error_deg": ("deg", "worst max abs(e) in the steady window"),
+        "final_rudder_p2p_deg": ("deg", "worst rudder peak-to-peak (basis of [requirements])"),
+        "rudder_rate_rms_deg_s": ("deg/s", "worst RMS rudder rate"),
+        "limit_fraction": ("1", "worst share of steps at a rudder limit"),
+    },
 }
 
 

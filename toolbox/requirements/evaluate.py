@@ -129,7 +129,7 @@ def evaluate(
     settings: RequirementSettings,
     metrics: Sequence[Mapping[str, NDArray[Any]]],
     plants: Sequence[int] | None = None,
-    p2p_need: Sequence[float] | None = None,
+    p2p_need: Sequence[float] | NDArray[Any] | None = None,
 ) -> RequirementReport:
     """Check the metric dicts (one per scenario x plant, each ``{name: (B,)}``).
 
@@ -145,10 +145,11 @@ def evaluate(
         ``ceil(plant_share G)`` of the G plants with the smallest total violation
         (worst over their dicts; ties: the first plant) and takes every value as
         the worst over the kept plants' dicts (:func:`kept_plants`).
-    p2p_need : sequence of float, optional
+    p2p_need : sequence of float, or array of shape (N, B), optional
         Rudder peak-to-peak (deg) per dict that ``final_rudder_p2p_deg`` does not
         count (``p2p_basis = "excess"``, :func:`toolbox.requirements.need.p2p_need`):
-        the value is the peak-to-peak minus it. Default 0.
+        the value is the peak-to-peak minus it; (N, B) gives each dict a need per
+        column (a certificate lays its plants along the batch axis). Default 0.
 
     Raises
     ------
@@ -159,7 +160,8 @@ def evaluate(
         raise ValueError("requirements: no metrics to evaluate (one dict per scenario x plant)")
     stacks = {name: _stack(metrics, name) for name in REQUIREMENTS}
     if p2p_need is not None:
-        stacks[P2P] = stacks[P2P] - np.asarray(p2p_need, dtype=float).reshape(-1, 1)
+        need = np.asarray(p2p_need, dtype=float)
+        stacks[P2P] = stacks[P2P] - (need if need.ndim == 2 else need.reshape(-1, 1))
     has_step = ~np.isnan(stacks[STEP_MARKER])
     cases = {name: _applicable(name, stacks[name], has_step) for name in REQUIREMENTS}
     limits = np.array(settings.limits)

@@ -105,7 +105,9 @@ class SimulationResult:
         return float(np.mean([row["rmse_deg"] for row in self.rows]))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain values, as ``sosmc simulate --json`` prints them (without the run paths)."""
+        """Plain values, as ``sosmc simulate --json`` prints them (without the run paths);
+        ``deployable`` covers the simulated (nominal) plant only, as
+        ``deployable_basis`` says."""
         model = self.loop.model
         return {
             "controller": self.controller,
@@ -118,7 +120,18 @@ class SimulationResult:
             ],
             "mean_rmse_deg": self.mean_rmse_deg,
             **self.requirements_summary(),
+            "deployable_basis": self.deployable_basis(),
         }
+
+    def deployable_basis(self) -> str:
+        """Which plants ``deployable`` covers: this one plant (the nominal one of the
+        config) on this noise seed, not the ``[uncertainty]`` box of a certificate."""
+        model = self.loop.model
+        return (
+            f"nominal plant only ({model.coefficients.name} at {model.speed:g} m/s, noise "
+            f"seed {self.seed}); sosmc certify and sosmc tune certify a design on fresh "
+            "plants of the [uncertainty] box"
+        )
 
     def requirements_summary(self) -> dict[str, Any]:
         """``requirements_mode``, ``requirements`` (worst over the scenarios),

@@ -16,6 +16,8 @@ from toolbox.tuning.space import Array
 if TYPE_CHECKING:
     import pandas as pd
 
+    from toolbox.certificate.result import CertificateResult
+
 
 @dataclass(frozen=True)
 class TuningResult:
@@ -52,9 +54,15 @@ class TuningResult:
     in_sample : dict, optional
         Scores on what tuning saw (see :func:`toolbox.tuning.scores.in_sample`).
     out_of_sample : dict, optional
-        Scores on fresh noise seeds and plants (see
+        Scores on the validation set: fresh noise seeds and plants (see
         :func:`toolbox.tuning.scores.out_of_sample`); None when ``[robust]
         oos_noise_seeds = 0``.
+    nominal : dict, optional
+        The winner on the nominal plant with the configured noise
+        (:func:`toolbox.tuning.scores.nominal_scores`).
+    certificate : CertificateResult, optional
+        The winner certified on fresh plants (:func:`toolbox.certificate.run.certify`);
+        None when not certified (``tune(..., certify=False)``).
     """
 
     controller: str
@@ -74,6 +82,8 @@ class TuningResult:
     default_cost: float
     in_sample: dict[str, Any] | None = None
     out_of_sample: dict[str, Any] | None = None
+    nominal: dict[str, Any] | None = None
+    certificate: CertificateResult | None = None
 
     @property
     def best(self) -> dict[str, float]:
@@ -102,6 +112,39 @@ class TuningResult:
         window = self.loop.config.metrics.steady_window
         return summary(self.requirements, 0, window, self.scenarios)
 
+    @property
+    def deployable(self) -> bool:
+        """Every requirement met on the nominal plant, and the certificate's bound at most
+        ``[certificate] epsilon`` (False when not certified)."""
+        return bool(self.verdict()["deployable"])
+
+    def verdict(self) -> dict[str, Any]:
+        """``requirements_mode``, ``requirements`` (the nominal plant's), ``deployable``
+        (nominal plant and certificate), ``deployable_reasons`` (the nominal plant's
+        unmet requirements, then the certificate's) and ``deployable_basis``."""
+        nominal = self.nominal if self.nominal is not None else self.requirements_summary()
+        keys = ("requirements_mode", "requirements")
+        out = {k: nominal[k] for k in keys}
+        reasons = list(nominal["deployable_reasons"])
+        cert = self.certificate
+        if cert is None:
+            reasons.append("not certified (tune(..., certify=False) or [certificate] after_tune)")
+            basis = "nominal plant; no certificate"
+        else:
+            reasons += cert.box_reasons()
+            s = cert.settings
+            basis = (
+                f"nominal plant and certificate ({cert.size} fresh plants, seed {s.seed}, "
+                f"epsilon {s.epsilon:g} at confidence {s.confidence:g})"
+            )
+        deployable = bool(nominal["deployable"]) and cert is not None and cert.certified
+        return {
+            **out,
+            "deployable": deployable,
+            "deployable_reasons": reasons,
+            "deployable_basis": basis,
+        }
+
     def history(self) -> dict[str, list[float]]:
         """Convergence per batch: ``fes`` (FEs so far), ``best`` (best J so far), ``mean``;
         for a constrained run also ``violation`` (of the best so far; 0: feasible)."""
@@ -117,15 +160,20 @@ class TuningResult:
 
         Keys: ``controller, optimizer, seed, space, best`` (gains by name), ``cost,
         rmse_deg, scenarios, mean_rmse_deg, evaluations, budget, population, backend,
-        elapsed_s, default_cost``, then the winner's ``requirements_mode, requirements,
-        deployable, deployable_reasons`` (:meth:`requirements_summary`), then ``in_sample``
-        and ``out_of_sample`` when present.
+        elapsed_s, default_cost``, then the winner's ``requirements_mode, requirements``
+        (nominal plant), ``deployable, deployable_reasons, deployable_basis``
+        (:meth:`verdict`), then ``in_sample`` (role ``tuning``), ``out_of_sample``
+        (role ``validation``) and ``certificate`` when present.
         """
+        from toolbox.certificate.run import certificate_summary
+
         extra = {
             k: v
             for k, v in (("in_sample", self.in_sample), ("out_of_sample", self.out_of_sample))
             if v is not None
         }
+        if self.certificate is not None:
+            extra["certificate"] = certificate_summary(self.certificate)
         return {
             "controller": self.controller,
             "optimizer": self.optimizer,
@@ -142,7 +190,7 @@ class TuningResult:
             "backend": self.backend,
             "elapsed_s": self.elapsed_s,
             "default_cost": self.default_cost,
-            **self.requirements_summary(),
+            **self.verdict(),
             **extra,
         }
 

@@ -34,12 +34,14 @@ from toolbox.tuning.objective import (
 from toolbox.tuning.result import TuningResult
 from toolbox.tuning.scores import (
     in_sample,
+    nominal_scores,
     out_of_sample,
     requirement_constraint,
     tuning_ensemble,
     tuning_seeds,
     with_noise_seed,
 )
+from toolbox.tuning.screen import check_screen, screened_minimize
 from toolbox.tuning.space import make_space
 
 
@@ -99,6 +101,7 @@ def check_tuning(
     if backend not in BACKENDS:
         raise ConfigError(f"backend '{backend}' is unknown (allowed: {', '.join(BACKENDS)})")
     make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
+    check_screen(cfg)
     if constraint is None:
         constraint = requirement_constraint(cfg)
     objective = make_objective(cfg, controller, None, backend, threads, constraint)
@@ -126,8 +129,15 @@ def tune(
     threads: int | None = None,
     constraint: Constraint | None = None,
     objective: TuningObjective | None = None,
+    certify: bool | None = None,
 ) -> TuningResult:
     """Tune the gains of law ``controller`` on ``cfg``; arguments override ``[tuning]``.
+
+    The winner is then scored in the three roles of data (``docs/tuning.md``):
+    in sample (what tuning saw), on the validation set (``out_of_sample``) and by
+    the certificate on fresh plants (:func:`toolbox.certificate.run.certify`);
+    ``deployable`` is every requirement met on the nominal plant and the
+    certificate's bound at most ``[certificate] epsilon``.
 
     Parameters
     ----------
@@ -152,6 +162,8 @@ def tune(
         What :func:`check_tuning` returned for the same (resolved) ``cfg``,
         ``controller``, ``backend``, ``threads`` and ``constraint``: reused
         instead of building the closed loop again.
+    certify : bool, optional
+        Certify the winner on fresh plants (default: ``[certificate] after_tune``).
 
     Raises
     ------
@@ -168,14 +180,18 @@ def tune(
         objective = check_tuning(cfg, controller, backend, threads, constraint)
     opt = make_optimizer(t.optimizer, population=t.population)
     start = time.perf_counter()
-    res = opt.minimize(
-        objective.evaluate,
-        objective.space.bounds,
-        t.budget,
-        np.random.default_rng(t.seed),
-        callback,
-        history_limit=t.history_limit,
-    )
+    screen = None
+    if cfg.robust.screen_members:
+        res, screen = screened_minimize(objective, cfg, opt, callback, backend, threads)
+    else:
+        res = opt.minimize(
+            objective.evaluate,
+            objective.space.bounds,
+            t.budget,
+            np.random.default_rng(t.seed),
+            callback,
+            history_limit=t.history_limit,
+        )
     elapsed = time.perf_counter() - start
     best_gains = objective.space.to_gains(res.x)[0]
     costs = objective.scenario_costs(best_gains[None, :])
@@ -192,6 +208,14 @@ def tune(
         if cfg.robust.oos_noise_seeds
         else None
     )
+    if cfg.certificate.after_tune if certify is None else certify:
+        from toolbox.certificate.run import certify as certify_design
+
+        certificate = certify_design(
+            cfg, best_gains, backend=backend, threads=threads, objective=objective
+        )
+    else:
+        certificate = None
     return TuningResult(
         controller=objective.loop.law.name,
         optimizer=t.optimizer,
@@ -208,6 +232,8 @@ def tune(
         loop=objective.loop,
         backend=objective.backend,
         default_cost=float(default[0]),
-        in_sample=in_sample(objective, cfg, pair),
+        in_sample=in_sample(objective, cfg, pair, screen),
         out_of_sample=held_out,
+        nominal=nominal_scores(objective, cfg, pair),
+        certificate=certificate,
     )

@@ -1,6 +1,9 @@
-"""In-sample and out-of-sample scores of a tuned design (what ``tune --json`` reports).
+"""In-sample, validation and nominal scores of a tuned design (what ``tune --json`` reports).
 
-*In sample* is what the optimizer saw: the configured noise seed
+Three roles of data, never mixed (``docs/tuning.md``): the tuning ensemble (in
+sample), the validation set (out of sample; the only data settings, margins and
+profiles are chosen on) and the certificate's fresh plants
+(:mod:`toolbox.certificate`). *In sample* is what the optimizer saw: the configured noise seed
 (``[simulation] seed``) on the tuning plants (the nominal plant, or the
 ``[robust] members`` of the tuning stream). *Out of sample* re-scores the
 winner and the default gains on ``[robust] oos_noise_seeds`` fresh noise seeds
@@ -147,6 +150,51 @@ def requirements_block(
     return summary(report, 0, cfg.metrics.steady_window, labels)
 
 
+def on_cases(
+    objective: TuningObjective,
+    cfg: Config,
+    ensemble: Ensemble,
+    backend: str = "auto",
+    threads: int | None = None,
+    constraint: Constraint | None = None,
+) -> TuningObjective:
+    """``objective`` scoring on the cases of ``ensemble`` instead of its own.
+
+    Realisation ``k`` of ``ensemble.noise`` runs on the sensor noise of seed
+    ``ensemble.noise_seeds[k]`` (one closed loop and evaluator each, as the
+    tuning's own realisations; :meth:`~toolbox.tuning.ensemble.Ensemble.run`), so
+    validation and certificate scores go through the tuning's evaluator.
+    """
+    law = objective.loop.law.name
+    loops = [build_closed_loop(with_noise_seed(cfg, s), law) for s in ensemble.noise_seeds]
+    evaluators = [make_evaluator(loop, backend, threads)[0] for loop in loops]
+    return replace(
+        objective,
+        loop=loops[0],
+        evaluator=evaluators[0],
+        ensemble=ensemble,
+        constraint=constraint,
+        noise_evaluators=tuple(evaluators[1:]),
+    )
+
+
+def nominal_scores(objective: TuningObjective, cfg: Config, gains: Array) -> dict[str, Any]:
+    """Gain rows (B, G) on the nominal plant with the configured noise (``[simulation]
+    seed``), as ``sosmc simulate`` runs them: ``cost`` and ``rmse_deg`` per scenario of
+    row 0, ``noise_seed``, ``plants = "nominal"`` and row 0's requirements
+    (:func:`requirements_block`). ``objective``'s closed loop is the nominal plant;
+    its ensemble, realisations and constraint are left out."""
+    nominal = replace(objective, ensemble=None, noise_evaluators=(), constraint=None)
+    c = nominal.scenario_costs(gains)
+    return {
+        "plants": "nominal",
+        "cost": float(nominal.combine(c)[0]),
+        "rmse_deg": nominal.scenario_rmse(c)[:, 0].tolist(),
+        "noise_seed": cfg.simulation.seed,
+        **requirements_block(cfg, nominal.case_metrics(c), nominal.case_labels()),
+    }
+
+
 def _members(objective: TuningObjective) -> tuple[tuple[PlantCase, ...], tuple[int, ...]]:
     """The cases of ``objective`` and the plant of each (none on the nominal plant)."""
     if objective.ensemble is None:
@@ -159,19 +207,27 @@ def _settings(cfg: Config) -> dict[str, Any]:
     return {"aggregate": r.aggregate, "cvar_alpha": r.cvar_alpha, "ensemble_seed": r.seed}
 
 
-def in_sample(objective: TuningObjective, cfg: Config, gains: Array) -> dict[str, Any]:
+def in_sample(
+    objective: TuningObjective,
+    cfg: Config,
+    gains: Array,
+    screen: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """The tuning scores of gain rows (2, G): the winner, then the default gains.
 
-    Keys: ``cost``, ``rmse_deg`` (per scenario, mean over the cases),
+    Keys: ``role`` (``tuning``), ``cost``, ``rmse_deg`` (per scenario, mean over the cases),
     ``member_costs`` (J per case: member, or member x noise seed), ``members``
     (0: nominal plant), ``noise_seed``, ``noise_seeds`` (every tuning noise seed),
     ``noise_pairing``, ``default_cost``, the ``[robust]`` rule, the winner's
-    requirements (worst over scenarios x cases, :func:`requirements_block`) and
-    ``violation`` with a constraint.
+    requirements (worst over scenarios x cases, :func:`requirements_block`),
+    ``violation`` with a constraint and ``screen`` when the tuning screened
+    (:func:`toolbox.tuning.screen.screened_minimize`; the cost and requirements
+    here are over the tuning members alone).
     """
     c = objective.scenario_costs(gains)
     J = objective.combine(c)
     out: dict[str, Any] = {
+        "role": "tuning",
         "cost": float(J[0]),
         "rmse_deg": objective.scenario_rmse(c)[:, 0].tolist(),
         "member_costs": objective.member_costs(c)[0].tolist(),
@@ -188,6 +244,8 @@ def in_sample(objective: TuningObjective, cfg: Config, gains: Array) -> dict[str
     cv = objective.violation(c)
     if cv is not None:
         out["violation"] = float(cv[0])
+    if screen is not None:
+        out["screen"] = screen
     return out
 
 
@@ -215,6 +273,7 @@ def out_of_sample(
     Returns
     -------
     dict
+        ``role`` (``validation``: the only data settings are chosen on),
         ``cost, mean, worst, cvar, diverged_share`` of the winner's pooled costs,
         ``rmse_deg`` (per scenario, mean over seeds and members), ``noise_seeds``,
         ``members``, ``default`` (the same summary of the default gains), the
@@ -251,6 +310,7 @@ def out_of_sample(
     J = np.concatenate(costs, axis=1)  # (2, seeds x members)
     penalty = objective.settings.penalty
     out: dict[str, Any] = {
+        "role": "validation",
         **_summary(J[0], cfg, penalty),
         "rmse_deg": np.mean(rmse, axis=0)[:, 0].tolist(),
         "noise_seeds": seeds,

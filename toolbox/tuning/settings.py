@@ -171,6 +171,18 @@ class RobustSettings:
         cost) or ``cycle`` (plant ``m`` on realisation ``m mod K``, M cases, the
         cost of one realisation; at most one realisation per plant is used, see
         :attr:`realisations`).
+    screen_members : int
+        Pool of further tuning plants (members ``M .. M + P - 1``, each on its own
+        tuning noise realisation) on which each round's winner is screened (0,
+        default: no screening; :mod:`toolbox.tuning.screen`).
+    screen_rounds : int
+        Rounds after the first, each with the violated pool cases added as
+        constraints (default 2).
+    screen_add : int
+        Pool cases added per round at most, the most violated first (default 8).
+    screen_budget : int
+        FEs of every round after the first (default 500); round 0 gets the rest of
+        ``[tuning] budget``.
     """
 
     members: int = 0
@@ -181,6 +193,10 @@ class RobustSettings:
     oos_members: int = 4
     noise_seeds: int = 1
     noise_pairing: str = "all"
+    screen_members: int = 0
+    screen_rounds: int = 2
+    screen_add: int = 8
+    screen_budget: int = 500
 
     @property
     def realisations(self) -> int:
@@ -211,3 +227,7 @@ class RobustSettings:
             self.noise_pairing,
             pairings,
         )
+        for key, low in (("screen_members", 0), ("screen_rounds", 1), ("screen_add", 1)):
+            value = getattr(self, key)
+            require(low <= value <= 1000, f"robust.{key}", value, f"{low} <= value <= 1000")
+        require(self.screen_budget >= 1, "robust.screen_budget", self.screen_budget, ">= 1")
