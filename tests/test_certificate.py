@@ -14,7 +14,13 @@ from scipy.stats import binomtest
 from toolbox.certificate.draw import draw_plants, noise_seeds
 from toolbox.certificate.run import certify, score_plants, template_objective
 from toolbox.certificate.settings import PLANTS_MAX, CertificateSettings
-from toolbox.certificate.stats import allowed_violations, minimum_plants, violation_rate_upper
+from toolbox.certificate.stats import (
+    allowed_violations,
+    minimum_plants,
+    pass_probability,
+    plants_for_power,
+    violation_rate_upper,
+)
 from toolbox.cli import main
 from toolbox.config import Config, config_from_dict
 from toolbox.errors import ConfigError
@@ -70,6 +76,21 @@ def test_sample_size_from_the_binomial() -> None:
     k = allowed_violations(300, 0.05, 0.99)
     assert violation_rate_upper(k, 300, 0.99) <= 0.05 < violation_rate_upper(k + 1, 300, 0.99)
     assert CertificateSettings().size == 90 and CertificateSettings(plants=120).size == 120
+
+
+def test_sample_size_for_a_stable_verdict() -> None:
+    """A design with violation probability p passes N plants with the binomial probability
+    of at most the allowed count; the N that makes the verdict stable grows with p."""
+    from scipy.stats import binom
+
+    assert pass_probability(90, 0.0, 0.05, 0.99) == 1.0
+    assert pass_probability(89, 0.0, 0.05, 0.99) == 0.0, "89 plants cannot certify"
+    assert pass_probability(300, 0.01, 0.05, 0.99) == pytest.approx(binom.cdf(6, 300, 0.01))
+    sizes = [plants_for_power(p, 0.05, 0.99, 0.999) for p in (0.0, 0.005, 0.01, 0.02)]
+    assert sizes[0] == 90 and sizes == sorted(sizes) and sizes[-1] > 1000
+    for n, p in zip(sizes, (0.0, 0.005, 0.01, 0.02), strict=True):
+        assert pass_probability(n, p, 0.05, 0.99) >= 0.999
+    assert plants_for_power(0.06, 0.05, 0.99, 0.999, limit=5000) == 0
 
 
 @pytest.mark.parametrize(

@@ -75,3 +75,29 @@ def allowed_violations(plants: int, epsilon: float, confidence: float) -> int:
     while k + 1 < plants and violation_rate_upper(k + 1, plants, confidence) <= epsilon:
         k += 1
     return k
+
+
+def pass_probability(plants: int, rate: float, epsilon: float, confidence: float) -> float:
+    """Probability that a design violating with probability ``rate`` is certified on
+    ``plants`` fresh plants: ``P(Binomial(N, rate) <= k_max)``, ``k_max`` =
+    :func:`allowed_violations` (0 when N plants cannot certify at all)."""
+    from scipy.stats import binom
+
+    k = allowed_violations(plants, epsilon, confidence)
+    return 0.0 if k < 0 else float(binom.cdf(k, plants, rate))
+
+
+def plants_for_power(
+    rate: float, epsilon: float, confidence: float, power: float, limit: int = 100_000
+) -> int:
+    """First N at which a design of violation probability ``rate`` is certified with
+    probability at least ``power`` (:func:`pass_probability`; the sample size of a
+    certificate whose verdict should not depend on its seed), searched upwards from
+    :func:`minimum_plants` in steps of 2 % (the probability is not monotone in N, the
+    allowed count being whole); 0 when no N up to ``limit`` reaches it."""
+    n = minimum_plants(epsilon, confidence)
+    while n <= limit:
+        if pass_probability(n, rate, epsilon, confidence) >= power:
+            return n
+        n += max(1, n // 50)
+    return 0
