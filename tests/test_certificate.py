@@ -253,7 +253,7 @@ def test_screened_tuning_adds_violated_pool_plants_and_keeps_the_budget() -> Non
     assert screen["pool"] == 6 and len(screen["log"]) == 2
     assert all(set(r["added"]) <= set(range(2, 8)) for r in screen["log"]), "pool = members 2..7"
     assert screen["cases"] == 2 + len(screen["added"]) and len(screen["added"]) <= 4
-    assert screen["final_pool"] == 6 - len(screen["added"])
+    assert screen["final_pool"] == 6 - len(screen["added"]) - len(screen["discarded"])
     assert a.in_sample["members"] == 2 and len(a.in_sample["member_costs"]) == 2
     fes = a.history()["fes"]
     assert fes == sorted(fes) and fes[-1] == 80

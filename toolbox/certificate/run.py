@@ -32,11 +32,10 @@ from toolbox.config import Config
 from toolbox.control.gains import gains_to_array, gains_to_dict
 from toolbox.errors import ConfigError
 from toolbox.requirements import evaluate
-from toolbox.requirements.need import p2p_need
 from toolbox.sim.compiled import PlantCase
 from toolbox.tuning.ensemble import Ensemble
 from toolbox.tuning.objective import TuningObjective
-from toolbox.tuning.scores import nominal_scores, on_cases
+from toolbox.tuning.scores import case_needs, nominal_scores, on_cases
 from toolbox.tuning.space import Array
 
 #: Plants per batch of closed loops (each plant has its own noise, so its own inputs).
@@ -191,7 +190,7 @@ def assess(
     nominal = nominal_scores(template, cfg, g)
     scores = score_plants(template, cfg, g, cases, seeds, backend, threads)
     req = cfg.requirements
-    needs = np.array([p2p_need(req, c.model, cfg.disturbance, c.disturbance_scale) for c in cases])
+    needs = np.array(case_needs(cfg, cases))
     need = np.tile(needs, (len(scores.metrics), 1))
     per_plant = evaluate(req, scores.metrics, None, need)
     per_case = [evaluate(req, [m], None, need[s : s + 1]) for s, m in enumerate(scores.metrics)]

@@ -271,7 +271,7 @@ def reasons(
             continue
         what, unit, scale = _WORDING[name]
         what = what.format(w=f"{steady_window_s:g}")
-        if name == P2P and report.p2p_basis == "excess":
+        if name == P2P and report.p2p_basis != "total":
             what += " beyond the holding need"
         value, limit = report.value[r, b] * scale, report.limit[r] * scale
         where = "" if labels is None else f" ({labels[report.worst[r, b]]})"

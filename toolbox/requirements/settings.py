@@ -11,7 +11,7 @@ from toolbox.config_io import require
 MODES: tuple[str, ...] = ("report", "enforce")
 #: What the ``final_rudder_p2p_deg`` requirement measures: all of the peak-to-peak,
 #: or the part beyond what holding the heading against the disturbance needs.
-P2P_BASES: tuple[str, ...] = ("total", "excess")
+P2P_BASES: tuple[str, ...] = ("total", "excess", "excess_exact")
 #: Requirement names, in report order; each is the metric of the same name
 #: (:data:`toolbox.sim.metrics.METRIC_NAMES`), limited from above.
 REQUIREMENTS: tuple[str, ...] = (
@@ -56,7 +56,9 @@ class RequirementSettings:
         peak-to-peak) or ``excess``: it limits the peak-to-peak beyond what holding
         the heading against the plant's own disturbance needs
         (:func:`toolbox.requirements.need.p2p_need`), i.e. the limit-cycle and
-        noise part of the motion.
+        noise part of the motion, the need taken from the linear sway-yaw model;
+        ``excess_exact``: the same with the need of the nonlinear plant
+        (:func:`toolbox.requirements.need.holding_p2p_exact`).
     plant_share : float
         Share of the plants of an ensemble on which every requirement must hold,
         in (0, 1] (default 1: every plant). The requirements are met when at

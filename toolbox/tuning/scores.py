@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,7 @@ import numpy as np
 from toolbox.config import Config
 from toolbox.plant.model import SwayYawModel
 from toolbox.requirements import evaluate, summary
-from toolbox.requirements.need import p2p_need
+from toolbox.requirements.need import p2p_need, p2p_needs
 from toolbox.sim.compiled import PlantCase
 from toolbox.sim.setup import build_closed_loop
 from toolbox.tuning.ensemble import (
@@ -87,13 +88,26 @@ def held_out_seeds(cfg: Config) -> list[int]:
 CaseWeights = tuple[list[int] | None, list[float] | None]
 
 
+def case_needs(cfg: Config, cases: Sequence[PlantCase]) -> list[float]:
+    """The ``p2p_basis`` need (deg) of every case's plant
+    (:func:`~toolbox.requirements.need.p2p_needs`, one run for all of them)."""
+    models = [c.model for c in cases]
+    scales = [c.disturbance_scale for c in cases]
+    return p2p_needs(cfg.requirements, models, cfg.disturbance, scales)
+
+
 def case_weights(
-    cfg: Config, cases: Sequence[PlantCase], count: int, plant_ids: Sequence[int] = ()
+    cfg: Config,
+    cases: Sequence[PlantCase],
+    count: int,
+    plant_ids: Sequence[int] = (),
+    needs: Sequence[float] | None = None,
 ) -> CaseWeights:
     """Plant labels and ``p2p_basis`` needs of ``count`` metric dicts laid out
     scenario-major over the cases ``cases`` (entry ``s C + c`` is case ``c``, repeated
-    for every noise seed); case ``c`` is plant ``plant_ids[c]`` (default ``c``). No
-    labels on the nominal plant alone."""
+    for every noise seed); case ``c`` is plant ``plant_ids[c]`` (default ``c``) and
+    needs ``needs[c]`` (default: :func:`case_needs`). No labels on the nominal plant
+    alone."""
     req = cfg.requirements
     if not cases:
         need = p2p_need(req, SwayYawModel.from_settings(cfg.plant), cfg.disturbance)
@@ -103,7 +117,7 @@ def case_weights(
     plants = [ids[c] for c in index]
     if req.p2p_basis == "total":
         return plants, None
-    needs = [p2p_need(req, c.model, cfg.disturbance, c.disturbance_scale) for c in cases]
+    needs = case_needs(cfg, cases) if needs is None else needs
     return plants, [needs[c] for c in index]
 
 
@@ -117,9 +131,14 @@ class RequirementConstraint:
     cases: tuple[PlantCase, ...] = ()
     plant_ids: tuple[int, ...] = ()
 
+    @cached_property
+    def needs(self) -> list[float]:
+        """The ``p2p_basis`` need of every case, computed once (:func:`case_needs`)."""
+        return case_needs(self.cfg, self.cases)
+
     def __call__(self, metrics: Sequence[Mapping[str, Array]]) -> Array:
         """Violations (B,) of metric dicts (one per scenario x case, each (B,))."""
-        weights = case_weights(self.cfg, self.cases, len(metrics), self.plant_ids)
+        weights = case_weights(self.cfg, self.cases, len(metrics), self.plant_ids, self.needs)
         return evaluate(self.cfg.requirements.for_tuning(), metrics, *weights).violation
 
 

@@ -31,11 +31,10 @@ from toolbox.optim.base import Optimizer
 from toolbox.optim.feasibility import Scored
 from toolbox.optim.result import History, IterationInfo, OptimizeResult
 from toolbox.requirements import evaluate
-from toolbox.requirements.need import p2p_need
 from toolbox.sim.compiled import PlantCase
 from toolbox.tuning.ensemble import TUNING_STREAM, Ensemble, aggregate, draw_members
 from toolbox.tuning.objective import TuningObjective
-from toolbox.tuning.scores import TUNING_SEED_OFFSET, RequirementConstraint, on_cases
+from toolbox.tuning.scores import TUNING_SEED_OFFSET, RequirementConstraint, case_needs, on_cases
 from toolbox.tuning.space import Array
 
 
@@ -66,6 +65,10 @@ class Pool:
     cases: tuple[PlantCase, ...]
     ids: tuple[int, ...]
     seeds: tuple[int, ...]
+
+    def needs(self, cfg: Config) -> list[float]:
+        """The ``p2p_basis`` need of every pool plant (:func:`.scores.case_needs`)."""
+        return case_needs(cfg, self.cases)
 
     def without(self, drop: list[int]) -> Pool:
         """The pool less the entries at positions ``drop``."""
@@ -117,10 +120,8 @@ def pool_violations(
     from toolbox.certificate.run import score_plants
 
     scores = score_plants(objective, cfg, gains, pool.cases, list(pool.seeds), backend, threads)
-    req = cfg.requirements
-    needs = [p2p_need(req, c.model, cfg.disturbance, c.disturbance_scale) for c in pool.cases]
-    need = np.tile(needs, (len(scores.metrics), 1))
-    return evaluate(req.for_tuning(), scores.metrics, None, need).violation
+    need = np.tile(pool.needs(cfg), (len(scores.metrics), 1))
+    return evaluate(cfg.requirements.for_tuning(), scores.metrics, None, need).violation
 
 
 def with_cases(
@@ -159,10 +160,10 @@ def _shifted(
     )
 
 
-def merge(results: list[OptimizeResult]) -> OptimizeResult:
-    """One result of the rounds: the last round's winner, every round's history and
-    evaluations in order (FEs cumulative, phases tagged ``r<k>:``)."""
-    last, offsets = results[-1], np.cumsum([0] + [r.n_evaluations for r in results])
+def merge(results: list[OptimizeResult], best: OptimizeResult) -> OptimizeResult:
+    """One result of the rounds: the winner ``best`` (one of them), every round's
+    history and evaluations in order (FEs cumulative, phases tagged ``r<k>:``)."""
+    offsets = np.cumsum([0] + [r.n_evaluations for r in results])
     h = [r.history for r in results]
     history = History(
         np.concatenate([x.best for x in h]),
@@ -173,7 +174,7 @@ def merge(results: list[OptimizeResult]) -> OptimizeResult:
     )
     viol = [r.violations for r in results]
     return replace(
-        last,
+        best,
         n_evaluations=int(offsets[-1]),
         history=history,
         candidates=np.concatenate([r.candidates for r in results]),
@@ -193,59 +194,90 @@ def screened_minimize(
 ) -> tuple[OptimizeResult, dict[str, Any]]:
     """Tune in rounds with screening (module docstring); the merged result and the
     ``screen`` block of ``in_sample``: ``pool, rounds, add, round_budget, added``
-    (plant labels), ``log`` (per round: ``pool, violators, added``) and
-    ``final_violators`` (the winner's violated pool plants after the last round)."""
+    (plant labels kept as constraints), ``discarded`` (added plants no design of
+    their round met: sampling and discarding), ``log`` (per round: ``pool,
+    violators, added``), ``final_pool`` and ``final_violators`` (the winner's
+    violated pool plants at the end).
+
+    A round's winner replaces the previous one only if it meets every constraint
+    case (or none did before); otherwise the plants that round added are
+    discarded (the design cannot meet them together with the others) and the
+    search goes on from the previous winner.
+    """
     r, t = cfg.robust, cfg.tuning
     base = objective.ensemble
     assert base is not None, "screening needs a tuning ensemble (check_screen)"
     pool = draw_pool(cfg, objective.loop.law.name)
-    fun: Any = objective
-    added: list[int] = []
-    extra: tuple[list[PlantCase], list[int], list[int]] = ([], [], [])
-    results, log, initial = [], [], None
+    kept: list[tuple[PlantCase, int, int]] = []
+    pending: list[tuple[PlantCase, int, int]] = []
+    discarded: list[int] = []
+    results: list[OptimizeResult] = []
+    log: list[dict[str, Any]] = []
+    best: OptimizeResult | None = None
+    initial = None
     for k in range(r.screen_rounds + 1):
         budget = t.budget - r.screen_rounds * r.screen_budget if k == 0 else r.screen_budget
-        rng = np.random.default_rng(t.seed if k == 0 else [t.seed, k])
         offset = sum(x.n_evaluations for x in results)
         res = opt.minimize(
-            fun.evaluate,
+            _round_objective(objective, cfg, base, kept + pending, backend, threads).evaluate,
             objective.space.bounds,
             budget,
-            rng,
+            np.random.default_rng(t.seed if k == 0 else [t.seed, k]),
             _shifted(callback, offset, t.budget),
             history_limit=t.history_limit,
             initial=initial,
         )
         results.append(res)
+        if best is None or res.violation == 0.0 or best.violation > 0.0:
+            best, kept = res, kept + pending
+        else:
+            discarded += [pid for _, pid, _ in pending]
+            log[-1]["discarded"] = [pid for _, pid, _ in pending]
         if k == r.screen_rounds:
             break
-        winner = objective.space.to_gains(res.x)
-        cv = pool_violations(objective, cfg, winner, pool, backend, threads)
+        cv = pool_violations(
+            objective, cfg, objective.space.to_gains(best.x), pool, backend, threads
+        )
         worst = [int(i) for i in np.argsort(-cv, kind="stable")[: r.screen_add] if cv[i] > 0]
+        pending = [(pool.cases[i], pool.ids[i], pool.seeds[i]) for i in worst]
         log.append({"round": k, "pool": len(pool.cases), "violators": int((cv > 0).sum()),
                     "added": [pool.ids[i] for i in worst]})  # fmt: skip
-        for i in worst:
-            extra[0].append(pool.cases[i])
-            extra[1].append(pool.ids[i])
-            extra[2].append(pool.seeds[i])
-        added += [pool.ids[i] for i in worst]
         pool = pool.without(worst)
-        if worst:
-            ensemble = with_cases(base, *extra)
-            constraint = RequirementConstraint(cfg, ensemble.cases, ensemble.plant_ids)
-            scorer = on_cases(objective, cfg, ensemble, backend, threads, constraint)
-            fun = CostOnMembers(scorer, base.size)
-        initial = best_rows(res, 2 * t.population)
-    final = pool_violations(objective, cfg, objective.space.to_gains(res.x), pool, backend, threads)
+        initial = best_rows(best, 2 * t.population)
+    assert best is not None
+    final = pool_violations(
+        objective, cfg, objective.space.to_gains(best.x), pool, backend, threads
+    )
     info = {
         "pool": r.screen_members,
         "rounds": r.screen_rounds,
         "add": r.screen_add,
         "round_budget": r.screen_budget,
-        "added": added,
-        "cases": base.size + len(added),
+        "added": [pid for _, pid, _ in kept],
+        "discarded": discarded,
+        "cases": base.size + len(kept),
         "log": log,
         "final_pool": len(pool.cases),
         "final_violators": int((final > 0).sum()),
     }
-    return merge(results), info
+    return merge(results, best), info
+
+
+def _round_objective(
+    objective: TuningObjective,
+    cfg: Config,
+    base: Ensemble,
+    extra: list[tuple[PlantCase, int, int]],
+    backend: str,
+    threads: int | None,
+) -> Any:
+    """The objective of a round: ``objective`` itself, or with the ``extra`` cases
+    (plant, label, noise seed) as constraints beside the cost's tuning members."""
+    if not extra:
+        return objective
+    cases, ids, seeds = (list(x) for x in zip(*extra, strict=True))
+    ensemble = with_cases(base, cases, ids, seeds)
+    constraint = RequirementConstraint(cfg, ensemble.cases, ensemble.plant_ids)
+    return CostOnMembers(
+        on_cases(objective, cfg, ensemble, backend, threads, constraint), base.size
+    )
