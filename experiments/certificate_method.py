@@ -94,6 +94,7 @@ def main() -> int:
             "opt_s": res.elapsed_s,
             "tune_s": wall,
             "nominal_deployable": res.nominal["deployable"] if res.nominal else None,
+            "screen": (res.in_sample or {}).get("screen"),
             "validation": validation_scores(cfg, res.best_gains, args.validation),
         }
         line = dumps(row, indent=None)

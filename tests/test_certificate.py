@@ -236,26 +236,21 @@ def test_certify_command_records_a_run(capsys: pytest.CaptureFixture[str], tmp_p
     assert code == 0 and "NOT deployable" in out and not (tmp_path / "none").exists()
 
 
-def test_screened_tuning_adds_violated_pool_plants_and_keeps_the_budget() -> None:
-    """Screening: round winners checked on further tuning plants, the violated ones
-    added as constraints; every run spends exactly the budget, deterministically."""
+def test_screened_restarts_keep_the_budget_and_the_best_held_winner() -> None:
+    """Screened restarts: the budget split over restarts, each winner checked on further
+    tuning plants, the one violating fewest kept; exact budget, deterministic."""
     cfg = cheap()
-    cfg = replace(
-        cfg,
-        robust=replace(
-            cfg.robust, screen_members=6, screen_rounds=2, screen_add=2, screen_budget=20
-        ),
-    )
-    a = tune(cfg, budget=80, population=10, seed=0, certify=False)
-    b = tune(cfg, budget=80, population=10, seed=0, certify=False)
-    assert a.result.n_evaluations == 80 and np.array_equal(a.best_gains, b.best_gains)
+    cfg = replace(cfg, robust=replace(cfg.robust, screen_members=6, screen_restarts=3))
+    a = tune(cfg, budget=61, population=10, seed=0, certify=False)
+    b = tune(cfg, budget=61, population=10, seed=0, certify=False)
+    assert a.result.n_evaluations == 61 and np.array_equal(a.best_gains, b.best_gains)
     screen = a.in_sample["screen"]
-    assert screen["pool"] == 6 and len(screen["log"]) == 2
-    assert all(set(r["added"]) <= set(range(2, 8)) for r in screen["log"]), "pool = members 2..7"
-    assert screen["cases"] == 2 + len(screen["added"]) and len(screen["added"]) <= 4
-    assert screen["final_pool"] == 6 - len(screen["added"]) - len(screen["discarded"])
+    assert screen["pool"] == 6 and [r["budget"] for r in screen["log"]] == [21, 20, 20]
+    rank = [(r["violation"], r["pool_violators"], r["cost"]) for r in screen["log"]]
+    assert rank[screen["kept"]] == min(rank)
+    assert a.cost == screen["log"][screen["kept"]]["cost"]
     assert a.in_sample["members"] == 2 and len(a.in_sample["member_costs"]) == 2
     fes = a.history()["fes"]
-    assert fes == sorted(fes) and fes[-1] == 80
-    with pytest.raises(ConfigError, match="leaves no FEs"):
-        tune(cfg, budget=40, population=10, certify=False)
+    assert fes == sorted(fes) and fes[-1] == 61
+    with pytest.raises(ConfigError, match=r"too small for robust\.screen_restarts"):
+        tune(cfg, budget=25, population=10, certify=False)

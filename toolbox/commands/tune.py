@@ -182,6 +182,13 @@ def _met_text(block: dict[str, Any]) -> str:
 def _in_sample_line(ins: dict[str, Any]) -> str:
     """One line: what tuning saw (the data it may not be judged on)."""
     plants = f"{ins['members']} plants" if ins["members"] else "the nominal plant"
+    screen = ins.get("screen")
+    if screen is not None:
+        kept = screen["log"][screen["kept"]]
+        plants += (
+            f"; restart {screen['kept']} of {screen['restarts']} kept, its winner violating "
+            f"{kept['pool_violators']} of {screen['pool']} further tuning plants"
+        )
     return (
         f"\ntuning data (in sample, {plants}, {len(ins['noise_seeds'])} noise seed(s)): "
         f"J {ins['aggregate']} = {ins['cost']:.5g} deg, {_met_text(ins)}"

@@ -173,16 +173,11 @@ class RobustSettings:
         :attr:`realisations`).
     screen_members : int
         Pool of further tuning plants (members ``M .. M + P - 1``, each on its own
-        tuning noise realisation) on which each round's winner is screened (0,
-        default: no screening; :mod:`toolbox.tuning.screen`).
-    screen_rounds : int
-        Rounds after the first, each with the violated pool cases added as
-        constraints (default 2).
-    screen_add : int
-        Pool cases added per round at most, the most violated first (default 8).
-    screen_budget : int
-        FEs of every round after the first (default 500); round 0 gets the rest of
-        ``[tuning] budget``.
+        tuning noise realisation) on which every restart's winner is checked (0,
+        default: one plain run; :mod:`toolbox.tuning.screen`).
+    screen_restarts : int
+        Restarts the budget is split over when screening (default 3); the one
+        whose winner violates the fewest pool plants is kept.
     """
 
     members: int = 0
@@ -194,9 +189,7 @@ class RobustSettings:
     noise_seeds: int = 1
     noise_pairing: str = "all"
     screen_members: int = 0
-    screen_rounds: int = 2
-    screen_add: int = 8
-    screen_budget: int = 500
+    screen_restarts: int = 3
 
     @property
     def realisations(self) -> int:
@@ -227,7 +220,6 @@ class RobustSettings:
             self.noise_pairing,
             pairings,
         )
-        for key, low in (("screen_members", 0), ("screen_rounds", 1), ("screen_add", 1)):
+        for key, low in (("screen_members", 0), ("screen_restarts", 1)):
             value = getattr(self, key)
             require(low <= value <= 1000, f"robust.{key}", value, f"{low} <= value <= 1000")
-        require(self.screen_budget >= 1, "robust.screen_budget", self.screen_budget, ">= 1")
