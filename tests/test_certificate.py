@@ -246,7 +246,7 @@ def test_screened_restarts_keep_the_budget_and_the_best_held_winner() -> None:
     assert a.result.n_evaluations == 61 and np.array_equal(a.best_gains, b.best_gains)
     screen = a.in_sample["screen"]
     assert screen["pool"] == 6 and [r["budget"] for r in screen["log"]] == [21, 20, 20]
-    rank = [(r["violation"], r["pool_violators"], r["cost"]) for r in screen["log"]]
+    rank = [(r["member_violators"] + r["pool_violators"], r["cost"]) for r in screen["log"]]
     assert rank[screen["kept"]] == min(rank)
     assert a.cost == screen["log"][screen["kept"]]["cost"]
     assert a.in_sample["members"] == 2 and len(a.in_sample["member_costs"]) == 2

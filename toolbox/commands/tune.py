@@ -187,7 +187,8 @@ def _in_sample_line(ins: dict[str, Any]) -> str:
         kept = screen["log"][screen["kept"]]
         plants += (
             f"; restart {screen['kept']} of {screen['restarts']} kept, its winner violating "
-            f"{kept['pool_violators']} of {screen['pool']} further tuning plants"
+            f"{kept['member_violators']} of them and {kept['pool_violators']} of "
+            f"{screen['pool']} further tuning plants"
         )
     return (
         f"\ntuning data (in sample, {plants}, {len(ins['noise_seeds'])} noise seed(s)): "

@@ -3,12 +3,13 @@
 With ``[robust] screen_members = P > 0`` the tuning runs ``screen_restarts = R``
 times with the budget split evenly between them (restart ``k`` seeded
 ``default_rng([tuning.seed, k])``, restart 0 ``default_rng(tuning.seed)``), and
-each restart's winner is checked on a pool of P further plants of the **tuning**
-stream (members ``M .. M + P - 1``, each on its own tuning noise realisation, seed
-``simulation.seed + 2000000 + m``) against the tuning constraint (the limits less
-``tuning_margin``). The kept winner is, by the feasibility rules, the one
-meeting the constraint on its tuning members; among those, the fewest violating
-pool plants, then the lowest J.
+each restart's winner is checked, plant by plant, on its M tuning members and on
+a pool of P further plants of the **tuning** stream (members ``M .. M + P - 1``,
+each on its own tuning noise realisation, seed ``simulation.seed + 2000000 + m``)
+against the tuning constraint (the limits less ``tuning_margin``). The kept
+winner is the one that breaks it on the fewest of these M + P tuning plants
+(an estimate of its violation probability from tuning data), then the one of
+lowest J.
 
 Why: minimising J pushes a design onto the boundary of the constraint of the
 plants it sees, and different restarts end on different parts of that boundary;
@@ -64,6 +65,14 @@ def check_screen(cfg: Config) -> None:
             f"{r.screen_restarts} restarts of population {t.population} (allowed: budget >= "
             f"{r.screen_restarts * t.population})"
         )
+
+
+def member_pool(objective: TuningObjective) -> Pool:
+    """The tuning cases of ``objective`` as a :class:`Pool` (each on its realisation's seed)."""
+    ens = objective.ensemble
+    assert ens is not None, "screening needs a tuning ensemble (check_screen)"
+    noise = ens.noise or (0,) * ens.size
+    return Pool(ens.cases, ens.plant_ids, tuple(ens.noise_seeds[k] for k in noise))
 
 
 def draw_pool(cfg: Config, controller: str) -> Pool:
@@ -129,6 +138,11 @@ def merge(results: list[OptimizeResult], best: OptimizeResult) -> OptimizeResult
     )
 
 
+def _violators(entry: dict[str, Any]) -> int:
+    """Tuning plants (members and pool) a restart's winner violates."""
+    return int(entry["member_violators"] + entry["pool_violators"])
+
+
 def budgets(total: int, restarts: int) -> list[int]:
     """``total`` FEs split over ``restarts`` as evenly as possible (the first get the rest)."""
     base, rest = divmod(total, restarts)
@@ -145,10 +159,11 @@ def screened_minimize(
 ) -> tuple[OptimizeResult, dict[str, Any]]:
     """Screened restarts (module docstring); the merged result and the ``screen`` block
     of ``in_sample``: ``pool, restarts, kept`` (the restart kept), and per restart
-    (``log``) its ``seed, budget, cost, violation`` (on the tuning members) and
-    ``pool_violators``."""
+    (``log``) its ``budget, cost, violation`` (the constraint on the tuning
+    members), ``member_violators`` and ``pool_violators`` (tuning members and pool
+    plants on which the winner breaks the tuning constraint)."""
     r, t = cfg.robust, cfg.tuning
-    pool = draw_pool(cfg, objective.loop.law.name)
+    pool, members = draw_pool(cfg, objective.loop.law.name), member_pool(objective)
     results: list[OptimizeResult] = []
     log: list[dict[str, Any]] = []
     for k, budget in enumerate(budgets(t.budget, r.screen_restarts)):
@@ -164,11 +179,10 @@ def screened_minimize(
         results.append(res)
         winner = objective.space.to_gains(res.x)
         cv = pool_violations(objective, cfg, winner, pool, backend, threads)
-        log.append({"restart": k, "budget": budget, "cost": res.cost,
-                    "violation": res.violation, "pool_violators": int((cv > 0).sum())})  # fmt: skip
-    kept = min(
-        range(len(results)),
-        key=lambda k: (log[k]["violation"], log[k]["pool_violators"], log[k]["cost"], k),
-    )
+        own = pool_violations(objective, cfg, winner, members, backend, threads)
+        log.append({"restart": k, "budget": budget, "cost": res.cost, "violation": res.violation,
+                    "member_violators": int((own > 0).sum()),
+                    "pool_violators": int((cv > 0).sum())})  # fmt: skip
+    kept = min(range(len(results)), key=lambda k: (_violators(log[k]), log[k]["cost"], k))
     info = {"pool": r.screen_members, "restarts": r.screen_restarts, "kept": kept, "log": log}
     return merge(results, results[kept]), info
