@@ -49,6 +49,10 @@ def test_engineering_profile_differs_where_it_says() -> None:
     assert eng.controller.sosmc.discretisation == "implicit"
     assert paper.controller.sosmc.discretisation == "explicit"
     assert (eng.campaign.quick_seeds, eng.campaign.quick_budget) == (2, 100)
+    assert (eng.robust.screen_members, eng.robust.screen_restarts) == (256, 4)
+    assert paper.robust.screen_members == 0
+    assert (eng.tuning.budget, paper.tuning.budget) == (6000, 2000)
+    assert (eng.certificate.size, paper.certificate.size) == (700, 90)
     same = dataclasses.replace(
         eng,
         plant=paper.plant,
@@ -56,6 +60,8 @@ def test_engineering_profile_differs_where_it_says() -> None:
         requirements=paper.requirements,
         robust=paper.robust,
         campaign=paper.campaign,
+        tuning=dataclasses.replace(eng.tuning, budget=paper.tuning.budget),
+        certificate=paper.certificate,
     )
     assert same == paper
     assert math.isinf(paper.plant.rudder_rate_max_deg_s)
@@ -66,13 +72,13 @@ def test_engineering_requirements_keep_the_issue_limits() -> None:
     counts and the tuning's margin. The paper profile keeps the whole peak-to-peak, no margin."""
     eng, paper = load_profile("engineering").requirements, Config().requirements
     assert eng.limits == paper.limits
-    assert (eng.p2p_basis, eng.plant_share, eng.tuning_margin) == ("excess", 1.0, 0.1)
+    assert (eng.p2p_basis, eng.plant_share, eng.tuning_margin) == ("excess_exact", 1.0, 0.1)
     assert (paper.p2p_basis, paper.plant_share, paper.tuning_margin) == ("total", 1.0, 0.0)
     assert paper.for_tuning() is paper
     tight = eng.for_tuning()
     assert tight.overshoot_pct == pytest.approx(4.5)
     assert tight.final_rudder_p2p_deg == pytest.approx(1.8)
-    assert math.isinf(tight.settling_time_s) and tight.p2p_basis == "excess"
+    assert math.isinf(tight.settling_time_s) and tight.p2p_basis == "excess_exact"
 
 
 @pytest.mark.parametrize("name", PROFILES)
