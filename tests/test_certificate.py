@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.stats import binomtest
+from test_cli import run_cli
 
 from toolbox.certificate.draw import draw_plants, noise_seeds
 from toolbox.certificate.run import certify, score_plants, template_objective
@@ -21,7 +22,6 @@ from toolbox.certificate.stats import (
     plants_for_power,
     violation_rate_upper,
 )
-from toolbox.cli import main
 from toolbox.config import Config, config_from_dict
 from toolbox.errors import ConfigError
 from toolbox.profiles import layer, load_profile
@@ -37,8 +37,14 @@ CHEAP = {
         "custom": [{"name": "short", "kind": "step", "duration": 12.0, "command_deg": 10.0}],
     },
     "metrics": {"steady_window": 4.0},
-    "robust": {"members": 2, "noise_seeds": 2, "oos_members": 2, "oos_noise_seeds": 1},
-    "certificate": {"epsilon": 0.2, "confidence": 0.9},
+    "robust": {
+        "members": 2,
+        "noise_seeds": 2,
+        "oos_members": 2,
+        "oos_noise_seeds": 1,
+        "screen_members": 0,
+    },
+    "certificate": {"epsilon": 0.2, "confidence": 0.9, "plants": 0},
 }
 GOOD = [0.33, 0.44, 1.96, 0.22]
 #: A chattering design: the rudder rate breaks its limit on every plant.
@@ -188,15 +194,6 @@ def test_certify_and_tune_agree_on_the_same_design_and_seed() -> None:
     assert other.settings.seed == 7 and other.plants != res.certificate.plants
 
 
-def _cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.mark.parametrize(
     ("argv", "culprit"),
     [
@@ -212,7 +209,7 @@ def test_certify_refuses_bad_input_with_one_line(
 ) -> None:
     base = ["certify", "--profile", "engineering", "--gains", ",".join(map(str, GOOD))]
     logs = tmp_path / "logs"
-    code, _, err = _cli(capsys, *base, *argv, "--logs", str(logs))
+    code, _, err = run_cli(capsys, *base, *argv, "--logs", str(logs))
     assert code == 2 and culprit in err and len(err.strip().splitlines()) == 1
     assert not logs.exists(), "checks come before any file"
 
@@ -224,7 +221,7 @@ def test_certify_command_records_a_run(capsys: pytest.CaptureFixture[str], tmp_p
     cfg.write_text(dumps_toml(CHEAP))
     gains = ",".join(map(str, BAD))
     argv = ["certify", "--profile", "engineering", "--config", str(cfg), "--gains", gains]
-    code, out, _ = _cli(capsys, *argv, "--plants", "12", "--json", "--logs", str(tmp_path))
+    code, out, _ = run_cli(capsys, *argv, "--plants", "12", "--json", "--logs", str(tmp_path))
     assert code == 0
     rep = json.loads(out)
     assert rep["plants"] == 12 and not rep["deployable"] and Path(rep["mcap"]).is_file()
@@ -232,7 +229,7 @@ def test_certify_command_records_a_run(capsys: pytest.CaptureFixture[str], tmp_p
 
     frame = load_topic(tmp_path, "/certificate/plants")
     assert len(frame) == 12 and frame["violates"].all()
-    code, out, _ = _cli(capsys, *argv, "--no-record", "--logs", str(tmp_path / "none"))
+    code, out, _ = run_cli(capsys, *argv, "--no-record", "--logs", str(tmp_path / "none"))
     assert code == 0 and "NOT deployable" in out and not (tmp_path / "none").exists()
 
 

@@ -90,7 +90,10 @@ def test_unconstrained_run_records_no_violation_fields(tmp_path: Path) -> None:
 def test_sosmc_tune_engineering_records_the_winners_violation(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    argv = ["tune", "--profile", "engineering", "--budget", "20", "--population", "10"]
+    plain = tmp_path / "plain.toml"  # one run (no screened restarts), no certificate
+    plain.write_text("[robust]\nscreen_members = 0\n[certificate]\nafter_tune = false\n")
+    argv = ["tune", "--profile", "engineering", "--config", str(plain), "--budget", "20"]
+    argv += ["--population", "10"]
     assert main([*argv, "--seed", "0", "--json", "--logs", str(tmp_path)]) == 0
     rep = json.loads(capsys.readouterr().out)
     assert rep["requirements_mode"] == "enforce"

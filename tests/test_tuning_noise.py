@@ -118,9 +118,13 @@ def test_cycle_uses_at_most_one_realisation_per_plant() -> None:
 @pytest.mark.slow
 def test_engineering_design_is_deployable_in_and_out_of_sample() -> None:
     """The shipped engineering problem gives a design that meets every requirement on
-    the plants and noise it was tuned on and on fresh ones (docs/tuning.md, "Feasibility")."""
+    the plants and noise it was tuned on and on the validation set, and that the
+    certificate on 700 fresh plants passes (docs/tuning.md, "Choosing the method")."""
     d = tune(load_profile("engineering"), seed=0).to_dict()
     assert d["in_sample"]["deployable"], d["in_sample"]["deployable_reasons"]
     assert d["out_of_sample"]["deployable"], d["out_of_sample"]["deployable_reasons"]
+    cert = d["certificate"]
+    assert d["deployable"] and cert["deployable"], d["deployable_reasons"]
+    assert cert["plants"] == 700 and cert["violation_rate_upper"] <= 0.05
     ins = d["in_sample"]
     assert len(ins["member_costs"]) == 16 and len(set(ins["noise_seeds"])) == 16
