@@ -171,6 +171,13 @@ class RobustSettings:
         cost) or ``cycle`` (plant ``m`` on realisation ``m mod K``, M cases, the
         cost of one realisation; at most one realisation per plant is used, see
         :attr:`realisations`).
+    screen_members : int
+        Pool of further tuning plants (members ``M .. M + P - 1``, each on its own
+        tuning noise realisation) on which every restart's winner is checked (0,
+        default: one plain run; :mod:`toolbox.tuning.screen`).
+    screen_restarts : int
+        Restarts the budget is split over when screening (default 3); the one
+        whose winner violates the fewest pool plants is kept.
     """
 
     members: int = 0
@@ -181,6 +188,8 @@ class RobustSettings:
     oos_members: int = 4
     noise_seeds: int = 1
     noise_pairing: str = "all"
+    screen_members: int = 0
+    screen_restarts: int = 3
 
     @property
     def realisations(self) -> int:
@@ -211,3 +220,6 @@ class RobustSettings:
             self.noise_pairing,
             pairings,
         )
+        for key, low in (("screen_members", 0), ("screen_restarts", 1)):
+            value = getattr(self, key)
+            require(low <= value <= 1000, f"robust.{key}", value, f"{low} <= value <= 1000")
