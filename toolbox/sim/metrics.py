@@ -1,8 +1,12 @@
 """Step-response, tracking and rudder metrics of SPEC section 3, for a batch.
 
-All metrics are computed from :class:`~toolbox.sim.closed_loop.Trajectories`
-with the *true* heading error ``ssa(psi - psi_d)`` (not the noisy measurement).
-Angles are reported in degrees (the paper's unit), times in seconds.
+All metrics are computed from a :class:`Trace` (time, heading, reference,
+rudder and rudder command on a uniform time grid) with the *true* heading error
+``ssa(psi - psi_d)`` (not the noisy measurement). The toolbox's simulators give
+one through :meth:`Trace.from_trajectories`; any other source (a foreign
+simulator, a trial log, arrays) through :meth:`Trace.from_arrays`, so a recorded
+trace is measured by exactly the code that measures the toolbox's own
+trajectories. Angles are reported in degrees (the paper's unit), times in seconds.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from numpy.typing import NDArray
 from toolbox.config_io import require
 from toolbox.control.base import ssa
 from toolbox.sim.closed_loop import Trajectories
+from toolbox.sim.trace import Trace, as_trace
 
 Array = NDArray[np.float64]
 Mask = NDArray[np.bool_]
@@ -78,13 +83,15 @@ METRIC_NAMES: tuple[str, ...] = (
 )
 
 
-def heading_error(traj: Trajectories) -> Array:
+def heading_error(data: Trajectories | Trace) -> Array:
     """True tracking error ``ssa(psi - psi_d)``, rad, shape (B, N)."""
-    return ssa(traj.traces["psi"] - traj.signals.ref[0][None, :])
+    tr = as_trace(data)
+    psi_d = tr.psi_d[None, :] if tr.psi_d.ndim == 1 else tr.psi_d
+    return ssa(tr.psi - psi_d)
 
 
 def compute_metrics(
-    traj: Trajectories,
+    data: Trajectories | Trace,
     s: MetricSettings,
     delta_max: Any,
     rate_max: Any = math.inf,
@@ -92,28 +99,32 @@ def compute_metrics(
 ) -> dict[str, Array]:
     """Every metric of :data:`METRIC_NAMES` as an array of shape (B,).
 
-    Rise time (10-90 %), settling time and overshoot refer to the step from the
-    initial heading to the final command; they are NaN when the command ends at
-    the start heading (e.g. a sine). ``delta_max`` is the rudder limit (rad),
+    ``data`` is a simulator's :class:`~toolbox.sim.closed_loop.Trajectories` or
+    any :class:`Trace`. Rise time (10-90 %), settling time and overshoot refer
+    to the step from the initial heading to the final command; they are NaN
+    when the command ends at the start heading (e.g. a sine). Times (rise,
+    settling, ITAE's weight) count from the trace's first sample.
+    ``delta_max`` is the rudder limit (rad),
     ``rate_max`` the rudder rate limit (rad/s, ``inf`` or ``None`` = off) and
     ``time_constant`` the servo's T_delta (s); each a float or one value per
     candidate, shape (B,) or (B, 1) (see :func:`rudder_limits`).
     """
-    sig = traj.signals
-    dt, t = sig.dt, sig.t
-    err = np.degrees(heading_error(traj))
+    tr = as_trace(data)
+    dt = tr.dt
+    err = np.degrees(heading_error(tr))
     abs_err = np.abs(err)
     n_final = max(1, int(round(s.final_window / dt)))
     n_steady = max(1, int(round(s.steady_window / dt)))
+    elapsed = tr.t - tr.t[0]
     out = {
         "rmse_deg": np.sqrt(np.mean(err**2, axis=1)),
         "iae_deg_s": abs_err.sum(axis=1) * dt,
-        "itae_deg_s2": (abs_err * t[None, :]).sum(axis=1) * dt,
+        "itae_deg_s2": (abs_err * elapsed[None, :]).sum(axis=1) * dt,
         "final_error_deg": err[:, -n_final:].mean(axis=1),
         "final_max_abs_error_deg": abs_err[:, -n_steady:].max(axis=1),
     }
-    out.update(_step_metrics(traj, err, s))
-    out.update(rudder_metrics(traj, s, delta_max, rate_max, time_constant))
+    out.update(_step_metrics(tr, err, s))
+    out.update(rudder_metrics(tr, s, delta_max, rate_max, time_constant))
     return out
 
 
@@ -128,10 +139,9 @@ def rudder_limits(model: Any) -> tuple[Any, Any, Any]:
     return model.delta_max, rate, model.rudder_time_constant
 
 
-def _step_metrics(traj: Trajectories, err: Array, s: MetricSettings) -> dict[str, Array]:
-    sig = traj.signals
-    psi = np.degrees(traj.traces["psi"])
-    step = sig.command_deg - psi[:, 0]
+def _step_metrics(tr: Trace, err: Array, s: MetricSettings) -> dict[str, Array]:
+    psi = np.degrees(tr.psi)
+    step = tr.command_deg - psi[:, 0]
     B = psi.shape[0]
     nan = np.full(B, np.nan)
     if np.all(np.abs(step) < 1e-9):
@@ -140,11 +150,11 @@ def _step_metrics(traj: Trajectories, err: Array, s: MetricSettings) -> dict[str
     band = np.maximum(s.settle_fraction * np.abs(step), s.settle_floor_deg)
     outside = np.abs(err) > band[:, None]
     last_out = np.where(
-        outside.any(axis=1), sig.n_steps - 1 - np.argmax(outside[:, ::-1], axis=1), -1
+        outside.any(axis=1), tr.n_steps - 1 - np.argmax(outside[:, ::-1], axis=1), -1
     )
-    settling = np.where(last_out == sig.n_steps - 1, np.nan, (last_out + 1) * sig.dt)
-    t10 = _first_time(progress >= 0.1, sig.dt)
-    t90 = _first_time(progress >= 0.9, sig.dt)
+    settling = np.where(last_out == tr.n_steps - 1, np.nan, (last_out + 1) * tr.dt)
+    t10 = _first_time(progress >= 0.1, tr.dt)
+    t90 = _first_time(progress >= 0.9, tr.dt)
     overshoot = np.maximum(progress.max(axis=1) - 1.0, 0.0) * 100.0
     return {"rise_time_s": t90 - t10, "settling_time_s": settling, "overshoot_pct": overshoot}
 
@@ -156,7 +166,7 @@ def _first_time(mask: NDArray[np.bool_], dt: float) -> Array:
 
 
 def rudder_metrics(
-    traj: Trajectories,
+    data: Trajectories | Trace,
     s: MetricSettings,
     delta_max: Any,
     rate_max: Any = math.inf,
@@ -166,28 +176,30 @@ def rudder_metrics(
     rudder's peak-to-peak over the steady window (a limit cycle keeps it large), deg,
     and the share of steps at a limit (:func:`limit_mask`). Limits as for
     :func:`compute_metrics`."""
-    sig = traj.signals
-    n_steady = max(1, int(round(s.steady_window / sig.dt)))
-    delta = np.degrees(traj.traces["delta"])
+    tr = as_trace(data)
+    n_steady = max(1, int(round(s.steady_window / tr.dt)))
+    delta = np.degrees(tr.delta)
     d_delta = np.diff(delta, axis=1)
     tv = np.abs(d_delta).sum(axis=1)
-    duration = sig.n_steps * sig.dt
+    duration = tr.n_steps * tr.dt
     rate_max = math.inf if rate_max is None else rate_max
     delta_max, rate_max, time_constant = (_column(v) for v in (delta_max, rate_max, time_constant))
-    saturated = np.abs(traj.traces["delta_c"]) >= delta_max
-    at_limit = limit_mask(traj, delta_max, rate_max, time_constant)
+    saturated = np.abs(tr.delta_c) >= delta_max
+    at_limit = limit_mask(tr, delta_max, rate_max, time_constant)
     return {
         "rudder_tv_deg": tv,
         "rudder_tv_rate_deg_s": tv / duration,
-        "rudder_rate_rms_deg_s": np.sqrt(np.mean((d_delta / sig.dt) ** 2, axis=1)),
+        "rudder_rate_rms_deg_s": np.sqrt(np.mean((d_delta / tr.dt) ** 2, axis=1)),
         "saturated_fraction": saturated.mean(axis=1),
-        "hf_energy_fraction": hf_energy_fraction(delta, sig.dt, s.hf_cutoff_hz),
+        "hf_energy_fraction": hf_energy_fraction(delta, tr.dt, s.hf_cutoff_hz),
         "final_rudder_p2p_deg": np.ptp(delta[:, -n_steady:], axis=1),
         "limit_fraction": at_limit.mean(axis=1),
     }
 
 
-def limit_mask(traj: Trajectories, delta_max: Any, rate_max: Any, time_constant: Any) -> Mask:
+def limit_mask(
+    data: Trajectories | Trace, delta_max: Any, rate_max: Any, time_constant: Any
+) -> Mask:
     """Steps at the rudder's position or rate limit, shape (B, N).
 
     Step k counts when the held command is at or beyond the position limit,
@@ -196,7 +208,8 @@ def limit_mask(traj: Trajectories, delta_max: Any, rate_max: Any, time_constant:
     rate limiter clips it: the rudder moves at the limit). Limits as (B, 1) columns
     or floats.
     """
-    delta_c, delta = traj.traces["delta_c"], traj.traces["delta"]
+    tr = as_trace(data)
+    delta_c, delta = tr.delta_c, tr.delta
     mask = np.abs(delta_c) >= delta_max
     if np.all(np.isinf(rate_max)):
         return mask
