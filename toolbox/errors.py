@@ -16,3 +16,8 @@ class ConfigError(ToolboxError):
 
 class LogReadError(ToolboxError):
     """A recorded run cannot be read (missing, corrupt or not an MCAP file)."""
+
+
+class PlantError(ToolboxError):
+    """A plant under validation failed: one of its methods raised, or it broke the
+    protocol during a run (``toolbox.validation``)."""

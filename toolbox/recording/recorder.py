@@ -115,7 +115,7 @@ class RunRecorder:
         ----------
         logs_dir : str or Path
             Parent folder of the run folders (created when missing).
-        kind : {"simulation", "tuning", "campaign"}
+        kind : {"simulation", "tuning", "campaign", "validation"}
             What the run is.
         config : mapping
             The run's full, effective configuration (every override applied;

@@ -21,7 +21,7 @@ RRD_NAME = "run.rrd"
 SUMMARY_NAME = "summary.json"
 
 #: Kinds of run the toolbox records.
-RUN_KINDS: tuple[str, ...] = ("simulation", "tuning", "campaign")
+RUN_KINDS: tuple[str, ...] = ("simulation", "tuning", "campaign", "validation")
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 _MAX_NAME = 96

@@ -14,14 +14,21 @@ the heading error small commands at least this rudder; its steady peak-to-peak i
 ``2 |D_sine|`` (:func:`holding_p2p`). With ``[requirements] p2p_basis = "excess"``
 the ``final_rudder_p2p_deg`` requirement is checked on the peak-to-peak beyond
 this need (:func:`p2p_need`): the limit-cycle and noise part of the rudder motion.
+
+Where no model is given (a foreign simulator, a trial log) :func:`need_from_trace`
+estimates the need from the recorded rudder itself.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel
 from toolbox.plant.params import DisturbanceSettings
 from toolbox.requirements.settings import RequirementSettings
@@ -63,3 +70,125 @@ def p2p_need(
     plant ``model`` under ``scale`` times ``dist``: :func:`holding_p2p` with
     ``p2p_basis = "excess"``, 0 with ``total``."""
     return holding_p2p(model, dist, scale) if settings.p2p_basis == "excess" else 0.0
+
+
+#: Ways to estimate the holding need from a recorded rudder (:func:`need_from_trace`).
+NEED_METHODS: tuple[str, ...] = ("harmonic", "lowpass")
+#: Default cut-off of the ``lowpass`` estimate, Hz: above the disturbances a heading
+#: autopilot rejects (currents, slow waves), below the noise-driven rudder motion.
+LOWPASS_HZ = 0.2
+
+
+@dataclass(frozen=True)
+class HoldingNeed:
+    """The rudder that holds the heading, estimated from a recorded rudder (no model).
+
+    Attributes
+    ----------
+    bias_deg : ndarray, shape (B,)
+        Mean holding rudder over the steady window, deg.
+    p2p_deg : ndarray, shape (B,)
+        Its peak-to-peak, deg: the need ``p2p_basis = "excess"`` does not count.
+    method : str
+        ``harmonic`` or ``lowpass`` (:func:`need_from_trace`).
+    """
+
+    bias_deg: NDArray[np.float64]
+    p2p_deg: NDArray[np.float64]
+    method: str
+
+
+def need_from_trace(
+    t: ArrayLike,
+    delta: ArrayLike,
+    window: float,
+    method: str = "harmonic",
+    omega: float | None = None,
+    cutoff_hz: float = LOWPASS_HZ,
+) -> HoldingNeed:
+    """The holding need of a rudder trace, from the data alone.
+
+    Over the steady window (the last ``round(window / dt)`` samples, as the
+    metrics take it) the rudder of a design that holds its heading is the
+    holding rudder plus the controller's reaction to noise (and any limit cycle):
+
+    - ``harmonic`` (the disturbance's frequency ``omega`` known, rad/s):
+      least squares of ``delta = a + b sin(omega t) + c cos(omega t)``; the need
+      is ``2 sqrt(b^2 + c^2)``, the bias ``a`` (the data counterpart of
+      :func:`holding_p2p`: the whole sine's peak-to-peak, whatever part of its
+      period the window spans). ``omega = 0`` (a constant disturbance): need 0.
+    - ``lowpass`` (nothing known): the rudder through a zero-phase second-order
+      Butterworth low-pass at ``cutoff_hz`` (``scipy.signal.sosfiltfilt``, over
+      the whole trace); the need is its peak-to-peak over the window, the bias its
+      mean there.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Uniform sample times, s.
+    delta : array_like, shape (N,) or (B, N)
+        Rudder angle, rad.
+    window : float
+        Steady window, s (``[metrics] steady_window``).
+    method : {"harmonic", "lowpass"}
+    omega : float, optional
+        Disturbance frequency, rad/s (``harmonic`` needs it).
+    cutoff_hz : float
+        Low-pass cut-off, Hz, below the Nyquist frequency.
+
+    Raises
+    ------
+    ConfigError
+        An unknown method, ``harmonic`` without ``omega``, a cut-off at or above
+        the Nyquist frequency, or a trace too short for the filter.
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    rows = np.atleast_2d(np.asarray(delta, dtype=float))
+    dt = float((t[-1] - t[0]) / (t.size - 1))
+    n = min(t.size, max(1, int(round(window / dt))))
+    if method == "harmonic":
+        if omega is None or not (math.isfinite(omega) and omega >= 0):
+            raise ConfigError(
+                f"holding need: method harmonic needs omega >= 0 rad/s, got {omega!r}"
+            )
+        bias, p2p = _harmonic(t[-n:], rows[:, -n:], omega)
+    elif method == "lowpass":
+        smooth = _lowpass(rows, dt, cutoff_hz)[:, -n:]
+        bias, p2p = smooth.mean(axis=1), np.ptp(smooth, axis=1)
+    else:
+        raise ConfigError(f"holding need: method = {method!r} (allowed: {', '.join(NEED_METHODS)})")
+    return HoldingNeed(np.degrees(bias), np.degrees(p2p), method)
+
+
+def _harmonic(t: NDArray[np.float64], rows: NDArray[np.float64], omega: float) -> tuple[Any, Any]:
+    """Least-squares bias and peak-to-peak ``2 |harmonic|`` of each row at ``omega``."""
+    if omega == 0.0:
+        return rows.mean(axis=1), np.zeros(rows.shape[0])
+    basis = np.column_stack([np.ones_like(t), np.sin(omega * t), np.cos(omega * t)])
+    bias, p2p = np.full(rows.shape[0], np.nan), np.full(rows.shape[0], np.nan)
+    ok = np.isfinite(rows).all(axis=1)
+    if ok.any():
+        coef, *_ = np.linalg.lstsq(basis, rows[ok].T, rcond=None)
+        bias[ok], p2p[ok] = coef[0], 2.0 * np.hypot(coef[1], coef[2])
+    return bias, p2p
+
+
+def _lowpass(rows: NDArray[np.float64], dt: float, cutoff_hz: float) -> NDArray[np.float64]:
+    """Each row through a zero-phase second-order Butterworth low-pass (NaN rows stay NaN)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    nyquist = 0.5 / dt
+    if not (0.0 < cutoff_hz < nyquist):
+        raise ConfigError(
+            f"holding need: cutoff_hz = {cutoff_hz!r} is out of range (allowed: 0 < f < "
+            f"{nyquist:g} Hz, the Nyquist frequency of this trace)"
+        )
+    sos = butter(2, cutoff_hz, fs=1.0 / dt, output="sos")
+    pad = 3 * (2 * len(sos) + 1)
+    if rows.shape[1] <= pad:
+        raise ConfigError(f"holding need: {rows.shape[1]} samples, the low-pass needs > {pad}")
+    out = np.full(rows.shape, np.nan)
+    ok = np.isfinite(rows).all(axis=1)
+    if ok.any():
+        out[ok] = sosfiltfilt(sos, rows[ok], axis=1)
+    return out

@@ -1,0 +1,26 @@
+"""Validation on someone else's simulator, and metrics on any recorded trace.
+
+- :func:`validate` (``toolbox.validate``): a design's scenarios through any plant
+  that follows :class:`HeadingPlant` (reset, advance, output), through the step
+  API, with the simulator's disturbance and noise conventions, measured and
+  judged exactly as ``toolbox.simulate`` measures and judges;
+- :class:`ToolboxPlant`: the toolbox's own plant behind that protocol;
+- :func:`load_plant`: a plant from ``module:factory`` (``sosmc validate --plant``).
+
+``docs/validation.md`` states the protocol and the conventions.
+"""
+
+from toolbox.validation.protocol import HeadingPlant, PlantOutput, PlantStart, check_plant
+from toolbox.validation.result import ValidationResult
+from toolbox.validation.run import validate
+from toolbox.validation.toolbox_plant import ToolboxPlant
+
+__all__ = [
+    "HeadingPlant",
+    "PlantOutput",
+    "PlantStart",
+    "ToolboxPlant",
+    "ValidationResult",
+    "check_plant",
+    "validate",
+]
