@@ -16,6 +16,8 @@ so ``import toolbox`` is cheap)::
     rep = toolbox.check_conditions(cfg, res.best_gains)    # eq. 15, with margins
     ctrl = toolbox.HeadingController(...)           # one vehicle, in your own loop
     ref = toolbox.ReferenceModel(dt=0.01)           # smooth psi_d for it (docs/step_api.md)
+    val = toolbox.validate(my_plant, res)           # the design on your simulator
+    rep = toolbox.trace_metrics(frame)              # metrics of any recorded trace
     frame = toolbox.load_topic("logs", "/controller/state")
 
 ``docs/architecture.md`` maps the packages behind these names.
@@ -50,6 +52,14 @@ _EXPORTS: dict[str, str] = {
     "load_topic": "toolbox.recording.query",
     "load_run": "toolbox.recording.query",
     "runs_table": "toolbox.recording.query",
+    "validate": "toolbox.validation.run",
+    "ValidationResult": "toolbox.validation.result",
+    "HeadingPlant": "toolbox.validation.protocol",
+    "PlantStart": "toolbox.validation.protocol",
+    "PlantOutput": "toolbox.validation.protocol",
+    "ToolboxPlant": "toolbox.validation.toolbox_plant",
+    "trace_metrics": "toolbox.validation.trace_metrics",
+    "Trace": "toolbox.sim.trace",
 }
 
 __all__ = ["APP_ID", "__version__", *sorted(_EXPORTS)]

@@ -36,6 +36,7 @@ COMMANDS: dict[str, str] = {
     "compare-laws": "compare_laws",
     "campaign": "campaign",
     "profile": "profile",
+    "validate": "validate",
 }
 
 

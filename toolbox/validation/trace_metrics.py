@@ -1,0 +1,201 @@
+"""``toolbox.trace_metrics``: the metrics and requirement verdicts of any recorded trace.
+
+::
+
+    import pandas as pd, toolbox
+    frame = pd.read_csv("run.csv")                  # t, psi, psi_d, delta (, delta_c)
+    rep = toolbox.trace_metrics(frame, profile="engineering")
+    rep.metrics["overshoot_pct"], rep.deployable
+    rep.to_dict()                                   # row, need, requirements block
+
+The input is a pandas frame or a mapping of arrays (columns found by the names
+of :data:`ALIASES`, e.g. a trial log's ``t_s, psi_rad, delta_rad,
+delta_cmd_rad``; ``columns=`` maps others), a :class:`~toolbox.sim.trace.Trace`,
+or one run of the simulators' :class:`~toolbox.sim.closed_loop.Trajectories`.
+Headings are unwrapped (``numpy.unwrap``) before they are measured. The
+metrics are :func:`toolbox.sim.metrics.compute_metrics` (times from the first
+sample), the holding need is estimated from the rudder
+(:func:`toolbox.requirements.need.need_from_trace`; default ``lowpass``: nothing
+is known of the disturbance), the verdicts are :func:`toolbox.requirements.evaluate`
+with the profile's ``[requirements]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from toolbox.config import Config
+from toolbox.errors import ConfigError
+from toolbox.profiles import load_profile
+from toolbox.requirements import RequirementReport
+from toolbox.requirements.need import LOWPASS_HZ
+from toolbox.sim.closed_loop import Trajectories
+from toolbox.sim.trace import Trace
+from toolbox.validation.measure import (
+    NeedRule,
+    requirement_block,
+    requirement_report,
+    scenario_row,
+)
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+#: Column names accepted for each signal, in the order they are looked for.
+ALIASES: dict[str, tuple[str, ...]] = {
+    "t": ("t", "t_s", "time", "time_s"),
+    "psi": ("psi", "psi_rad", "heading"),
+    "psi_d": ("psi_d", "psi_d_rad", "psi_ref"),
+    "delta": ("delta", "delta_rad", "rudder"),
+    "delta_c": ("delta_c", "delta_cmd", "delta_cmd_rad", "rudder_cmd"),
+}
+
+
+@dataclass(frozen=True)
+class TraceReport:
+    """Metrics and verdicts of one recorded trace.
+
+    ``row``: the row ``sosmc simulate`` gives a scenario (every metric, the holding
+    need and the excess peak-to-peak); ``holding_need``: where the need comes from;
+    ``config``: the settings it was measured with.
+    """
+
+    row: dict[str, Any]
+    holding_need: str
+    config: Config
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """The row without its name (metric name -> value)."""
+        return {k: v for k, v in self.row.items() if k != "name"}
+
+    @property
+    def requirements(self) -> RequirementReport:
+        """The ``[requirements]`` of the trace (batch of one)."""
+        return requirement_report(self.config, [self.row])
+
+    @property
+    def deployable(self) -> bool:
+        """Every requirement met."""
+        return bool(self.requirements.feasible[0])
+
+    def to_dict(self) -> dict[str, Any]:
+        """``name``, ``metrics``, ``holding_need`` and the requirements block."""
+        return {
+            "name": self.row["name"],
+            "metrics": self.metrics,
+            "holding_need": self.holding_need,
+            **requirement_block(self.config, [self.row]),
+        }
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row (index ``name``), the metrics as columns."""
+        import pandas as pd
+
+        return pd.DataFrame([self.row]).set_index("name")
+
+
+def trace_metrics(
+    data: Any,
+    profile: str | Config | None = None,
+    *,
+    config: str | None = None,
+    columns: Mapping[str, str] | None = None,
+    psi_d: Any = None,
+    command_deg: float | None = None,
+    need_method: str = "lowpass",
+    omega: float | None = None,
+    cutoff_hz: float = LOWPASS_HZ,
+    name: str = "trace",
+) -> TraceReport:
+    """Measure one recorded trace (module docstring).
+
+    Parameters
+    ----------
+    data : DataFrame, mapping, Trace or Trajectories
+        The trace: time (s, or the frame's index), heading, reference, rudder angle
+        and, optionally, the rudder command (rad).
+    profile, config : optional
+        Where the metric settings, rudder limits and requirements come from
+        (a profile name or file and a config laid over it, or a Config; default paper).
+    columns : mapping, optional
+        Signal -> column name, for names :data:`ALIASES` does not know.
+    psi_d : array_like or float, optional
+        The reference heading (rad) when the data has none (e.g. a trial log).
+    command_deg : float, optional
+        The step's target, deg (default: the last reference).
+    need_method, omega, cutoff_hz
+        The holding-need estimate (:func:`toolbox.requirements.need.need_from_trace`);
+        ``harmonic`` needs the disturbance's ``omega`` (rad/s).
+    name : str
+        The trace's label in reports.
+    """
+    if need_method == "harmonic" and omega is None:
+        raise ConfigError("trace_metrics: need_method harmonic needs the disturbance's omega")
+    rule = NeedRule(method=need_method, omega=omega, cutoff_hz=cutoff_hz)
+    cfg = profile if isinstance(profile, Config) else load_profile(profile, config)
+    trace = as_trace(data, columns, psi_d, command_deg)
+    p = cfg.plant
+    limits = (p.delta_max, p.rate_max, p.rudder_time_constant)
+    return TraceReport(scenario_row(name, trace, cfg, limits, rule), rule.source, cfg)
+
+
+def as_trace(
+    data: Any,
+    columns: Mapping[str, str] | None = None,
+    psi_d: Any = None,
+    command_deg: float | None = None,
+) -> Trace:
+    """A checked :class:`Trace` of one run from any of the inputs of :func:`trace_metrics`."""
+    if isinstance(data, Trajectories):
+        data = Trace.from_trajectories(data)
+    if isinstance(data, Trace):
+        if data.psi.shape[0] != 1:
+            raise ConfigError(
+                f"trace_metrics: one run at a time, got a batch of {data.psi.shape[0]}"
+            )
+        return data
+    signals = _signals(data, dict(columns or {}), psi_d)
+    psi = np.unwrap(np.asarray(signals["psi"], dtype=float))
+    ref = np.asarray(signals["psi_d"], dtype=float)
+    ref = np.unwrap(np.broadcast_to(ref, psi.shape)) if ref.ndim else np.full(psi.shape, ref)
+    return Trace.from_arrays(
+        signals["t"], psi, ref, signals["delta"], signals.get("delta_c"), command_deg
+    )
+
+
+def _signals(data: Any, columns: dict[str, str], psi_d: Any) -> dict[str, Any]:
+    """The signals of a frame or mapping, by :data:`ALIASES` or ``columns``."""
+    index = getattr(data, "index", None)
+    if not isinstance(data, Mapping) and not hasattr(data, "columns"):
+        raise ConfigError(
+            f"trace_metrics: expected a pandas frame, a mapping, a Trace or Trajectories, "
+            f"got {type(data).__name__}"
+        )
+    keys = list(data.columns) if hasattr(data, "columns") else list(data)
+    unknown = [k for k in columns if k not in ALIASES]
+    if unknown:
+        raise ConfigError(f"trace_metrics: columns: unknown signal {unknown[0]!r}")
+    out: dict[str, Any] = {}
+    for signal, names in ALIASES.items():
+        wanted = (columns[signal],) if signal in columns else names
+        found = next((n for n in wanted if n in keys), None)
+        if found is not None:
+            out[signal] = np.asarray(data[found], dtype=float)
+        elif signal in columns:
+            raise ConfigError(f"trace_metrics: column {columns[signal]!r} ({signal}) not found")
+    if "t" not in out and index is not None and getattr(index, "name", None) in ALIASES["t"]:
+        out["t"] = np.asarray(index, dtype=float)
+    if psi_d is not None:
+        out["psi_d"] = psi_d
+    for signal in ("t", "psi", "psi_d", "delta"):
+        if signal not in out:
+            raise ConfigError(
+                f"trace_metrics: no {signal} column (looked for {', '.join(ALIASES[signal])}"
+                f"{'; or give psi_d=' if signal == 'psi_d' else ''})"
+            )
+    return out
