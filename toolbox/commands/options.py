@@ -75,3 +75,22 @@ def add_discretisation_argument(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="super-twisting discretisation (default: config, explicit)",
     )
+
+
+def add_design_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--controller``, ``--gains``, ``--scenario`` and ``--seed``: the design to run."""
+    parser.add_argument(
+        "--controller",
+        default=None,
+        choices=CONTROLLER_NAMES,
+        help="sosmc, fosmc or pid (default: config)",
+    )
+    parser.add_argument(
+        "--gains",
+        default=None,
+        help="comma-separated gains: sosmc lam,mu1,mu2,wt; fosmc lam,k,phi; pid kp,ki,kd",
+    )
+    parser.add_argument(
+        "--scenario", default=None, help="scenario name or 'all' (default: the config's list)"
+    )
+    parser.add_argument("--seed", type=int, default=None, help="noise seed (default: config)")
