@@ -64,7 +64,7 @@ class Scenario:
     @property
     def final_command_deg(self) -> float:
         """The command at the end of the run, deg."""
-        return float(np.degrees(command(self, np.array([self.duration]))[0]))
+        return float(np.degrees(command(self, np.array([self.duration], dtype=float))[0]))
 
 
 def command(s: Scenario, t: Array) -> Array:
