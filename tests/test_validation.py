@@ -40,7 +40,7 @@ def short_config(
     ("profile", "prefilter", "rate_hz"),
     [("engineering", False, 100.0), ("paper", True, 50.0), ("engineering", False, 25.0)],
 )
-def test_the_toolbox_plant_through_the_protocol_reproduces_simulate(
+def test_the_toolbox_plant_through_the_protocol_reproduces_simulate_bit_for_bit(
     profile: str, prefilter: bool, rate_hz: float
 ) -> None:
     cfg = short_config(profile, prefilter=Prefilter(enabled=prefilter))
@@ -48,20 +48,15 @@ def test_the_toolbox_plant_through_the_protocol_reproduces_simulate(
     sim = toolbox.simulate(cfg, gains=list(DESIGN.values()))
     res = validate(ToolboxPlant.from_config(cfg), DESIGN, cfg, need="model")
     got, want = res.to_dict(), sim.to_dict()
-    if prefilter:  # the step API's ReferenceModel agrees with the prefilter to ~1e-16 rad
-        for a, b in zip(got["scenarios"], want["scenarios"], strict=True):
-            assert a.keys() == b.keys()
-            for k, v in b.items():
-                if isinstance(v, float):
-                    assert a[k] == pytest.approx(v, rel=1e-9, abs=1e-9, nan_ok=True), k
-                else:
-                    assert a[k] == v, k
-    else:
-        assert got["scenarios"] == want["scenarios"], "bit for bit"
-        assert got["requirements"] == want["requirements"]
+    for a, b in zip(got["scenarios"], want["scenarios"], strict=True):
+        assert a.keys() == b.keys()
+        for key, value in b.items():
+            assert a[key] == value or (math.isnan(a[key]) and math.isnan(value)), key
+    assert got["requirements"] == want["requirements"]
     assert got["deployable"] == want["deployable"]
     for a, b in zip(res.trajectories, sim.trajectories, strict=True):
-        np.testing.assert_allclose(a.traces["psi"], b.traces["psi"], rtol=0, atol=1e-12)
+        for name, trace in b.traces.items():
+            np.testing.assert_array_equal(a.traces[name], trace, err_msg=name)
 
 
 def test_the_holding_need_from_the_data_gives_simulates_verdicts() -> None:
