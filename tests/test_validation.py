@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -201,3 +202,12 @@ def test_unwrap_makes_a_compass_heading_continuous_and_leaves_a_continuous_one_a
     np.testing.assert_allclose([unwrap(float(v)) for v in wrapped], psi, atol=1e-12)
     same = Unwrap()
     assert [same(float(v)) for v in psi[:200]] == psi[:200].tolist()
+
+
+def test_the_docs_smallest_plant_runs_as_written() -> None:
+    text = (ROOT / "docs" / "validation.md").read_text()
+    example = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "class Nomoto" in b)
+    ns: dict[str, Any] = {}
+    exec(compile(example, "validation.md", "exec"), ns)
+    res = ns["res"]
+    assert res.rudder_signal == "command" and abs(res.rows[0]["final_error_deg"]) < 0.5
