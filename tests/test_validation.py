@@ -16,7 +16,7 @@ from toolbox.config import Config
 from toolbox.errors import ConfigError, PlantError
 from toolbox.profiles import load_profile
 from toolbox.sim.scenarios import Prefilter, Scenario
-from toolbox.validation import PlantOutput, PlantStart, ToolboxPlant, validate
+from toolbox.validation import NlsysPlant, PlantOutput, PlantStart, ToolboxPlant, validate
 from toolbox.validation.loader import load_plant
 from toolbox.validation.runner import Unwrap
 
@@ -68,6 +68,29 @@ def test_the_holding_need_from_the_data_gives_simulates_verdicts() -> None:
     row, ref = res.rows[0], sim.rows[0]
     assert row["holding_rudder_p2p_deg"] == pytest.approx(ref["holding_rudder_p2p_deg"], rel=0.1)
     assert res.to_dict()["deployable"] == sim.to_dict()["deployable"]
+
+
+def test_a_python_control_system_validates_like_the_toolbox_plant() -> None:
+    from toolbox.plant.model import SwayYawModel
+    from toolbox.plant.nomoto import plant_nlsys
+
+    cfg = short_config()
+    plant = NlsysPlant(plant_nlsys(SwayYawModel.from_settings(cfg.plant)), name="nlsys")
+    res = validate(plant, DESIGN, cfg, need="model")
+    sim = toolbox.simulate(cfg, gains=list(DESIGN.values()))
+    # the same equations and integrator; only the plant's running clock rounds differently
+    np.testing.assert_allclose(
+        res.trajectories[0].traces["psi"], sim.trajectories[0].traces["psi"], atol=1e-12
+    )
+    for key, value in sim.rows[0].items():
+        if isinstance(value, float):
+            assert res.rows[0][key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+    assert res.deployable == sim.to_dict()["deployable"]
+    with pytest.raises(ConfigError, match=r"no input 'rudder' \(inputs: delta_c, d\)"):
+        NlsysPlant(plant.sys, command="rudder")
+    bare = NlsysPlant(plant.sys, disturbance=None)
+    with pytest.raises(ConfigError, match="no set_disturbance"):
+        validate(bare, DESIGN, cfg)
 
 
 @pytest.fixture(scope="module")

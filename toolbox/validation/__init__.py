@@ -5,11 +5,13 @@
   API, with the simulator's disturbance and noise conventions, measured and
   judged exactly as ``toolbox.simulate`` measures and judges;
 - :class:`ToolboxPlant`: the toolbox's own plant behind that protocol;
+- :class:`NlsysPlant`: a python-control ``NonlinearIOSystem`` behind it;
 - :func:`load_plant`: a plant from ``module:factory`` (``sosmc validate --plant``).
 
 ``docs/validation.md`` states the protocol and the conventions.
 """
 
+from toolbox.validation.nlsys_plant import NlsysPlant
 from toolbox.validation.protocol import HeadingPlant, PlantOutput, PlantStart, check_plant
 from toolbox.validation.result import ValidationResult
 from toolbox.validation.run import validate
@@ -17,6 +19,7 @@ from toolbox.validation.toolbox_plant import ToolboxPlant
 
 __all__ = [
     "HeadingPlant",
+    "NlsysPlant",
     "PlantOutput",
     "PlantStart",
     "ToolboxPlant",
