@@ -16,6 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         add_discretisation_argument,
         add_from_run_argument,
         add_logs_argument,
+        add_plant_arguments,
         add_profile_argument,
     )
 
@@ -29,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_profile_argument(parser)
     add_config_argument(parser)
     add_from_run_argument(parser)
+    add_plant_arguments(parser)
     add_design_arguments(parser)
     add_discretisation_argument(parser)
     parser.add_argument(
@@ -64,7 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 #: Options that would change a design given by --from-run.
-DESIGN_OPTIONS = ("profile", "config", "gains", "discretisation")
+DESIGN_OPTIONS = ("profile", "config", "gains", "discretisation", "speed", "coefficients")
 
 
 def run(args: argparse.Namespace) -> int:
