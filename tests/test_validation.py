@@ -38,16 +38,25 @@ def short_config(
 
 
 @pytest.mark.parametrize(
-    ("profile", "prefilter", "rate_hz"),
-    [("engineering", False, 100.0), ("paper", True, 50.0), ("engineering", False, 25.0)],
+    ("profile", "law", "prefilter", "rate_hz"),
+    [
+        ("engineering", "sosmc", False, 100.0),
+        ("paper", "sosmc", True, 50.0),
+        ("engineering", "sosmc", False, 25.0),
+        ("engineering", "pid", False, 100.0),
+        ("paper", "fosmc", False, 100.0),
+    ],
 )
 def test_the_toolbox_plant_through_the_protocol_reproduces_simulate_bit_for_bit(
-    profile: str, prefilter: bool, rate_hz: float
+    profile: str, law: str, prefilter: bool, rate_hz: float
 ) -> None:
     cfg = short_config(profile, prefilter=Prefilter(enabled=prefilter))
-    cfg = replace(cfg, controller=replace(cfg.controller, rate_hz=rate_hz))
-    sim = toolbox.simulate(cfg, gains=list(DESIGN.values()))
-    res = validate(ToolboxPlant.from_config(cfg), DESIGN, cfg, need="model")
+    cfg = replace(cfg, controller=replace(cfg.controller, rate_hz=rate_hz, kind=law))
+    gains = list(DESIGN.values()) if law == "sosmc" else None
+    sim = toolbox.simulate(cfg, gains=gains)
+    res = validate(
+        ToolboxPlant.from_config(cfg), None if gains is None else DESIGN, cfg, need="model"
+    )
     got, want = res.to_dict(), sim.to_dict()
     for a, b in zip(got["scenarios"], want["scenarios"], strict=True):
         assert a.keys() == b.keys()
