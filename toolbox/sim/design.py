@@ -40,7 +40,7 @@ from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.run import with_gains
 
 #: Run kinds that fix one design.
-DESIGN_RUNS: tuple[str, ...] = ("simulation", "tuning")
+DESIGN_RUNS: tuple[str, ...] = ("simulation", "tuning", "validation")
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,8 @@ class Design:
         where = f"run {info.run_id}"
         if info.kind not in DESIGN_RUNS:
             raise ConfigError(
-                f"{where} is a {info.kind} run: a design comes from a tune or simulate run"
+                f"{where} is a {info.kind} run: a design comes from a tune, simulate or "
+                "validate run"
             )
         if info.status != "complete":
             raise ConfigError(f"{where} is {info.status}: only a complete run fixes a design")

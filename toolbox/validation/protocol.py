@@ -134,13 +134,15 @@ def check_plant(plant: object, name: str | None = None) -> Capabilities:
 
 
 class Reading(NamedTuple):
-    """One :meth:`HeadingPlant.output`, checked: floats (``delta`` NaN when not given)."""
+    """One :meth:`HeadingPlant.output`, checked: floats (``delta`` and ``u`` NaN when
+    not given)."""
 
     psi: float
     r: float
     v: float
     beta: float
     delta: float
+    u: float
 
 
 def read_output(raw: object, speed: float, label: str) -> Reading:
@@ -167,13 +169,14 @@ def read_output(raw: object, speed: float, label: str) -> Reading:
     v, beta, u = got["v"], got["beta"], got["u"]
     if v is None and beta is None:
         raise ConfigError(f"plant {label}: output() has neither v nor beta")
+    measured = math.nan if u is None else u
     u = speed if u is None else u
     if beta is None:
         beta = v / u if u else math.nan
     if v is None:
         v = beta * u
     delta = math.nan if got["delta"] is None else got["delta"]
-    return Reading(got["psi"], got["r"], v, beta, delta)
+    return Reading(got["psi"], got["r"], v, beta, delta, measured)
 
 
 def _real(label: str, key: str, value: Any) -> float | None:

@@ -97,10 +97,11 @@ def validate(
     inputs = plan_inputs(caps, cfg, disturbance, limits[0])
     rule = _need_rule(cfg, need, need_method, inputs.disturbance)
     loop = build_closed_loop(cfg)
+    ctrl = found.controller()
     available = cfg.simulation.available
     trajs, rows, signals = [], [], set()
     for sig in loop.signals:
-        tr = run_scenario(plant, caps, loop.law, found.gains, sig, available[sig.name], cfg, inputs)
+        tr = run_scenario(plant, caps, ctrl, sig, available[sig.name], cfg, inputs)
         trace = Trace.from_trajectories(tr)
         fin = not math.isnan(tr.traces["delta"][0, 0])
         if not fin:
@@ -108,11 +109,10 @@ def validate(
         signals.add("fin" if fin else "command")
         trajs.append(tr)
         rows.append(scenario_row(sig.name, trace, cfg, limits, rule, bool(tr.diverged[0])))
-    names = tuple(s.name for s in loop.law.gain_specs)
     return ValidationResult(
         plant=caps.name,
-        controller=loop.law.name,
-        gains=dict(zip(names, found.gains.tolist(), strict=True)),
+        controller=found.kind,
+        gains=found.gains,
         seed=cfg.simulation.seed,
         rows=tuple(rows),
         trajectories=trajs,

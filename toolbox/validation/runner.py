@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from toolbox.config import Config
-from toolbox.control.base import Array, HeadingLaw
+from toolbox.control.base import Array
 from toolbox.control.controller import HeadingController
 from toolbox.errors import PlantError, ToolboxError
 from toolbox.sim.closed_loop import DIVERGENCE_RATE, TRACE_NAMES, Trajectories
@@ -57,8 +57,7 @@ class LoopInputs:
 def run_scenario(
     plant: Any,
     caps: Capabilities,
-    law: HeadingLaw,
-    gains: Array,
+    ctrl: HeadingController,
     sig: ScenarioSignals,
     scenario: Scenario,
     cfg: Config,
@@ -70,8 +69,9 @@ def run_scenario(
     -------
     Trajectories
         A batch of one: the traces of :data:`~toolbox.sim.closed_loop.TRACE_NAMES`
-        (``delta`` NaN when the plant reports no fin angle), the divergence flag,
-        and the last state ``[v, r, psi, delta]``.
+        (``delta_c`` the law's raw command, as the simulator records it; ``delta``
+        NaN when the plant reports no fin angle), the divergence flag, and the
+        last state ``[v, r, psi, delta]``.
     """
     speed, label = cfg.plant.speed, caps.name
     call(label, "reset", plant.reset, PlantStart(speed))
@@ -81,11 +81,11 @@ def run_scenario(
     if inputs.current:
         current = (cfg.plant.current_speed, math.radians(cfg.plant.current_direction_deg))
         call(label, "set_current", plant.set_current, *current)
-    ctrl = HeadingController(law, gains)
+    ctrl.reset()
     reference = _reference(sig, scenario, cfg)
     out = {name: np.full(sig.n_steps, np.nan) for name in TRACE_NAMES}
     unwrap = Unwrap()
-    delta_c, meas, y = 0.0, (0.0, 0.0), None
+    sent, meas, y = 0.0, (0.0, 0.0), None
     diverged = False
     for k in range(sig.n_steps):
         y = read_output(call(label, "output", plant.output), speed, label)
@@ -97,9 +97,10 @@ def run_scenario(
         if k % sig.hold == 0:
             n_psi, n_r, n_beta = sig.noise[k // sig.hold]
             meas = (psi + n_psi, y.r + n_r)
-            delta_c = ctrl.step(*meas, y.beta + n_beta, *ref, t=float(sig.t[k]))
-        _record(out, k, y, psi, meas, ctrl, delta_c, inputs.delta_max)
-        call(label, "advance", plant.advance, sig.dt, delta_c)
+            u = None if math.isnan(y.u) else y.u
+            sent = ctrl.step(*meas, y.beta + n_beta, *ref, speed=u, t=float(sig.t[k]))
+        _record(out, k, y, psi, meas, ctrl, inputs.delta_max)
+        call(label, "advance", plant.advance, sig.dt, sent)
     traces = {name: trace[None, :] for name, trace in out.items()}
     last = [math.nan] * 4 if y is None else [y.v, y.r, unwrap.last, y.delta]
     return Trajectories(sig, traces, np.array([diverged]), np.array([last]))
@@ -157,10 +158,10 @@ def _record(
     psi: float,
     meas: tuple[float, float],
     ctrl: HeadingController,
-    delta_c: float,
     delta_max: float,
 ) -> None:
     """Sample k of the traces (the simulator's :func:`~toolbox.sim.closed_loop._record`)."""
+    delta_c = ctrl.command.raw
     out["v"][k], out["r"][k], out["psi"][k], out["delta"][k] = y.v, y.r, psi, y.delta
     out["beta"][k] = y.beta
     out["psi_meas"][k], out["r_meas"][k] = meas
