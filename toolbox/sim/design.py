@@ -129,8 +129,8 @@ class Design:
         where = f"run {info.run_id}"
         if info.kind not in DESIGN_RUNS:
             raise ConfigError(
-                f"{where} is a {info.kind} run: a design comes from a tune, simulate or "
-                "validate run"
+                f"{where} is a {info.kind} run: a design comes from a tune or simulate run "
+                "(or a validate run of one)"
             )
         if info.status != "complete":
             raise ConfigError(f"{where} is {info.status}: only a complete run fixes a design")
