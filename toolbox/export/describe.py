@@ -74,7 +74,7 @@ class ExportInfo:
             "Reference: none (psi_d = the last good psi_cmd, derivatives 0)"
             if ref is None
             else f"Reference: third-order prefilter, omega = {ref.prefilter.omega!r} rad/s, "
-            f"zeta = {ref.prefilter.zeta!r}"
+            f"zeta = {ref.prefilter.zeta!r}" + _limits(ref.limits)
         )
         low, high = cfg.uncertainty.speed_range
         lines.append(f"Speeds of the design's plant set: {low:g} to {high:g} m/s")
@@ -187,3 +187,10 @@ def readme_text(info: ExportInfo) -> str:
         _library_note(info),
         "",
     ])  # fmt: skip
+
+
+def _limits(limits: tuple[float, float] | None) -> str:
+    """The reference's rate and acceleration limits, for the description."""
+    if limits is None:
+        return ""
+    return f", turn rate at most {limits[0]!r} rad/s, acceleration {limits[1]!r} rad/s^2"

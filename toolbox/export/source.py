@@ -50,13 +50,17 @@ def _table(name: str, values: Sequence[float], notes: Sequence[str]) -> list[str
     return [f"static const double {name}[{len(values)}] = {{", *rows, "};"]
 
 
-def prefilter_function() -> ca.Function:
+def prefilter_function(limited: bool = False) -> ca.Function:
     """``(x[3], cmd[1], m[12]) -> x_next[3]``: :func:`prefilter_step` with ``m`` the
-    entries of ``Ad`` (row by row) and ``Bd``."""
-    x, cmd, m = ca.SX.sym("x", 3), ca.SX.sym("cmd", 1), ca.SX.sym("m", 12)
+    entries of ``Ad`` (row by row) and ``Bd``; ``limited``: ``m[14]``, its last two
+    the rate and acceleration limits."""
+    from toolbox.symbolic.ops import CASADI
+
+    x, cmd, m = ca.SX.sym("x", 3), ca.SX.sym("cmd", 1), ca.SX.sym("m", 14 if limited else 12)
     Ad = [[m[3 * i + j] for j in range(3)] for i in range(3)]
     Bd = [m[9 + i] for i in range(3)]
-    nxt = prefilter_step(Ad, Bd, [x[0], x[1], x[2]], cmd[0])
+    limits = (m[12], m[13]) if limited else None
+    nxt = prefilter_step(Ad, Bd, [x[0], x[1], x[2]], cmd[0], limits, CASADI)
     return ca.Function("prefilter", [x, cmd, m], [ca.vertcat(*nxt)])
 
 
@@ -166,13 +170,21 @@ def _prefilter(ctrl: HeadingController) -> list[str]:
     Ad, Bd = ref.matrices
     notes = [f"Ad[{i}][{j}]" for i in range(3) for j in range(3)] + [f"Bd[{i}]" for i in range(3)]
     values = [v for row in Ad for v in row] + list(Bd)
-    return [
+    head = (
         f"/* Prefilter: omega = {ref.prefilter.omega!r} rad/s, zeta = {ref.prefilter.zeta!r}, "
-        f"exact for a command held over {ref.dt!r} s. */",
+        f"exact for a command held over {ref.dt!r} s"
+    )
+    if ref.limits is not None:
+        values += list(ref.limits)
+        notes += ["rate limit, rad/s", "acceleration limit, rad/s^2"]
+        head += ", rate and acceleration saturated"
+    return [
+        f"{head}. */",
         *_table("matrices", values, notes),
-        c_function(prefilter_function(), "prefilter", ["x", "cmd", "m"], "res"),
+        c_function(prefilter_function(ref.limits is not None), "prefilter", ["x", "cmd", "m"],
+                   "res"),
         "",
-    ]
+    ]  # fmt: skip
 
 
 def _shell(p: str) -> list[str]:

@@ -21,6 +21,8 @@ model keeps filtering the last good one (initially ``psi0``) and
 
 from __future__ import annotations
 
+import math
+
 from toolbox.config_io import require_finite, require_real
 from toolbox.control.arguments import check_period, real_number
 from toolbox.control.base import Reference
@@ -42,22 +44,44 @@ class ReferenceModel:
         Sample period, s (> 0).
     psi0 : float
         Initial heading, rad; the filter starts at rest there.
+    rate_max, accel_max : float
+        Largest turn rate (rad/s) and turn acceleration (rad/s^2) the reference asks
+        for (> 0; ``inf``, the default: the linear filter), as
+        :func:`~toolbox.sim.scenarios.prefilter_step` applies them.
     """
 
     def __init__(
-        self, omega: float = 0.5, zeta: float = 1.0, dt: float = 0.01, psi0: float = 0.0
+        self,
+        omega: float = 0.5,
+        zeta: float = 1.0,
+        dt: float = 0.01,
+        psi0: float = 0.0,
+        *,
+        rate_max: float = math.inf,
+        accel_max: float = math.inf,
     ) -> None:
         require_real("ReferenceModel", "dt", dt, 0.0, 1e3, open_low=True)
-        self.prefilter = Prefilter(enabled=True, omega=omega, zeta=zeta)
+        require_real("ReferenceModel", "rate_max", rate_max, 0.0, open_low=True)
+        require_real("ReferenceModel", "accel_max", accel_max, 0.0, open_low=True)
+        self.prefilter = Prefilter(
+            enabled=True, omega=omega, zeta=zeta, rate_max_deg_s=math.degrees(rate_max),
+            accel_max_deg_s2=math.degrees(accel_max),
+        )  # fmt: skip
         self.dt = float(dt)
+        self.limits = None if math.isinf(rate_max) and math.isinf(accel_max) else (
+            float(rate_max), float(accel_max)
+        )  # fmt: skip
         Ad, Bd = self.prefilter.discretise(self.dt)
         self.matrices = (tuple(tuple(map(float, row)) for row in Ad), tuple(map(float, Bd)))
         self.reset(psi0)
 
     @classmethod
     def from_prefilter(cls, prefilter: Prefilter, dt: float, psi0: float = 0.0) -> ReferenceModel:
-        """The model of a ``[simulation.prefilter]`` section at step ``dt`` (s)."""
-        return cls(prefilter.omega, prefilter.zeta, dt, psi0)
+        """The model of a ``[simulation.prefilter]`` section at step ``dt`` (s), its
+        rate and acceleration limits included."""
+        limits = prefilter.limits or (math.inf, math.inf)
+        return cls(prefilter.omega, prefilter.zeta, dt, psi0, rate_max=limits[0],
+                   accel_max=limits[1])  # fmt: skip
 
     def reset(self, psi0: float = 0.0) -> None:
         """At rest on heading ``psi0`` (rad), which is also the last good command."""
@@ -97,5 +121,5 @@ class ReferenceModel:
         if not self.fault:
             self._command = value
         out = self.get_state()
-        self._x = prefilter_step(*self.matrices, self._x, self._command)
+        self._x = prefilter_step(*self.matrices, self._x, self._command, self.limits)
         return out

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from toolbox.config_io import require
+from toolbox.control.ops import SCALAR, Ops
 from toolbox.errors import ConfigError
 
 Array = NDArray[np.float64]
@@ -91,16 +92,33 @@ def _sine_derivatives(s: Scenario, t: Array) -> tuple[Array, Array]:
 class Prefilter:
     """Third-order reference model ``wn^3 / ((s + wn)(s^2 + 2 zeta wn s + wn^2))`` (Fossen).
 
-    ``omega`` rad/s, ``zeta`` -.
+    ``omega`` rad/s, ``zeta`` -. With a finite ``rate_max_deg_s`` (deg/s) or
+    ``accel_max_deg_s2`` (deg/s^2) it is the reference model with rate and
+    acceleration saturation (Fossen 2021, Handbook of Marine Craft Hydrodynamics
+    and Motion Control, section 12.1): the turn it asks for never exceeds what the
+    vehicle can do (:func:`prefilter_step`). Both infinite (the default): the
+    linear filter.
     """
 
     enabled: bool = False
     omega: float = 0.5
     zeta: float = 1.0
+    rate_max_deg_s: float = math.inf
+    accel_max_deg_s2: float = math.inf
 
     def __post_init__(self) -> None:
         require(self.omega > 0.0, "simulation.prefilter.omega", self.omega, "> 0 rad/s")
         require(self.zeta > 0.0, "simulation.prefilter.zeta", self.zeta, "> 0")
+        for key, unit in (("rate_max_deg_s", "deg/s"), ("accel_max_deg_s2", "deg/s^2")):
+            value = getattr(self, key)
+            require(value > 0.0, f"simulation.prefilter.{key}", value, f"> 0 {unit}, or inf = off")
+
+    @property
+    def limits(self) -> tuple[float, float] | None:
+        """``(rate_max rad/s, accel_max rad/s^2)``, or ``None`` when both are off."""
+        if math.isinf(self.rate_max_deg_s) and math.isinf(self.accel_max_deg_s2):
+            return None
+        return math.radians(self.rate_max_deg_s), math.radians(self.accel_max_deg_s2)
 
     def discretise(self, dt: float) -> tuple[Array, Array]:
         """``(Ad (3, 3), Bd (3,))`` of the state ``(psi_d, psi_d_dot, psi_d_ddot)``, the
@@ -120,25 +138,42 @@ class Prefilter:
         :func:`prefilter_step`.
         """
         Ad, Bd = self.discretise(dt)
-        matrices = (Ad.tolist(), Bd.tolist())
+        matrices, limits = (Ad.tolist(), Bd.tolist()), self.limits
         out = np.empty((raw.size, 3))
         xk: tuple[float, float, float] = (float(psi0), 0.0, 0.0)
         for k, u in enumerate(raw.tolist()):
             out[k] = xk
-            xk = prefilter_step(*matrices, xk, u)
+            xk = prefilter_step(*matrices, xk, u, limits)
         return out[:, 0], out[:, 1], out[:, 2]
 
 
 def prefilter_step(
-    Ad: Sequence[Sequence[Any]], Bd: Sequence[Any], x: Sequence[Any], u: Any
+    Ad: Sequence[Sequence[Any]],
+    Bd: Sequence[Any],
+    x: Sequence[Any],
+    u: Any,
+    limits: tuple[Any, Any] | None = None,
+    ops: Ops = SCALAR,
 ) -> tuple[Any, Any, Any]:
     """``x_{k+1} = Ad x_k + Bd u_k`` of the prefilter, each row summed left to right.
 
-    Written out in one fixed order for any backend (floats, CasADi symbols), so the
-    simulator, :class:`~toolbox.sim.reference_model.ReferenceModel` and the exported
-    C round alike.
+    Written out in one fixed order for any backend (floats, CasADi symbols with
+    ``ops``), so the simulator, :class:`~toolbox.sim.reference_model.ReferenceModel`
+    and the exported C round alike. With ``limits = (rate_max, accel_max)`` (rad/s,
+    rad/s^2) the new rate is clipped to ``+-rate_max``, the new acceleration to
+    ``+-accel_max`` and, while the rate sits at a limit, to 0 in the direction that
+    would push it further (so the filter does not wind up)::
+
+        psi_d_dot  = clip(psi_d_dot, -rate_max, rate_max)
+        psi_d_ddot = clip(psi_d_ddot, psi_d_dot <= -rate_max ? 0 : -accel_max,
+                                      psi_d_dot >= rate_max ? 0 : accel_max)
     """
     a, b, c = (Ad[i][0] * x[0] + Ad[i][1] * x[1] + Ad[i][2] * x[2] + Bd[i] * u for i in range(3))
+    if limits is None:
+        return a, b, c
+    rate, accel = limits
+    b = ops.clip(b, -rate, rate)
+    c = ops.clip(c, ops.where(b <= -rate, 0.0, -accel), ops.where(b >= rate, 0.0, accel))
     return a, b, c
 
 
