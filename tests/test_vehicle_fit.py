@@ -1,0 +1,83 @@
+"""Scenarios and a reference model fitted to what the vehicle can do."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import replace
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+import toolbox
+from toolbox.config import Config
+from toolbox.plant.model import SwayYawModel
+from toolbox.requirements.capability import holding, steady_turn
+from toolbox.requirements.feasible import InfeasibleError, infeasibilities
+from toolbox.sim.vehicle_fit import FitSettings, VehicleFit, fit_to_vehicle
+
+
+def slow_vehicle_config(tmp_path: Path, rudder: float = 0.4) -> Config:
+    """The engineering profile on the stable Nomoto set with a weaker rudder
+    (about 4.5 deg/s at full rudder): a coefficient file in ``tmp_path``."""
+    text = resources.files("toolbox.plant.data").joinpath("nomoto_stable.toml").read_text()
+    data = tomllib.loads(text)
+    lines = [f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"' for k, v in data.items()]
+    path = tmp_path / "slow.toml"
+    path.write_text("\n".join(lines).replace("nomoto_stable", "slow") + "\n")
+    weak = path.read_text()
+    for key in ("Yuu_delta", "Nuu_delta"):
+        weak = weak.replace(f"{key} = {data[key]!r}", f"{key} = {rudder * data[key]!r}")
+    path.write_text(weak)
+    cfg = toolbox.load_profile("engineering")
+    return replace(cfg, plant=replace(cfg.plant, coefficients=str(path)))
+
+
+@pytest.fixture(scope="module")
+def slow(tmp_path_factory: pytest.TempPathFactory) -> tuple[Config, VehicleFit]:
+    cfg = slow_vehicle_config(tmp_path_factory.mktemp("vehicle"))
+    return cfg, fit_to_vehicle(cfg)
+
+
+def test_a_slow_vehicle_gets_a_slow_reference_and_long_enough_runs(
+    slow: tuple[Config, VehicleFit],
+) -> None:
+    cfg, fit = slow
+    assert [f.scenario for f in infeasibilities(cfg)] == ["setpoint4"], "as configured: no"
+    model = SwayYawModel.from_settings(cfg.plant)
+    spare = model.delta_max - holding(model, cfg.disturbance).peak
+    turn = steady_turn(model, 0.7 * spare)
+    pre = fit.config.simulation.prefilter
+    assert pre.enabled and pre.limits == pytest.approx((turn.turn_rate, turn.turn_accel))
+    full = steady_turn(model, model.delta_max)
+    assert 0.0 < pre.limits[0] < 0.7 * full.turn_rate, "a fraction of the full-rudder turn"
+    names = fit.config.simulation.scenarios
+    assert names == tuple(f"setpoint{i}_fit" for i in range(1, 5)), "all longer than 30 s"
+    long90 = fit.config.simulation.available["setpoint4_fit"]
+    assert long90.command_deg == 90.0 and long90.duration >= 90.0 / pre.rate_max_deg_s + 10.0
+    assert long90.duration % 5.0 == 0.0
+    assert infeasibilities(fit.config) == [], "fitted: some controller can meet them"
+    d = fit.to_dict()
+    assert d["turn_rate_deg_s"] == pytest.approx(pre.rate_max_deg_s)
+    assert [s["fitted"] for s in d["scenarios"]] == list(names)
+
+
+def test_the_fitted_reference_is_one_the_vehicle_follows(slow: tuple[Config, VehicleFit]) -> None:
+    _, fit = slow
+    sim = toolbox.simulate(fit.config, scenarios="setpoint1_fit")
+    row = sim.rows[0]
+    assert not row["diverged"] and abs(row["final_error_deg"]) < 0.5
+    assert row["saturated_fraction"] < 0.2, "the reference leaves rudder to spare"
+
+
+def test_a_vehicle_whose_rudder_only_holds_cannot_be_fitted() -> None:
+    cfg = replace(Config(), disturbance=replace(Config().disturbance, bias=0.3, amplitude=0.8))
+    with pytest.raises(InfeasibleError, match=r"^cannot fit scenarios to the vehicle: holding"):
+        fit_to_vehicle(cfg)
+
+
+def test_bad_fit_settings_are_one_line() -> None:
+    with pytest.raises(toolbox.errors.ConfigError, match=r"fit.authority = 0.0"):
+        FitSettings(authority=0.0)
+    assert math.isinf(toolbox.Config().simulation.prefilter.rate_max_deg_s)
