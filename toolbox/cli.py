@@ -5,8 +5,10 @@ Each sub-command lives in its own module under ``toolbox/commands/`` and exposes
 imports happen inside ``run`` so that ``sosmc --help`` stays fast.
 
 User errors (:class:`~toolbox.errors.ToolboxError`, bad arguments) print one line
-to stderr and exit with status 2; an interrupted run (SIGINT, SIGTERM) exits with
-128 + the signal number after its files are finished. A traceback means a bug.
+to stderr and exit with status 2 (3 for requirements no controller can meet on the
+nominal plant, :class:`~toolbox.errors.InfeasibleError`); an interrupted run
+(SIGINT, SIGTERM) exits with 128 + the signal number after its files are finished.
+A traceback means a bug.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import sys
 from typing import NoReturn
 
 from toolbox import __version__
-from toolbox.errors import ToolboxError
+from toolbox.errors import InfeasibleError, ToolboxError
 
 #: Sub-command name -> module under ``toolbox.commands``.
 COMMANDS: dict[str, str] = {
@@ -67,6 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args._run(args) or 0)
+    except InfeasibleError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
     except ToolboxError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -21,3 +21,8 @@ class LogReadError(ToolboxError):
 class PlantError(ToolboxError):
     """A plant under validation failed: one of its methods raised, or it broke the
     protocol during a run (``toolbox.validation``)."""
+
+
+class InfeasibleError(ToolboxError):
+    """Requirements that no controller can meet on the nominal plant, found before any
+    tuning (``toolbox.requirements.feasible``); the command line exits with status 3."""

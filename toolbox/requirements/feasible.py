@@ -29,14 +29,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolbox.config import Config
-from toolbox.errors import ToolboxError
+from toolbox.errors import InfeasibleError
 from toolbox.plant.model import SwayYawModel
 from toolbox.requirements.capability import TurnCapability, holding, min_turn_time, steady_turn
 from toolbox.sim.scenarios import Scenario
 
-
-class InfeasibleError(ToolboxError):
-    """Requirements that no controller can meet on the nominal plant (one line)."""
+__all__ = ["Infeasibility", "InfeasibleError", "check_feasible", "infeasibilities", "last_step"]
 
 
 @dataclass(frozen=True)
