@@ -39,6 +39,9 @@ COMMANDS: dict[str, str] = {
     "campaign": "campaign",
     "profile": "profile",
     "export": "export",
+    "identify": "identify",
+    "compare-model": "compare_model",
+    "manoeuvre": "manoeuvre",
     "validate": "validate",
 }
 

@@ -77,6 +77,21 @@ def add_discretisation_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
+    """``--vehicle FILE``: the plant identified by ``sosmc identify`` (its coefficients,
+    servo and speed range; :func:`toolbox.identification.vehicle.apply_vehicle`).
+
+    :func:`toolbox.commands.common.config_from_args` applies it; a command that
+    builds its config otherwise calls :func:`toolbox.commands.common.vehicle_from_args`.
+    """
+    parser.add_argument(
+        "--vehicle",
+        metavar="FILE",
+        default=None,
+        help="vehicle file from sosmc identify: its coefficients, servo and speed range",
+    )
+
+
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     """``--controller``, ``--gains``, ``--scenario`` and ``--seed``: the design to run."""
     parser.add_argument(
