@@ -15,7 +15,8 @@ from toolbox.config import Config
 from toolbox.plant.model import SwayYawModel
 from toolbox.requirements.capability import holding, steady_turn
 from toolbox.requirements.feasible import InfeasibleError, infeasibilities
-from toolbox.sim.vehicle_fit import FitSettings, VehicleFit, fit_to_vehicle
+from toolbox.sim.settings import FitSettings
+from toolbox.sim.vehicle_fit import VehicleFit, fit_to_vehicle
 
 
 def slow_vehicle_config(tmp_path: Path, rudder: float = 0.4) -> Config:
@@ -78,6 +79,62 @@ def test_a_vehicle_whose_rudder_only_holds_cannot_be_fitted() -> None:
 
 
 def test_bad_fit_settings_are_one_line() -> None:
-    with pytest.raises(toolbox.errors.ConfigError, match=r"fit.authority = 0.0"):
+    with pytest.raises(toolbox.errors.ConfigError, match=r"simulation.fit.authority = 0.0"):
         FitSettings(authority=0.0)
     assert math.isinf(toolbox.Config().simulation.prefilter.rate_max_deg_s)
+
+
+def weak_vehicle_file(tmp_path: Path, rudder: float = 0.4) -> Path:
+    """A vehicle file (as ``sosmc identify`` writes) of the stable Nomoto set with a
+    weaker rudder."""
+    from toolbox.identification.vehicle import VehicleModel
+    from toolbox.plant.coefficients import load_coefficients
+
+    c = load_coefficients("nomoto_stable")
+    weak = replace(c, name="weak", Yuu_delta=rudder * c.Yuu_delta, Nuu_delta=rudder * c.Nuu_delta)
+    vehicle = VehicleModel(
+        weak, 0.1, math.inf, math.radians(15), (1.0, 2.0), servo_box={"T_delta": (0.09, 0.11)}
+    )
+    return vehicle.save(tmp_path / "weak.toml")
+
+
+def run_cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    from toolbox.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_vehicle_fits_the_scenarios_and_says_so(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    path = weak_vehicle_file(tmp_path)
+    logs = str(tmp_path / "logs")
+    args = ("simulate", "--profile", "engineering", "--vehicle", str(path), "--no-plot")
+    code, out, err = run_cli(capsys, *args, "--scenario", "setpoint1_fit", "--logs", logs)
+    assert code == 0, err
+    assert err.startswith(f"scenarios fitted to {path}: the reference turns at most 0.6")
+    assert "setpoint4_fit" in err and "setpoint1_fit" in out
+    code, _, err = run_cli(capsys, *args, "--no-fit-scenarios", "--scenario", "setpoint1_fit")
+    assert code == 2 and "unknown scenario 'setpoint1_fit'" in err
+
+
+def test_tuning_infeasible_requirements_exits_3_and_creates_nothing(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    short = tmp_path / "short.toml"
+    short.write_text(
+        '[simulation]\nscenarios = ["quick90"]\n[[simulation.custom]]\nname = "quick90"\n'
+        "duration = 15.0\ncommand_deg = 90.0\n"
+    )
+    logs = tmp_path / "logs"
+    argv = ("tune", "--profile", "engineering", "--config", str(short), "--logs", str(logs))
+    code, out, err = run_cli(capsys, *argv, "--budget", "10")
+    assert code == 3 and out == "" and err.count("\n") == 1
+    assert "requirements infeasible on the nominal plant" in err
+    assert "final_max_abs_error_deg in quick90: a 90 deg turn takes at least" in err
+    assert not logs.exists()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -70,7 +71,10 @@ def vehicle_from_args(cfg: Config, args: argparse.Namespace) -> Config:
 
     The vehicle's coefficients, servo and identified speed range replace the
     config's (:func:`toolbox.identification.vehicle.apply_vehicle`);
-    ``--coefficients`` with ``--vehicle`` is an error.
+    ``--coefficients`` with ``--vehicle`` is an error. Unless ``--no-fit-scenarios``,
+    the reference model's limits and the scenario durations are then fitted to the
+    vehicle (:func:`toolbox.sim.vehicle_fit.fit_to_vehicle`; a one-line summary on
+    stderr without ``--json``).
     """
     path = getattr(args, "vehicle", None)
     if path is None:
@@ -79,7 +83,15 @@ def vehicle_from_args(cfg: Config, args: argparse.Namespace) -> Config:
         raise ConfigError("--vehicle and --coefficients exclude each other (a vehicle has both)")
     from toolbox.identification.vehicle import apply_vehicle
 
-    return apply_vehicle(cfg, path)
+    cfg = apply_vehicle(cfg, path)
+    if not getattr(args, "fit_scenarios", True):
+        return cfg
+    from toolbox.sim.vehicle_fit import fit_to_vehicle
+
+    fit = fit_to_vehicle(cfg)
+    if not getattr(args, "json", False):
+        print(fit.summary(path), file=sys.stderr)
+    return fit.config
 
 
 def config_path(args: argparse.Namespace) -> str | None:

@@ -90,6 +90,13 @@ def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="vehicle file from sosmc identify: its coefficients, servo and speed range",
     )
+    parser.add_argument(
+        "--fit-scenarios",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="with --vehicle: limit the reference's turn rate and acceleration to the "
+        "vehicle's and make the scenarios long enough for it (default: yes)",
+    )
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:

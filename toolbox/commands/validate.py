@@ -18,6 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         add_logs_argument,
         add_plant_arguments,
         add_profile_argument,
+        add_vehicle_argument,
     )
 
     parser.add_argument(
@@ -31,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_argument(parser)
     add_from_run_argument(parser)
     add_plant_arguments(parser)
+    add_vehicle_argument(parser)
     add_design_arguments(parser)
     add_discretisation_argument(parser)
     parser.add_argument(
@@ -66,7 +68,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 #: Options that would change a design given by --from-run.
-DESIGN_OPTIONS = ("profile", "config", "gains", "discretisation", "speed", "coefficients")
+DESIGN_OPTIONS = (
+    "profile", "config", "gains", "discretisation", "speed", "coefficients", "vehicle",
+)  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:

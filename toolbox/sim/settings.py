@@ -13,6 +13,29 @@ from toolbox.sim.scenarios import PAPER_SETPOINTS, Prefilter, Scenario
 
 
 @dataclass(frozen=True)
+class FitSettings:
+    """``[simulation.fit]``: how ``--vehicle`` fits the scenarios to the vehicle
+    (:func:`toolbox.sim.vehicle_fit.fit_to_vehicle`).
+
+    ``authority``: share of the rudder left after holding the heading that the
+    reference's turns may use, in (0, 1]; ``margin_s``: time to settle after the
+    reference arrives, before the steady window, s (>= 0); ``round_s``: durations
+    are rounded up to a multiple of it, s (> 0).
+    """
+
+    authority: float = 0.7
+    margin_s: float = 5.0
+    round_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        require(
+            0.0 < self.authority <= 1.0, "simulation.fit.authority", self.authority, "0 < x <= 1"
+        )
+        require(self.margin_s >= 0.0, "simulation.fit.margin_s", self.margin_s, ">= 0 s")
+        require(self.round_s > 0.0, "simulation.fit.round_s", self.round_s, "> 0 s")
+
+
+@dataclass(frozen=True)
 class SimulationSettings:
     """``[simulation]``: step, scenarios, prefilter and seed.
 
@@ -25,6 +48,7 @@ class SimulationSettings:
     seed: int = 0
     prefilter: Prefilter = field(default_factory=Prefilter)
     custom: tuple[Scenario, ...] = ()
+    fit: FitSettings = field(default_factory=FitSettings)
 
     def __post_init__(self) -> None:
         require(0.0 < self.dt <= 0.1, "simulation.dt", self.dt, "0 < dt <= 0.1 s")

@@ -7,7 +7,7 @@ config (a built-in model or an identified vehicle) and returns the config with
 - the reference model's **turn-rate and turn-acceleration limits** from the
   vehicle's own open-loop turn at the manoeuvring rudder (a share ``authority``
   of what is left of the rudder once the disturbance is held:
-  ``delta_turn = authority (delta_max - holding peak)``;
+  ``delta_turn = authority (delta_max - holding peak)``, ``[simulation.fit]``;
   :func:`~toolbox.requirements.capability.steady_turn`), the prefilter switched on;
 - every scenario long enough for its step: the limited reference's arrival in
   the settling band, plus ``margin_s`` to settle, plus the metrics' steady window,
@@ -28,32 +28,14 @@ from typing import Any
 import numpy as np
 
 from toolbox.config import Config
-from toolbox.config_io import require
 from toolbox.plant.model import SwayYawModel
 from toolbox.requirements.capability import HoldingRudder, TurnCapability, holding, steady_turn
 from toolbox.requirements.feasible import InfeasibleError, last_step
 from toolbox.sim.scenarios import PAPER_SETPOINTS, Scenario, command
-from toolbox.sim.settings import SimulationSettings
+from toolbox.sim.settings import FitSettings, SimulationSettings
 
 #: The longest the reference is followed past a step to find its arrival, s.
 HORIZON_S = 3600.0
-
-
-@dataclass(frozen=True)
-class FitSettings:
-    """How scenarios are fitted to a vehicle (module docstring).
-
-    ``authority`` in (0, 1]; ``margin_s`` >= 0 s; ``round_s`` > 0 s.
-    """
-
-    authority: float = 0.7
-    margin_s: float = 5.0
-    round_s: float = 5.0
-
-    def __post_init__(self) -> None:
-        require(0.0 < self.authority <= 1.0, "fit.authority", self.authority, "0 < share <= 1")
-        require(self.margin_s >= 0.0, "fit.margin_s", self.margin_s, ">= 0 s")
-        require(self.round_s > 0.0, "fit.round_s", self.round_s, "> 0 s")
 
 
 @dataclass(frozen=True)
@@ -77,6 +59,22 @@ class VehicleFit:
     turn: TurnCapability
     durations: dict[str, tuple[str, float, float]]
 
+    def summary(self, vehicle: str = "the vehicle") -> str:
+        """One line: what the reference may ask and which scenarios grew."""
+        d = self.to_dict()
+        grown = [
+            f"{s['fitted']} {s['fitted_duration_s']:g} s"
+            for s in d["scenarios"]
+            if s["fitted_duration_s"] != s["duration_s"]
+        ]
+        return (
+            f"scenarios fitted to {vehicle}: the reference turns at most "
+            f"{d['turn_rate_deg_s']:.3g} deg/s, {d['turn_accel_deg_s2']:.3g} deg/s^2 (its turn "
+            f"with {d['manoeuvring_rudder_deg']:.3g} deg of rudder, "
+            f"{d['holding_rudder_deg']:.3g} deg held against the disturbance); "
+            f"{', '.join(grown) or 'no scenario longer'}"
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """Plain values (deg, s) for reports and ``--json``."""
         return {
@@ -92,7 +90,8 @@ class VehicleFit:
 
 
 def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleFit:
-    """Fit ``cfg``'s reference model and scenario durations to its nominal plant.
+    """Fit ``cfg``'s reference model and scenario durations to its nominal plant
+    (``settings`` default: ``[simulation.fit]``).
 
     Raises
     ------
@@ -100,7 +99,7 @@ def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleF
         Holding the heading takes the whole rudder (nothing is left to turn with),
         or the vehicle does not turn at the manoeuvring rudder.
     """
-    settings = settings or FitSettings()
+    settings = settings or cfg.simulation.fit
     model = SwayYawModel.from_settings(cfg.plant)
     hold = holding(model, cfg.disturbance)
     spare = model.delta_max - hold.peak

@@ -91,14 +91,24 @@ def check_tuning(
     simulated or compiled yet; pass the result to :func:`tune` (``objective=``)
     so the closed loop is built once.
 
+    With ``[requirements] mode = "enforce"`` the requirements are first checked
+    against what the nominal plant allows any controller
+    (:func:`toolbox.requirements.feasible.check_feasible`).
+
     Raises
     ------
     ConfigError
         One line naming the culprit.
+    InfeasibleError
+        Enforced requirements no controller can meet on the nominal plant.
     """
     if backend not in BACKENDS:
         raise ConfigError(f"backend '{backend}' is unknown (allowed: {', '.join(BACKENDS)})")
     make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
+    if cfg.requirements.enforced:  # no budget spent on what no controller can meet
+        from toolbox.requirements.feasible import check_feasible
+
+        check_feasible(cfg)
     if constraint is None:
         constraint = requirement_constraint(cfg)
     objective = make_objective(cfg, controller, None, backend, threads, constraint)
