@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,3 +102,26 @@ def test_bad_traces_are_one_line() -> None:
         toolbox.trace_metrics({"t": t, "psi": z, "delta": z}, psi_d=0.0, cutoff_hz=9.0)
     with pytest.raises(ConfigError, match="expected a pandas frame"):
         toolbox.trace_metrics([1, 2, 3])
+
+
+def test_a_trial_log_is_measured_like_its_frame(
+    sim: toolbox.SimulationResult, tmp_path: Path
+) -> None:
+    import pandas as pd
+
+    tr = sim.trajectories[1]
+    frame = tr.to_frame().reset_index()
+    log = pd.DataFrame({
+        "t_s": frame["t"], "u_m_s": sim.loop.model.speed, "v_m_s": frame["v"],
+        "r_rad_s": frame["r"], "psi_rad": frame["psi"], "delta_cmd_rad": frame["delta_c_sat"],
+        "delta_rad": frame["delta"],
+    })  # fmt: skip
+    path = tmp_path / "step30.csv"
+    log.to_csv(path, index=False)
+    psi_d = math.radians(30.0)
+    from_file = toolbox.trace_metrics(path, sim.config, psi_d=psi_d)
+    from_frame = toolbox.trace_metrics(log, sim.config, psi_d=psi_d)
+    assert from_file.metrics == pytest.approx(from_frame.metrics, rel=1e-12, nan_ok=True)
+    assert from_file.metrics["rmse_deg"] == pytest.approx(sim.rows[1]["rmse_deg"], rel=1e-9)
+    with pytest.raises(ConfigError, match="no psi_d column"):
+        toolbox.trace_metrics(path, sim.config)

@@ -10,7 +10,9 @@
 
 The input is a pandas frame or a mapping of arrays (columns found by the names
 of :data:`ALIASES`, e.g. a trial log's ``t_s, psi_rad, delta_rad,
-delta_cmd_rad``; ``columns=`` maps others), a :class:`~toolbox.sim.trace.Trace`,
+delta_cmd_rad``; ``columns=`` maps others), a trial (a
+:class:`toolbox.trials.Trial`, or the path of a ROS 2 bag, CSV file or run that
+:func:`toolbox.trials.load_trial` reads), a :class:`~toolbox.sim.trace.Trace`,
 or one run of the simulators' :class:`~toolbox.sim.closed_loop.Trajectories`.
 Headings are unwrapped (``numpy.unwrap``) before they are measured. The
 metrics are :func:`toolbox.sim.metrics.compute_metrics` (times from the first
@@ -22,6 +24,7 @@ with the profile's ``[requirements]``.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -116,9 +119,10 @@ def trace_metrics(
 
     Parameters
     ----------
-    data : DataFrame, mapping, Trace or Trajectories
+    data : DataFrame, mapping, trial, path, Trace or Trajectories
         The trace: time (s, or the frame's index), heading, reference, rudder angle
-        and, optionally, the rudder command (rad).
+        and, optionally, the rudder command (rad); a trial (or a trial file) has
+        no reference: give ``psi_d``.
     profile, config : optional
         Where the metric settings, rudder limits and requirements come from
         (a profile name or file and a config laid over it, or a Config; default paper).
@@ -151,6 +155,12 @@ def as_trace(
     command_deg: float | None = None,
 ) -> Trace:
     """A checked :class:`Trace` of one run from any of the inputs of :func:`trace_metrics`."""
+    if isinstance(data, (str, os.PathLike)):
+        from toolbox.trials import load_trial
+
+        data = load_trial(data)
+    if hasattr(data, "frame") and hasattr(data, "metadata"):  # a trial
+        data = data.frame
     if isinstance(data, Trajectories):
         data = Trace.from_trajectories(data)
     if isinstance(data, Trace):
