@@ -90,3 +90,29 @@ def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="vehicle file from sosmc identify: its coefficients, servo and speed range",
     )
+    parser.add_argument(
+        "--fit-scenarios",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="with --vehicle: limit the reference's turn rate and acceleration to the "
+        "vehicle's and make the scenarios long enough for it (default: yes)",
+    )
+
+
+def add_design_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--controller``, ``--gains``, ``--scenario`` and ``--seed``: the design to run."""
+    parser.add_argument(
+        "--controller",
+        default=None,
+        choices=CONTROLLER_NAMES,
+        help="sosmc, fosmc or pid (default: config)",
+    )
+    parser.add_argument(
+        "--gains",
+        default=None,
+        help="comma-separated gains: sosmc lam,mu1,mu2,wt; fosmc lam,k,phi; pid kp,ki,kd",
+    )
+    parser.add_argument(
+        "--scenario", default=None, help="scenario name or 'all' (default: the config's list)"
+    )
+    parser.add_argument("--seed", type=int, default=None, help="noise seed (default: config)")
