@@ -183,8 +183,9 @@ def test_native_warn_lines_become_one_plain_line() -> None:
         "2026-01-01T00:00:00.2Z  WARN re_mcap::recover: Dropping 1 chunk\n"
         "warning: run.mcap: MCAP file is truncated\n"
     )
-    assert summarise(caught) == [
-        "warning: run.mcap: MCAP file is truncated",
-        "warning: Rerun reader: MCAP file appears truncated (and 1 more)",
+    assert summarise(caught) == ["warning: run.mcap: MCAP file is truncated"]
+    native_only = caught.rsplit("warning:", 1)[0]
+    assert summarise(native_only) == [
+        "warning: Rerun reader: MCAP file appears truncated (and 1 more)"
     ]
     assert summarise("") == []

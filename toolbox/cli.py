@@ -20,6 +20,7 @@ from typing import NoReturn
 
 from toolbox import __version__
 from toolbox.errors import ToolboxError
+from toolbox.recording.interrupts import InterruptGuard
 
 #: Sub-command name -> module under ``toolbox.commands``.
 COMMANDS: dict[str, str] = {
@@ -64,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sosmc`` console script; returns the exit status."""
     args = build_parser().parse_args(argv)
+    guard = InterruptGuard()  # SIGTERM like Ctrl-C: one line, exit 143, clean-ups run
+    guard.install()
     try:
         return int(args._run(args) or 0)
     except ToolboxError as exc:
@@ -81,3 +84,6 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(sig, signal.SIG_IGN)
         print(f"error: {str(exc) or 'interrupted by SIGINT'}", file=sys.stderr)
         return 128 + signum
+    finally:
+        if guard.received is None:  # after a signal, the handlers above stay (SIG_IGN)
+            guard.restore()

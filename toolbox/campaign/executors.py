@@ -29,6 +29,11 @@ class Executor(Protocol):
 
     name: str
 
+    def connect(self) -> None:
+        """Reach the backend now (before the campaign folder is made); a one-line
+        :class:`~toolbox.errors.ConfigError` when it cannot be reached."""
+        ...
+
     def run(self, fn: TaskFn, items: Sequence[Any], cfg_dict: dict[str, Any]) -> Finished:
         """Yield ``(item, fn(item, cfg_dict))`` as each task finishes."""
         ...
@@ -54,6 +59,9 @@ class LocalPool:
             raise ConfigError(f"workers = {workers}: expected >= 1")
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
+
+    def connect(self) -> None:
+        """Nothing to reach: the pool starts with the first tasks."""
 
     def run(self, fn: TaskFn, items: Sequence[Any], cfg_dict: dict[str, Any]) -> Finished:
         """Yield ``(item, result)`` as each task finishes; cancels the rest on error."""
@@ -135,6 +143,10 @@ class DaskCluster:
     def __init__(self, address: Any) -> None:
         self.address = address
         self._client: Any = None
+
+    def connect(self) -> None:
+        """Connect to the scheduler now (a one-line error when unreachable)."""
+        self._connect()
 
     def _connect(self) -> Any:
         """The client, connected on first use (a one-line error when unreachable)."""

@@ -13,9 +13,9 @@ import os
 from pathlib import Path
 
 from toolbox.errors import ConfigError
-
-#: Fraction of the physical memory one request may take.
-MEMORY_FRACTION = 0.5
+from toolbox.resources import MEMORY_FRACTION as MEMORY_FRACTION  # re-exported
+from toolbox.resources import check_memory as check_memory
+from toolbox.resources import physical_memory as physical_memory
 
 
 def _kind(path: Path) -> str | None:
@@ -55,12 +55,30 @@ def _short(path: Path, width: int = 60) -> str:
 
 
 def _check_parents(path: Path, option: str) -> None:
-    """Every existing ancestor of ``path`` is a folder (so the path can be created)."""
+    """The nearest existing ancestor of ``path`` is a folder this process may write
+    into (so the path can be created)."""
     for parent in path.parents:
         if _kind(parent):
             if _kind(parent) != "folder":
                 raise ConfigError(f"{option} {_short(path)}: {_short(parent)} is not a folder")
+            _check_writable(parent, path, option)
             return
+
+
+def _check_writable(folder: Path, path: Path, option: str) -> None:
+    """Refuse ``path`` when ``folder`` (a folder) cannot be written: no permission, or a
+    read-only file system (``os.access`` says so for both, also for root)."""
+    if not os.access(folder, os.W_OK | os.X_OK):
+        why = "read-only file system" if _read_only(folder) else "permission denied"
+        raise ConfigError(f"{option} {_short(path)}: cannot write into {_short(folder)} ({why})")
+
+
+def _read_only(folder: Path) -> bool:
+    """True when ``folder`` is on a file system mounted read-only."""
+    try:
+        return bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):
+        return False
 
 
 def check_output_dir(path: Path, option: str) -> None:
@@ -69,14 +87,22 @@ def check_output_dir(path: Path, option: str) -> None:
     check_path_length(path, option)
     if _kind(path) == "file":
         raise ConfigError(f"{option} {_short(path)}: exists and is not a folder")
+    if _kind(path) == "folder":
+        _check_writable(path, path, option)
+        return
     _check_parents(path, option)
 
 
-def check_output_file(path: Path, option: str, create_parents: bool = False) -> None:
+def check_output_file(
+    path: Path, option: str, create_parents: bool = False, new: bool = False
+) -> None:
     """A file to write: not a folder, and its folder exists (or, with
-    ``create_parents``, can be created)."""
+    ``create_parents``, can be created); with ``new``, not there yet (not even as a
+    dangling link)."""
     path = Path(path)
     check_path_length(path, option)
+    if new and os.path.lexists(path):
+        raise ConfigError(f"{option} {_short(path)}: exists; choose another file name")
     if _kind(path) == "folder" or str(path).endswith(os.sep):
         raise ConfigError(f"{option} {_short(path)}: is a folder, expected a file name")
     if create_parents:
@@ -86,6 +112,7 @@ def check_output_file(path: Path, option: str, create_parents: bool = False) -> 
     if _kind(parent) != "folder":
         what = "is not a folder" if _kind(parent) else "does not exist"
         raise ConfigError(f"{option} {_short(path)}: {_short(parent)} {what}")
+    _check_writable(parent, path, option)
 
 
 def check_logs(path: Path) -> None:
@@ -94,8 +121,11 @@ def check_logs(path: Path) -> None:
 
 
 def check_run_refs(logs: Path, refs: list[str] | tuple[str, ...]) -> None:
-    """Runs to read: ``--logs`` and each run reference hold names the system accepts."""
+    """Runs to read: ``--logs`` and each run reference hold names the system accepts,
+    and ``--logs`` is a folder when it exists (a file is refused, not listed)."""
     check_path_length(Path(logs), "--logs")
+    if _kind(Path(logs)) == "file":
+        raise ConfigError(f"--logs {_short(Path(logs))}: is a file, expected a folder of runs")
     for ref in refs:
         check_path_length(Path(ref), "run")
 
@@ -112,32 +142,3 @@ def check_real(
         raise ConfigError(
             f"{option} = {value!r} is out of range (allowed: {bracket}{low}, {high}])"
         )
-
-
-def physical_memory() -> int:
-    """Bytes of physical memory (a large fallback when the system does not say)."""
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (OSError, ValueError, AttributeError):
-        return 1 << 40
-
-
-def check_memory(estimate: float, what: str) -> None:
-    """Refuse up front a request whose memory ``estimate`` (bytes) is too large."""
-    limit = MEMORY_FRACTION * physical_memory()
-    if not math.isfinite(estimate) or estimate > limit:
-        raise ConfigError(
-            f"{what} needs about {_bytes(estimate)} of memory, more than the "
-            f"{_bytes(limit)} allowed ({MEMORY_FRACTION:.0%} of this machine's memory)"
-        )
-
-
-def _bytes(n: float) -> str:
-    """``n`` bytes in a readable unit."""
-    if not math.isfinite(n):
-        return "unbounded"
-    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
-        if n < 1000 or unit == "PB":
-            return f"{n:.3g} {unit}"
-        n /= 1000
-    return f"{n:.3g} PB"

@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.recording.viewer import open_recording, viewer_command
 
     if args.out is not None:
-        check_output_file(args.out, "--out")
+        check_output_file(args.out, "--out", new=True)
     check_run_refs(args.logs, args.runs)
     run_dirs = [resolve_run(args.logs, ref) for ref in args.runs]
     check_scenarios(run_dirs, args.scenario)

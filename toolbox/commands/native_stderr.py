@@ -4,7 +4,9 @@ The Rerun reader logs ``WARN`` lines with ANSI colour codes straight to file
 descriptor 2, past Python's :mod:`sys`. :func:`plain_native_warnings` sends
 descriptor 2 to a temporary file for the duration of a block, then writes what
 it caught back: Python's own lines unchanged, the native log lines as one
-``warning:`` line (the first message and how many there were).
+``warning:`` line (the first message and how many there were), or none when the
+toolbox's own warnings already report the fault they are about (a truncated or
+damaged file: one line per file, as ``docs/logging.md`` says).
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from contextlib import contextmanager
 _ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
 #: A native log line: ``<time> <LEVEL> <target>: <message>``.
 _NATIVE = re.compile(r"^\S+Z\s+(TRACE|DEBUG|INFO|WARN|ERROR)\s+(\S+?):\s+(.*)$")
+#: The toolbox's own warning of a file the Rerun reader then recovers (it logs the same).
+_REPORTED = re.compile(r"^warning: .*(MCAP file is truncated|damaged)")
 
 
 def summarise(text: str) -> list[str]:
@@ -31,7 +35,7 @@ def summarise(text: str) -> list[str]:
             native.append(match.group(3))
         elif line.strip():
             kept.append(line)
-    if native:
+    if native and not any(_REPORTED.match(line) for line in kept):
         more = f" (and {len(native) - 1} more)" if len(native) > 1 else ""
         kept.append(f"warning: Rerun reader: {native[0]}{more}")
     return kept

@@ -9,6 +9,7 @@ scenario, as for a single run.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -91,7 +92,7 @@ def write_comparison(
     """
     if len(run_dirs) < 2:
         raise ToolboxError("compare-runs needs at least two runs")
-    if out.exists():
+    if os.path.lexists(out):  # a dangling link too
         raise ToolboxError(f"{out} exists; choose another --out")
     infos = [read_run_info(Path(d) / MCAP_NAME) for d in run_dirs]
     run_ids = tuple(info.run_id for info in infos)

@@ -47,17 +47,24 @@ def rrd_damage(path: Path) -> str | None:
 
 
 def _decode_rrd(path: Path) -> str | None:
-    """Decode every chunk of a Rerun file; the first error line, if any."""
+    """Decode every chunk of a Rerun file; the first error line, if any.
+
+    A file cut at a message boundary decodes, but has lost its footer (the
+    manifest a finished recording ends with): it is truncated, as ``rerun rrd
+    verify`` says too.
+    """
     from rerun.chunk import RrdReader
 
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # "no footer": the error below says more
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             for _chunk in RrdReader(path).stream().to_chunks():
                 pass
     except (RuntimeError, OSError, ValueError) as exc:
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         return f"{path.name} is damaged ({text.split(': ', 1)[-1]})"
+    if any("no footer" in str(w.message) for w in caught):
+        return f"{path.name} is truncated (no RRD footer: the recording was cut short)"
     return None
 
 

@@ -17,16 +17,17 @@ the decoded columns. A file that cannot be read is reported with a
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
 
-from toolbox.errors import LogReadError, ToolboxError
+from toolbox.errors import ConfigError, LogReadError
 from toolbox.recording.mcap_read import LogReadWarning, read_topics
 from toolbox.recording.metadata import RUN_COLUMNS
 from toolbox.recording.run_folder import MCAP_NAME, is_run_dir, iter_run_dirs
@@ -38,9 +39,42 @@ Sources = Source | Iterable[Source]
 OnError = Literal["warn", "raise"]
 
 
+def _source_list(sources: Any) -> list[Source]:
+    """``sources`` as a list of paths, or a one-line :class:`ConfigError`."""
+    is_path = isinstance(sources, (str, os.PathLike))
+    items = [sources] if is_path else list(sources) if isinstance(sources, Iterable) else None
+    if not items or not all(isinstance(i, (str, os.PathLike)) for i in items):
+        raise ConfigError(
+            f"sources = {sources!r:.60}: expected a run folder, MCAP file or logs folder "
+            "(str or path), or a list of them"
+        )
+    return items
+
+
+def check_query(
+    topics: Any, scenarios: Any, errors: Any
+) -> tuple[list[str] | None, list[str] | None]:
+    """The ``topics`` and ``scenarios`` filters as lists of names (a bare name is one
+    name; None: all) and ``errors`` one of ``warn``, ``raise``; a one-line
+    :class:`ConfigError` naming the argument otherwise."""
+    out = []
+    for key, value in (("topics", topics), ("scenarios", scenarios)):
+        names = [value] if isinstance(value, str) else value
+        if isinstance(names, Iterable):
+            names = list(names)
+        if names is not None and not (
+            isinstance(names, list) and all(isinstance(n, str) for n in names)
+        ):
+            raise ConfigError(f"{key} = {value!r:.60}: expected a name or a list of names")
+        out.append(names)
+    if errors not in ("warn", "raise"):
+        raise ConfigError(f"errors = {errors!r:.40} is out of range (allowed: warn, raise)")
+    return out[0], out[1]
+
+
 def find_mcap_files(sources: Sources) -> list[Path]:
     """The MCAP files meant by ``sources`` (run folders, files, logs folders), in order."""
-    items = [sources] if isinstance(sources, (str, os.PathLike)) else list(sources)
+    items = _source_list(sources)
     found: list[Path] = []
     for item in items:
         path = Path(item)
@@ -71,18 +105,19 @@ def check_scenarios(sources: Sources, scenarios: Sequence[str] | None) -> None:
     unknown = [s for s in scenarios if s not in recorded]
     if unknown:
         names = ", ".join(recorded) or "none"
-        raise ToolboxError(f"scenario '{unknown[0]}' was not recorded (recorded: {names})")
+        raise ConfigError(f"scenario '{unknown[0]}' was not recorded (recorded: {names})")
 
 
 def time_window(start: float | None, end: float | None) -> tuple[int | None, int | None]:
     """Seconds ``[start, end)`` -> nanoseconds for the reader (None = open)."""
     for name, value in (("start", start), ("end", end)):
-        if value is not None and not (math.isfinite(value) and abs(value) <= MAX_TIME_S):
-            raise ToolboxError(
+        real = isinstance(value, numbers.Real) and not isinstance(value, bool)
+        if value is not None and not (real and math.isfinite(value) and abs(value) <= MAX_TIME_S):
+            raise ConfigError(
                 f"{name} = {value!r}: expected a finite time in seconds within +-{MAX_TIME_S:.3g}"
             )
     if start is not None and end is not None and end <= start:
-        raise ToolboxError(f"time window [{start}, {end}) is empty (end must exceed start)")
+        raise ConfigError(f"time window [{start}, {end}) is empty (end must exceed start)")
     start_ns = None if start is None else max(round(start * 1e9), 0)
     end_ns = None if end is None else max(round(end * 1e9), 0)
     return start_ns, end_ns
@@ -161,8 +196,8 @@ def load_runs(
         Topic -> frame (see the module docstring for its columns); topics without
         matching samples are left out.
     """
+    wanted, scenarios = check_query(topics, scenarios, errors)
     window = time_window(start, end)
-    wanted = None if topics is None else list(topics)
     per_topic: dict[str, list[pd.DataFrame]] = {}
     for path in find_mcap_files(sources):
         try:
@@ -201,6 +236,8 @@ def load_topic(
     errors: OnError = "warn",
 ) -> pd.DataFrame:
     """One topic of one or many runs as a single DataFrame (empty when nothing matches)."""
+    if not isinstance(topic, str):
+        raise ConfigError(f"topic = {topic!r:.40}: expected a topic name such as /auv/state")
     frames = load_runs(
         sources, topics=[topic], scenarios=scenarios, start=start, end=end, errors=errors
     )
@@ -209,6 +246,7 @@ def load_topic(
 
 def run_infos(sources: Sources = "logs", errors: OnError = "warn") -> list[RunInfo]:
     """The :class:`RunInfo` of every run; unreadable ones get status ``unreadable``."""
+    check_query(None, None, errors)
     infos = []
     for path in find_mcap_files(sources):
         try:

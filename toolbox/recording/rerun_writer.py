@@ -44,7 +44,10 @@ class RerunWriter:
     ) -> None:
         self.path = path
         self._rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
-        self._rec.save(str(path))
+        try:
+            self._rec.save(str(path))
+        except RuntimeError as exc:  # the file cannot be created
+            raise ToolboxError(f"cannot write {path}: {str(exc).split(', path:')[0]}") from None
         self._rec.send_recording_name(recording_id)
         self._rec.send_recording_start_time_nanos(start_ns)
         if properties:

@@ -144,13 +144,39 @@ def _status(
     return "incomplete", None
 
 
-def _damage(path: Path, finished: bool) -> list[str]:
-    """What is damaged in the run's files; ``run.rrd`` only when the MCAP file is finished."""
+def _damage(path: Path, finished: bool, run_id: str | None, ended: str | None) -> list[str]:
+    """What is damaged in the run's files; ``run.rrd`` only when the MCAP file is finished,
+    ``summary.json`` when it is there (beside a ``run.mcap``)."""
     damage = mcap_damage(path)
     if finished:
         rrd = rrd_damage(path.parent / RRD_NAME)
         damage += [rrd] if rrd else []
+    if path.name == MCAP_NAME:
+        damage += _summary_damage(path.parent / SUMMARY_NAME, run_id, ended if finished else None)
     return damage
+
+
+def _summary_damage(path: Path, run_id: str | None, ended: str | None) -> list[str]:
+    """What is wrong with a run's ``summary.json`` (empty when it is missing or sound):
+    not a JSON object, another run's, or a status other than the one the finished
+    MCAP file's ``run_end`` record gives (``ended``)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return []
+    except (OSError, UnicodeDecodeError) as exc:
+        return [f"{SUMMARY_NAME} cannot be read ({getattr(exc, 'strerror', None) or exc})"]
+    try:
+        summary = json.loads(text)
+    except ValueError:
+        return [f"{SUMMARY_NAME} is damaged (not JSON)"]
+    if not isinstance(summary, dict):
+        return [f"{SUMMARY_NAME} is damaged (not a JSON object)"]
+    if run_id is not None and summary.get("run_id") != run_id:
+        return [f"{SUMMARY_NAME} is damaged (run_id {summary.get('run_id')!r}, not {run_id!r})"]
+    if ended is not None and summary.get("status") != ended:
+        return [f"{SUMMARY_NAME} says status {summary.get('status')!r}, the run ended {ended!r}"]
+    return []
 
 
 def read_run_info(mcap_path: Path) -> RunInfo:
@@ -165,7 +191,8 @@ def read_run_info(mcap_path: Path) -> RunInfo:
     )
     run, end = records.get("run", {}), records.get("run_end", {})
     status, reason = _status(records, complete, path.parent)
-    damage = _damage(path, complete and "run_end" in records)
+    ended = end.get("status")
+    damage = _damage(path, complete and "run_end" in records, run.get("run_id"), ended)
     return RunInfo(
         run_id=run.get("run_id") or path.parent.name,
         path=path,
