@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from toolbox.errors import ConfigError
 from toolbox.optim import OPTIMIZERS, make_optimizer
 from toolbox.optim.functions import rastrigin, sphere
 
@@ -51,7 +52,7 @@ def test_misuse_is_reported() -> None:
     with pytest.raises(RuntimeError, match="no batch was told"):
         run.result()
     X = run.ask()
-    with pytest.raises(ValueError, match="expected"):
+    with pytest.raises(ConfigError, match="expected"):
         run.tell(np.zeros(len(X) + 1))
     run.tell(sphere(X))
     assert run.done

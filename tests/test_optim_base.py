@@ -50,12 +50,12 @@ def test_budget_below_initial_population_is_rejected() -> None:
 
 
 def test_rng_must_be_a_generator() -> None:
-    with pytest.raises(TypeError, match="Generator"):
+    with pytest.raises(ConfigError, match="Generator"):
         RandomSearch().minimize(sphere, BOX, 10, 0)  # type: ignore[arg-type]
 
 
 def test_objective_of_wrong_shape_is_reported() -> None:
-    with pytest.raises(ValueError, match="expected"):
+    with pytest.raises(ConfigError, match="expected"):
         RandomSearch(population=4).minimize(lambda X: X, BOX, 10, np.random.default_rng(0))
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from toolbox.errors import ConfigError
 from toolbox.optim import BASELINES, OPTIMIZERS, Scored, make_optimizer
 from toolbox.optim.feasibility import F_CAP, selection_key
 from toolbox.optim.result import NONFINITE_PENALTY
@@ -81,9 +82,9 @@ def test_all_infeasible_keeps_the_least_violated() -> None:
 def test_negative_or_misshaped_violations_are_refused() -> None:
     run = make_optimizer("random", population=2).start(BOX, 4, np.random.default_rng(0))
     run.ask()
-    with pytest.raises(ValueError, match=">= 0"):
+    with pytest.raises(ConfigError, match=">= 0"):
         run.tell(np.zeros(2), np.array([0.0, -1.0]))
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ConfigError, match="shape"):
         run.tell(np.zeros(2), np.zeros(3))
 
 

@@ -121,28 +121,27 @@ def load_config_text(text: str) -> Config:
     return config_from_dict(tomllib.loads(text))
 
 
-def _diverging(tmp_path: Path) -> Path:
-    """A config whose every super-twisting candidate diverges."""
-    path = tmp_path / "diverging.toml"
-    bounds = "[1e150, 1e155]"
-    path.write_text(
-        "[tuning]\n" + "".join(f"{g}_bounds = {bounds}\n" for g in ("lam", "mu1", "mu2", "wt"))
-    )
-    return path
+@pytest.fixture
+def diverging(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every evaluation counts as diverged. (With the gain range, a config cannot make
+    every candidate diverge on the default plant: the search bounds must lie within
+    [1e-6, 1e6], where the rudder's limit keeps the vehicle sane.)"""
+    monkeypatch.setattr("toolbox.tuning.run.is_real", lambda costs: False)
 
 
-def test_tune_without_a_real_candidate_raises(tmp_path: Path) -> None:
-    cfg = load_config(_diverging(tmp_path))
+@pytest.mark.usefixtures("diverging")
+def test_tune_without_a_real_candidate_raises() -> None:
     with pytest.raises(ToolboxError, match="no finite, non-diverged candidate"):
-        tune(cfg, "sosmc", budget=20, population=10, backend="numpy")
+        tune(Config(), "sosmc", budget=20, population=10, backend="numpy")
 
 
+@pytest.mark.usefixtures("diverging")
 def test_tune_command_without_a_real_candidate_fails_its_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     logs = tmp_path / "logs"
-    argv = ["tune", "--config", str(_diverging(tmp_path)), "--budget", "20",
-            "--population", "10", "--backend", "numpy", "--logs", str(logs)]  # fmt: skip
+    argv = ["tune", "--budget", "20", "--population", "10", "--backend", "numpy",
+            "--logs", str(logs)]  # fmt: skip
     assert main(argv) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and "no finite, non-diverged candidate" in err[0]

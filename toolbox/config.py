@@ -19,15 +19,17 @@ checks that span sections.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import typing
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from toolbox.campaign.settings import CampaignSettings
 from toolbox.config_io import from_dict, read_toml
-from toolbox.control.settings import ControllerSettings
+from toolbox.control.base import check_gain_row
+from toolbox.control.settings import LAWS, ControllerSettings
 from toolbox.errors import ConfigError
-from toolbox.plant.params import DisturbanceSettings, PlantSettings
+from toolbox.plant.params import AMPLITUDE_MAX, DisturbanceSettings, PlantSettings
 from toolbox.plant.uncertainty import PlantUncertainty
 from toolbox.requirements.settings import RequirementSettings
 from toolbox.sim.metrics import MetricSettings
@@ -35,7 +37,7 @@ from toolbox.sim.settings import SimulationSettings
 from toolbox.sim.signals import SensorSettings
 from toolbox.tuning.settings import ObjectiveSettings, RobustSettings, TuningSettings
 
-__all__ = ["Config", "config_from_dict", "load_config"]
+__all__ = ["Config", "config_from_dict", "load_config", "require_config"]
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,16 @@ class Config:
     robust: RobustSettings = field(default_factory=RobustSettings)
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, _SECTIONS[f.name]):
+                raise ConfigError(
+                    f"Config: {f.name} = {type(value).__name__} must be a "
+                    f"{_SECTIONS[f.name].__name__} (load files with toolbox.load_config)"
+                )
+        for kind, law in LAWS.items():  # every law's table, not only the one that runs
+            check_gain_row(law, self.controller.gain_vector(kind), f"controller.{kind}")
+        _check_scaled_disturbance(self)
         hold = 1.0 / (self.controller.rate_hz * self.simulation.dt)
         if abs(hold - round(hold)) > 1e-9 or round(hold) < 1:
             raise ConfigError(
@@ -67,6 +79,39 @@ class Config:
     def hold(self) -> int:
         """Integration steps per controller sample."""
         return int(round(1.0 / (self.controller.rate_hz * self.simulation.dt)))
+
+
+def _check_scaled_disturbance(cfg: Config) -> None:
+    """The disturbance amplitude times the largest factor of each box that scales it
+    stays within the amplitude's range (checked here, not when a draw is made)."""
+    amplitude = cfg.disturbance.amplitude
+    for key in ("uncertainty.disturbance_scale", "campaign.disturbance_scale"):
+        section, name = key.split(".")
+        high = getattr(getattr(cfg, section), name)[1]
+        if amplitude * high > AMPLITUDE_MAX:
+            raise ConfigError(
+                f"{key} = {list(getattr(getattr(cfg, section), name))!r} scales "
+                f"disturbance.amplitude = {amplitude!r} beyond {AMPLITUDE_MAX:g} rad/s^2 "
+                f"(allowed: factors <= {AMPLITUDE_MAX / amplitude:.4g})"
+            )
+
+
+#: The settings class of every section of :class:`Config`, by field name.
+_SECTIONS: dict[str, type] = typing.get_type_hints(Config)
+
+
+def require_config(cfg: Any, owner: str) -> Config:
+    """``cfg`` if it is a :class:`Config` (``None``: the built-in defaults); a one-line
+    :class:`ConfigError` naming ``owner`` otherwise (a dict, a file name, a profile name)."""
+    if cfg is None:
+        return Config()
+    if isinstance(cfg, Config):
+        return cfg
+    text = repr(cfg) if len(repr(cfg)) <= 40 else f"a {type(cfg).__name__}"
+    raise ConfigError(
+        f"{owner}: cfg = {text} must be a toolbox.Config (toolbox.Config(), "
+        "toolbox.load_config(path) or toolbox.load_profile(name) make one)"
+    )
 
 
 def load_config(path: str | Path | None) -> Config:

@@ -11,6 +11,7 @@ import dataclasses
 import json
 import math
 import numbers
+import os
 import tomllib
 import types
 import typing
@@ -30,6 +31,8 @@ def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
     ``envelope file``): missing, a folder, unreadable, too long a name, not
     UTF-8 text or not valid TOML.
     """
+    if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
+        raise ConfigError(f"{what} = {_shown(path)}: expected a file name (str or path)")
     p = Path(path)
     try:
         with p.open("rb") as fh:
@@ -56,24 +59,24 @@ def _check_value(value: Any, tp: Any, where: str) -> Any:
     """Check ``value`` against the annotation ``tp``; convert int -> float, list -> tuple."""
     origin = typing.get_origin(tp)
     if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where} = {value!r}: expected a number")
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ConfigError(f"{where} = {_shown(value)}: expected a number")
         return float(value)
     if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where} = {value!r}: expected an integer")
-        return value
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise ConfigError(f"{where} = {_shown(value)}: expected an integer")
+        return int(value)
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{where} = {value!r}: expected true or false")
+            raise ConfigError(f"{where} = {_shown(value)}: expected true or false")
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{where} = {value!r}: expected a string")
+            raise ConfigError(f"{where} = {_shown(value)}: expected a string")
         return value
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{where} = {value!r}: expected a list")
+            raise ConfigError(f"{where} = {_shown(value)}: expected a list")
         (item_tp, *_rest) = typing.get_args(tp)
         return tuple(_check_value(v, item_tp, f"{where}[{i}]") for i, v in enumerate(value))
     if origin in (types.UnionType, typing.Union):
@@ -89,6 +92,25 @@ def _check_value(value: Any, tp: Any, where: str) -> Any:
             raise ConfigError(f"{where}: expected a table")
         return from_dict(tp, value, where, nested=True)
     raise TypeError(f"unsupported config annotation {tp!r} at {where}")
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)`` when short and on one line, else its type."""
+    text = repr(value)
+    return text if len(text) <= 60 and "\n" not in text else f"a {type(value).__name__}"
+
+
+def override(obj: T, where: str, **changes: Any) -> T:
+    """``dataclasses.replace(obj, **changes)`` with each change checked against its
+    field's annotation first (as a config file's value is; ``None`` changes are left
+    out), so a wrong type is a one-line :class:`ConfigError` ``where: key = value:
+    expected ...`` instead of whatever the range checks would raise on it."""
+    given = {k: v for k, v in changes.items() if v is not None}
+    if not given:
+        return obj
+    hints = typing.get_type_hints(type(obj))
+    checked = {k: _check_value(v, hints[k], f"{where}: {k}") for k, v in given.items()}
+    return dataclasses.replace(obj, **checked)  # type: ignore[type-var]
 
 
 def from_dict(cls: type[T], data: dict[str, Any], where: str = "config", nested: bool = False) -> T:
@@ -191,6 +213,17 @@ def require(cond: bool, key: str, value: Any, allowed: str) -> None:
         if isinstance(value, float) and math.isnan(value):
             value = "nan"
         raise ConfigError(f"{key} = {value!r} is out of range (allowed: {allowed})")
+
+
+#: Largest seed: TOML's (and MCAP metadata's) largest integer, so that a run's
+#: recorded config reads back with any TOML reader.
+SEED_MAX = 2**63 - 1
+
+
+def require_seed(key: str, value: Any) -> None:
+    """:func:`require` that ``value`` is an integer seed in ``[0, SEED_MAX]``."""
+    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    require(ok and 0 <= value <= SEED_MAX, key, value, "integer 0 <= seed <= 2**63 - 1")
 
 
 def require_int(owner: str, key: str, value: Any, low: int) -> None:

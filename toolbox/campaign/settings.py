@@ -8,6 +8,7 @@ from dataclasses import dataclass, replace
 from toolbox.config_io import require
 from toolbox.errors import ConfigError
 from toolbox.optim.registry import BASELINES, OPTIMIZERS
+from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 from toolbox.tuning.settings import SPACES, TuningSettings
 
 #: Campaign spaces by CLI name.
@@ -113,6 +114,12 @@ class CampaignSettings:
             "0 <= spread < 1",
         )
         _check_range("campaign.speed_range", self.speed_range, 0.0)
+        require(
+            self.speed_range[0] >= SPEED_MIN and self.speed_range[1] <= SPEED_MAX,
+            "campaign.speed_range",
+            self.speed_range,
+            f"speeds in [{SPEED_MIN:g}, {SPEED_MAX:g}] m/s, plant.speed's range",
+        )
         _check_range("campaign.disturbance_scale", self.disturbance_scale, -1e-300)
         require(
             self.success_error_deg > 0,

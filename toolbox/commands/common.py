@@ -10,21 +10,21 @@ from typing import Any
 
 import numpy as np
 
-from toolbox.commands.checks import check_logs, check_memory, check_real
+from toolbox.commands.checks import check_logs, check_real
 from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
 from toolbox.config import Config
 from toolbox.errors import ConfigError
 from toolbox.jsonio import print_json
+from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 from toolbox.profiles import load_profile
-
-#: Slowest surge speed the commands accept, m/s (the linearisation degenerates at 0).
-SPEED_MIN = 1e-3
+from toolbox.sim.setup import check_trace_memory
 
 __all__ = [
     "add_config_argument",
     "add_logs_argument",
     "add_plant_arguments",
     "check_logs",
+    "check_trace_memory",
     "config_from_args",
     "config_path",
     "deployable_text",
@@ -40,8 +40,8 @@ def config_from_args(args: argparse.Namespace) -> Config:
     :mod:`toolbox.profiles`) with the plant and controller overrides of the
     command line (``--speed``, ``--coefficients``, ``--discretisation``, ``--controller``).
 
-    Every configured gain table is checked too, so that each command accepts and
-    rejects the same configs (:func:`check_config_gains`).
+    Every configured gain table is checked by :class:`~toolbox.config.Config` itself,
+    so that each command (and the Python API) accepts and rejects the same configs.
     """
     profile = getattr(args, "profile", None)
     if profile is not None and getattr(args, "from_run", None) is not None:
@@ -49,6 +49,7 @@ def config_from_args(args: argparse.Namespace) -> Config:
     cfg = load_profile(profile, config_path(args))
     plant = cfg.plant
     if getattr(args, "speed", None) is not None:
+        check_real(args.speed, "--speed", SPEED_MIN, SPEED_MAX)
         plant = replace(plant, speed=float(args.speed))
     if getattr(args, "coefficients", None) is not None:
         plant = replace(plant, coefficients=args.coefficients)
@@ -58,8 +59,6 @@ def config_from_args(args: argparse.Namespace) -> Config:
     if getattr(args, "controller", None) is not None:
         ctl = replace(ctl, kind=args.controller)
     cfg = replace(cfg, plant=plant, controller=ctl)
-    check_real(cfg.plant.speed, "plant.speed (--speed)", SPEED_MIN, math.inf)
-    check_config_gains(cfg)
     check_trace_memory(cfg, 1)
     return cfg
 
@@ -82,44 +81,13 @@ def config_path(args: argparse.Namespace) -> str | None:
     return str(path)
 
 
-def check_trace_memory(cfg: Config, batch: int, steps: int | None = None) -> None:
-    """Refuse up front a simulation whose traces would not fit in memory.
-
-    The estimate is ``batch`` candidates x ``steps`` (default: the longest
-    scenario of ``cfg`` over ``simulation.dt``) x every trace, float64.
-    """
-    from toolbox.sim.closed_loop import TRACE_NAMES
-
-    sim = cfg.simulation
-    if steps is None:
-        steps = max(math.ceil(sc.duration / sim.dt) for sc in sim.available.values())
-    estimate = 8.0 * batch * steps * (len(TRACE_NAMES) + 4)
-    check_memory(estimate, f"{batch} candidate(s) x {steps:.3g} steps (simulation.dt = {sim.dt!r})")
-
-
-def check_config_gains(cfg: Config) -> None:
-    """The one gain check of every command, on each law's configured gains."""
-    from toolbox.control.settings import CONTROLLERS
-
-    for kind in CONTROLLERS:
-        check_gains(kind, cfg.controller.gain_vector(kind), f"[controller.{kind}]")
-
-
 def check_gains(kind: str, values: Any, where: str) -> np.ndarray:
-    """Gains of law ``kind`` from the command line or a config: the law's rule
-    (count, finite, sign; :func:`~toolbox.control.base.check_gain_matrix`) and
-    each non-zero gain within ``[GAIN_MIN, GAIN_MAX]``
-    (:func:`~toolbox.control.gains.check_gain_range`)."""
-    from toolbox.control.base import check_gain_matrix
-    from toolbox.control.gains import check_gain_range
+    """Gains of law ``kind`` from the command line or a config
+    (:func:`~toolbox.control.base.check_gain_row`)."""
+    from toolbox.control.base import check_gain_row
     from toolbox.control.settings import LAWS
 
-    try:
-        g = check_gain_matrix(values, LAWS[kind].gain_specs, kind)
-    except ConfigError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
-    check_gain_range(LAWS[kind], g[0], where)
-    return g[0]
+    return check_gain_row(LAWS[kind], values, where)
 
 
 def parse_gains(text: str, kind: str) -> np.ndarray:

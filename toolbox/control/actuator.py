@@ -28,7 +28,10 @@ from typing import Any
 
 from toolbox.config_io import require_real
 from toolbox.control.ops import NUMPY, Ops
-from toolbox.plant.params import PlantSettings
+from toolbox.plant.params import RUDDER_MAX_DEG, PlantSettings
+
+#: Largest position limit of a fin, rad (the plant's ``rudder_max_deg`` range).
+DELTA_MAX = math.radians(RUDDER_MAX_DEG)
 
 
 def servo_rate(
@@ -72,7 +75,7 @@ class Actuator:
     command_rate_max: float = math.inf
 
     def __post_init__(self) -> None:
-        require_real("actuator", "delta_max", self.delta_max, 0.0, math.pi, open_low=True)
+        require_real("actuator", "delta_max", self.delta_max, 0.0, DELTA_MAX, open_low=True)
         require_real("actuator", "rate_max", self.rate_max, 0.0, open_low=True)
         require_real("actuator", "time_constant", self.time_constant, 0.0, 5.0, open_low=True)
         require_real("actuator", "command_rate_max", self.command_rate_max, 0.0, open_low=True)

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from toolbox.config_io import require
-from toolbox.control.base import Array, HeadingLaw
+from toolbox.control.base import Array, HeadingLaw, real_array
 from toolbox.control.fosmc import SWITCHING
 from toolbox.control.gains import check_gain_range, gains_to_array
 from toolbox.control.sosmc import DISCRETISATIONS
@@ -63,14 +63,17 @@ def one_row(law: HeadingLaw, gains: ArrayLike | Mapping[str, Any], owner: str) -
         Not numbers, the wrong count, a batch of more than one row, a gain the
         law refuses or outside ``[GAIN_MIN, GAIN_MAX]``.
     """
+    if isinstance(gains, Mapping):
+        try:
+            values = gains_to_array(law, gains)
+        except ConfigError as exc:
+            raise ConfigError(f"{owner}: {exc}") from None
+    else:
+        values = real_array(gains, f"{owner}: gains ({', '.join(law.gain_names)})")
     try:
-        values = gains_to_array(law, gains) if isinstance(gains, Mapping) else gains
-        numeric = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(
-            f"{owner}: gains = {describe(gains)} must be numbers ({', '.join(law.gain_names)})"
-        ) from None
-    g = law.check_gains(numeric)
+        g = law.check_gains(values)
+    except ConfigError as exc:
+        raise ConfigError(f"{owner}: {exc}") from None
     if g.shape[0] != 1:
         raise ConfigError(
             f"{owner} takes one set of {law.name} gains, got a batch of {g.shape[0]} "

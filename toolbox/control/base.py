@@ -25,7 +25,8 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from toolbox.control.gains import GainSpec, names_of
+from toolbox.arrays import real_array
+from toolbox.control.gains import GainSpec, HasGains, check_gain_range, names_of
 from toolbox.control.ops import NUMPY, Ops, ssa_numpy
 from toolbox.errors import ConfigError
 from toolbox.plant.model import PaperForm
@@ -162,7 +163,7 @@ def check_gain_matrix(gains: ArrayLike, specs: tuple[GainSpec, ...], law_name: s
     """
     names = names_of(specs)
     positive = tuple(s.strictly_positive for s in specs)
-    g = np.atleast_2d(np.asarray(gains, dtype=float))
+    g = np.atleast_2d(real_array(gains, f"{law_name} gains ({', '.join(names)})"))
     if g.ndim != 2 or g.shape[1] != len(names):
         raise ConfigError(
             f"{law_name} takes {len(names)} gains ({', '.join(names)}), got {g.shape[-1]}"
@@ -175,3 +176,18 @@ def check_gain_matrix(gains: ArrayLike, specs: tuple[GainSpec, ...], law_name: s
             rule = "> 0" if strict else ">= 0"
             raise ConfigError(f"{law_name} gain {name} = {bad!r} must be finite and {rule}")
     return g
+
+
+def check_gain_row(law: HasGains, values: Any, where: str) -> Array:
+    """One row of gains of ``law`` (a class or an instance): the law's rule (count,
+    finite, sign; :func:`check_gain_matrix`) and each gain within its range
+    (:func:`~toolbox.control.gains.check_gain_range`); shape (G,). Errors are one line
+    prefixed with ``where``."""
+    try:
+        g = check_gain_matrix(values, law.gain_specs, law.name)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    if g.shape[0] != 1:
+        raise ConfigError(f"{where}: one set of {law.name} gains, got {g.shape[0]} rows")
+    check_gain_range(law, g[0], where)
+    return g[0]

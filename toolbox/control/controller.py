@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 from numpy.typing import ArrayLike
 
 from toolbox.config_io import require_finite, require_real
-from toolbox.control.actuator import Actuator
+from toolbox.control.actuator import DELTA_MAX, Actuator
 from toolbox.control.arguments import (
     PERIOD_RTOL,
     check_options,
@@ -52,11 +52,13 @@ from toolbox.control.ops import SCALAR
 from toolbox.control.sample import (
     INPUT_UNITS,
     INPUTS,
+    SPEED_RANGE,
     bad_inputs,
     controller_sample,
     inputs_read,
     usable_command,
 )
+from toolbox.control.settings import PERIOD_RANGE
 from toolbox.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -111,13 +113,13 @@ class HeadingController:
                 f"HeadingController: law = {describe(law)} must be a heading law "
                 "(toolbox.control's sosmc, fosmc or pid; or use from_config or from_nominal)"
             )
-        require_real("HeadingController", "dt", getattr(law, "dt", None), 0.0, 1e3, open_low=True)
+        require_real("HeadingController", "dt", getattr(law, "dt", None), *PERIOD_RANGE)
         self.actuator = optional_instance("HeadingController", "actuator", actuator, Actuator)
         self.reference_model = optional_instance(
             "HeadingController", "reference", reference, ReferenceModel
         )
         if nominal_speed is not None:
-            require_real("HeadingController", "nominal_speed", nominal_speed, 0.0, open_low=True)
+            require_real("HeadingController", "nominal_speed", nominal_speed, *SPEED_RANGE)
             nominal_speed = float(nominal_speed)
         self.law = law
         self.nominal_speed = nominal_speed
@@ -170,7 +172,7 @@ class HeadingController:
         use_beta, anti_windup, discretisation, switching
             The law's options (``discretisation``: sosmc; ``switching``: fosmc).
         """
-        require_real("from_nominal", "dt", dt, 0.0, 1e3, open_low=True)
+        require_real("from_nominal", "dt", dt, *PERIOD_RANGE)
         optional_instance("from_nominal", "actuator", actuator, Actuator)
         check_options(use_beta, anti_windup, discretisation, switching)
         model = {"C1": C1, "C2": C2, "C3": C3, "K": K, "T": T}
@@ -180,7 +182,7 @@ class HeadingController:
             if actuator is None:
                 raise ConfigError("from_nominal: give delta_max (rad) or an actuator")
             delta_max = actuator.delta_max
-        require_real("from_nominal", "delta_max", delta_max, 0.0, math.pi, open_low=True)
+        require_real("from_nominal", "delta_max", delta_max, 0.0, DELTA_MAX, open_low=True)
         law = build_law(
             kind, nominal, delta_max, dt, use_beta=use_beta, anti_windup=anti_windup,
             discretisation=discretisation, switching=switching,

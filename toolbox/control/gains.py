@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from numbers import Real
 from typing import Any, Protocol
 
 import numpy as np
@@ -95,6 +96,9 @@ def gains_to_array(law: HasGains, gains: Mapping[str, Any]) -> Array:
     missing = [n for n in names if n not in gains]
     if missing:
         raise ConfigError(f"{law.name} gain '{missing[0]}' is missing (needs: {', '.join(names)})")
+    bad = [n for n in names if isinstance(gains[n], bool) or not isinstance(gains[n], Real)]
+    if bad:
+        raise ConfigError(f"{law.name} gains: {bad[0]} = {gains[bad[0]]!r} must be a real number")
     return np.array([float(gains[n]) for n in names])
 
 
@@ -115,13 +119,41 @@ def gain_columns(law: HasGains, rows: ArrayLike) -> dict[str, Array]:
     return {name: g[:, j] for j, name in enumerate(gain_names(law))}
 
 
+def gain_range(spec: GainSpec) -> tuple[float, float]:
+    """The values gain ``spec`` may take: ``[GAIN_MIN, GAIN_MAX]`` for a gain that must be
+    > 0, ``[0, GAIN_MAX]`` for one that may be 0 (a tiny ``ki`` or ``kd`` is harmless,
+    a tiny divisor such as ``phi`` or ``lam`` is not). Search bounds lie in it too."""
+    return (GAIN_MIN if spec.strictly_positive else 0.0), GAIN_MAX
+
+
+def range_text(spec: GainSpec) -> str:
+    """``[1e-06, 1e+06]`` or ``[0, 1e+06]``: :func:`gain_range` as text."""
+    low, high = gain_range(spec)
+    return f"[{low:g}, {high:g}]"
+
+
 def check_gain_range(law: HasGains, row: ArrayLike, where: str) -> None:
-    """Each non-zero gain of one row within ``[GAIN_MIN, GAIN_MAX]`` (a one-line
-    :class:`ConfigError` prefixed with ``where`` otherwise)."""
+    """Each gain of one row within :func:`gain_range` (a one-line :class:`ConfigError`
+    prefixed with ``where`` otherwise)."""
     values = np.asarray(row, dtype=float).reshape(-1)
-    for name, v in zip(gain_names(law), values, strict=True):
-        if v != 0.0 and not GAIN_MIN <= v <= GAIN_MAX:
+    for spec, v in zip(law.gain_specs, values, strict=True):
+        low, high = gain_range(spec)
+        if not low <= v <= high:
             raise ConfigError(
-                f"{where}: {law.name} gain {name} = {float(v)!r} is out of range "
-                f"(allowed: 0 where the law allows it, or [{GAIN_MIN:g}, {GAIN_MAX:g}])"
+                f"{where}: {law.name} gain {spec.name} = {float(v)!r} is out of range "
+                f"(allowed: {range_text(spec)})"
             )
+
+
+def check_search_bounds(spec: GainSpec, bounds: Any, where: str) -> None:
+    """Search bounds ``[low, high]`` of gain ``spec``: two numbers, ``low < high``, both
+    within :func:`gain_range` (so every point of the box is a gain the toolbox accepts)."""
+    ok = isinstance(bounds, (tuple, list)) and len(bounds) == 2
+    ok = ok and all(isinstance(b, Real) and not isinstance(b, bool) for b in bounds)
+    low, high = gain_range(spec)
+    if not (ok and low <= bounds[0] < bounds[1] <= high):
+        shown = list(bounds) if isinstance(bounds, (tuple, list)) else bounds
+        raise ConfigError(
+            f"{where} = {shown!r} is out of range (allowed: [low, high] with "
+            f"{low:g} <= low < high <= {high:g})"
+        )

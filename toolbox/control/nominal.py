@@ -26,6 +26,7 @@ from toolbox.config_io import require, require_finite, require_real
 from toolbox.control.base import NominalModel
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
+from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 
 
 def nominal_model(
@@ -103,8 +104,8 @@ def _speed_ratio(measured_at: float | None, speed: float | None) -> float:
         raise ConfigError("nominal model: give both measured_at and speed (m/s), or neither")
     if measured_at is None or speed is None:
         return 1.0
-    require_real("nominal model", "measured_at", measured_at, 0.0, open_low=True)
-    require_real("nominal model", "speed", speed, 0.0, open_low=True)
+    require_real("nominal model", "measured_at", measured_at, SPEED_MIN, SPEED_MAX)
+    require_real("nominal model", "speed", speed, SPEED_MIN, SPEED_MAX)
     return float(speed) / float(measured_at)
 
 

@@ -27,6 +27,7 @@ from toolbox.control.actuator import Actuator
 from toolbox.control.base import HeadingLaw, Measurement, NominalModel, Reference
 from toolbox.control.nominal import law_at_speed
 from toolbox.control.ops import Ops
+from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 
 #: The step's inputs, in the order of ``HeadingController.step`` and ``hc_step``.
 INPUTS: tuple[str, ...] = ("psi", "r", "beta", "psi_d", "psi_d_dot", "psi_d_ddot", "speed")
@@ -40,8 +41,8 @@ RATE_MAX = 20.0
 #: Reference accelerations beyond this (rad/s^2) are a broken reference.
 ACCELERATION_MAX = 1e3
 #: Surge speeds the nominal model is scaled to, m/s (the plant's admissible range,
-#: with the commands' floor: at 0 the model's rudder gain vanishes).
-SPEED_RANGE = (1e-3, 10.0)
+#: :data:`~toolbox.plant.params.SPEED_MIN`: at 0 the model's rudder gain vanishes).
+SPEED_RANGE = (SPEED_MIN, SPEED_MAX)
 #: ``(low, high)`` of each input: outside (or NaN), the sample is held.
 INPUT_RANGES: tuple[tuple[float, float], ...] = (
     (-ANGLE_MAX, ANGLE_MAX),

@@ -25,6 +25,11 @@ LAWS: dict[str, type[SuperTwisting] | type[FirstOrderSMC] | type[PID]] = {
 }
 CONTROLLERS = tuple(LAWS)
 
+#: Controller sample rates, Hz, and the sample periods they give, s (the step API's
+#: ``dt`` and the reference model's obey the same range).
+RATE_RANGE_HZ = (0.01, 10000.0)
+PERIOD_RANGE = (1.0 / RATE_RANGE_HZ[1], 1.0 / RATE_RANGE_HZ[0])
+
 _SOSMC = default_values(SuperTwisting)
 _FOSMC = default_values(FirstOrderSMC)
 _PID = default_values(PID)
@@ -91,11 +96,12 @@ class ControllerSettings:
 
     def __post_init__(self) -> None:
         require(self.kind in CONTROLLERS, "controller.kind", self.kind, ", ".join(CONTROLLERS))
+        low, high = RATE_RANGE_HZ
         require(
-            0.01 <= self.rate_hz <= 10000.0,
+            low <= self.rate_hz <= high,
             "controller.rate_hz",
             self.rate_hz,
-            "0.01 <= Hz <= 10000",
+            f"{low:g} <= Hz <= {high:g}",
         )
         require(
             len(self.nominal_scale) == 3,

@@ -25,6 +25,8 @@ from collections.abc import Generator
 import numpy as np
 from numpy.typing import ArrayLike
 
+from toolbox.arrays import real_array
+from toolbox.errors import ConfigError
 from toolbox.optim.result import FloatArray, IterationInfo, OptimizeResult, Recorder
 
 #: What an algorithm yields: a phase label and a batch of candidates, shape (B, D).
@@ -105,16 +107,16 @@ class AskTell:
         ------
         RuntimeError
             When no batch was asked.
-        ValueError
-            When ``costs`` or ``cv`` does not have one value per candidate, or a
-            violation is negative.
+        ConfigError
+            When ``costs`` or ``cv`` is not one real number per candidate, or a
+            violation is negative (nothing is booked then).
         """
         X = self._pending
         if X is None:
             raise RuntimeError(f"{self._recorder.optimizer}: tell() without a pending ask()")
-        f = np.asarray(costs, dtype=float)
+        f = real_array(costs, f"{self._recorder.optimizer}: costs")
         if f.shape != (len(X),):
-            raise ValueError(
+            raise ConfigError(
                 f"objective returned shape {f.shape} for {len(X)} candidates; expected ({len(X)},)"
             )
         info, key = self._recorder.record(self._phase, X, f, cv)

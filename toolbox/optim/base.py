@@ -63,9 +63,11 @@ def check_bounds(bounds: ArrayLike) -> tuple[FloatArray, FloatArray]:
         raise ConfigError(f"bounds: expected numbers of shape (D, 2), got {bounds!r}") from None
     if b.ndim != 2 or b.shape[1] != 2 or b.shape[0] < 1:
         raise ConfigError(f"bounds: expected shape (D, 2) with D >= 1, got {b.shape}")
+    with np.errstate(over="ignore"):
+        span_finite = np.isfinite(b[:, 1] - b[:, 0])
     for i, (low, high) in enumerate(b):
-        if not (np.isfinite(low) and np.isfinite(high)):
-            raise ConfigError(f"bounds[{i}] = ({low}, {high}): both must be finite")
+        if not (np.isfinite(low) and np.isfinite(high) and span_finite[i]):
+            raise ConfigError(f"bounds[{i}] = ({low}, {high}): both and their span must be finite")
         if low >= high:
             raise ConfigError(f"bounds[{i}]: low {low} >= high {high}")
     return b[:, 0].copy(), b[:, 1].copy()
@@ -223,10 +225,13 @@ class Optimizer:
 
         Parameters are those of :meth:`minimize`; they are validated here.
         """
-        require_int(self.name, "history_limit", history_limit, 0)
         low, high = check_bounds(bounds)
         if not isinstance(rng, np.random.Generator):
-            raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+            raise ConfigError(
+                f"{self.name}: rng = {type(rng).__name__} must be a numpy.random.Generator "
+                "(numpy.random.default_rng(seed))"
+            )
+        require_int(self.name, "history_limit", history_limit, 0)
         self.check_budget(budget, len(low))
         x0 = None if initial is None else check_initial(initial, low, high)
         recorder = Recorder(self.name, int(budget), len(low), int(history_limit))
@@ -274,6 +279,10 @@ class Optimizer:
         -------
         OptimizeResult
         """
+        if not callable(fun):
+            raise ConfigError(f"{self.name}: fun = {fun!r:.40} must be a callable objective")
+        if callback is not None and not callable(callback):
+            raise ConfigError(f"{self.name}: callback = {callback!r:.40} must be callable")
         run = self.start(bounds, budget, rng, history_limit, initial)
         while not run.done:
             out = fun(run.ask())

@@ -48,6 +48,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from toolbox.arrays import real_array
+from toolbox.errors import ConfigError
+
 FloatArray = NDArray[np.float64]
 
 #: Feasible costs above this tie with it; equal to the cost the optimizers see for a
@@ -76,18 +79,18 @@ def check_violation(cv: ArrayLike | None, batch: int) -> FloatArray | None:
 
     Raises
     ------
-    ValueError
-        Wrong shape or a negative violation.
+    ConfigError
+        Not real numbers, the wrong shape or a negative violation.
     """
     if cv is None:
         return None
-    v = np.array(cv, dtype=float)  # a copy: the recorder freezes it
+    v = np.array(real_array(cv, "constraint violations"))  # a copy: the recorder freezes it
     if v.shape != (batch,):
-        raise ValueError(
+        raise ConfigError(
             f"constraint returned shape {v.shape} for {batch} candidates; expected ({batch},)"
         )
     if np.any(v < 0.0):
-        raise ValueError(f"constraint violation must be >= 0 (0 = feasible), got min {v.min()}")
+        raise ConfigError(f"constraint violation must be >= 0 (0 = feasible), got min {v.min()}")
     return v
 
 

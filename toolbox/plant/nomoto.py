@@ -196,9 +196,9 @@ def linearise(model: SwayYawModel | Any = None) -> LinearAnalysis:
     ``[plant]`` builds one (``None``: the built-in defaults).
     """
     if not isinstance(model, SwayYawModel):
-        from toolbox.config import Config
+        from toolbox.config import require_config
 
-        model = SwayYawModel.from_settings((model or Config()).plant)
+        model = SwayYawModel.from_settings(require_config(model, "linearise").plant)
     hull = linear_model(model, _hull_dynamics, hull_nlsys(model))
     plant = linear_model(model, _plant_dynamics, plant_nlsys(model))
     with_servo = _named_ss(

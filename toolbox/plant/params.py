@@ -13,6 +13,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from toolbox.config_io import require
 
+#: Range of the surge speed U, m/s: the linearisation degenerates at 0, and the
+#: coefficients are not meant for more than 10 m/s.
+SPEED_MIN, SPEED_MAX = 1e-3, 10.0
+#: Largest rudder position limit, deg (the plant's, the step API's and the export's).
+RUDDER_MAX_DEG = 45.0
+#: Largest amplitude of the yaw disturbance, rad/s^2 (also of a scaled one: a plant of
+#: the ``[uncertainty]`` box or of the campaign's robustness draws).
+AMPLITUDE_MAX = 1.0
+
 
 @dataclass(frozen=True)
 class PlantSettings:
@@ -45,7 +54,12 @@ class PlantSettings:
     current_direction_deg: float = 0.0
 
     def __post_init__(self) -> None:
-        require(0.0 < self.speed <= 10.0, "plant.speed", self.speed, "0 < speed <= 10 m/s")
+        require(
+            SPEED_MIN <= self.speed <= SPEED_MAX,
+            "plant.speed",
+            self.speed,
+            f"{SPEED_MIN:g} <= speed <= {SPEED_MAX:g} m/s",
+        )
         require(
             0.0 < self.rudder_time_constant <= 5.0,
             "plant.rudder_time_constant",
@@ -53,10 +67,10 @@ class PlantSettings:
             "0 < T_delta <= 5 s",
         )
         require(
-            0.0 < self.rudder_max_deg <= 45.0,
+            0.0 < self.rudder_max_deg <= RUDDER_MAX_DEG,
             "plant.rudder_max_deg",
             self.rudder_max_deg,
-            "0 < delta_max <= 45 deg",
+            f"0 < delta_max <= {RUDDER_MAX_DEG:g} deg",
         )
         require(
             self.rudder_rate_max_deg_s > 0.0,
@@ -97,10 +111,10 @@ class DisturbanceSettings:
     def __post_init__(self) -> None:
         require(abs(self.bias) <= 1.0, "disturbance.bias", self.bias, "|bias| <= 1 rad/s^2")
         require(
-            0.0 <= self.amplitude <= 1.0,
+            0.0 <= self.amplitude <= AMPLITUDE_MAX,
             "disturbance.amplitude",
             self.amplitude,
-            "0 <= amplitude <= 1 rad/s^2",
+            f"0 <= amplitude <= {AMPLITUDE_MAX:g} rad/s^2",
         )
         require(0.0 <= self.omega <= 100.0, "disturbance.omega", self.omega, "0..100 rad/s")
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from toolbox.config_io import require
 from toolbox.plant.coefficients import Coefficients
+from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 
 #: Coefficients never perturbed: rigid-body mass and inertia (known by weighing).
 RIGID: tuple[str, ...] = ("m", "Izz")
@@ -58,10 +59,10 @@ class PlantUncertainty:
             _check_range(f"uncertainty.{name}", getattr(self, name), strict=True)
         _check_range("uncertainty.disturbance_scale", self.disturbance_scale, strict=False)
         require(
-            self.speed_range[1] <= 10.0,
+            self.speed_range[0] >= SPEED_MIN and self.speed_range[1] <= SPEED_MAX,
             "uncertainty.speed_range",
             list(self.speed_range),
-            "speeds <= 10 m/s",
+            f"speeds in [{SPEED_MIN:g}, {SPEED_MAX:g}] m/s, plant.speed's range",
         )
 
     @property

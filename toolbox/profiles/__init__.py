@@ -11,6 +11,7 @@ the profile's value. ``sosmc profile NAME`` prints a profile's file.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,10 @@ def profile_path(profile: str) -> Path:
     """The file of a shipped profile's name, or ``profile`` itself as a TOML path."""
     if profile in PROFILES:
         return Path(__file__).with_name(f"{profile}.toml")
+    if not isinstance(profile, (str, os.PathLike)):
+        raise ConfigError(
+            f"profile = {profile!r:.40}: expected {', '.join(PROFILES)} or a .toml file name"
+        )
     path = Path(profile)
     if path.suffix != ".toml" and not path.exists():
         raise ConfigError(

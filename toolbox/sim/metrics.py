@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from toolbox.config_io import require
 from toolbox.control.base import ssa
 from toolbox.sim.closed_loop import Trajectories
+from toolbox.sim.scenarios import DURATION_MAX
 
 Array = NDArray[np.float64]
 Mask = NDArray[np.bool_]
@@ -53,9 +54,13 @@ class MetricSettings:
         require(
             self.settle_floor_deg >= 0, "metrics.settle_floor_deg", self.settle_floor_deg, ">= 0"
         )
-        require(self.final_window > 0, "metrics.final_window", self.final_window, "> 0 s")
-        require(self.steady_window > 0, "metrics.steady_window", self.steady_window, "> 0 s")
-        require(self.hf_cutoff_hz > 0, "metrics.hf_cutoff_hz", self.hf_cutoff_hz, "> 0 Hz")
+        for key in ("final_window", "steady_window"):  # a time within one scenario
+            value = getattr(self, key)
+            allowed = f"0 < s <= {DURATION_MAX:g}, the longest scenario"
+            require(0 < value <= DURATION_MAX, f"metrics.{key}", value, allowed)
+        require(
+            0 < self.hf_cutoff_hz < math.inf, "metrics.hf_cutoff_hz", self.hf_cutoff_hz, "> 0 Hz"
+        )
 
 
 #: Metric names, in the order :func:`compute_metrics` returns them.

@@ -25,6 +25,7 @@ from toolbox.config_io import require_finite, require_real
 from toolbox.control.arguments import check_period, real_number
 from toolbox.control.base import Reference
 from toolbox.control.sample import usable_command
+from toolbox.control.settings import PERIOD_RANGE
 from toolbox.errors import ConfigError
 from toolbox.sim.scenarios import Prefilter, prefilter_step
 
@@ -47,7 +48,7 @@ class ReferenceModel:
     def __init__(
         self, omega: float = 0.5, zeta: float = 1.0, dt: float = 0.01, psi0: float = 0.0
     ) -> None:
-        require_real("ReferenceModel", "dt", dt, 0.0, 1e3, open_low=True)
+        require_real("ReferenceModel", "dt", dt, *PERIOD_RANGE)
         self.prefilter = Prefilter(enabled=True, omega=omega, zeta=zeta)
         self.dt = float(dt)
         Ad, Bd = self.prefilter.discretise(self.dt)

@@ -13,8 +13,9 @@ The command only adds the recording (run folder, plot) and formats this object.
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -22,7 +23,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from toolbox.config import Config
+from toolbox.config import Config, require_config
+from toolbox.config_io import require_seed
+from toolbox.control.arguments import one_row
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
 from toolbox.requirements import (
@@ -33,7 +36,7 @@ from toolbox.requirements import (
     summary,
 )
 from toolbox.sim.closed_loop import Trajectories
-from toolbox.sim.setup import ClosedLoop, build_closed_loop
+from toolbox.sim.setup import ClosedLoop, build_closed_loop, check_trace_memory, scenario_names
 from toolbox.sim.stacked import simulate_scenarios
 
 if TYPE_CHECKING:
@@ -41,16 +44,17 @@ if TYPE_CHECKING:
 
 
 def select_scenarios(
-    available: Mapping[str, Any], configured: tuple[str, ...], choice: str | None
+    available: Mapping[str, Any], configured: tuple[str, ...], choice: Any
 ) -> tuple[str, ...]:
-    """``None`` -> the configured list; ``"all"`` -> every available one; else one known name."""
+    """``None`` -> the configured list; ``"all"`` -> every available one; a known name ->
+    that one; a list of distinct known names -> those (a one-line error otherwise)."""
     if choice is None:
         return configured
     if choice == "all":
         return tuple(dict.fromkeys([*configured, *available]))
-    if choice not in available:
+    if isinstance(choice, str) and choice not in available:
         raise ConfigError(f"unknown scenario '{choice}' (allowed: all, {', '.join(available)})")
-    return (choice,)
+    return scenario_names(available, choice)
 
 
 @dataclass(frozen=True)
@@ -183,7 +187,8 @@ class SimulationResult:
         finally:
             if job is not None:
                 job.reap()
-            draft.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):  # never mask the error that got us here
+                draft.unlink(missing_ok=True)
         return {
             "run_dir": str(rec.run_dir), "mcap": str(rec.mcap_path),
             "rrd": str(rec.rrd_path), "plot": None if png is None else str(png),
@@ -205,8 +210,8 @@ def _batch_of_one(row: Mapping[str, Any]) -> dict[str, np.ndarray]:
 def simulate(
     cfg: Config | None = None,
     controller: str | None = None,
-    gains: ArrayLike | None = None,
-    scenarios: str | None = None,
+    gains: ArrayLike | Mapping[str, float] | None = None,
+    scenarios: str | Sequence[str] | None = None,
     seed: int | None = None,
 ) -> SimulationResult:
     """Simulate one controller over the scenarios of ``cfg``.
@@ -217,18 +222,25 @@ def simulate(
         Configuration (default: the built-in defaults).
     controller : str, optional
         ``sosmc``, ``fosmc`` or ``pid`` (default: ``[controller] kind``).
-    gains : array_like, shape (G,), optional
-        Gains in the law's ``gain_names`` order (default: the configured gains).
-    scenarios : str, optional
-        One scenario name or ``"all"`` (default: ``[simulation] scenarios``).
+    gains : array_like, shape (G,), or mapping, optional
+        Gains in the law's ``gain_names`` order, or by name (default: the configured
+        gains); each within the gain range every command obeys
+        (:func:`~toolbox.control.gains.gain_range`).
+    scenarios : str or sequence of str, optional
+        ``"all"``, one scenario name or a list of names (default: ``[simulation] scenarios``).
     seed : int, optional
         Noise seed (default: ``[simulation] seed``).
+
+    Raises
+    ------
+    ConfigError
+        A bad argument (one line naming it), or traces that would not fit in memory;
+        before anything is simulated.
     """
-    cfg = effective_config(cfg or Config(), controller, scenarios, seed)
+    cfg = effective_config(require_config(cfg, "simulate"), controller, scenarios, seed)
+    check_trace_memory(cfg, 1)
     loop = build_closed_loop(cfg)
-    g = loop.law.check_gains(loop.default_gains if gains is None else gains)
-    if g.shape[0] != 1:
-        raise ConfigError(f"{loop.law.name}: simulate takes one set of gains, got {g.shape[0]}")
+    g = loop.default_gains[None, :] if gains is None else one_row(loop.law, gains, "simulate")
     loop = replace(loop, config=with_gains(cfg, loop.law.name, loop.law.gain_names, g[0]))
     trajs = simulate_scenarios(loop, g)
     holding = holding_p2p(loop.model, cfg.disturbance)
@@ -247,18 +259,15 @@ def simulate(
     return SimulationResult(loop.law.name, named, cfg.simulation.seed, tuple(rows), trajs, loop)
 
 
-def effective_config(
-    cfg: Config, controller: str | None, scenarios: str | None, seed: int | None
-) -> Config:
+def effective_config(cfg: Config, controller: str | None, scenarios: Any, seed: Any) -> Config:
     """``cfg`` with the controller, scenario choice and noise seed of a simulation
     written into it (``[controller] kind``, ``[simulation] scenarios``, ``seed``)."""
     if controller is not None and controller not in CONTROLLERS:
         raise ConfigError(f"unknown controller '{controller}' (allowed: {', '.join(CONTROLLERS)})")
     sim = cfg.simulation
     if seed is not None:
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ConfigError(f"seed = {seed!r} is out of range (allowed: integer >= 0)")
-        sim = replace(sim, seed=seed)
+        require_seed("seed", seed)
+        sim = replace(sim, seed=int(seed))
     sim = replace(sim, scenarios=select_scenarios(sim.available, sim.scenarios, scenarios))
     ctl = cfg.controller if controller is None else replace(cfg.controller, kind=controller)
     return replace(cfg, simulation=sim, controller=ctl)

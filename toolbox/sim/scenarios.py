@@ -17,11 +17,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_real
 from toolbox.errors import ConfigError
 
 Array = NDArray[np.float64]
 KINDS = ("step", "staircase", "sine")
+#: Longest scenario, s (and the longest window a metric may take over one).
+DURATION_MAX = 3600.0
 
 
 @dataclass(frozen=True)
@@ -52,7 +54,12 @@ class Scenario:
     def __post_init__(self) -> None:
         where = f"scenario '{self.name}'"
         require(self.kind in KINDS, f"{where}.kind", self.kind, ", ".join(KINDS))
-        require(0.0 < self.duration <= 3600.0, f"{where}.duration", self.duration, "0 < s <= 3600")
+        require(
+            0.0 < self.duration <= DURATION_MAX,
+            f"{where}.duration",
+            self.duration,
+            f"0 < s <= {DURATION_MAX:g}",
+        )
         if self.kind == "staircase":
             if len(self.levels_deg) == 0 or len(self.levels_deg) != len(self.switch_times):
                 raise ConfigError(
@@ -99,8 +106,8 @@ class Prefilter:
     zeta: float = 1.0
 
     def __post_init__(self) -> None:
-        require(self.omega > 0.0, "simulation.prefilter.omega", self.omega, "> 0 rad/s")
-        require(self.zeta > 0.0, "simulation.prefilter.zeta", self.zeta, "> 0")
+        require_real("simulation.prefilter", "omega", self.omega, 0.0, 1e3, open_low=True)
+        require_real("simulation.prefilter", "zeta", self.zeta, 0.0, 100.0, open_low=True)
 
     def discretise(self, dt: float) -> tuple[Array, Array]:
         """``(Ad (3, 3), Bd (3,))`` of the state ``(psi_d, psi_d_dot, psi_d_ddot)``, the

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_seed
 from toolbox.sim.scenarios import PAPER_SETPOINTS, Prefilter, Scenario
 
 
@@ -28,7 +28,7 @@ class SimulationSettings:
 
     def __post_init__(self) -> None:
         require(0.0 < self.dt <= 0.1, "simulation.dt", self.dt, "0 < dt <= 0.1 s")
-        require(self.seed >= 0, "simulation.seed", self.seed, ">= 0")
+        require_seed("simulation.seed", self.seed)
         require(
             len(self.scenarios) > 0, "simulation.scenarios", self.scenarios, "at least one name"
         )

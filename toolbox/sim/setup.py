@@ -6,16 +6,21 @@ of every scenario (built once, reused for every batch of candidates).
 
 from __future__ import annotations
 
+import math
 import zlib
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from toolbox.config import Config
+from toolbox.config import Config, require_config
 from toolbox.control.base import Array, HeadingLaw
 from toolbox.control.factory import default_gains, make_law
+from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel
-from toolbox.sim.closed_loop import Trajectories, simulate
+from toolbox.resources import check_memory
+from toolbox.sim.closed_loop import TRACE_NAMES, Trajectories, simulate
 from toolbox.sim.metrics import compute_metrics, rudder_limits
 from toolbox.sim.signals import ScenarioSignals, make_signals
 
@@ -35,14 +40,31 @@ class ClosedLoop:
         return default_gains(self.config.controller, self.law.name)
 
     def simulate(self, gains: Array) -> list[Trajectories]:
-        """Simulate a batch of gains (B, G) over every scenario."""
+        """Simulate a batch of gains (B, G) over every scenario (refused up front when
+        the traces would not fit in memory, :func:`check_trace_memory`)."""
         gains = self.law.check_gains(gains)
+        check_trace_memory(self.config, len(gains))
         return [simulate(self.model, self.law, gains, sig) for sig in self.signals]
 
     def metrics(self, trajectories: list[Trajectories]) -> list[dict[str, Array]]:
         """Metrics (each (B,)) for every scenario."""
         limits = rudder_limits(self.model)
         return [compute_metrics(tr, self.config.metrics, *limits) for tr in trajectories]
+
+
+def scenario_names(known: Mapping[str, Any], names: Any) -> tuple[str, ...]:
+    """``names`` (one name, or a list of them) as a tuple of names of ``known`` (the
+    built-in and custom scenarios), each once; a one-line :class:`ConfigError` otherwise."""
+    names = (names,) if isinstance(names, str) else names
+    ok = isinstance(names, (list, tuple)) and len(names) > 0
+    ok = ok and all(isinstance(n, str) and n in known for n in names)
+    if not ok or len(set(names)) != len(names):
+        shown = repr(names) if len(repr(names)) <= 60 else f"a {type(names).__name__}"
+        raise ConfigError(
+            f"scenarios = {shown}: expected a scenario name or a list of distinct names "
+            f"(allowed: {', '.join(known)})"
+        )
+    return tuple(names)
 
 
 def scenario_rng(seed: int, name: str) -> np.random.Generator:
@@ -55,10 +77,11 @@ def build_closed_loop(
     cfg: Config, controller: str | None = None, scenarios: tuple[str, ...] | None = None
 ) -> ClosedLoop:
     """Build the closed loop for ``cfg`` (optionally another controller or scenario list)."""
+    cfg = require_config(cfg, "build_closed_loop")
+    sim = cfg.simulation
+    names = sim.scenarios if scenarios is None else scenario_names(sim.available, scenarios)
     model = SwayYawModel.from_settings(cfg.plant)
     law = make_law(cfg.controller, model, controller)
-    sim = cfg.simulation
-    names = scenarios or sim.scenarios
     available = sim.available
     signals = tuple(
         make_signals(
@@ -74,3 +97,16 @@ def build_closed_loop(
         for n in names
     )
     return ClosedLoop(cfg, model, law, signals)
+
+
+def check_trace_memory(cfg: Config, batch: int, steps: int | None = None) -> None:
+    """Refuse up front a simulation whose traces would not fit in memory.
+
+    The estimate is ``batch`` candidates x ``steps`` (default: the longest
+    scenario of ``cfg`` over ``simulation.dt``) x every trace, float64.
+    """
+    sim = cfg.simulation
+    if steps is None:
+        steps = max(math.ceil(sc.duration / sim.dt) for sc in sim.available.values())
+    estimate = 8.0 * batch * steps * (len(TRACE_NAMES) + 4)
+    check_memory(estimate, f"{batch} candidate(s) x {steps:.3g} steps (simulation.dt = {sim.dt!r})")

@@ -22,9 +22,11 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from toolbox.config import Config
+from toolbox.config import Config, require_config
+from toolbox.control.arguments import one_row
 from toolbox.control.base import NominalModel
 from toolbox.control.factory import default_gains, make_law
+from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel
 from toolbox.symbolic.conditions import (
     PhiBound,
@@ -174,11 +176,15 @@ def check_conditions(
         Read and store the report (without ``box``) in the on-disk cache
         (:mod:`toolbox.symbolic.report_cache`); ``False`` always computes.
     """
-    cfg = cfg or Config()
+    cfg = require_config(cfg, "check_conditions")
+    for key, value in (("box", box), ("cache", cache)):
+        if not isinstance(value, bool):
+            raise ConfigError(f"check_conditions: {key} = {value!r:.40} must be True or False")
     env = envelope if isinstance(envelope, Envelope) else load_envelope(envelope)
     model, der = derivation_for(cfg)
     law = make_law(cfg.controller, model, "sosmc")
-    g = law.check_gains(default_gains(cfg.controller, "sosmc") if gains is None else gains)
+    chosen = default_gains(cfg.controller, "sosmc") if gains is None else gains
+    g = one_row(law, chosen, "check_conditions")
     lam, mu1, mu2, wt = (float(v) for v in g[0])
     # serialised, not printed: CasADi prints constants to 6 digits, which would let
     # two plants a hair apart share an entry

@@ -23,6 +23,7 @@ from functools import partial
 import numpy as np
 from numpy.typing import ArrayLike
 
+from toolbox.config_io import require_int
 from toolbox.errors import ConfigError
 from toolbox.optim.feasibility import Scored
 from toolbox.sim.compiled import (
@@ -60,8 +61,8 @@ def make_evaluator(
     """
     if backend not in BACKENDS:
         raise ConfigError(f"backend '{backend}' is unknown (allowed: {', '.join(BACKENDS)})")
-    if threads is not None and threads < 1:
-        raise ConfigError(f"threads = {threads!r} is out of range (allowed: >= 1)")
+    if threads is not None:
+        require_int("tuning", "threads", threads, 1)
     if backend == "compiled" or (backend == "auto" and compiled_available(loop)):
         extra = {} if threads is None else {"threads": threads}
         return CompiledSimulator(loop, **extra).run, "compiled"

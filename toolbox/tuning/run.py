@@ -19,11 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from toolbox.config import Config
+from toolbox.config import Config, require_config
+from toolbox.config_io import override
 from toolbox.errors import ConfigError, ToolboxError
 from toolbox.optim.registry import make_optimizer
 from toolbox.optim.result import IterationInfo
-from toolbox.sim.setup import build_closed_loop
+from toolbox.sim.setup import build_closed_loop, check_trace_memory
 from toolbox.tuning.objective import (
     BACKENDS,
     Constraint,
@@ -44,9 +45,11 @@ from toolbox.tuning.space import make_space
 
 
 def resolve(cfg: Config, **overrides: Any) -> Config:
-    """``cfg`` with the non-None ``[tuning]`` overrides applied (validated)."""
-    given = {k: v for k, v in overrides.items() if v is not None}
-    return replace(cfg, tuning=replace(cfg.tuning, **given)) if given else cfg
+    """``cfg`` with the non-None ``[tuning]`` overrides applied (types and ranges
+    checked as a config file's are: a one-line :class:`ConfigError`)."""
+    cfg = require_config(cfg, "tune")
+    tuning = override(cfg.tuning, "tuning", **overrides)
+    return cfg if tuning is cfg.tuning else replace(cfg, tuning=tuning)
 
 
 def make_objective(
@@ -96,13 +99,18 @@ def check_tuning(
     ConfigError
         One line naming the culprit.
     """
+    cfg = require_config(cfg, "tune")
     if backend not in BACKENDS:
-        raise ConfigError(f"backend '{backend}' is unknown (allowed: {', '.join(BACKENDS)})")
-    make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
+        raise ConfigError(f"backend {backend!r} is unknown (allowed: {', '.join(BACKENDS)})")
+    optimizer = make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
     if constraint is None:
         constraint = requirement_constraint(cfg)
+    elif not callable(constraint):
+        raise ConfigError(f"tune: constraint = {constraint!r:.40} must be callable")
+    check_trace_memory(cfg, cfg.tuning.population)
     objective = make_objective(cfg, controller, None, backend, threads, constraint)
     objective.loop.law.check_gains(objective.space.fixed)
+    optimizer.check_budget(cfg.tuning.budget, len(objective.space.bounds))
     return objective
 
 
@@ -164,8 +172,12 @@ def tune(
         cfg, optimizer=optimizer, space=space, budget=budget, population=population, seed=seed
     )
     t = cfg.tuning
+    if callback is not None and not callable(callback):
+        raise ConfigError(f"tune: callback = {callback!r:.40} must be callable")
     if objective is None:
         objective = check_tuning(cfg, controller, backend, threads, constraint)
+    elif not isinstance(objective, TuningObjective):
+        raise ConfigError(f"tune: objective = {objective!r:.40} must be what check_tuning returns")
     opt = make_optimizer(t.optimizer, population=t.population)
     start = time.perf_counter()
     res = opt.minimize(

@@ -11,13 +11,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_seed
 from toolbox.control.fosmc import FirstOrderSMC
-from toolbox.control.gains import HasGains, default_bounds
+from toolbox.control.gains import HasGains, check_search_bounds, default_bounds
 from toolbox.control.pid import PID
 from toolbox.control.settings import LAWS
 from toolbox.control.sosmc import SuperTwisting
 from toolbox.optim.registry import BASELINES, OPTIMIZERS
+from toolbox.optim.result import NONFINITE_PENALTY
 
 #: Search spaces: ``paper`` (wt alone, super-twisting only) and ``full`` (every gain).
 SPACES = ("paper", "full", "reduced")
@@ -46,7 +47,12 @@ class ObjectiveSettings:
 
     def __post_init__(self) -> None:
         require(0.0 <= self.rho <= 10.0, "objective.rho", self.rho, "0 <= rho <= 10")
-        require(self.penalty >= 1.0e5, "objective.penalty", self.penalty, ">= 1e5")
+        require(
+            1.0e5 <= self.penalty <= NONFINITE_PENALTY,
+            "objective.penalty",
+            self.penalty,
+            f"1e5 <= penalty <= {NONFINITE_PENALTY:g}, the optimizers' cost of a non-finite one",
+        )
 
 
 def bounds_of(section: Any, law: HasGains) -> dict[str, tuple[float, float]]:
@@ -55,15 +61,11 @@ def bounds_of(section: Any, law: HasGains) -> dict[str, tuple[float, float]]:
 
 
 def check_bounds(section: Any, law: HasGains, key: str) -> None:
-    """Every ``<gain>_bounds`` of ``section`` is ``[low, high]`` within the gain's sign rule."""
+    """Every ``<gain>_bounds`` of ``section`` is ``[low, high]`` within the gain's range
+    (:func:`~toolbox.control.gains.gain_range`: the range every gain obeys)."""
     for spec in law.gain_specs:
         b = getattr(section, f"{spec.name}_bounds")
-        where = f"{key}.{spec.name}_bounds"
-        require(len(b) == 2, where, b, "[low, high]")
-        if spec.strictly_positive:
-            require(0.0 < b[0] < b[1], where, b, "0 < low < high")
-        else:
-            require(0.0 <= b[0] < b[1], where, b, "0 <= low < high")
+        check_search_bounds(spec, b, f"{key}.{spec.name}_bounds")
 
 
 @dataclass(frozen=True)
@@ -126,7 +128,7 @@ class TuningSettings:
         require(self.space in SPACES, "tuning.space", self.space, ", ".join(SPACES))
         require(self.budget >= 1, "tuning.budget", self.budget, ">= 1")
         require(self.population >= 1, "tuning.population", self.population, ">= 1")
-        require(self.seed >= 0, "tuning.seed", self.seed, ">= 0")
+        require_seed("tuning.seed", self.seed)
         require(self.history_limit >= 0, "tuning.history_limit", self.history_limit, ">= 0")
         check_bounds(self, SuperTwisting, "tuning")
 
@@ -198,7 +200,7 @@ class RobustSettings:
         require(
             0.0 < self.cvar_alpha <= 1.0, "robust.cvar_alpha", self.cvar_alpha, "0 < alpha <= 1"
         )
-        require(self.seed >= 0, "robust.seed", self.seed, ">= 0")
+        require_seed("robust.seed", self.seed)
         for key in ("oos_noise_seeds", "oos_members"):
             value = getattr(self, key)
             require(0 <= value <= 1000, f"robust.{key}", value, "0 <= value <= 1000")

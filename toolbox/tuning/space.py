@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.control.gains import HasGains, gain_names
+from toolbox.control.gains import HasGains, check_search_bounds, gain_names
 from toolbox.errors import ConfigError
 from toolbox.tuning.settings import SPACES, TuningSettings
 
@@ -102,6 +102,10 @@ def make_space(
         _, factor, scaled = REDUCED_GAINS[law.name]
         lo, hi = box[factor]
         box.update({n: (box[n][0] * lo, box[n][1] * hi) for n in scaled})
+        specs = {spec.name: spec for spec in law.gain_specs}
+        for n in scaled:  # products of two boxes in range may leave it
+            where = f"tuning: the reduced space's {factor} {n} ({n}_bounds x {factor}_bounds)"
+            check_search_bounds(specs[n], box[n], where)
         values[gain_names(law).index(factor)] = 1.0
     bounds = np.array([box[n] for n in names], dtype=float)
     return SearchSpace(name, gain_names(law), names, bounds, values)

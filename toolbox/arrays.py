@@ -1,0 +1,43 @@
+"""Arrays handed in by a user: real numbers of the expected shape, or a one-line error.
+
+numpy turns almost anything into a float array (``"1.5"`` into 1.5, ``True`` into
+1.0, a complex number with a warning) or fails with its own message; the front
+doors of the toolbox use :func:`real_array` instead, so a string, bool or complex
+value is a :class:`~toolbox.errors.ConfigError` naming the argument.
+"""
+
+from __future__ import annotations
+
+from numbers import Real
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toolbox.errors import ConfigError
+
+
+def real_array(values: Any, what: str) -> NDArray[np.float64]:
+    """``values`` as a float array if every entry is a real number (not a string, bool
+    or complex); a one-line :class:`ConfigError` naming ``what`` otherwise."""
+    try:
+        raw = np.asarray(values)
+        ok = raw.dtype.kind in "iuf" or (
+            raw.dtype.kind == "O"
+            and all(isinstance(v, Real) and not isinstance(v, bool) for v in raw.flat)
+        )
+        if ok:
+            return np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):  # ragged nesting
+        pass
+    text = repr(values) if len(repr(values)) <= 40 else f"a {type(values).__name__}"
+    raise ConfigError(f"{what} = {text} must be real numbers")
+
+
+def real_vector(values: Any, size: int, what: str) -> NDArray[np.float64]:
+    """``values`` as a float array of shape ``(size,)`` (:func:`real_array`), or a one-line
+    :class:`ConfigError` naming ``what`` and the shape it has."""
+    v = real_array(values, what)
+    if v.shape != (size,):
+        raise ConfigError(f"{what}: expected shape ({size},), got {v.shape}")
+    return v
