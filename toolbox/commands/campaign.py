@@ -30,8 +30,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="paper, full, reduced, both (paper and full, the default) or all",
     )
-    add("--budget", type=int, default=None, help="FEs per run (default: [tuning] budget)")
-    add("--population", type=int, default=None, help="population (default: [tuning])")
+    add(
+        "--budget",
+        type=int,
+        default=None,
+        help="FEs per run; 0 (as [campaign] budget = 0) or none: the [tuning] budget",
+    )
+    add("--population", type=int, default=None,
+        help="population of every run; 0 (as [campaign] population = 0) or none: the "
+        "[tuning] population")  # fmt: skip
     add("--ladder", type=int, nargs="+", default=None, metavar="FES",
         help="also run every task at these budgets, e.g. 200 1000 2000")  # fmt: skip
     add("--draws", type=int, default=None, help="robustness Monte Carlo draws (default 40)")
@@ -121,6 +128,11 @@ def run(args: argparse.Namespace) -> int:
     _check_size(cfg, settings.resolved(cfg.tuning, args.quick))
     folder = args.out or default_folder(cfg, settings, args.quick, args.logs)
     executor = make_executor(settings.workers, args.scheduler)
+    try:
+        executor.connect()  # an unreachable scheduler is refused before the folder exists
+    except BaseException:
+        executor.close()
+        raise
     progress = _progress if not args.json and sys.stderr.isatty() else None
     guard = InterruptGuard(once=True)
     guard.install()
@@ -149,10 +161,15 @@ def _check_size(cfg: Any, s: Any) -> None:
     """Refuse up front a campaign whose workers, tasks or draws would exhaust memory."""
     from toolbox.commands.checks import check_memory
     from toolbox.commands.common import check_trace_memory
+    from toolbox.resources import check_steps
+    from toolbox.tuning.size import steps_per_evaluation
 
     check_memory(s.workers * WORKER_BYTES, f"--workers {s.workers}")
     tasks = len(s.optimizers) * len(s.spaces) * s.seeds
     check_memory(tasks * (TASK_BYTES + 16.0 * s.budget), f"{tasks} tuning tasks")
+    runs = tasks * (1 + len(s.baselines) / len(s.optimizers))
+    fes = runs * (s.budget + sum(s.budget_ladder))
+    check_steps(fes * steps_per_evaluation(cfg), f"the campaign ({fes:.3g} FEs)")
     check_trace_memory(cfg, s.population)
     check_trace_memory(cfg, s.robust_draws)
 

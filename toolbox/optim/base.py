@@ -28,7 +28,14 @@ from toolbox.config_io import require_int, require_real
 from toolbox.errors import ConfigError
 from toolbox.optim.ask_tell import AskTell, Proposal, Search
 from toolbox.optim.feasibility import Scored
-from toolbox.optim.result import FloatArray, IterationInfo, OptimizeResult, Recorder
+from toolbox.optim.result import (
+    FloatArray,
+    IterationInfo,
+    OptimizeResult,
+    Recorder,
+    history_bytes,
+)
+from toolbox.resources import check_memory
 
 __all__ = [
     "AskTell", "Objective", "Optimizer", "Proposal", "Scored", "Search", "check_bounds",
@@ -213,6 +220,17 @@ class Optimizer:
                 f"{self.name}: budget = {budget} is below the initial population ({init})"
             )
 
+    def check_run(self, budget: int, dim: int, history_limit: int = 0) -> None:
+        """What :meth:`start` checks of a run before it begins: the budget covers the
+        initial batch in ``dim`` dimensions and the history it keeps fits in memory
+        (a one-line :class:`ConfigError` otherwise)."""
+        require_int(self.name, "history_limit", history_limit, 0)
+        self.check_budget(budget, dim)
+        check_memory(
+            history_bytes(budget, dim, history_limit, self.initial_size(dim)),
+            f"{self.name}: budget = {budget} FEs (history_limit = {history_limit})",
+        )
+
     def start(
         self,
         bounds: ArrayLike,
@@ -231,8 +249,7 @@ class Optimizer:
                 f"{self.name}: rng = {type(rng).__name__} must be a numpy.random.Generator "
                 "(numpy.random.default_rng(seed))"
             )
-        require_int(self.name, "history_limit", history_limit, 0)
-        self.check_budget(budget, len(low))
+        self.check_run(budget, len(low), history_limit)
         x0 = None if initial is None else check_initial(initial, low, high)
         recorder = Recorder(self.name, int(budget), len(low), int(history_limit))
         ctx = SearchContext(low, high, rng, recorder, x0)

@@ -163,6 +163,18 @@ class IterationInfo:
     violations: FloatArray | None = None
 
 
+#: Bytes a run keeps per kept candidate (point, cost, violation, flag; twice, as the
+#: result concatenates them) and per batch (one row of the best-so-far curve).
+CANDIDATE_BYTES, BATCH_BYTES = 2 * 8 * 2 + 2, 200
+
+
+def history_bytes(budget: int, dim: int, history_limit: int, batch: int) -> float:
+    """Memory a run of ``budget`` FEs in ``dim`` dimensions keeps, bytes (an estimate,
+    with batches of ``batch`` candidates; ``history_limit`` 0 keeps every candidate)."""
+    kept = budget if history_limit == 0 else min(budget, history_limit)
+    return kept * (CANDIDATE_BYTES + 16.0 * dim) + BATCH_BYTES * budget / max(1, batch)
+
+
 class Recorder:
     """Counts FEs, replaces non-finite costs, tracks the best point and keeps the history.
 

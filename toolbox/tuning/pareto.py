@@ -60,12 +60,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolbox.config import Config
+from toolbox.config_io import require_int
 from toolbox.control.gains import gains_to_dict
 from toolbox.errors import ConfigError
 from toolbox.optim.registry import make_optimizer
+from toolbox.resources import check_memory
 from toolbox.tuning.objective import TuningObjective
 from toolbox.tuning.pareto_result import EFFORT, ParetoPoint, ParetoResult, non_dominated, select
 from toolbox.tuning.run import check_tuning, resolve
+from toolbox.tuning.size import check_size
 from toolbox.tuning.sweep import Logged, effort_span, eps_violation, sweep_objective, warm_start
 
 __all__ = ["ParetoPoint", "ParetoResult", "eps_violation", "pareto"]
@@ -89,14 +92,25 @@ def effort_grid(lo: float, hi: float, points: int) -> list[float]:
 
 def check_sweep(cfg: Config, points: int) -> None:
     """Refuse a sweep of fewer than :data:`MIN_POINTS` points or runs below one population."""
-    if points < MIN_POINTS:
-        raise ConfigError(f"points = {points} is out of range (allowed: >= {MIN_POINTS})")
+    require_int("pareto", "points", points, MIN_POINTS)
     t = cfg.tuning
     if t.budget < t.population:
         raise ConfigError(
             f"budget = {t.budget} is too small: each run needs at least one population "
             f"({t.population} FEs)"
         )
+
+
+def check_sweep_size(cfg: Config, base: TuningObjective, points: int) -> None:
+    """Refuse up front a sweep that could not finish: its ``points + 2`` runs
+    (:func:`~toolbox.tuning.size.check_size`) and its archive of every evaluated
+    design (:class:`~toolbox.tuning.sweep.Logged`) in memory."""
+    t, dim = cfg.tuning, len(base.space.bounds)
+    optimizer = make_optimizer(t.optimizer, population=t.population)
+    check_size(cfg, optimizer, dim, runs=points + 2)
+    rows = float(points + 2) * t.budget
+    what = f"the sweep's archive ({points + 2} runs x {t.budget} FEs)"
+    check_memory(rows * Logged.row_bytes(dim, len(base.space.fixed)), what)
 
 
 @dataclass(frozen=True)
@@ -225,7 +239,10 @@ def pareto(
     """
     cfg = resolve(cfg, optimizer=optimizer, budget=budget, population=population, seed=seed)
     check_sweep(cfg, points)
+    if not isinstance(candidates, bool):
+        raise ConfigError(f"pareto: candidates = {candidates!r:.40} must be True or False")
     base = check_tuning(cfg, controller, backend, threads)
+    check_sweep_size(cfg, base, points)
     t, start = cfg.tuning, time.perf_counter()
     sweep = Sweep(cfg, base, run_seeds(t.seed, points + 2))
     first = sweep.run("min_cost")

@@ -41,6 +41,7 @@ from toolbox.tuning.scores import (
     tuning_seeds,
     with_noise_seed,
 )
+from toolbox.tuning.size import check_size
 from toolbox.tuning.space import make_space
 
 
@@ -110,7 +111,7 @@ def check_tuning(
     check_trace_memory(cfg, cfg.tuning.population)
     objective = make_objective(cfg, controller, None, backend, threads, constraint)
     objective.loop.law.check_gains(objective.space.fixed)
-    optimizer.check_budget(cfg.tuning.budget, len(objective.space.bounds))
+    check_size(cfg, optimizer, len(objective.space.bounds))
     return objective
 
 

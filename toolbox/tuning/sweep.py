@@ -54,6 +54,12 @@ class Logged:
     req_violation: Array
     constrained: bool
 
+    @staticmethod
+    def row_bytes(dim: int, n_gains: int) -> float:
+        """Memory of one evaluated design in an archive, bytes (twice its floats: the
+        archive is concatenated anew before every run)."""
+        return 2 * 8.0 * (dim + n_gains + 4)
+
     @classmethod
     def concat(cls, logs: Sequence[Logged], dim: int, n_gains: int) -> Logged:
         """The batches ``logs`` as one archive (empty arrays of width ``dim``, ``n_gains``
