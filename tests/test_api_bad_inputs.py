@@ -227,3 +227,143 @@ def test_a_bad_heading_command_does_not_poison_the_reference_model() -> None:
     assert ctrl.reference(math.nan) == (0.0, 0.0, 0.0) and ctrl.fault == ("psi_cmd",)
     assert ctrl.reference(0.4) == (0.4, 0.0, 0.0) and ctrl.fault == ()
     assert ctrl.reference(math.inf) == (0.4, 0.0, 0.0) and ctrl.fault == ("psi_cmd",)
+
+
+# --- the rest of the Python front door: the same promise as the command line ----------
+
+CFG = toolbox.Config()
+RNG = np.random.default_rng(0)
+
+
+def _tell_strings() -> Any:
+    run = toolbox.make_optimizer("sar").start([[0.0, 1.0]], 100, RNG)
+    return run.tell(["a"] * len(run.ask()))
+
+
+def _file(tmp: Path, name: str, text: str) -> str:
+    (tmp / name).write_text(text)
+    return str(tmp / name)
+
+
+#: (culprit named in the message, call); each raises before anything is made.
+FRONT_DOOR: list[tuple[str, Callable[[], Any]]] = [
+    # wrong types and shapes (family 2)
+    ("gains", lambda: toolbox.simulate(gains="1,1,1,1")),
+    ("gains", lambda: toolbox.simulate(gains=["a", "b", "c", "d"])),
+    ("mu1", lambda: toolbox.simulate(gains={"lam": 1.0})),
+    ("4 gains", lambda: toolbox.simulate(gains=[1.0, 1.0, 1.0])),
+    ("batch of 2", lambda: toolbox.simulate(gains=[[1.0, 1.0, 1.0, 1.0]] * 2)),
+    ("scenarios", lambda: toolbox.simulate(scenarios=["setpoint1", "setpoint1"])),
+    ("scenarios", lambda: toolbox.simulate(scenarios=1)),
+    ("nope", lambda: toolbox.simulate(scenarios=["nope"])),
+    ("cfg", lambda: toolbox.simulate({})),
+    ("cfg", lambda: toolbox.simulate("engineering")),  # type: ignore[arg-type]
+    ("cfg", lambda: toolbox.simulate(0)),  # type: ignore[arg-type]
+    ("seed", lambda: toolbox.simulate(seed="0")),  # type: ignore[arg-type]
+    ("seed", lambda: toolbox.simulate(seed=2**70)),
+    ("budget", lambda: toolbox.tune(CFG, budget="40")),  # type: ignore[arg-type]
+    ("budget", lambda: toolbox.tune(CFG, budget=40.0)),  # type: ignore[arg-type]
+    ("population", lambda: toolbox.tune(CFG, population="20")),  # type: ignore[arg-type]
+    ("seed", lambda: toolbox.tune(CFG, seed=1.5)),  # type: ignore[arg-type]
+    ("optimizer", lambda: toolbox.tune(CFG, optimizer=1)),  # type: ignore[arg-type]
+    ("threads", lambda: toolbox.tune(CFG, budget=40, threads="2")),  # type: ignore[arg-type]
+    ("callback", lambda: toolbox.tune(CFG, budget=40, callback=1)),  # type: ignore[arg-type]
+    ("constraint", lambda: toolbox.tune(CFG, budget=40, constraint=1)),  # type: ignore[arg-type]
+    ("objective", lambda: toolbox.tune(CFG, budget=40, objective=1)),  # type: ignore[arg-type]
+    ("cfg", lambda: toolbox.tune({})),  # type: ignore[arg-type]
+    ("cfg", lambda: toolbox.tune("paper")),  # type: ignore[arg-type]
+    ("cfg", lambda: toolbox.linearise("x")),
+    ("cfg", lambda: toolbox.build_closed_loop({})),  # type: ignore[arg-type]
+    ("scenarios", lambda: toolbox.build_closed_loop(CFG, None, ("nope",))),
+    ("gains", lambda: toolbox.check_conditions(gains="1,1,1,1")),
+    ("cfg", lambda: toolbox.check_conditions({})),  # type: ignore[arg-type]
+    ("box", lambda: toolbox.check_conditions(box="yes")),  # type: ignore[arg-type]
+    ("envelope file", lambda: toolbox.check_conditions(envelope=1)),  # type: ignore[arg-type]
+    ("plant", lambda: toolbox.Config(plant={})),  # type: ignore[arg-type]
+    ("config file", lambda: toolbox.load_config(1)),  # type: ignore[arg-type]
+    ("profile", lambda: toolbox.load_profile(1)),  # type: ignore[arg-type]
+    ("Generator", lambda: toolbox.make_optimizer("sar").start([[0, 1]], 100, 0)),  # type: ignore[arg-type]
+    ("fun", lambda: toolbox.make_optimizer("sar").minimize(None, [[0, 1]], 100, RNG)),  # type: ignore[arg-type]
+    ("costs", _tell_strings),
+    ("bounds[0]", lambda: toolbox.make_optimizer("sar").start([[-1e308, 1e308]], 100, RNG)),
+    ("topic", lambda: toolbox.load_topic(".", 1)),  # type: ignore[arg-type]
+    ("sources", lambda: toolbox.load_topic(1, "/auv/state")),  # type: ignore[arg-type]
+    ("start", lambda: toolbox.load_topic(".", "/auv/state", start="a")),  # type: ignore[arg-type]
+    ("errors", lambda: toolbox.runs_table(".", errors="x")),  # type: ignore[arg-type]
+    ("zeta", lambda: toolbox.ReferenceModel(zeta="a")),  # type: ignore[arg-type]
+    # gains and values outside their one range (family 4)
+    ("lam", lambda: toolbox.simulate(gains=[1e300, 1.0, 1.0, 1.0])),
+    ("lam", lambda: toolbox.simulate(gains=[1e-300, 1.0, 1.0, 1.0])),
+    ("kd", lambda: toolbox.simulate(controller="pid", gains=[1.5, 0.3, 2e6])),
+    ("lam", lambda: toolbox.check_conditions(gains=[1e300] * 4)),
+    ("lam", lambda: toolbox.check_conditions(gains=[1e-300] * 4)),
+    ("delta_max", lambda: toolbox.Actuator(math.radians(60.0))),
+    ("dt", lambda: toolbox.ReferenceModel(dt=500.0)),
+    ("nominal_speed", lambda: HeadingController(sosmc().law, SOSMC, nominal_speed=50.0)),
+    ("measured_at", lambda: sosmc(measured_at=1e-9)),
+    # requests that could not finish, and budgets below the first batch (families 3, 5)
+    ("budget = 1", lambda: toolbox.tune(CFG, budget=1)),
+    ("budget = 100000000000000000000", lambda: toolbox.tune(CFG, budget=10**20)),
+    ("1000000000 candidate", lambda: toolbox.tune(CFG, population=10**9)),
+    ("candidate(s)", lambda: toolbox.build_closed_loop(CFG).simulate(np.ones((10**6, 4)))),
+    (
+        "budget = 100000000000000000000",
+        lambda: toolbox.make_optimizer("sar").start([[0, 1]], 10**20, RNG),
+    ),
+]
+
+
+@pytest.mark.parametrize(("culprit", "call"), FRONT_DOOR, ids=[c for c, _ in FRONT_DOOR])
+def test_the_python_front_door_refuses_in_one_line_and_makes_nothing(
+    culprit: str, call: Callable[[], Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    _one_line_error(call, culprit)
+    assert os.listdir(tmp_path) == []
+
+
+#: (config file text, culprit): one range per quantity, read by load_config.
+RANGES = [
+    ("[tuning.pid]\nkp_bounds = [0.1, inf]\n", "tuning.pid.kp_bounds"),
+    ("[tuning.pid]\nkp_bounds = [0.1, 1e300]\n", "tuning.pid.kp_bounds"),
+    ("[tuning.pid]\nki_bounds = [0.0, 2e6]\n", "tuning.pid.ki_bounds"),
+    ("[tuning]\nlam_bounds = [1e-9, 3.0]\n", "tuning.lam_bounds"),
+    ("[controller.sosmc]\nlam = 1e300\n", "controller.sosmc"),
+    ("[controller.fosmc]\nphi = 1e-9\n", "controller.fosmc"),
+    ("[objective]\npenalty = inf\n", "objective.penalty"),
+    ("[objective]\npenalty = 1e31\n", "objective.penalty"),
+    ("[metrics]\nfinal_window = 1e9\n", "metrics.final_window"),
+    ("[metrics]\nsteady_window = 3601.0\n", "metrics.steady_window"),
+    ("[plant]\nspeed = 1e-4\n", "plant.speed"),
+    ("[uncertainty]\nspeed_range = [0.0001, 2.0]\n", "uncertainty.speed_range"),
+    ("[campaign]\nspeed_range = [1.0, 11.0]\n", "campaign.speed_range"),
+    ("[campaign]\ndisturbance_scale = [0.0, 30.0]\n", "campaign.disturbance_scale"),
+    ("[simulation]\nseed = 9223372036854775808\n", "simulation.seed"),
+    ("[tuning]\nseed = -1\n", "tuning.seed"),
+    ("[simulation.prefilter]\nzeta = nan\n", "zeta"),
+]
+
+
+@pytest.mark.parametrize(("text", "culprit"), RANGES, ids=[c for _, c in RANGES])
+def test_a_config_outside_the_one_range_is_refused_naming_file_and_key(
+    text: str, culprit: str, tmp_path: Path
+) -> None:
+    path = _file(tmp_path, "bad.toml", text)
+    message = _one_line_error(lambda: toolbox.load_config(path), culprit)
+    assert message.startswith(path)
+
+
+def test_every_point_of_a_search_box_is_a_gain_the_toolbox_accepts() -> None:
+    """Search bounds obey the gain range, so a tuned design is always one that
+    simulate and the export accept: PID's ki may be exactly 0 or tiny (a gain that may
+    be 0 ranges over [0, 1e6]), a strictly positive gain may not be tiny."""
+    from toolbox.control.gains import gain_range
+    from toolbox.control.settings import LAWS
+
+    for law in LAWS.values():
+        for spec in law.gain_specs:
+            low, high = gain_range(spec)
+            assert low <= spec.bounds[0] < spec.bounds[1] <= high
+            assert low == (1e-6 if spec.strictly_positive else 0.0)
+    res = toolbox.simulate(controller="pid", gains=[1.5, 1e-9, 0.0], scenarios="setpoint1")
+    assert res.gains["ki"] == 1e-9

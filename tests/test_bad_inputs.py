@@ -5,12 +5,23 @@ unreadable configs, names too long for the file system, numbers at the edges of
 the float range, output paths that cannot be written, requests that would
 exhaust memory, tuning inputs that fail validation, and the checks every
 command shares. Every case must fail before any work starts: the ``--logs``
-folder is never created and a folder of recorded runs is left as it was.
+folder is never created and a folder of recorded runs is left as it was. The
+families of ``docs/configuration.md``, "Checks every command shares", each have
+cases: checks before side effects, one range per quantity, absurd requests
+(memory and time), faults of the file system and of recorded files.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -19,95 +30,173 @@ from toolbox.recording.synthetic import record_synthetic_run
 
 LONG = "x" * 300
 
-#: (family, argv); ``{tmp}`` is a folder of prepared files, ``{logs}`` a folder
-#: that must not appear, ``{runs}`` a folder of two recorded runs.
-CASES: list[tuple[str, list[str]]] = [
+#: (family, argv, culprit the message names); ``{tmp}`` is a folder of prepared files,
+#: ``{logs}`` a folder that must not appear, ``{runs}`` a folder of two recorded runs,
+#: ``{ro}`` a folder that cannot be written, ``{cut}`` a run whose run.rrd has no footer.
+CASES: list[tuple[str, list[str], str]] = [
     # a config that is not UTF-8 text, a folder, or missing
-    ("binary config", ["simulate", "--config", "{tmp}/binary.toml"]),
-    ("binary config", ["conditions", "--config", "{tmp}/binary.toml"]),
-    ("binary config", ["tune", "--config", "{tmp}/binary.toml"]),
-    ("binary config", ["nomoto", "--config", "{tmp}/binary.toml"]),
-    ("binary config", ["campaign", "--quick", "--config", "{tmp}/binary.toml"]),
-    ("binary config", ["simulate", "--coefficients", "{tmp}/binary.toml"]),
-    ("binary config", ["conditions", "--envelope", "{tmp}/binary.toml"]),
-    ("config folder", ["simulate", "--config", "{tmp}/folder"]),
-    ("missing config", ["simulate", "--config", "{tmp}/missing.toml"]),
-    ("invalid toml", ["simulate", "--config", "{tmp}/invalid.toml"]),
+    ("binary config", ["simulate", "--config", "{tmp}/binary.toml"], "binary.toml"),
+    ("binary config", ["conditions", "--config", "{tmp}/binary.toml"], "binary.toml"),
+    ("binary config", ["tune", "--config", "{tmp}/binary.toml"], "binary.toml"),
+    ("binary config", ["nomoto", "--config", "{tmp}/binary.toml"], "binary.toml"),
+    ("binary config", ["campaign", "--quick", "--config", "{tmp}/binary.toml"], "binary.toml"),
+    ("binary config", ["simulate", "--coefficients", "{tmp}/binary.toml"], "coefficient file"),
+    ("binary config", ["conditions", "--envelope", "{tmp}/binary.toml"], "envelope file"),
+    ("config folder", ["simulate", "--config", "{tmp}/folder"], "is a folder"),
+    ("missing config", ["simulate", "--config", "{tmp}/missing.toml"], "missing.toml"),
+    ("invalid toml", ["simulate", "--config", "{tmp}/invalid.toml"], "invalid TOML"),
     # names and paths too long for the file system
-    ("long name", ["simulate", "--config", f"{{tmp}}/{LONG}.toml"]),
-    ("long name", ["simulate", "--coefficients", f"{{tmp}}/{LONG}.toml"]),
-    ("long name", ["simulate", "--coefficients", LONG]),
-    ("long name", ["conditions", "--envelope", f"{{tmp}}/{LONG}.toml"]),
-    ("long name", ["simulate", "--logs", f"{{tmp}}/{LONG}"]),
-    ("long name", ["tune", "--logs", f"{{tmp}}/{LONG}"]),
-    ("long name", ["query", "--topic", "/controller/state", "--csv", f"{{tmp}}/{LONG}.csv"]),
-    ("long name", ["campaign", "--quick", "--out", f"{{tmp}}/{LONG}"]),
-    ("long name", ["replay", LONG]),
-    ("long name", ["query", "--topic", "/controller/state", "--run", LONG]),
-    ("long name", ["compare-runs", LONG, "{run1}"]),
-    ("long name", ["runs", "--logs", LONG]),
-    ("long path", ["simulate", "--logs", "{tmp}/" + "/".join(["y" * 200] * 30)]),
+    ("long name", ["simulate", "--config", f"{{tmp}}/{LONG}.toml"], "too long"),
+    ("long name", ["simulate", "--coefficients", f"{{tmp}}/{LONG}.toml"], "too long"),
+    ("long name", ["simulate", "--coefficients", LONG], "coefficient set"),
+    ("long name", ["conditions", "--envelope", f"{{tmp}}/{LONG}.toml"], "too long"),
+    ("long name", ["simulate", "--logs", f"{{tmp}}/{LONG}"], "--logs"),
+    ("long name", ["tune", "--logs", f"{{tmp}}/{LONG}"], "--logs"),
+    (
+        "long name",
+        ["query", "--topic", "/controller/state", "--csv", f"{{tmp}}/{LONG}.csv"],
+        "--csv",
+    ),
+    ("long name", ["campaign", "--quick", "--out", f"{{tmp}}/{LONG}"], "--out"),
+    ("long name", ["replay", LONG], "run xxx"),
+    ("long name", ["query", "--topic", "/controller/state", "--run", LONG], "run xxx"),
+    ("long name", ["compare-runs", LONG, "{run1}"], "run xxx"),
+    ("long name", ["runs", "--logs", LONG], "--logs"),
+    ("long path", ["simulate", "--logs", "{tmp}/" + "/".join(["y" * 200] * 30)], "too long"),
     # numbers at the edges of the float range that pass the option's range check
-    ("float edge", ["simulate", "--speed", "1e-300"]),
-    ("float edge", ["simulate", "--config", "{tmp}/slow_rate.toml"]),
-    ("float edge", ["bench", "--repeats", "1000000000"]),
-    ("float edge", ["nomoto", "--speed", "1e-300"]),
-    ("float edge", ["simulate", "--speed", "1e300"]),
-    ("float edge", ["simulate", "--gains", "1e-300,0.5,1.5,1"]),
-    ("float edge", ["simulate", "--gains", "1e300,1e300,1e300,1e300"]),
-    ("float edge", ["simulate", "--controller", "pid", "--gains", "1e300,0,0"]),
-    ("float edge", ["conditions", "--gains", "1e-300,1e-300,1e-300,1e-300"]),
-    ("float edge", ["conditions", "--gains", "1e300,1e300,1e300,1e300"]),
-    ("float edge", ["conditions", "--gains", "inf,1,1,1"]),
-    ("float edge", ["simulate", "--gains", "nan,1,1,1"]),
-    ("float edge", ["query", "--topic", "/controller/state", "--end", "1e300"]),
-    ("float edge", ["query", "--topic", "/controller/state", "--start=-1e300"]),
-    ("float edge", ["query", "--topic", "/controller/state", "--start", "0", "--end", "inf"]),
+    ("float edge", ["simulate", "--speed", "1e-300"], "--speed"),
+    ("float edge", ["simulate", "--config", "{tmp}/slow_rate.toml"], "controller.rate_hz"),
+    ("float edge", ["bench", "--repeats", "1000000000"], "--repeats"),
+    ("float edge", ["nomoto", "--speed", "1e-300"], "--speed"),
+    ("float edge", ["simulate", "--speed", "1e300"], "--speed"),
+    ("float edge", ["simulate", "--gains", "1e-300,0.5,1.5,1"], "lam"),
+    ("float edge", ["simulate", "--gains", "1e300,1e300,1e300,1e300"], "lam"),
+    ("float edge", ["simulate", "--controller", "pid", "--gains", "1e300,0,0"], "kp"),
+    ("float edge", ["conditions", "--gains", "1e-300,1e-300,1e-300,1e-300"], "lam"),
+    ("float edge", ["conditions", "--gains", "1e300,1e300,1e300,1e300"], "lam"),
+    ("float edge", ["conditions", "--gains", "inf,1,1,1"], "lam"),
+    ("float edge", ["simulate", "--gains", "nan,1,1,1"], "lam"),
+    ("float edge", ["query", "--topic", "/controller/state", "--end", "1e300"], "end"),
+    ("float edge", ["query", "--topic", "/controller/state", "--start=-1e300"], "start"),
+    (
+        "float edge",
+        ["query", "--topic", "/controller/state", "--start", "0", "--end", "inf"],
+        "end",
+    ),
     # output paths that are folders, files or in missing folders, checked up front
-    ("output path", ["query", "--topic", "/controller/state", "--csv", "{tmp}/folder"]),
-    ("output path", ["query", "--topic", "/controller/state", "--csv", "{tmp}/file/x.csv"]),
-    ("output path", ["query", "--topic", "/controller/state", "--csv", "{tmp}/missing/x.csv"]),
-    ("output path", ["campaign", "--quick", "--out", "{tmp}/file"]),
-    ("output path", ["campaign", "--quick", "--out", "{tmp}/file/sub"]),
-    ("output path", ["campaign", "--quick", "--report", "{tmp}/folder"]),
-    ("output path", ["campaign", "--quick", "--report", "{tmp}/file/report.md"]),
-    ("output path", ["compare-runs", "{run0}", "{run1}", "--out", "{tmp}/folder"]),
-    ("output path", ["compare-runs", "{run0}", "{run1}", "--out", "{tmp}/missing/c.rrd"]),
-    ("output path", ["simulate", "--logs", "{tmp}/file"]),
-    ("output path", ["tune", "--logs", "{tmp}/file/logs"]),
+    ("output path", ["query", "--topic", "/controller/state", "--csv", "{tmp}/folder"], "--csv"),
+    (
+        "output path",
+        ["query", "--topic", "/controller/state", "--csv", "{tmp}/file/x.csv"],
+        "--csv",
+    ),
+    (
+        "output path",
+        ["query", "--topic", "/controller/state", "--csv", "{tmp}/missing/x.csv"],
+        "--csv",
+    ),
+    ("output path", ["campaign", "--quick", "--out", "{tmp}/file"], "--out"),
+    ("output path", ["campaign", "--quick", "--out", "{tmp}/file/sub"], "--out"),
+    ("output path", ["campaign", "--quick", "--report", "{tmp}/folder"], "--report"),
+    ("output path", ["campaign", "--quick", "--report", "{tmp}/file/report.md"], "--report"),
+    ("output path", ["compare-runs", "{run0}", "{run1}", "--out", "{tmp}/folder"], "--out"),
+    ("output path", ["compare-runs", "{run0}", "{run1}", "--out", "{tmp}/missing/c.rrd"], "--out"),
+    ("output path", ["simulate", "--logs", "{tmp}/file"], "--logs"),
+    ("output path", ["tune", "--logs", "{tmp}/file/logs"], "--logs"),
     # requests that would exhaust memory, refused with the estimate
-    ("memory", ["simulate", "--config", "{tmp}/tiny_dt.toml"]),
-    ("memory", ["tune", "--config", "{tmp}/tiny_dt.toml"]),
-    ("memory", ["conditions", "--config", "{tmp}/tiny_dt.toml"]),
-    ("memory", ["bench", "--candidates", str(10**12)]),
-    ("memory", ["campaign", "--seeds", str(10**12)]),
-    ("memory", ["campaign", "--workers", str(10**6)]),
-    ("memory", ["campaign", "--draws", str(10**12)]),
-    ("memory", ["bench", "--steps", str(10**12)]),
-    ("memory", ["bench", "--logging", "--samples", str(10**13)]),
+    ("memory", ["simulate", "--config", "{tmp}/tiny_dt.toml"], "simulation.dt"),
+    ("memory", ["tune", "--config", "{tmp}/tiny_dt.toml"], "simulation.dt"),
+    ("memory", ["conditions", "--config", "{tmp}/tiny_dt.toml"], "simulation.dt"),
+    ("memory", ["bench", "--candidates", str(10**12)], "1000000000000 candidate"),
+    ("memory", ["campaign", "--seeds", str(10**12)], "tuning tasks"),
+    ("memory", ["campaign", "--workers", str(10**6)], "--workers"),
+    ("memory", ["campaign", "--draws", str(10**12)], "1000000000000 candidate"),
+    ("memory", ["bench", "--steps", str(10**12)], "1e+12 steps"),
+    ("memory", ["bench", "--logging", "--samples", str(10**13)], "--samples"),
     # tuning inputs that fail validation leave no run folder
-    ("tune validation", ["tune", "--optimizer", "nope"]),
-    ("tune validation", ["tune", "--backend", "nope"]),
-    ("tune validation", ["tune", "--budget", "0"]),
-    ("tune validation", ["tune", "--population", "0"]),
-    ("tune validation", ["tune", "--population", "1"]),
-    ("tune validation", ["tune", "--space", "nope"]),
-    ("tune validation", ["tune", "--controller", "pid", "--space", "paper"]),
-    ("tune validation", ["tune", "--config", "{tmp}/bad_gain.toml"]),
+    ("tune validation", ["tune", "--optimizer", "nope"], "tuning.optimizer"),
+    ("tune validation", ["tune", "--backend", "nope"], "backend"),
+    ("tune validation", ["tune", "--budget", "0"], "tuning.budget"),
+    ("tune validation", ["tune", "--population", "0"], "tuning.population"),
+    ("tune validation", ["tune", "--population", "1"], "population = 1"),
+    ("tune validation", ["tune", "--space", "nope"], "tuning.space"),
+    ("tune validation", ["tune", "--controller", "pid", "--space", "paper"], "paper space"),
+    ("tune validation", ["tune", "--config", "{tmp}/bad_gain.toml"], "kp"),
     # one rule for every command
-    ("consistency", ["conditions", "--config", "{tmp}/inf_gain.toml"]),
-    ("consistency", ["nomoto", "--config", "{tmp}/bad_gain.toml"]),
-    ("consistency", ["simulate", "--config", "{tmp}/bad_gain.toml"]),
-    ("consistency", ["query", "--topic", "/controller/state", "--scenario", "nope"]),
-    ("consistency", ["compare-runs", "{run0}", "{run1}", "--scenario", "nope"]),
-    ("consistency", ["simulate", "--coefficients", "{tmp}/missing.toml"]),
+    ("consistency", ["conditions", "--config", "{tmp}/inf_gain.toml"], "lam"),
+    ("consistency", ["nomoto", "--config", "{tmp}/bad_gain.toml"], "kp"),
+    ("consistency", ["simulate", "--config", "{tmp}/bad_gain.toml"], "kp"),
+    ("consistency", ["query", "--topic", "/controller/state", "--scenario", "nope"], "nope"),
+    ("consistency", ["compare-runs", "{run0}", "{run1}", "--scenario", "nope"], "nope"),
+    ("consistency", ["simulate", "--coefficients", "{tmp}/missing.toml"], "missing.toml"),
     # always refused cleanly
-    ("known", ["simulate", "--controller", "nope"]),
-    ("known", ["simulate", "--scenario", "nope"]),
-    ("known", ["simulate", "--seed", "-1"]),
-    ("known", ["simulate", "--gains", "1,2"]),
-    ("known", ["simulate", "--coefficients", "nope"]),
-    ("known", ["query", "--topic", "/no/such"]),
+    ("known", ["simulate", "--controller", "nope"], "--controller"),
+    ("known", ["simulate", "--scenario", "nope"], "nope"),
+    ("known", ["simulate", "--seed", "-1"], "seed"),
+    ("known", ["simulate", "--gains", "1,2"], "--gains"),
+    ("known", ["simulate", "--coefficients", "nope"], "nope"),
+    ("known", ["query", "--topic", "/no/such"], "/no/such"),
+    # checks that can be made from the inputs come before any run folder
+    ("before side effects", ["tune", "--budget", "1"], "budget = 1"),
+    ("before side effects", ["tune", "--population", "500", "--budget", "100"], "budget = 100"),
+    (
+        "before side effects",
+        ["tune", "--controller", "pid", "--config", "{tmp}/kp_inf.toml"],
+        "tuning.pid.kp_bounds",
+    ),
+    ("before side effects", ["tune", "--optimizer", "abc", "--budget", "10"], "budget = 10"),
+    ("before side effects", ["pareto", "--budget", "30"], "budget = 30"),
+    ("before side effects", ["campaign", "--quick", "--scheduler", "nonsense"], "--scheduler"),
+    # one range per quantity, whichever face gives it
+    ("one range", ["tune", "--controller", "pid", "--config", "{tmp}/kp_huge.toml"], "kp_bounds"),
+    (
+        "one range",
+        ["tune", "--space", "reduced", "--config", "{tmp}/reduced_huge.toml"],
+        "mu1_bounds x wt_bounds",
+    ),
+    ("one range", ["simulate", "--config", "{tmp}/penalty_inf.toml"], "objective.penalty"),
+    ("one range", ["simulate", "--config", "{tmp}/long_window.toml"], "metrics.final_window"),
+    ("one range", ["simulate", "--config", "{tmp}/slow_plant.toml"], "plant.speed"),
+    (
+        "one range",
+        ["simulate", "--config", "{tmp}/scaled_disturbance.toml"],
+        "uncertainty.disturbance_scale",
+    ),
+    (
+        "one range",
+        ["campaign", "--quick", "--config", "{tmp}/campaign_speeds.toml"],
+        "campaign.speed_range",
+    ),
+    ("one range", ["simulate", "--config", "{tmp}/prefilter_inf.toml"], "omega"),
+    ("one range", ["simulate", "--seed", str(2**70)], "seed"),
+    ("one range", ["simulate", "--speed", "11"], "--speed"),
+    ("one range", ["simulate", "--controller", "pid", "--gains", "1.5,0.3,2e6"], "kd"),
+    ("one range", ["nomoto", "--config", "{tmp}/pid_kd_huge.toml"], "kd"),
+    # absurd requests, refused from an estimate of memory or time
+    ("absurd", ["tune", "--budget", str(10**20)], "budget = 100000000000000000000"),
+    (
+        "absurd",
+        ["tune", "--budget", str(10**12), "--config", "{tmp}/history_limit.toml"],
+        "history_limit = 100",
+    ),
+    ("absurd", ["pareto", "--budget", str(10**15)], "budget = 1000000000000000"),
+    ("absurd", ["pareto", "--points", str(10**9)], "1000000002 runs"),
+    ("absurd", ["pareto", "--points", "1"], "points = 1"),
+    ("absurd", ["campaign", "--budget", str(10**15)], "tuning tasks"),
+    (
+        "absurd",
+        ["campaign", "--seeds", "1000", "--budget", str(10**9), "--quick"],
+        "12000 tuning tasks",
+    ),
+    # faults of the file system and of recorded files
+    ("faults", ["simulate", "--logs", "{ro}"], "cannot write"),
+    ("faults", ["tune", "--logs", "{ro}/sub"], "cannot write"),
+    ("faults", ["query", "--topic", "/controller/state", "--csv", "{ro}/x.csv"], "cannot write"),
+    ("faults", ["compare-runs", "{run0}", "{run1}", "--out", "{tmp}/file"], "exists"),
+    ("faults", ["compare-runs", "{run0}", "{run1}", "--out", "{tmp}/dangling.rrd"], "exists"),
+    ("faults", ["runs", "--logs", "{tmp}/file"], "is a file"),
+    ("faults", ["query", "--topic", "/controller/state", "--logs", "{tmp}/file"], "is a file"),
+    ("faults", ["replay", "latest", "--print", "--logs", "{cut}"], "no RRD footer"),
 ]
 
 #: Commands that read runs: ``--logs`` is the recorded runs, left untouched.
@@ -128,10 +217,68 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (root / "inf_gain.toml").write_text("[controller.sosmc]\nlam = inf\n")
     (root / "file").write_text("a file\n")
     (root / "folder").mkdir()
+    (root / "dangling.rrd").symlink_to(root / "missing" / "x.rrd")
+    for name, text in CONFIGS.items():
+        (root / name).write_text(text)
     runs = root / "runs"
     for seed in (1, 2):
         record_synthetic_run(runs, ["setpoint1"], duration=1.0, seed=seed)
+    cut = record_synthetic_run(root / "cut", ["setpoint1"], duration=1.0, seed=3)
+    cut.rrd_path.write_bytes(rrd_without_footer(root / "unfinished.rrd"))
     return root
+
+
+#: Config files of the cases above, by name.
+CONFIGS = {
+    "kp_inf.toml": "[tuning.pid]\nkp_bounds = [0.1, inf]\n",
+    "kp_huge.toml": "[tuning.pid]\nkp_bounds = [0.1, 1e300]\n",
+    "reduced_huge.toml": "[tuning]\nmu1_bounds = [1.0, 1e6]\nwt_bounds = [1.0, 1e6]\n",
+    "penalty_inf.toml": "[objective]\npenalty = inf\n",
+    "long_window.toml": "[metrics]\nfinal_window = 1e9\n",
+    "slow_plant.toml": "[plant]\nspeed = 1e-4\n",
+    "scaled_disturbance.toml": "[disturbance]\namplitude = 0.5\n[uncertainty]\n"
+    "disturbance_scale = [0.0, 3.0]\n",
+    "campaign_speeds.toml": "[campaign]\nspeed_range = [0.5, 20.0]\n",
+    "prefilter_inf.toml": "[simulation.prefilter]\nenabled = true\nomega = inf\n",
+    "pid_kd_huge.toml": "[controller.pid]\nkd = 2e6\n",
+    "history_limit.toml": "[tuning]\nhistory_limit = 100\n",
+}
+
+
+def rrd_without_footer(path: Path) -> bytes:
+    """The bytes of a Rerun recording whose writer stopped before its footer (a
+    killed process: every message flushed, no manifest)."""
+    import rerun as rr
+
+    rec = rr.RecordingStream("auv-sosmc-toolbox", recording_id="cut")
+    rec.save(str(path))
+    rec.send_columns(
+        "/signals/x",
+        indexes=[rr.TimeColumn("time", duration=[0.0, 0.1])],
+        columns=rr.Scalars.columns(scalars=[1.0, 2.0]),
+    )
+    rec.flush()
+    data = path.read_bytes()
+    rec.disconnect()
+    return data
+
+
+@pytest.fixture(scope="module")
+def read_only(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path | None]:
+    """A folder no run may be written into: a read-only tmpfs for root (``mount``),
+    a folder without write permission for others; None where neither can be made."""
+    folder = tmp_path_factory.mktemp("read-only")
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        yield folder
+        folder.chmod(0o755)
+        return
+    cmd = ["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)]
+    if not shutil.which("mount") or subprocess.run(cmd, capture_output=True).returncode:
+        yield None
+        return
+    yield folder
+    subprocess.run(["umount", "-l", str(folder)], capture_output=True, check=False)
 
 
 def _listing(folder: Path) -> list[str]:
@@ -139,18 +286,25 @@ def _listing(folder: Path) -> list[str]:
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
 
 
-@pytest.mark.parametrize(("family", "argv"), CASES, ids=[" ".join(a)[:60] for _, a in CASES])
+@pytest.mark.parametrize(
+    ("family", "argv", "culprit"), CASES, ids=[" ".join(a)[:60] for _, a, _ in CASES]
+)
 def test_bad_input_is_one_line_and_exit_2(
     family: str,
     argv: list[str],
+    culprit: str,
     files: Path,
+    read_only: Path | None,
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
+    if any("{ro}" in a for a in argv) and read_only is None:
+        pytest.skip("no read-only folder can be made here")
     runs = files / "runs"
     run_ids = sorted(p.name for p in runs.iterdir())
     logs = runs if argv[0] in READERS else tmp_path / "logs"
-    values = {"tmp": files, "run0": run_ids[0], "run1": run_ids[1]}
+    values = {"tmp": files, "run0": run_ids[0], "run1": run_ids[1], "ro": read_only,
+              "cut": files / "cut"}  # fmt: skip
     args = [a.format(**values) for a in argv]
     if argv[0] not in NO_LOGS and "--logs" not in args:
         args += ["--logs", str(logs)]
@@ -163,15 +317,17 @@ def test_bad_input_is_one_line_and_exit_2(
     assert code == 2, f"{family}: exit {code}, stderr {err!r}"
     lines = err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: "), f"{family}: {err!r}"
+    assert culprit in lines[0], f"{family}: {culprit!r} not named in {lines[0]!r}"
     assert "Traceback" not in err
     assert not (tmp_path / "logs").exists(), f"{family}: --logs was created"
     assert _listing(files) == before_inputs, f"{family}: an input folder changed"
 
 
 def test_every_family_has_cases() -> None:
-    families = {f for f, _ in CASES}
+    families = {f for f, _, _ in CASES}
     assert {"binary config", "long name", "float edge", "output path", "memory"} <= families
     assert {"tune validation", "consistency"} <= families
+    assert {"before side effects", "one range", "absurd", "faults"} <= families
 
 
 def test_native_warn_lines_become_one_plain_line() -> None:
@@ -189,3 +345,109 @@ def test_native_warn_lines_become_one_plain_line() -> None:
         "warning: Rerun reader: MCAP file appears truncated (and 1 more)"
     ]
     assert summarise("") == []
+
+
+@pytest.fixture
+def signals_restored() -> Iterator[None]:
+    """SIGINT and SIGTERM handlers as they were (a stopped command leaves them ignored)."""
+    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for sig, handler in saved.items():
+        signal.signal(sig, handler)
+
+
+def _terminated(*args: Any, **kwargs: Any) -> None:
+    """Stands in for the work of a command: SIGTERM arrives while it runs."""
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(30)
+
+
+@pytest.mark.usefixtures("signals_restored")
+@pytest.mark.parametrize(
+    ("argv", "work"),
+    [
+        (["tune", "--budget", "40", "--population", "10"], "toolbox.tuning.run.tune"),
+        (["pareto", "--budget", "40", "--population", "10", "--points", "2"],
+         "toolbox.tuning.pareto.pareto"),
+        (["simulate", "--no-plot"], "toolbox.sim.record.record_trajectories"),
+    ],
+    ids=["tune", "pareto", "simulate"],
+)  # fmt: skip
+def test_sigterm_is_one_line_and_exit_143_for_every_command(
+    argv: list[str],
+    work: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.setattr(work, _terminated)
+    start = time.monotonic()
+    code = main([*argv, "--logs", str(tmp_path / "logs")])
+    assert time.monotonic() - start < 25, "the signal did not stop the command"
+    assert code == 143
+    assert capsys.readouterr().err.splitlines() == ["error: interrupted by SIGTERM"]
+    for run in (tmp_path / "logs").glob("*/summary.json"):  # a recorded run says so
+        assert '"status": "interrupted"' in run.read_text()
+
+
+def test_a_truncated_run_is_one_warning_line_per_query(tmp_path: Path) -> None:
+    """The toolbox's warning, not the Rerun reader's log lines about the same file too
+    (a subprocess: the reader writes to file descriptor 2 itself)."""
+    rec = record_synthetic_run(tmp_path, ["setpoint1"], duration=10.0, chunk_size=8192)
+    size = rec.mcap_path.stat().st_size
+    with rec.mcap_path.open("r+b") as fh:
+        fh.truncate(size // 2)
+    argv = ["query", "--topic", "/controller/state", "--logs", str(tmp_path)]
+    done = subprocess.run([sys.executable, "-m", "toolbox", *argv], capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout
+    warned = done.stderr.splitlines()
+    assert len(warned) == 1 and "MCAP file is truncated" in warned[0], warned
+
+
+@pytest.mark.parametrize(
+    ("damage", "said"),
+    [
+        (lambda text: text[:60], "not JSON"),
+        (lambda text: "[1, 2]", "not a JSON object"),
+        (lambda text: text.replace('"complete"', '"running"'), "says status 'running'"),
+        (lambda text: text.replace('"run_id": "', '"run_id": "x'), "run_id"),
+    ],
+    ids=["cut", "not an object", "stale status", "another run"],
+)
+def test_a_damaged_summary_json_marks_the_run_damaged(
+    damage: Callable[[str], str], said: str, tmp_path: Path
+) -> None:
+    from toolbox.recording.query import runs_table
+
+    rec = record_synthetic_run(tmp_path, ["setpoint1"], duration=1.0)
+    summary = rec.run_dir / "summary.json"
+    summary.write_text(damage(summary.read_text()))
+    (row,) = runs_table(tmp_path).to_dict("records")
+    assert row["status"] == "damaged" and said in row["error"], row["error"]
+
+
+def test_a_write_that_fails_after_the_checks_is_one_line(read_only: Path | None) -> None:
+    """The folder is read-only by the time the run is recorded (after every check):
+    the recorder's one-line error, not the clean-up of the draft plot over it."""
+    import toolbox
+    from toolbox.errors import ToolboxError
+
+    if read_only is None:
+        pytest.skip("no read-only folder can be made here")
+    res = toolbox.simulate(scenarios="setpoint1")
+    with pytest.raises(ToolboxError) as info:
+        res.record(read_only, plot=True)
+    assert "\n" not in str(info.value) and "cannot create" in str(info.value)
+
+
+@pytest.mark.slow
+def test_an_unreachable_scheduler_leaves_no_campaign_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "campaign"
+    argv = ["campaign", "--quick", "--scheduler", "tcp://127.0.0.1:9", "--out", str(out),
+            "--logs", str(tmp_path / "logs")]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "cannot reach the Dask scheduler" in err[0]
+    assert list(tmp_path.iterdir()) == []

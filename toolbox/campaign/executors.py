@@ -152,7 +152,13 @@ class DaskCluster:
         """The client, connected on first use (a one-line error when unreachable)."""
         if self._client is None:
             from distributed import Client
+            from distributed.comm.addressing import get_address_host_port
 
+            if isinstance(self.address, str):  # a malformed address, before a Client exists
+                try:
+                    get_address_host_port(self.address)
+                except ValueError as exc:
+                    raise ConfigError(f"--scheduler {self.address!r}: {exc}") from None
             try:
                 self._client = Client(self.address, set_as_default=False, timeout="20s")
             except (OSError, TimeoutError, ValueError) as exc:

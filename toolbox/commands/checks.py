@@ -101,10 +101,10 @@ def check_output_file(
     dangling link)."""
     path = Path(path)
     check_path_length(path, option)
-    if new and os.path.lexists(path):
-        raise ConfigError(f"{option} {_short(path)}: exists; choose another file name")
     if _kind(path) == "folder" or str(path).endswith(os.sep):
         raise ConfigError(f"{option} {_short(path)}: is a folder, expected a file name")
+    if new and os.path.lexists(path):
+        raise ConfigError(f"{option} {_short(path)}: exists; choose another file name")
     if create_parents:
         _check_parents(path, option)
         return
