@@ -15,6 +15,12 @@ from toolbox.plant.model import SwayYawModel
 def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None) -> HeadingLaw:
     """The law named ``kind`` (default ``s.kind``), nominal model from the linearisation."""
     kind = kind or s.kind
+    if not model.paper_form.C3 > 0:  # every law's sign convention; the nominal models' too
+        raise ConfigError(
+            f"coefficients '{model.coefficients.name}' at U = {model.speed:g} m/s: the "
+            f"rudder's yaw gain C3 = {model.paper_form.C3:.4g} must be > 0 (a positive rudder "
+            "turns the vehicle to positive yaw; check the signs of Nuu_delta and Yuu_delta)"
+        )
     nominal = NominalModel.from_paper_form(model.paper_form, s.nominal_scale)  # type: ignore[arg-type]
     return build_law(
         kind,

@@ -10,6 +10,8 @@ path of their own TOML file anywhere a set name is accepted.
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -50,10 +52,26 @@ class Coefficients:
     Nuu_delta: float
 
     def __post_init__(self) -> None:
+        where = f"coefficients '{self.name}'"
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            real = isinstance(value, numbers.Real) and not isinstance(value, bool)
+            if f.name not in ("name", "description") and not (real and math.isfinite(value)):
+                raise ConfigError(f"{where}: {f.name} = {value!r} must be a finite number")
+        for key in ("m", "Izz"):  # rigid-body mass and inertia
+            if getattr(self, key) <= 0:
+                value = getattr(self, key)
+                raise ConfigError(f"{where}: {key} = {value!r} must be > 0 (kg, kg m^2)")
         if self.m - self.Yvdot <= 0 or self.Izz - self.Nrdot <= 0:
+            raise ConfigError(f"{where}: m - Yvdot and Izz - Nrdot must be positive")
+        det = (self.m - self.Yvdot) * (self.Izz - self.Nrdot) - self.Yrdot * self.Nvdot
+        if det <= 0:
             raise ConfigError(
-                f"coefficients '{self.name}': m - Yvdot and Izz - Nrdot must be positive"
+                f"{where}: the mass matrix [[m - Yvdot, -Yrdot], [-Nvdot, Izz - Nrdot]] "
+                f"must be positive definite (its determinant is {det:.4g})"
             )
+        if self.Nuu_delta == 0:
+            raise ConfigError(f"{where}: Nuu_delta = 0: the rudder must make a yaw moment")
 
     def scaled(self, factors: dict[str, float]) -> Coefficients:
         """A copy with some hydrodynamic coefficients multiplied by ``factors``.
