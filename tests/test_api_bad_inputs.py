@@ -240,6 +240,12 @@ def _tell_strings() -> Any:
     return run.tell(["a"] * len(run.ask()))
 
 
+def _design() -> Any:
+    from toolbox.sim.design import Design
+
+    return Design.from_config(CFG)
+
+
 def _file(tmp: Path, name: str, text: str) -> str:
     (tmp / name).write_text(text)
     return str(tmp / name)
@@ -291,6 +297,11 @@ FRONT_DOOR: list[tuple[str, Callable[[], Any]]] = [
     ("start", lambda: toolbox.load_topic(".", "/auv/state", start="a")),  # type: ignore[arg-type]
     ("errors", lambda: toolbox.runs_table(".", errors="x")),  # type: ignore[arg-type]
     ("zeta", lambda: toolbox.ReferenceModel(zeta="a")),  # type: ignore[arg-type]
+    ("design", lambda: __import__("toolbox.export").export.export_design(None, "x")),  # type: ignore[arg-type]
+    ("out", lambda: __import__("toolbox.export").export.export_design(_design(), 1)),  # type: ignore[arg-type]
+    ("plant", lambda: toolbox.Actuator.from_plant({})),  # type: ignore[arg-type]
+    ("dt", lambda: toolbox.Actuator(0.26).servo_step(0.0, 0.1, dt=-1.0)),
+    ("logs", lambda: toolbox.simulate(scenarios="setpoint1").record(1)),  # type: ignore[arg-type]
     # gains and values outside their one range (family 4)
     ("lam", lambda: toolbox.simulate(gains=[1e300, 1.0, 1.0, 1.0])),
     ("lam", lambda: toolbox.simulate(gains=[1e-300, 1.0, 1.0, 1.0])),

@@ -8,6 +8,7 @@ value is a :class:`~toolbox.errors.ConfigError` naming the argument.
 
 from __future__ import annotations
 
+import numbers
 from numbers import Real
 from typing import Any
 
@@ -15,6 +16,31 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.errors import ConfigError
+
+
+def describe(value: Any) -> str:
+    """A short, one-line description of ``value`` for an error message."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape}"
+    text = repr(value)
+    return text if len(text) <= 40 and "\n" not in text else f"a {type(value).__name__}"
+
+
+def real_number(owner: str, key: str, value: Any, unit: str) -> float:
+    """``value`` as a float if it is one real number (a Python or numpy scalar, or a
+    0-d array); a one-line :class:`ConfigError` naming ``owner: key`` otherwise.
+
+    Non-finite numbers pass: they are values, not types.
+    """
+    if type(value) is float:  # the common case, fast
+        return value
+    scalar = value
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        scalar = value[()]
+    is_bool = isinstance(scalar, (bool, np.bool_))
+    if is_bool or not isinstance(scalar, numbers.Real):
+        raise ConfigError(f"{owner}: {key} = {describe(value)} must be one real number ({unit})")
+    return float(scalar)
 
 
 def real_array(values: Any, what: str) -> NDArray[np.float64]:

@@ -26,8 +26,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from toolbox.arrays import real_number
 from toolbox.config_io import require_real
 from toolbox.control.ops import NUMPY, Ops
+from toolbox.errors import ConfigError
 from toolbox.plant.params import RUDDER_MAX_DEG, PlantSettings
 
 #: Largest position limit of a fin, rad (the plant's ``rudder_max_deg`` range).
@@ -106,6 +108,8 @@ class Actuator:
     def from_plant(cls, plant: PlantSettings) -> Actuator:
         """The fin of a ``[plant]`` section: its limit, servo time constant and servo rate
         limit; no command rate limit (the simulator applies none)."""
+        if not isinstance(plant, PlantSettings):
+            raise ConfigError(f"Actuator.from_plant: plant = {plant!r:.40} must be a PlantSettings")
         return cls(plant.delta_max, plant.rate_max, plant.rudder_time_constant)
 
     @property
@@ -138,8 +142,11 @@ class Actuator:
         The rate-limited lag moves at ``rate_max`` while ``|cmd - delta| > rate_max
         T_delta``, then decays exponentially with ``T_delta``.
         """
-        cmd = min(max(float(delta_c), -self.delta_max), self.delta_max)
-        gap = cmd - float(delta)
+        delta = real_number("servo_step", "delta", delta, "rad")
+        delta_c = real_number("servo_step", "delta_c", delta_c, "rad")
+        require_real("servo_step", "dt", dt, 0.0, open_low=True)
+        cmd = min(max(delta_c, -self.delta_max), self.delta_max)
+        gap = cmd - delta
         band = self.rate_max * self.time_constant  # |gap| below which the lag is linear
         direction = math.copysign(1.0, gap)
         t_slew = 0.0 if abs(gap) <= band else (abs(gap) - band) / self.rate_max

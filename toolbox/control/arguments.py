@@ -11,13 +11,13 @@ range) is a run-time fault instead, which the controller rides through
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
+from toolbox.arrays import describe as describe  # re-exported
+from toolbox.arrays import real_number as real_number
 from toolbox.config_io import require
 from toolbox.control.base import Array, HeadingLaw, real_array
 from toolbox.control.fosmc import SWITCHING
@@ -27,31 +27,6 @@ from toolbox.errors import ConfigError
 
 #: Relative tolerance on a call's sample period (``dt=`` or the step between timestamps).
 PERIOD_RTOL = 1e-6
-
-
-def describe(value: Any) -> str:
-    """A short, one-line description of ``value`` for an error message."""
-    if isinstance(value, np.ndarray):
-        return f"an array of shape {value.shape}"
-    text = repr(value)
-    return text if len(text) <= 40 and "\n" not in text else f"a {type(value).__name__}"
-
-
-def real_number(owner: str, key: str, value: Any, unit: str) -> float:
-    """``value`` as a float if it is one real number (a Python or numpy scalar, or a
-    0-d array); a one-line :class:`ConfigError` naming ``owner: key`` otherwise.
-
-    Non-finite numbers pass: they are values, not types.
-    """
-    if type(value) is float:  # the common case, fast
-        return value
-    scalar = value
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        scalar = value[()]
-    is_bool = isinstance(scalar, (bool, np.bool_))
-    if is_bool or not isinstance(scalar, numbers.Real):
-        raise ConfigError(f"{owner}: {key} = {describe(value)} must be one real number ({unit})")
-    return float(scalar)
 
 
 def one_row(law: HeadingLaw, gains: ArrayLike | Mapping[str, Any], owner: str) -> Array:

@@ -21,6 +21,7 @@ from toolbox.errors import ConfigError
 from toolbox.export.describe import ExportInfo, header_comment, readme_text
 from toolbox.export.source import c_files
 from toolbox.jsonio import write_text_atomic
+from toolbox.paths import as_path, check_output_dir
 from toolbox.sim.design import Design
 
 #: A prefix is a short lower-case C identifier (it names the functions and the files).
@@ -81,12 +82,17 @@ def export_controller(
     names are replaced.
     """
     check_prefix(prefix)
+    if not isinstance(ctrl, HeadingController):
+        raise ConfigError(f"export: ctrl = {ctrl!r:.40} must be a toolbox.HeadingController")
+    if not isinstance(design, Design):
+        raise ConfigError(f"export: design = {design!r:.40} must be a Design")
+    folder = as_path(out, "export: out")
+    check_output_dir(folder, "export: out")
     if ctrl.actuator is None:
         raise ConfigError("export: the controller needs an actuator (its rudder limit)")
     info = ExportInfo(ctrl, design, prefix)
     comments = (header_comment(info, f"{prefix}.h"), header_comment(info, f"{prefix}.c"))
     files = c_files(ctrl, prefix, *comments)
-    folder = Path(out)
     texts = {
         f"{prefix}.h": files.header,
         f"{prefix}.c": files.source,
@@ -118,6 +124,11 @@ def export_design(
         none, as the design was tuned (its servo's rate limit is the servo's own).
     """
     check_prefix(prefix)
+    if not isinstance(design, Design):
+        raise ConfigError(
+            f"export_design: design = {design!r:.40} must be a Design "
+            "(Design.from_config or Design.from_run)"
+        )
     ctrl = design.controller()
     if command_rate_max is not None:
         if not (isinstance(command_rate_max, (int, float)) and command_rate_max > 0):

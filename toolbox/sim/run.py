@@ -28,6 +28,7 @@ from toolbox.config_io import require_seed
 from toolbox.control.arguments import one_row
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
+from toolbox.paths import as_path
 from toolbox.requirements import (
     REQUIREMENTS,
     RequirementReport,
@@ -169,7 +170,7 @@ class SimulationResult:
 
         name = self.loop.model.coefficients.name
         labels = {"controller": self.controller, "coefficients": name}
-        draft = Path(logs) / f".step_response-{os.getpid()}.png"
+        draft = as_path(logs, "record: logs") / f".step_response-{os.getpid()}.png"
         png: Path | None = None
         job = Forked(lambda: self._plot(draft), "drawing step_response.png") if plot else None
         try:
