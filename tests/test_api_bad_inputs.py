@@ -18,6 +18,7 @@ import math
 import os
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -240,6 +241,20 @@ def _tell_strings() -> Any:
     return run.tell(["a"] * len(run.ask()))
 
 
+def _identification() -> Any:
+    import toolbox.identification.compare
+    import toolbox.identification.identify
+    import toolbox.identification.vehicle
+
+    return toolbox.identification
+
+
+def _remus() -> Any:
+    from toolbox.plant.coefficients import load_coefficients
+
+    return load_coefficients("remus100")
+
+
 def _design() -> Any:
     from toolbox.sim.design import Design
 
@@ -302,6 +317,23 @@ FRONT_DOOR: list[tuple[str, Callable[[], Any]]] = [
     ("plant", lambda: toolbox.Actuator.from_plant({})),  # type: ignore[arg-type]
     ("dt", lambda: toolbox.Actuator(0.26).servo_step(0.0, 0.1, dt=-1.0)),
     ("logs", lambda: toolbox.simulate(scenarios="setpoint1").record(1)),  # type: ignore[arg-type]
+    ("trials", lambda: __import__("toolbox.trials").trials.load_trials(1)),  # type: ignore[arg-type]
+    ("trial", lambda: __import__("toolbox.trials").trials.load_trials([None])),  # type: ignore[list-item]
+    ("trials", lambda: _identification().identify.identify("A01.csv")),
+    ("settings", lambda: _identification().identify.identify([], {})),
+    ("vehicle", lambda: _identification().compare.compare_model("v.toml", [])),
+    ("vehicle file", lambda: _identification().vehicle.load_vehicle(1)),
+    ("cfg", lambda: _identification().vehicle.apply_vehicle({}, "v.toml")),
+    ("coefficients", lambda: toolbox.SwayYawModel("remus100")),  # type: ignore[arg-type]
+    ("speed", lambda: toolbox.SwayYawModel(_remus(), speed=math.nan)),
+    ("plant.speed", lambda: toolbox.SwayYawModel(_remus(), speed=-1.0)),
+    ("rudder_max_deg", lambda: toolbox.SwayYawModel(_remus(), delta_max=1.0)),
+    ("s", lambda: toolbox.SwayYawModel.from_settings({})),  # type: ignore[arg-type]
+    ("Izz", lambda: replace(_remus(), Izz=-3.45)),
+    ("m", lambda: replace(_remus(), m=math.inf)),
+    ("positive definite", lambda: replace(_remus(), Yrdot=40.0, Nvdot=40.0)),
+    ("Nuu_delta", lambda: replace(_remus(), Nuu_delta=0.0)),
+    ("name", lambda: replace(_remus(), name="")),
     # gains and values outside their one range (family 4)
     ("lam", lambda: toolbox.simulate(gains=[1e300, 1.0, 1.0, 1.0])),
     ("lam", lambda: toolbox.simulate(gains=[1e-300, 1.0, 1.0, 1.0])),

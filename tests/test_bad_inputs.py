@@ -23,6 +23,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from toolbox.cli import main
@@ -197,12 +198,62 @@ CASES: list[tuple[str, list[str], str]] = [
     ("faults", ["runs", "--logs", "{tmp}/file"], "is a file"),
     ("faults", ["query", "--topic", "/controller/state", "--logs", "{tmp}/file"], "is a file"),
     ("faults", ["replay", "latest", "--print", "--logs", "{cut}"], "no RRD footer"),
+    # the commands of trial logs, vehicle files and the export
+    ("new commands", ["identify", "{tmp}/trial.csv", "--out", "{tmp}/file"], "--out"),
+    ("new commands", ["identify", "{tmp}/trial.csv", "--out", "{ro}/v.toml"], "cannot write"),
+    ("new commands", ["identify", "{tmp}/trial.csv", "--name", ""], "--name"),
+    ("new commands", ["identify", "{tmp}/constant.csv"], "is constant at 0 "),
+    (
+        "new commands",
+        ["compare-model", "{tmp}/vehicle.toml", "{tmp}/trial.csv", "--plots", "{tmp}/file"],
+        "--plots",
+    ),
+    (
+        "new commands",
+        ["compare-model", "{tmp}/vehicle.toml", "{tmp}/trial.csv", "--plots", "{ro}/p"],
+        "cannot write",
+    ),
+    (
+        "new commands",
+        ["compare-model", "{tmp}/v_rudder90.toml", "{tmp}/trial.csv", "--no-plots"],
+        "rudder_max_deg",
+    ),
+    (
+        "new commands",
+        ["compare-model", "{tmp}/v_slow_servo.toml", "{tmp}/trial.csv", "--no-plots"],
+        "rudder_time_constant",
+    ),
+    (
+        "new commands",
+        ["compare-model", "{tmp}/v_speeds.toml", "{tmp}/trial.csv", "--no-plots"],
+        "vehicle.speed_range",
+    ),
+    (
+        "new commands",
+        ["compare-model", "{tmp}/v_negative_inertia.toml", "{tmp}/trial.csv", "--no-plots"],
+        "Izz = -3.45",
+    ),
+    ("new commands", ["simulate", "--vehicle", "{tmp}/v_negative_inertia.toml"], "Izz = -3.45"),
+    ("new commands", ["simulate", "--coefficients", "{tmp}/negative_inertia.toml"], "Izz = -3.45"),
+    (
+        "new commands",
+        ["export", "--out", "{tmp}/x", "--coefficients", "{tmp}/negative_inertia.toml"],
+        "Izz = -3.45",
+    ),
+    ("new commands", ["simulate", "--coefficients", "{tmp}/nan_mass.toml"], "m = nan"),
+    ("new commands", ["nomoto", "--coefficients", "{tmp}/no_rudder.toml"], "Nuu_delta = 0"),
+    ("new commands", ["simulate", "--coefficients", "{tmp}/flipped_rudder.toml"], "C3 = -"),
+    ("new commands", ["manoeuvre", "zigzag", "--heading-change", "0"], "heading_change_deg"),
+    ("new commands", ["manoeuvre", "pullout", "--hold", "1e9"], "hold_s"),
+    ("new commands", ["manoeuvre", "turn", "--seed", "-1"], "--seed"),
+    ("new commands", ["manoeuvre", "turn", "--logs", "{ro}"], "cannot write"),
+    ("new commands", ["export", "--out", "{ro}/x"], "cannot write"),
 ]
 
 #: Commands that read runs: ``--logs`` is the recorded runs, left untouched.
 READERS = ("query", "compare-runs", "replay", "runs")
 #: Commands without ``--logs``.
-NO_LOGS = ("nomoto", "conditions", "bench")
+NO_LOGS = ("nomoto", "conditions", "bench", "identify")
 
 
 @pytest.fixture(scope="module")
@@ -220,6 +271,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (root / "dangling.rrd").symlink_to(root / "missing" / "x.rrd")
     for name, text in CONFIGS.items():
         (root / name).write_text(text)
+    write_trials_and_vehicles(root)
     runs = root / "runs"
     for seed in (1, 2):
         record_synthetic_run(runs, ["setpoint1"], duration=1.0, seed=seed)
@@ -243,6 +295,79 @@ CONFIGS = {
     "pid_kd_huge.toml": "[controller.pid]\nkd = 2e6\n",
     "history_limit.toml": "[tuning]\nhistory_limit = 100\n",
 }
+
+
+def write_trials_and_vehicles(root: Path) -> None:
+    """A trial CSV (a consistent turn) and a constant one; coefficient and vehicle files,
+    sound and broken."""
+    from importlib import resources
+
+    n, dt = 200, 0.02
+    t = np.arange(n) * dt
+    r = 0.1 * np.minimum(t, 1.0)
+    cmd = np.radians(10.0) * np.minimum(t / 0.5, 1.0)
+    columns = {
+        "t_s": t, "u_m_s": np.full(n, 1.5), "v_m_s": -0.05 * np.minimum(t, 1.0), "r_rad_s": r,
+        "psi_rad": np.concatenate([[0.0], np.cumsum(0.5 * (r[1:] + r[:-1]) * dt)]),
+        "delta_cmd_rad": cmd, "delta_rad": 0.98 * cmd,
+    }  # fmt: skip
+    rows = ["," + ",".join(columns)]
+    for name, values in (("trial.csv", columns), ("constant.csv", {**columns, "r_rad_s": 0 * r})):
+        rows = [",".join(values)] + [",".join(repr(float(v[k])) for v in values.values())
+                                     for k in range(n)]  # fmt: skip
+        (root / name).write_text("\n".join(rows) + "\n")
+    remus = resources.files("toolbox.plant.data").joinpath("remus100.toml").read_text()
+    for name, old, new in (
+        ("negative_inertia.toml", "Izz = 3.45", "Izz = -3.45"),
+        ("nan_mass.toml", "m = 30.48", "m = nan"),
+        ("no_rudder.toml", "Nuu_delta = -6.15", "Nuu_delta = 0.0"),
+        ("flipped_rudder.toml", "Nuu_delta = -6.15", "Nuu_delta = 6.15"),
+    ):
+        (root / name).write_text(remus.replace(old, new))
+    coefficients = "\n".join(
+        line for line in remus.splitlines() if line and not line.startswith("#")
+    )
+    for name, old, new in (
+        ("vehicle.toml", "", ""),
+        ("v_negative_inertia.toml", "Izz = 3.45", "Izz = -3.45"),
+        ("v_rudder90.toml", "rudder_max_deg = 15.0", "rudder_max_deg = 90.0"),
+        ("v_slow_servo.toml", "time_constant = 0.1", "time_constant = 50.0"),
+        ("v_speeds.toml", "speed_range = [1.0, 2.0]", "speed_range = [0.0, 50.0]"),
+    ):
+        text = VEHICLE.format(coefficients=coefficients)
+        (root / name).write_text(text.replace(old, new, 1) if old else text)
+
+
+#: A vehicle file (the format ``sosmc identify --out`` writes) around a coefficient set.
+VEHICLE = """[vehicle]
+format = 1
+structure = "prestero"
+terms = ["Uv", "Ur", "Ud"]
+trials = ["trial"]
+speed_range = [1.0, 2.0]
+level = 0.95
+given = ["m", "Izz"]
+
+[coefficients]
+{coefficients}
+
+[servo]
+time_constant = 0.1
+rate_max_deg_s = inf
+rudder_max_deg = 15.0
+
+[normalised]
+
+[uncertainty]
+speed_range = [1.0, 2.0]
+
+[uncertainty.coefficients]
+
+[uncertainty.normalised]
+
+[uncertainty.servo]
+time_constant = [0.09, 0.11]
+"""
 
 
 def rrd_without_footer(path: Path) -> bytes:

@@ -32,12 +32,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _plot_folder(args: argparse.Namespace) -> Path:
     from datetime import UTC, datetime
 
+    from toolbox.commands.checks import check_output_dir
     from toolbox.errors import ConfigError
 
     if args.plots is not None:
         folder = Path(args.plots)
     else:
         folder = args.logs / f"compare-model-{datetime.now(UTC):%Y%m%dT%H%M%SZ}"
+    check_output_dir(folder, "--plots" if args.plots is not None else "--logs")
     if folder.exists() and any(folder.iterdir()):
         raise ConfigError(f"--plots {folder}: exists and is not empty")
     return folder
@@ -51,8 +53,8 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.sim.background import Forked
     from toolbox.trials import load_trials
 
-    vehicle = load_vehicle(args.vehicle)
     folder = None if args.no_plots else _plot_folder(args)
+    vehicle = load_vehicle(args.vehicle)
     trials = load_trials(args.trials, args.mapping)
     cmp = compare_model(vehicle, trials, args.hold)
     plots: dict[str, str] = {}

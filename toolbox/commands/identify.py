@@ -38,16 +38,14 @@ def settings_from_args(args: argparse.Namespace) -> Any:
     return s
 
 
-def _check_out(out: str | None) -> None:
-    from toolbox.errors import ConfigError
+def _check_out(out: str | None, name: str) -> None:
+    """``--out`` a new file in a folder that can be written, ``--name`` a set name."""
+    from toolbox.commands.checks import check_output_file
+    from toolbox.plant.coefficients import check_set_name
 
-    if out is None:
-        return
-    path = Path(out)
-    if path.exists():
-        raise ConfigError(f"--out {out}: exists (choose another file)")
-    if not path.parent.is_dir():
-        raise ConfigError(f"--out {out}: folder {path.parent} does not exist")
+    check_set_name(name, "--name")
+    if out is not None:
+        check_output_file(Path(out), "--out", new=True)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.trials import load_trials
 
     settings = settings_from_args(args)
-    _check_out(args.out)
+    _check_out(args.out, args.name)
     trials = load_trials(args.trials, args.mapping)
     result = identify(trials, settings)
     report = result.to_dict()

@@ -56,7 +56,9 @@ def manoeuvre_from_args(args: argparse.Namespace) -> Any:
         "kind": args.kind,
         "rudder_deg": rudder,
         "duration_s": args.duration if args.duration is not None else duration,
-        "heading_change_deg": args.heading_change if args.heading_change else abs(rudder),
+        "heading_change_deg": (
+            abs(rudder) if args.heading_change is None else args.heading_change
+        ),  # 0 is refused, not the default
     }
     if args.hold is not None:
         kwargs["hold_s"] = args.hold
@@ -68,11 +70,12 @@ def manoeuvre_from_args(args: argparse.Namespace) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Check, simulate, add noise, record, print."""
     from toolbox.commands.common import check_logs, config_from_args, print_json
-    from toolbox.config_io import to_dict
+    from toolbox.config_io import require_seed, to_dict
     from toolbox.plant.model import SwayYawModel
     from toolbox.trials.manoeuvres import run_manoeuvre
     from toolbox.trials.record import noise_rng, record_manoeuvre
 
+    require_seed("--seed", args.seed)
     m = manoeuvre_from_args(args)
     cfg = config_from_args(args)
     check_logs(args.logs)

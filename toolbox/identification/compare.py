@@ -19,11 +19,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from toolbox.errors import ConfigError
 from toolbox.identification.data import SPEED_WINDOW, TrialData, prepare
 from toolbox.identification.family import NO_RATE_LIMIT, normalised_from_coefficients
 from toolbox.identification.replay import replay, signal_fits
 from toolbox.identification.vehicle import VehicleModel
-from toolbox.trials.trial import Trial
+from toolbox.trials.trial import Trial, check_trials
 
 Array = NDArray[np.float64]
 #: Most points per line of a comparison PNG (the trial is decimated for drawing only).
@@ -89,6 +90,9 @@ def compare_model(
     ``hold``, ``speed_window``: the inputs over a step and the smoothing of the
     measured speed, as in :func:`~toolbox.identification.data.prepare`.
     """
+    if not isinstance(vehicle, VehicleModel):
+        raise ConfigError(f"compare_model: vehicle = {vehicle!r:.40} must be a VehicleModel")
+    trials = check_trials(trials, "compare_model")
     data = tuple(prepare(t, vehicle.rudder_max, hold, speed_window) for t in trials)
     states = tuple(replay(data, model_values(vehicle)))
     fits = {d.name: signal_fits(d, m) for d, m in zip(data, states, strict=True)}

@@ -28,6 +28,9 @@ from toolbox.errors import ConfigError
 from toolbox.identification.simulator import NU, NX
 from toolbox.trials.trial import Trial
 
+#: How the inputs are held over a step: their mean, or the start value.
+HOLDS = ("mid", "start")
+
 Array = NDArray[np.float64]
 #: Trial columns of the model states, in state order.
 STATE_COLUMNS: tuple[str, ...] = ("v", "r", "psi", "delta")
@@ -93,6 +96,8 @@ def prepare(
 ) -> TrialData:
     """:class:`TrialData` of ``trial`` (``delta_max`` rad: the servo's position limit;
     ``speed_window`` s: the smoothing of the measured speed)."""
+    if hold not in HOLDS:
+        raise ConfigError(f"hold = {hold!r:.40} is out of range (allowed: {', '.join(HOLDS)})")
     t = trial.t
     dt = np.diff(t)
     step = float(np.median(dt))

@@ -42,7 +42,7 @@ from toolbox.identification.result import IdentificationResult, ServoReport
 from toolbox.identification.settings import IdentificationSettings
 from toolbox.identification.start import hull_start, servo_start
 from toolbox.identification.stats import estimates, ljung_box
-from toolbox.trials.trial import Trial
+from toolbox.trials.trial import Trial, check_trials
 
 #: Smallest servo position limit assumed when none is given, rad.
 DEFAULT_DELTA_MAX = math.radians(15.0)
@@ -201,9 +201,14 @@ def identify(
 def _identify(
     trials: Sequence[Trial], settings: IdentificationSettings | None
 ) -> IdentificationResult:
+    if settings is not None and not isinstance(settings, IdentificationSettings):
+        raise ConfigError(
+            f"identify: settings = {settings!r:.40} must be IdentificationSettings (or None)"
+        )
     s = settings or IdentificationSettings()
-    if not trials:
+    if isinstance(trials, (list, tuple)) and not trials:
         raise ConfigError("identify needs at least one trial")
+    trials = check_trials(trials, "identify")
     t_start = time.perf_counter()
     delta_max = _delta_max(trials, s)
     data = [prepare(t, delta_max, s.hold, s.speed_window) for t in trials]

@@ -44,7 +44,9 @@ from typing import TYPE_CHECKING, Any
 
 from toolbox.config_io import dumps_toml, read_toml
 from toolbox.errors import ConfigError
+from toolbox.paths import as_path
 from toolbox.plant.coefficients import Coefficients, coefficients_from_dict
+from toolbox.plant.params import SPEED_MAX, SPEED_MIN, PlantSettings
 
 if TYPE_CHECKING:
     from toolbox.config import Config
@@ -177,7 +179,7 @@ def _strict(table: Any, keys: tuple[str, ...], where: str) -> dict[str, Any]:
 
 def load_vehicle(path: str | Path) -> VehicleModel:
     """Read a vehicle file; every table is checked (one-line errors naming file and key)."""
-    p = Path(path)
+    p = as_path(path, "vehicle file")
     data = read_toml(p, "vehicle file")
     allowed = ("vehicle", "coefficients", "servo", "normalised", "uncertainty")
     unknown = sorted(set(data) - set(allowed))
@@ -191,9 +193,20 @@ def load_vehicle(path: str | Path) -> VehicleModel:
         value = servo[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
             raise ConfigError(f"{p}: servo.{key} = {value!r} is out of range (allowed: > 0)")
+    try:  # the plant's ranges of the servo (one range per quantity)
+        PlantSettings(
+            rudder_time_constant=float(servo["time_constant"]),
+            rudder_rate_max_deg_s=float(servo["rate_max_deg_s"]),
+            rudder_max_deg=float(servo["rudder_max_deg"]),
+        )
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: servo: {exc}") from None
     speed = _pairs({"speed_range": head["speed_range"]}, f"{p}: vehicle")["speed_range"]
-    if not speed[0] > 0:
-        raise ConfigError(f"{p}: vehicle.speed_range = {list(speed)} must be positive speeds")
+    if not SPEED_MIN <= speed[0] <= speed[1] <= SPEED_MAX:
+        raise ConfigError(
+            f"{p}: vehicle.speed_range = {list(speed)} is out of range (allowed: speeds in "
+            f"[{SPEED_MIN:g}, {SPEED_MAX:g}] m/s, plant.speed's range)"
+        )
     unc = data.get("uncertainty", {})
     _strict(unc, ("speed_range", "coefficients", "normalised", "servo"), f"{p}: uncertainty")
     coef = coefficients_from_dict(data.get("coefficients", {}), f"{p}: coefficients")
@@ -230,6 +243,9 @@ def apply_vehicle(cfg: Config, vehicle: VehicleModel | str | Path) -> Config:
     becomes the identified range. The configured ``plant.speed`` must lie in
     that range.
     """
+    from toolbox.config import require_config
+
+    cfg = require_config(cfg, "apply_vehicle")
     v = vehicle if isinstance(vehicle, VehicleModel) else load_vehicle(vehicle)
     if not v.path:
         raise ConfigError("apply_vehicle: the vehicle must be read from a file (load_vehicle)")

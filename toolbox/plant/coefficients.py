@@ -31,6 +31,19 @@ from toolbox.errors import ConfigError
 DATA_PACKAGE = "toolbox.plant.data"
 
 
+#: Longest name of a coefficient set (it labels runs and reports).
+NAME_MAX = 96
+
+
+def check_set_name(name: object, where: str) -> None:
+    """A coefficient set's name: one printable line of 1 to :data:`NAME_MAX` characters."""
+    ok = isinstance(name, str) and 0 < len(name) <= NAME_MAX and name.isprintable()
+    if not ok:
+        raise ConfigError(
+            f"{where} = {name!r:.60} must be 1 to {NAME_MAX} printable characters on one line"
+        )
+
+
 @dataclass(frozen=True)
 class Coefficients:
     """Sway-yaw rigid-body and hydrodynamic coefficients (Prestero sign convention).
@@ -60,6 +73,7 @@ class Coefficients:
     Nuu_delta: float
 
     def __post_init__(self) -> None:
+        check_set_name(self.name, "coefficients: name")
         where = f"coefficients '{self.name}'"
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)

@@ -44,7 +44,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from toolbox.config_io import require_finite, require_real
 from toolbox.control.ops import NUMPY, Ops
+from toolbox.errors import ConfigError
 from toolbox.plant.coefficients import Coefficients, load_coefficients
 from toolbox.plant.parameters import PlantParameters, hull_products
 from toolbox.plant.params import PlantSettings
@@ -101,11 +103,36 @@ class SwayYawModel:
     current_speed: float = 0.0
     current_direction: float = 0.0
 
+    def __post_init__(self) -> None:
+        """The ranges of ``[plant]`` (:class:`~toolbox.plant.params.PlantSettings`), one
+        line naming the culprit otherwise."""
+        if not isinstance(self.coefficients, Coefficients):
+            raise ConfigError(
+                f"SwayYawModel: coefficients = {self.coefficients!r:.40} must be a Coefficients "
+                "(toolbox.plant.coefficients.load_coefficients(name_or_path))"
+            )
+        for key in ("speed", "rudder_time_constant", "delta_max", "current_speed"):
+            require_finite("SwayYawModel", key, getattr(self, key))
+        require_real("SwayYawModel", "rate_max", self.rate_max, 0.0, open_low=True)
+        require_finite("SwayYawModel", "current_direction", self.current_direction)
+        try:
+            PlantSettings(
+                speed=self.speed,
+                rudder_time_constant=self.rudder_time_constant,
+                rudder_max_deg=math.degrees(self.delta_max),
+                rudder_rate_max_deg_s=math.degrees(self.rate_max),
+                current_speed=self.current_speed,
+            )
+        except ConfigError as exc:
+            raise ConfigError(f"SwayYawModel: {exc}") from None
+
     @classmethod
     def from_settings(
         cls, s: PlantSettings, coefficients: Coefficients | None = None
     ) -> SwayYawModel:
         """Build the model from a ``[plant]`` config section."""
+        if not isinstance(s, PlantSettings):
+            raise ConfigError(f"from_settings: s = {s!r:.40} must be a PlantSettings (cfg.plant)")
         return cls(
             coefficients=coefficients or load_coefficients(s.coefficients),
             speed=s.speed,

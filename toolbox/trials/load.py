@@ -28,6 +28,7 @@ from pathlib import Path
 import pandas as pd
 
 from toolbox.errors import ConfigError
+from toolbox.paths import as_path
 from toolbox.trials.mapping import TrialMapping, load_mapping
 from toolbox.trials.trial import Trial
 
@@ -81,8 +82,11 @@ def load_trials(
     """
     m = _mapping(mapping)
     out: list[Trial] = []
-    for p in paths:
-        path = Path(p)
+    single = isinstance(paths, (str, os.PathLike))  # one file, not its characters
+    if not single and not isinstance(paths, Iterable):
+        raise ConfigError(f"trials = {paths!r:.40}: expected a file name or a list of them")
+    for p in [paths] if single else paths:
+        path = as_path(p, "trial")
         kind = _kind(path)
         if kind == "run":
             from toolbox.trials.runs import read_run

@@ -108,7 +108,7 @@ class Manoeuvre:
                 self.heading_change_deg, "(0, 180]")  # fmt: skip
         require(0 < self.duration_s <= 3600, "duration_s", self.duration_s, "(0, 3600] s")
         require(0 <= self.lead_s <= 600, "lead_s", self.lead_s, "[0, 600] s")
-        require(self.hold_s > 0, "hold_s", self.hold_s, "> 0 s")
+        require(0 < self.hold_s <= 3600, "hold_s", self.hold_s, "(0, 3600] s")
         require(1 <= self.harmonics <= 500, "harmonics", self.harmonics, "1 to 500")
         require(0 < self.limit_deg <= 45, "limit_deg", self.limit_deg, "(0, 45]")
         require(self.limit_rate_deg_s > 0, "limit_rate_deg_s", self.limit_rate_deg_s, "> 0")

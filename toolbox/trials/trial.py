@@ -111,6 +111,19 @@ class Trial:
         }
 
 
+def check_trials(trials: Any, owner: str) -> list[Trial]:
+    """``trials`` as a list of at least one :class:`Trial` (what
+    :func:`~toolbox.trials.load_trials` returns); a one-line :class:`ConfigError`
+    naming ``owner`` otherwise (a file name, a frame, nothing)."""
+    items = list(trials) if isinstance(trials, (list, tuple)) else None
+    if not items or not all(isinstance(t, Trial) for t in items):
+        raise ConfigError(
+            f"{owner}: trials = {trials!r:.40} must be a list of at least one Trial "
+            "(toolbox.trials.load_trials(paths))"
+        )
+    return items
+
+
 def check_stamps(t: np.ndarray, where: str, gap_factor: float) -> None:
     """Time stamps ``t`` (s) strictly increasing and without gaps.
 
@@ -166,7 +179,7 @@ def check_frame(frame: pd.DataFrame, where: str, origin: Mapping[str, str]) -> N
         values = frame[col].to_numpy(dtype=float)
         if np.ptp(values) == 0.0:
             raise ConfigError(
-                f"{where}: {origin.get(col, col)} ({col}) is constant at {values[0]!r} "
+                f"{where}: {origin.get(col, col)} ({col}) is constant at {float(values[0]):g} "
                 "over the whole trial (no excitation, or a dead sensor)"
             )
 
