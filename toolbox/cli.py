@@ -22,6 +22,7 @@ from typing import NoReturn
 
 from toolbox import __version__
 from toolbox.errors import InfeasibleError, ToolboxError
+from toolbox.recording.interrupts import InterruptGuard
 
 #: Sub-command name -> module under ``toolbox.commands``.
 COMMANDS: dict[str, str] = {
@@ -80,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         from toolbox.recording.rerun_process import prestart
 
         prestart()
+    guard = InterruptGuard()  # SIGTERM like Ctrl-C: one line, exit 143, clean-ups run
+    guard.install()
     try:
         return int(args._run(args) or 0)
     except InfeasibleError as exc:
@@ -100,3 +103,6 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(sig, signal.SIG_IGN)
         print(f"error: {str(exc) or 'interrupted by SIGINT'}", file=sys.stderr)
         return 128 + signum
+    finally:
+        if guard.received is None:  # after a signal, the handlers above stay (SIG_IGN)
+            guard.restore()

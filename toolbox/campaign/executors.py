@@ -29,6 +29,11 @@ class Executor(Protocol):
 
     name: str
 
+    def connect(self) -> None:
+        """Reach the backend now (before the campaign folder is made); a one-line
+        :class:`~toolbox.errors.ConfigError` when it cannot be reached."""
+        ...
+
     def run(self, fn: TaskFn, items: Sequence[Any], cfg_dict: dict[str, Any]) -> Finished:
         """Yield ``(item, fn(item, cfg_dict))`` as each task finishes."""
         ...
@@ -54,6 +59,9 @@ class LocalPool:
             raise ConfigError(f"workers = {workers}: expected >= 1")
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
+
+    def connect(self) -> None:
+        """Nothing to reach: the pool starts with the first tasks."""
 
     def run(self, fn: TaskFn, items: Sequence[Any], cfg_dict: dict[str, Any]) -> Finished:
         """Yield ``(item, result)`` as each task finishes; cancels the rest on error."""
@@ -136,11 +144,21 @@ class DaskCluster:
         self.address = address
         self._client: Any = None
 
+    def connect(self) -> None:
+        """Connect to the scheduler now (a one-line error when unreachable)."""
+        self._connect()
+
     def _connect(self) -> Any:
         """The client, connected on first use (a one-line error when unreachable)."""
         if self._client is None:
             from distributed import Client
+            from distributed.comm.addressing import get_address_host_port
 
+            if isinstance(self.address, str):  # a malformed address, before a Client exists
+                try:
+                    get_address_host_port(self.address)
+                except ValueError as exc:
+                    raise ConfigError(f"--scheduler {self.address!r}: {exc}") from None
             try:
                 self._client = Client(self.address, set_as_default=False, timeout="20s")
             except (OSError, TimeoutError, ValueError) as exc:

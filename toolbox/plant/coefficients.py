@@ -17,6 +17,8 @@ adds linear damping independent of the speed (``Yv v``, ``Yr r``, ``Nv v``,
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -27,6 +29,19 @@ from toolbox.config_io import from_dict, read_toml
 from toolbox.errors import ConfigError
 
 DATA_PACKAGE = "toolbox.plant.data"
+
+
+#: Longest name of a coefficient set (it labels runs and reports).
+NAME_MAX = 96
+
+
+def check_set_name(name: object, where: str) -> None:
+    """A coefficient set's name: one printable line of 1 to :data:`NAME_MAX` characters."""
+    ok = isinstance(name, str) and 0 < len(name) <= NAME_MAX and name.isprintable()
+    if not ok:
+        raise ConfigError(
+            f"{where} = {name!r:.60} must be 1 to {NAME_MAX} printable characters on one line"
+        )
 
 
 @dataclass(frozen=True)
@@ -58,10 +73,27 @@ class Coefficients:
     Nuu_delta: float
 
     def __post_init__(self) -> None:
+        check_set_name(self.name, "coefficients: name")
+        where = f"coefficients '{self.name}'"
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            real = isinstance(value, numbers.Real) and not isinstance(value, bool)
+            if f.name not in ("name", "description") and not (real and math.isfinite(value)):
+                raise ConfigError(f"{where}: {f.name} = {value!r} must be a finite number")
+        for key in ("m", "Izz"):  # rigid-body mass and inertia
+            if getattr(self, key) <= 0:
+                value = getattr(self, key)
+                raise ConfigError(f"{where}: {key} = {value!r} must be > 0 (kg, kg m^2)")
         if self.m - self.Yvdot <= 0 or self.Izz - self.Nrdot <= 0:
+            raise ConfigError(f"{where}: m - Yvdot and Izz - Nrdot must be positive")
+        det = (self.m - self.Yvdot) * (self.Izz - self.Nrdot) - self.Yrdot * self.Nvdot
+        if det <= 0:
             raise ConfigError(
-                f"coefficients '{self.name}': m - Yvdot and Izz - Nrdot must be positive"
+                f"{where}: the mass matrix [[m - Yvdot, -Yrdot], [-Nvdot, Izz - Nrdot]] "
+                f"must be positive definite (its determinant is {det:.4g})"
             )
+        if self.Nuu_delta == 0:
+            raise ConfigError(f"{where}: Nuu_delta = 0: the rudder must make a yaw moment")
 
     def scaled(self, factors: dict[str, float]) -> Coefficients:
         """A copy with some hydrodynamic coefficients multiplied by ``factors``.

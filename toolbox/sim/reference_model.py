@@ -27,6 +27,7 @@ from toolbox.config_io import require_finite, require_real
 from toolbox.control.arguments import check_period, real_number
 from toolbox.control.base import Reference
 from toolbox.control.sample import usable_command
+from toolbox.control.settings import PERIOD_RANGE
 from toolbox.errors import ConfigError
 from toolbox.sim.scenarios import Prefilter, prefilter_step
 
@@ -60,7 +61,7 @@ class ReferenceModel:
         rate_max: float = math.inf,
         accel_max: float = math.inf,
     ) -> None:
-        require_real("ReferenceModel", "dt", dt, 0.0, 1e3, open_low=True)
+        require_real("ReferenceModel", "dt", dt, *PERIOD_RANGE)
         require_real("ReferenceModel", "rate_max", rate_max, 0.0, open_low=True)
         require_real("ReferenceModel", "accel_max", accel_max, 0.0, open_low=True)
         self.prefilter = Prefilter(

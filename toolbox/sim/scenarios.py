@@ -16,12 +16,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_real
 from toolbox.control.ops import SCALAR, Ops
 from toolbox.errors import ConfigError
 
 Array = NDArray[np.float64]
 KINDS = ("step", "staircase", "sine")
+#: Longest scenario, s (and the longest window a metric may take over one).
+DURATION_MAX = 3600.0
 
 
 @dataclass(frozen=True)
@@ -52,7 +54,12 @@ class Scenario:
     def __post_init__(self) -> None:
         where = f"scenario '{self.name}'"
         require(self.kind in KINDS, f"{where}.kind", self.kind, ", ".join(KINDS))
-        require(0.0 < self.duration <= 3600.0, f"{where}.duration", self.duration, "0 < s <= 3600")
+        require(
+            0.0 < self.duration <= DURATION_MAX,
+            f"{where}.duration",
+            self.duration,
+            f"0 < s <= {DURATION_MAX:g}",
+        )
         if self.kind == "staircase":
             if len(self.levels_deg) == 0 or len(self.levels_deg) != len(self.switch_times):
                 raise ConfigError(
@@ -106,8 +113,8 @@ class Prefilter:
     accel_max_deg_s2: float = math.inf
 
     def __post_init__(self) -> None:
-        require(self.omega > 0.0, "simulation.prefilter.omega", self.omega, "> 0 rad/s")
-        require(self.zeta > 0.0, "simulation.prefilter.zeta", self.zeta, "> 0")
+        require_real("simulation.prefilter", "omega", self.omega, 0.0, 1e3, open_low=True)
+        require_real("simulation.prefilter", "zeta", self.zeta, 0.0, 100.0, open_low=True)
         for key, unit in (("rate_max_deg_s", "deg/s"), ("accel_max_deg_s2", "deg/s^2")):
             value = getattr(self, key)
             require(value > 0.0, f"simulation.prefilter.{key}", value, f"> 0 {unit}, or inf = off")
