@@ -31,6 +31,70 @@ from toolbox.recording.synthetic import record_synthetic_run
 
 LONG = "x" * 300
 
+G4 = "0.5,0.5,1.5,1.0"
+#: Malformed bags and logs, vehicle files, foreign plants, certificates, exports and
+#: manoeuvres (files of :func:`write_round_two`); ``{out}`` must not appear either.
+ROUND_TWO: list[tuple[str, list[str], str]] = [
+    ("bags", ["identify", "{tmp}/zero.mcap"], "zero.mcap: empty file (0 bytes)"),
+    ("bags", ["identify", "{tmp}/cut.mcap"], "cut.mcap: not a readable ROS 2 bag"),
+    ("bags", ["identify", "{tmp}/garbage.mcap"], "garbage.mcap: not a readable MCAP"),
+    ("bags", ["identify", "{tmp}/wrong_type"], "/fins/command position: the message (std_"),
+    ("bags", ["identify", "{tmp}/no_command"], "topic /fins/command (for delta_cmd) is not"),
+    ("bags", ["identify", "{tmp}/short_bag"], "short_bag: empty trial (5 samples"),
+    ("bags", ["identify", "{tmp}/constant_bag"], "position[rudder] (delta_cmd) is constant"),
+    ("bags", ["identify", "{tmp}/nan_bag"], "angular.z (r) has 1 NaN or infinite"),
+    ("bags", ["identify", "{tmp}/inf_bag"], "linear.x (u) has 1 NaN or infinite"),
+    ("bags", ["identify", "{tmp}/swapped_bag"], "/nav/odometry: time stamps not increasing"),
+    ("bags", ["identify", "{tmp}/gap_bag"], "/nav/odometry: gap of 0.62 s"),
+    ("logs", ["identify", "{tmp}/empty.csv"], "empty.csv: not a readable CSV file"),
+    ("logs", ["identify", "{tmp}/binary.csv"], "binary.csv: not a readable CSV file"),
+    ("logs", ["identify", "{tmp}/text.csv"], "'abc' is not a number"),
+    ("logs", ["identify", "{tmp}/same_stamp.csv"], "not increasing at sample 31"),
+    ("logs", ["identify", "{tmp}/gap.csv"], "column t_s: gap of"),
+    ("logs", ["identify", "{tmp}/inf.csv"], "column u_m_s (u) has 1 NaN or infinite"),
+    ("logs", ["identify", "{tmp}/trial.csv"], "show no measurement noise"),
+    ("logs", ["identify", "{tmp}/trial.csv", "--folds", "0"], "folds = 0"),
+    ("logs", ["identify", "{tmp}/trial.csv", "--mapping", "{tmp}/gap0.toml"], "gap_factor"),
+    ("vehicle", ["compare-model", "{tmp}/v_level.toml", "{tmp}/trial.csv"], "vehicle.level = 1.5"),
+    ("vehicle", ["compare-model", "{tmp}/v_heavy.toml", "{tmp}/trial.csv"], "m = -30.48"),
+    ("vehicle", ["compare-model", "{tmp}/v_nan.toml", "{tmp}/trial.csv"], "Nrr = nan"),
+    ("vehicle", ["compare-model", "{tmp}/vehicle.toml", "{tmp}/cut.mcap"], "cut.mcap"),
+    ("vehicle", ["compare-model", "{tmp}/vehicle.toml", "{tmp}/nan_bag"], "(r) has 1 NaN"),
+    ("plant", ["validate", "--plant", "{tmp}/plants.py"], "expected MODULE:FACTORY"),
+    ("plant", ["validate", "--plant", "no_such_module_xyz:make"], "no module named"),
+    ("plant", ["validate", "--plant", "{tmp}/syntax.py:make"], "raised SyntaxError"),
+    ("plant", ["validate", "--plant", "{tmp}/plants.py:nothing"], "missing method reset"),
+    ("plant", ["validate", "--plant", "{tmp}/plants.py:raises"], "raises() raised RuntimeError"),
+    ("plant", ["validate", "--plant", "{tmp}/plants.py:exits"], "exits() raised SystemExit"),
+    ("plant", ["validate", "--plant", "{tmp}/plants.py:nan_at_start", "--no-disturbance"],
+     "psi = nan right after reset(start) of setpoint1"),
+    ("plant", ["validate", "--plant", "{tmp}/plants.py:nan_later", "--no-disturbance"],
+     "r = nan at t = 2 s of setpoint1"),
+    ("plant", ["validate", "--plant", "{tmp}/plants.py:exits_in_advance", "--no-disturbance"],
+     "advance() raised SystemExit"),
+    ("certify", ["certify", "--gains", "nan,0.5,1.5,1"], "lam = nan"),
+    ("certify", ["certify", "--gains", "0.5,0.5,1.5"], "sosmc takes 4 gains"),
+    ("certify", ["certify", "--gains", G4, "--seed", "-1"], "--seed -1"),
+    ("certify", ["certify", "--gains", G4, "--seed", str(2**70)], "--seed 1180591620717411303424"),
+    ("certify", ["certify", "--gains", G4, "--plants", "5"], "--plants 5"),
+    ("certify", ["certify", "--gains", G4, "--config", "{tmp}/eps0.toml"], "certificate.epsilon"),
+    ("certify", ["certify", "--gains", G4, "--config", "{tmp}/conf1.toml"], "certificate.confid"),
+    ("certify", ["certify", "--gains", G4, "--config", "{tmp}/plants_float.toml"],
+     "certificate.plants = 90.5"),
+    ("certify", ["certify", "--gains", G4, "--from-run", "nope"], "--from-run nope"),
+    ("certify", ["certify", "--gains", G4, "--logs", "{ro}"], "cannot write"),
+    ("export", ["export", "--out", "{tmp}/file"], "--out"),
+    ("export", ["export", "--out", "{out}", "--command-rate-max", "nan"], "--command-rate-max"),
+    ("export", ["export", "--out", "{out}", "--prefix", "1-bad"], "--prefix"),
+    ("export", ["export", "--out", "{out}", "--config", "{tmp}/pid_ff.toml"], "feedforward"),
+    ("manoeuvre", ["manoeuvre", "turn", "--hold", "5"], "--hold 5: only a pullout"),
+    ("manoeuvre", ["manoeuvre", "turn", "--heading-change", "10"], "only a zigzag"),
+    ("manoeuvre", ["manoeuvre", "turn", "--duration", "inf"], "duration_s = inf"),
+    ("manoeuvre", ["manoeuvre", "turn", "--vehicle", "{tmp}/v_nan.toml"], "Nrr = nan"),
+    ("settings", ["simulate", "--config", "{tmp}/rate0.toml"], "prefilter.rate_max_deg_s"),
+    ("settings", ["simulate", "--config", "{tmp}/basis.toml"], "requirements.p2p_basis"),
+]  # fmt: skip
+
 #: (family, argv, culprit the message names); ``{tmp}`` is a folder of prepared files,
 #: ``{logs}`` a folder that must not appear, ``{runs}`` a folder of two recorded runs,
 #: ``{ro}`` a folder that cannot be written, ``{cut}`` a run whose run.rrd has no footer.
@@ -248,6 +312,7 @@ CASES: list[tuple[str, list[str], str]] = [
     ("new commands", ["manoeuvre", "turn", "--seed", "-1"], "--seed"),
     ("new commands", ["manoeuvre", "turn", "--logs", "{ro}"], "cannot write"),
     ("new commands", ["export", "--out", "{ro}/x"], "cannot write"),
+    *ROUND_TWO,
 ]
 
 #: Commands that read runs: ``--logs`` is the recorded runs, left untouched.
@@ -272,6 +337,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> Path:
     for name, text in CONFIGS.items():
         (root / name).write_text(text)
     write_trials_and_vehicles(root)
+    write_round_two(root)
     runs = root / "runs"
     for seed in (1, 2):
         record_synthetic_run(runs, ["setpoint1"], duration=1.0, seed=seed)
@@ -336,6 +402,112 @@ def write_trials_and_vehicles(root: Path) -> None:
     ):
         text = VEHICLE.format(coefficients=coefficients)
         (root / name).write_text(text.replace(old, new, 1) if old else text)
+
+
+def write_round_two(root: Path) -> None:
+    """The files of :data:`ROUND_TWO`: bags and CSVs damaged each one way, vehicle
+    files, a module of foreign plants and configs."""
+    from test_trials import motion, write_bag, write_csv
+
+    m = motion()
+    (root / "zero.mcap").write_bytes(b"")
+    good = write_bag(root / "good_bag", m)
+    data = next(good.glob("*.mcap")).read_bytes()
+    (root / "cut.mcap").write_bytes(data[: len(data) // 2])
+    (root / "garbage.mcap").write_bytes(b"\x89MCAP0\r\n" + bytes(100))
+    write_odd_bag(root / "wrong_type", m, wrong="/fins/command")
+    write_odd_bag(root / "no_command", m, drop="/fins/command")
+    write_bag(root / "short_bag", motion(n=5))
+    write_bag(root / "constant_bag", dict(m, delta_cmd=0 * m["t"], delta=0 * m["t"]))
+    k = np.arange(m["t"].size)
+    write_bag(root / "nan_bag", dict(m, r=np.where(k == 50, np.nan, m["r"])))
+    inf = dict(m, u=np.where(k == 70, np.inf, m["u"]))
+    write_bag(root / "inf_bag", inf)
+    write_bag(root / "swapped_bag", m, swap=True)
+    write_bag(root / "gap_bag", m, gap=True)
+    (root / "empty.csv").write_text("")
+    (root / "binary.csv").write_bytes(b"\xff\xfe\x00\x81garbage\n")
+    rows = (root / "trial.csv").read_text().splitlines()
+    cells = rows[41].split(",")
+    rows[41] = ",".join([*cells[:3], "abc", *cells[4:]])
+    (root / "text.csv").write_text("\n".join(rows) + "\n")
+    write_csv(root / "same_stamp.csv", dict(m, t=np.where(k == 31, m["t"][30], m["t"])))
+    keep = (m["t"] < 0.99) | (m["t"] > 1.8)
+    write_csv(root / "gap.csv", {k: v[keep] for k, v in m.items()})
+    write_csv(root / "inf.csv", inf)
+    vehicle = (root / "vehicle.toml").read_text()
+    for name, old, new in (("v_level.toml", "level = 0.95", "level = 1.5"),
+                           ("v_heavy.toml", "m = 30.48", "m = -30.48"),
+                           ("v_nan.toml", "Nrr = -94.0", "Nrr = nan")):  # fmt: skip
+        (root / name).write_text(vehicle.replace(old, new, 1))
+    (root / "plants.py").write_text(PLANTS)
+    (root / "syntax.py").write_text("def make(:\n")
+    for name, text in (
+        ("gap0.toml", "gap_factor = 0.0\n"),
+        ("eps0.toml", "[certificate]\nepsilon = 0.0\n"),
+        ("conf1.toml", "[certificate]\nconfidence = 1.0\n"),
+        ("plants_float.toml", "[certificate]\nplants = 90.5\n"),
+        ("pid_ff.toml", '[controller]\nkind = "pid"\n[controller.pid]\nfeedforward = "yes"\n'),
+        ("rate0.toml", "[simulation.prefilter]\nenabled = true\nrate_max_deg_s = 0.0\n"),
+        ("basis.toml", '[requirements]\np2p_basis = "exact"\n'),
+    ):
+        (root / name).write_text(text)
+
+
+def write_odd_bag(path: Path, m: dict[str, np.ndarray], drop: str = "", wrong: str = "") -> Path:
+    """A rosbag2 of motion ``m`` without the topic ``drop`` and with ``wrong`` carrying
+    ``std_msgs/msg/String`` (the odometry as :func:`test_trials.write_bag` writes it)."""
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    from test_trials import write_bag
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    source = write_bag(path.with_name(path.name + "_source"), m)
+    with Reader(source) as reader, Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conns = {}
+        for c in reader.connections:
+            if c.topic != drop:
+                msgtype = "std_msgs/msg/String" if c.topic == wrong else c.msgtype
+                conns[c.id] = (w.add_connection(c.topic, msgtype, typestore=ts), msgtype)
+        for c, stamp, raw in reader.messages():
+            if c.id in conns:
+                conn, msgtype = conns[c.id]
+                if msgtype != c.msgtype:
+                    raw = ts.serialize_cdr(T[msgtype](data="x"), msgtype)
+                w.write(conn, stamp, raw)
+    shutil.rmtree(source)
+    return path
+
+
+#: Plants for ``validate --plant {tmp}/plants.py:NAME``: broken in one way each.
+PLANTS = """
+import math, sys
+
+class Plant:
+    def __init__(self, bad=None, at=0):
+        self.bad, self.at, self.k = bad, at, 0
+    def reset(self, start):
+        self.psi, self.r, self.k = start.psi, start.r, 0
+    def advance(self, dt, delta_c):
+        self.r += dt * (0.8 * delta_c - self.r)
+        self.psi += dt * self.r
+        self.k += 1
+    def output(self):
+        out = {"psi": self.psi, "r": self.r, "v": 0.0}
+        return {**out, **self.bad} if self.bad and self.k >= self.at else out
+
+class ExitsInAdvance(Plant):
+    def advance(self, dt, delta_c):
+        sys.exit(3)
+
+def nothing(): return None
+def raises(): raise RuntimeError("boom")
+def exits(): sys.exit(0)
+def nan_at_start(): return Plant({"psi": math.nan})
+def nan_later(): return Plant({"r": math.nan}, at=200)
+def exits_in_advance(): return ExitsInAdvance()
+"""
 
 
 #: A vehicle file (the format ``sosmc identify --out`` writes) around a coefficient set.
@@ -429,7 +601,7 @@ def test_bad_input_is_one_line_and_exit_2(
     run_ids = sorted(p.name for p in runs.iterdir())
     logs = runs if argv[0] in READERS else tmp_path / "logs"
     values = {"tmp": files, "run0": run_ids[0], "run1": run_ids[1], "ro": read_only,
-              "cut": files / "cut"}  # fmt: skip
+              "cut": files / "cut", "out": tmp_path / "out"}  # fmt: skip
     args = [a.format(**values) for a in argv]
     if argv[0] not in NO_LOGS and "--logs" not in args:
         args += ["--logs", str(logs)]
@@ -445,6 +617,7 @@ def test_bad_input_is_one_line_and_exit_2(
     assert culprit in lines[0], f"{family}: {culprit!r} not named in {lines[0]!r}"
     assert "Traceback" not in err
     assert not (tmp_path / "logs").exists(), f"{family}: --logs was created"
+    assert not (tmp_path / "out").exists(), f"{family}: --out was created"
     assert _listing(files) == before_inputs, f"{family}: an input folder changed"
 
 

@@ -246,3 +246,19 @@ def require_finite(owner: str, key: str, value: Any) -> None:
     """:func:`require` that ``value`` is a finite real number (``owner: key = ...``)."""
     ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
     require(ok and math.isfinite(value), f"{owner}: {key}", value, "a finite number")
+
+
+def require_fields(obj: Any, prefix: str = "") -> None:
+    """Every field of the dataclass ``obj`` against its annotation, as a config file's
+    value is (:func:`from_dict`): settings built in Python with a wrong type (a string
+    for a number, 2.5 for a count) are the same one-line :class:`ConfigError`
+    ``prefix + key = value: expected ...``, not whatever the range checks raise on them.
+    Call it first in ``__post_init__``."""
+    hints = typing.get_type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        value, tp = getattr(obj, f.name), hints[f.name]
+        if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+            if not isinstance(value, tp):
+                raise ConfigError(f"{prefix}{f.name} = {_shown(value)}: expected a {tp.__name__}")
+            continue
+        _check_value(value, tp, f"{prefix}{f.name}")

@@ -26,3 +26,10 @@ class PlantError(ToolboxError):
 class InfeasibleError(ToolboxError):
     """Requirements that no controller can meet on the nominal plant, found before any
     tuning (``toolbox.requirements.feasible``); the command line exits with status 3."""
+
+
+def first_line(exc: BaseException) -> str:
+    """The first non-empty line of ``exc``'s message, or its type name when it has none
+    (a foreign library's error quoted inside a one-line :class:`ToolboxError`)."""
+    lines = [line for line in str(exc).splitlines() if line.strip()]
+    return lines[0].strip() if lines else type(exc).__name__

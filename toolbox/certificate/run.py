@@ -28,8 +28,9 @@ from numpy.typing import ArrayLike
 from toolbox.certificate.draw import draw_plants, noise_seeds
 from toolbox.certificate.result import CertificateResult, plant_row
 from toolbox.certificate.settings import CertificateSettings
-from toolbox.config import Config
+from toolbox.config import Config, require_config
 from toolbox.control.gains import gains_to_array, gains_to_dict
+from toolbox.control.settings import LAWS
 from toolbox.errors import ConfigError
 from toolbox.requirements import evaluate
 from toolbox.sim.compiled import PlantCase
@@ -163,8 +164,16 @@ def certify(
     ConfigError
         A bad setting, override or gain, before anything is simulated.
     """
+    cfg = require_config(cfg, "certify")
     settings = resolve_settings(cfg.certificate, seed, plants)
     law = controller or cfg.controller.kind
+    if law not in LAWS:
+        raise ConfigError(f"certify: controller = {law!r:.40} (allowed: {', '.join(LAWS)})")
+    if objective is not None and not isinstance(objective, TuningObjective):
+        raise ConfigError(
+            f"certify: objective = {objective!r:.40} must be a TuningObjective "
+            "(toolbox.tuning.run.check_tuning makes one)"
+        )
     template = objective or template_objective(cfg, law, backend, threads)
     g = gain_row(template, gains)
     name = template.loop.law.name

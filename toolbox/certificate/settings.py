@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from toolbox.certificate.stats import minimum_plants
-from toolbox.config_io import require
+from toolbox.config_io import SEED_MAX, require, require_fields
 
 #: Most plants one certificate may draw (a certificate of epsilon = 1e-4 at 99.9 % needs 69 075).
 PLANTS_MAX = 100_000
@@ -43,6 +43,7 @@ class CertificateSettings:
     after_tune: bool = True
 
     def __post_init__(self) -> None:
+        require_fields(self, "certificate.")
         require(0.0 < self.epsilon < 1.0, "certificate.epsilon", self.epsilon, "0 < epsilon < 1")
         require(
             0.0 < self.confidence < 1.0,
@@ -65,7 +66,7 @@ class CertificateSettings:
             f"0 = the minimum, or {need} <= plants <= {PLANTS_MAX}: fewer than {need} "
             f"plants cannot reach epsilon = {self.epsilon:g} at confidence {self.confidence:g}",
         )
-        require(self.seed >= 0, "certificate.seed", self.seed, ">= 0")
+        require(0 <= self.seed <= SEED_MAX, "certificate.seed", self.seed, "0 <= seed <= 2**63 - 1")
 
     @property
     def minimum(self) -> int:

@@ -14,7 +14,7 @@ import numpy as np
 from toolbox.commands.checks import check_logs, check_real
 from toolbox.commands.options import add_config_argument, add_logs_argument, add_plant_arguments
 from toolbox.config import Config
-from toolbox.errors import ConfigError
+from toolbox.errors import ConfigError, LogReadError
 from toolbox.jsonio import print_json
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 from toolbox.profiles import load_profile
@@ -105,7 +105,10 @@ def config_path(args: argparse.Namespace) -> str | None:
     from toolbox.recording.run_folder import resolve_run
 
     check_run_refs(args.logs, [ref])
-    path = resolve_run(args.logs, ref) / CONFIG_NAME
+    try:
+        path = resolve_run(args.logs, ref) / CONFIG_NAME
+    except LogReadError as exc:  # name the option: "logs folder not found" alone does not
+        raise ConfigError(f"--from-run {ref}: {exc}") from None
     if not path.is_file():
         raise ConfigError(f"--from-run {ref}: the run recorded no {CONFIG_NAME}")
     return str(path)

@@ -48,8 +48,13 @@ DEFAULTS: dict[str, tuple[float, float]] = {
 
 def manoeuvre_from_args(args: argparse.Namespace) -> Any:
     """The :class:`~toolbox.trials.manoeuvres.Manoeuvre` of the command line."""
+    from toolbox.errors import ConfigError
     from toolbox.trials.manoeuvres import Manoeuvre, ManoeuvreNoise
 
+    for option, value, kind in (("--hold", args.hold, "pullout"),
+                                ("--heading-change", args.heading_change, "zigzag")):  # fmt: skip
+        if value is not None and args.kind != kind:
+            raise ConfigError(f"{option} {value:g}: only a {kind} has it, not a {args.kind}")
     rudder, duration = DEFAULTS[args.kind]
     rudder = args.rudder if args.rudder is not None else rudder
     kwargs: dict[str, Any] = {

@@ -12,6 +12,7 @@ export and runs it through ``ctypes``. See ``docs/export.md``.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -131,8 +132,12 @@ def export_design(
         )
     ctrl = design.controller()
     if command_rate_max is not None:
-        if not (isinstance(command_rate_max, (int, float)) and command_rate_max > 0):
-            raise ConfigError(f"command_rate_max = {command_rate_max!r} must be > 0 rad/s")
+        ok = isinstance(command_rate_max, (int, float)) and not isinstance(command_rate_max, bool)
+        if not (ok and 0 < command_rate_max <= math.radians(1e6)):  # --command-rate-max's range
+            raise ConfigError(
+                f"command_rate_max = {command_rate_max!r} is out of range (allowed: "
+                "0 < rate <= 17453 rad/s, i.e. 1e6 deg/s; none = no limit)"
+            )
         act = replace(ctrl.actuator, command_rate_max=float(command_rate_max))  # type: ignore[type-var]
         ctrl = HeadingController(
             ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,

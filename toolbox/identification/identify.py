@@ -39,7 +39,7 @@ from toolbox.identification.fit import (
 )
 from toolbox.identification.replay import replay, trial_fits
 from toolbox.identification.result import IdentificationResult, ServoReport
-from toolbox.identification.settings import IdentificationSettings
+from toolbox.identification.settings import SIGNAL_INDEX, IdentificationSettings
 from toolbox.identification.start import hull_start, servo_start
 from toolbox.identification.stats import estimates, ljung_box
 from toolbox.trials.trial import Trial, check_trials
@@ -177,6 +177,28 @@ def _servo(
     return None, ServoReport(given, False, peak, why, gain)
 
 
+#: The settings' ``[noise]`` key of each state signal (v, r, psi, delta).
+NOISE_KEYS = ("v_m_s", "r_deg_s", "psi_deg", "delta_deg")
+
+
+def _check_noise(sigma: np.ndarray, s: IdentificationSettings) -> None:
+    """A fitted signal whose noise is 0 (estimated from a noise-free or quantised log,
+    none given) cannot weight the fit: a one-line :class:`ConfigError` naming it and
+    the ``[noise]`` key that gives it."""
+    zero = [
+        name
+        for name, i in SIGNAL_INDEX.items()
+        if s.fitted[i] and sigma[i] == 0.0  # NaN: never measured, left out below
+    ]
+    if zero:
+        keys = ", ".join(NOISE_KEYS[SIGNAL_INDEX[n]] for n in zero)
+        raise ConfigError(
+            f"identify: the trials' {', '.join(zero)} show no measurement noise (estimated "
+            f"sigma = 0: a noise-free or quantised log); give it in the settings' [noise] "
+            f"table ({keys}) or leave the signal out of signals"
+        )
+
+
 def identify(
     trials: Sequence[Trial], settings: IdentificationSettings | None = None
 ) -> IdentificationResult:
@@ -215,6 +237,7 @@ def _identify(
     estimated = noise_sigma(data)
     given = np.array(s.noise.given())
     sigma = np.where(given > 0, given, estimated)
+    _check_noise(sigma, s)
     fitted = tuple(f and np.isfinite(sigma[i]) for i, f in enumerate(s.fitted))
     s = replace(
         s, signals=tuple(n for n, i in (("v", 0), ("r", 1), ("psi", 2), ("delta", 3)) if fitted[i])

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from toolbox.config_io import from_dict, read_toml, require
+from toolbox.config_io import from_dict, read_toml, require, require_fields
 from toolbox.identification.family import STRUCTURES, MassProperties
 
 #: Signals a fit may use, with their state index.
@@ -122,6 +122,7 @@ class IdentificationSettings:
     mass: MassProperties = field(default_factory=MassProperties)
 
     def __post_init__(self) -> None:
+        require_fields(self)
         bad = [s for s in self.structures if s not in STRUCTURES]
         require(
             bool(self.structures) and not bad,

@@ -188,6 +188,11 @@ def load_vehicle(path: str | Path) -> VehicleModel:
     head = _strict(data.get("vehicle"), _VEHICLE_KEYS, f"{p}: vehicle")
     if head["format"] != FORMAT:
         raise ConfigError(f"{p}: vehicle.format = {head['format']!r} (this toolbox reads {FORMAT})")
+    level = head["level"]
+    if isinstance(level, bool) or not isinstance(level, (int, float)) or not 0.5 <= level < 1:
+        raise ConfigError(  # the intervals' level, as identify's settings allow it
+            f"{p}: vehicle.level = {level!r} is out of range (allowed: 0.5 <= level < 1)"
+        )
     servo = _strict(data.get("servo"), _SERVO_KEYS, f"{p}: servo")
     for key in _SERVO_KEYS:
         value = servo[key]

@@ -109,8 +109,8 @@ class Trace:
         if dt <= 0 or np.abs(steps - dt).max() > GRID_RTOL * dt:
             k = int(np.argmax(np.abs(steps - dt)))
             raise ConfigError(
-                f"trace: t is not a uniform, increasing grid (step {steps[k]!r} s at t = "
-                f"{t[k]!r} s, mean step {dt!r} s); resample it first"
+                f"trace: t is not a uniform, increasing grid (step {float(steps[k]):.6g} s at "
+                f"t = {float(t[k]):.6g} s, mean step {dt:.6g} s); resample it first"
             )
         rows = {"psi": psi, "psi_d": psi_d, "delta": delta}
         rows["delta_c"] = delta if delta_c is None else delta_c

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from toolbox.errors import ConfigError
+from toolbox.errors import ConfigError, first_line
 from toolbox.trials.frames import (
     body_sign,
     euler_zyx,
@@ -40,9 +40,7 @@ def _open(path: Path) -> Any:
         reader = Reader(path)
         reader.open()
     except Exception as exc:  # rosbags raises its own and OS errors; one line either way
-        raise ConfigError(
-            f"{path}: not a readable ROS 2 bag ({str(exc).splitlines()[0]})"
-        ) from None
+        raise ConfigError(f"{path}: not a readable ROS 2 bag ({first_line(exc)})") from None
     return reader
 
 

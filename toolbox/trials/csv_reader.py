@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from toolbox.errors import ConfigError
+from toolbox.errors import ConfigError, first_line
 from toolbox.trials.frames import body_sign, heading_to_ned
 from toolbox.trials.mapping import SIGNALS, TO_SI, TrialMapping
 from toolbox.trials.trial import Trial, check_stamps, finish_frame
@@ -47,7 +47,7 @@ def read_csv(path: str | Path, mapping: TrialMapping, name: str | None = None) -
     try:
         data = pd.read_csv(src)
     except (OSError, ValueError, pd.errors.ParserError) as exc:
-        raise ConfigError(f"{src}: not a readable CSV file ({str(exc).splitlines()[0]})") from None
+        raise ConfigError(f"{src}: not a readable CSV file ({first_line(exc)})") from None
     world = "ned" if mapping.world_frame == "auto" else mapping.world_frame
     body = "frd" if mapping.body_frame == "auto" else mapping.body_frame
     columns: dict[str, np.ndarray] = {}

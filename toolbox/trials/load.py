@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from toolbox.errors import ConfigError
+from toolbox.errors import ConfigError, first_line
 from toolbox.paths import as_path
 from toolbox.trials.mapping import TrialMapping, load_mapping
 from toolbox.trials.trial import Trial
@@ -55,13 +55,13 @@ def _kind(path: Path) -> str:
 def _mcap_profile(path: Path) -> str:
     from mcap.reader import make_reader
 
+    if path.stat().st_size == 0:
+        raise ConfigError(f"{path}: empty file (0 bytes), not an MCAP file")
     try:
         with path.open("rb") as fh:
             return str(make_reader(fh).get_header().profile)
     except Exception as exc:  # a damaged file: one line
-        raise ConfigError(
-            f"{path}: not a readable MCAP file ({str(exc).splitlines()[0]})"
-        ) from None
+        raise ConfigError(f"{path}: not a readable MCAP file ({first_line(exc)})") from None
 
 
 def _mapping(mapping: TrialMapping | str | Path | None) -> TrialMapping:

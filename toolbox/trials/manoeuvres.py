@@ -24,12 +24,14 @@ manoeuvre's name.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_fields
+from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel, rk4
 
 Array = NDArray[np.float64]
@@ -102,6 +104,7 @@ class Manoeuvre:
     noise: ManoeuvreNoise = field(default_factory=ManoeuvreNoise)
 
     def __post_init__(self) -> None:
+        require_fields(self)
         require(self.kind in MANOEUVRES, "manoeuvre", self.kind, ", ".join(MANOEUVRES))
         require(0 < abs(self.rudder_deg) <= 45, "rudder_deg", self.rudder_deg, "0 < |a| <= 45")
         require(0 < self.heading_change_deg <= 180, "heading_change_deg",
@@ -184,6 +187,12 @@ def _requested(m: Manoeuvre, t: float, dpsi: float, state: dict[str, float]) -> 
 
 def run_manoeuvre(m: Manoeuvre, model: SwayYawModel, dt: float = 0.01) -> ManoeuvreRun:
     """Simulate ``m`` on ``model`` (no disturbance) at step ``dt``; traces at ``m.log_dt``."""
+    if not isinstance(m, Manoeuvre):
+        raise ConfigError(f"run_manoeuvre: m = {m!r:.40} must be a Manoeuvre")
+    if not isinstance(model, SwayYawModel):
+        raise ConfigError(f"run_manoeuvre: model = {model!r:.40} must be a toolbox.SwayYawModel")
+    ok = isinstance(dt, numbers.Real) and not isinstance(dt, bool) and 0.0 < dt <= 0.1
+    require(ok, "run_manoeuvre: dt", dt, "0 < dt <= 0.1 s, simulation.dt's range")
     every = round(m.log_dt / dt)
     require(every >= 1 and abs(every * dt - m.log_dt) < 1e-9, "log_dt", m.log_dt,
             f"a multiple of the simulation step {dt}")  # fmt: skip

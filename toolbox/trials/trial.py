@@ -23,6 +23,7 @@ constant trials and NaN are one-line errors naming the source and the field.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -114,13 +115,24 @@ class Trial:
 def check_trials(trials: Any, owner: str) -> list[Trial]:
     """``trials`` as a list of at least one :class:`Trial` (what
     :func:`~toolbox.trials.load_trials` returns); a one-line :class:`ConfigError`
-    naming ``owner`` otherwise (a file name, a frame, nothing)."""
+    naming ``owner`` otherwise (a file name, a frame, nothing).
+
+    A trial built by hand (``Trial(name, frame)``) passes the checks of a loaded one
+    (:func:`check_frame`, increasing time stamps) here, so that a NaN, a missing
+    column or stamps out of order are named before any fit.
+    """
     items = list(trials) if isinstance(trials, (list, tuple)) else None
     if not items or not all(isinstance(t, Trial) for t in items):
         raise ConfigError(
             f"{owner}: trials = {trials!r:.40} must be a list of at least one Trial "
             "(toolbox.trials.load_trials(paths))"
         )
+    for trial in items:
+        where = f"{owner}: trial {trial.name}"
+        if not isinstance(trial.frame, pd.DataFrame):
+            raise ConfigError(f"{where}: frame = {trial.frame!r:.40} must be a pandas DataFrame")
+        check_frame(trial.frame, where, trial.metadata.get("origin", {}))
+        check_stamps(trial.signal("t"), f"{where}: column t", math.inf)
     return items
 
 
@@ -167,7 +179,10 @@ def check_frame(frame: pd.DataFrame, where: str, origin: Mapping[str, str]) -> N
             f"{where}: empty trial ({len(frame)} samples; at least {MIN_SAMPLES} needed)"
         )
     for col in frame.columns:
-        values = frame[col].to_numpy(dtype=float)
+        try:
+            values = frame[col].to_numpy(dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{where}: {origin.get(col, col)} ({col}) is not numeric") from None
         bad = ~np.isfinite(values)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
@@ -185,8 +200,13 @@ def check_frame(frame: pd.DataFrame, where: str, origin: Mapping[str, str]) -> N
 
 
 def check_range(values: np.ndarray, limit: float, where: str, hint: str) -> None:
-    """Plausibility of a converted signal: ``|values| <= limit`` (SI), else a unit hint."""
-    peak = float(np.max(np.abs(values))) if values.size else 0.0
+    """Plausibility of a converted signal: ``|values| <= limit`` (SI), else a unit hint.
+
+    Non-finite values are left to :func:`check_frame`, which names them as such (an
+    infinite sample is a bad sample, not a unit).
+    """
+    finite = values[np.isfinite(values)]
+    peak = float(np.max(np.abs(finite))) if finite.size else 0.0
     if peak > limit:
         raise ConfigError(f"{where}: |value| reaches {peak:.6g}, above {limit:g} ({hint})")
 

@@ -46,7 +46,7 @@ def load_plant(spec: str) -> Any:
         raise ConfigError(f"--plant {spec!r}: {attr} is neither a plant nor a factory")
     try:
         return obj()
-    except Exception as exc:  # foreign code: one line, no traceback
+    except (Exception, SystemExit) as exc:  # foreign code: one line, no traceback or exit
         raise PlantError(f"--plant {spec!r}: {attr}() raised {type(exc).__name__}: {exc}") from None
 
 
@@ -60,7 +60,7 @@ def _module(spec: str, where: str) -> ModuleType:
         if exc.name is not None and (where == exc.name or where.startswith(f"{exc.name}.")):
             raise ConfigError(f"--plant {spec!r}: no module named {where!r}") from None
         raise ConfigError(f"--plant {spec!r}: importing {where} raised {exc}") from None
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:
         raise ConfigError(
             f"--plant {spec!r}: importing {where} raised {type(exc).__name__}: {exc}"
         ) from None
@@ -82,7 +82,7 @@ def _file_module(spec: str, path: Path) -> ModuleType:
     sys.modules[name] = module  # dataclasses and pickling look modules up by name
     try:
         found.loader.exec_module(module)
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:
         del sys.modules[name]
         raise ConfigError(
             f"--plant {spec!r}: importing {path} raised {type(exc).__name__}: {exc}"

@@ -119,6 +119,8 @@ def check_plant(plant: object, name: str | None = None) -> Capabilities:
     ConfigError
         One line naming every required method ``plant`` lacks.
     """
+    if name is not None and not (isinstance(name, str) and name.isprintable()):
+        raise ConfigError(f"validate: name = {name!r:.40} must be a string (the plant's label)")
     label = name or plant_name(plant)
     missing = [sig for meth, sig in REQUIRED.items() if not callable(getattr(plant, meth, None))]
     if missing:

@@ -12,9 +12,10 @@ controller every ``hold`` samples, as in :func:`toolbox.sim.closed_loop.simulate
         plant.advance(dt, delta_c)            # command held over [t_k, t_k+1)
 
 with the scenario's noise ``n`` (:func:`toolbox.sim.setup.scenario_rng`, the
-simulator's streams). A run whose plant turns non-finite or faster than
+simulator's streams). A run whose plant turns faster than
 :data:`toolbox.sim.closed_loop.DIVERGENCE_RATE` stops there: it is flagged
-diverged and the rest of its traces are NaN.
+diverged and the rest of its traces are NaN. A non-finite output (after a healthy
+sample, or right after ``reset``) is the plant's fault: a :class:`PlantError`.
 """
 
 from __future__ import annotations
@@ -89,6 +90,7 @@ def run_scenario(
     diverged = False
     for k in range(sig.n_steps):
         y = read_output(call(label, "output", plant.output), speed, label)
+        _check_finite(y, label, k, sig)
         if not _healthy(y):
             diverged = True
             break
@@ -112,8 +114,26 @@ def call(label: str, method: str, fn: Callable[..., Any], *args: Any) -> Any:
         return fn(*args)
     except ToolboxError:
         raise
-    except Exception as exc:  # the plant is foreign code: report, do not crash
+    except (Exception, SystemExit) as exc:  # foreign code: report, do not crash or exit
         raise PlantError(f"plant {label}: {method}() raised {type(exc).__name__}: {exc}") from None
+
+
+def _check_finite(y: Reading, label: str, k: int, sig: ScenarioSignals) -> None:
+    """A non-finite output is a fault of the plant, not a divergence of the design: the
+    sample before it was healthy (|r| within the divergence rate), or there was none
+    (right after ``reset``). A one-line :class:`PlantError` naming the output, the time
+    and the scenario (``delta`` NaN means no fin angle reported)."""
+    values = {"psi": y.psi, "r": y.r, "v": y.v, "beta": y.beta}
+    if not math.isnan(y.delta):
+        values["delta"] = y.delta
+    bad = [(key, value) for key, value in values.items() if not math.isfinite(value)]
+    if bad:
+        when = "right after reset(start)" if k == 0 else f"at t = {k * sig.dt:.6g} s"
+        key, value = bad[0]
+        raise PlantError(
+            f"plant {label}: output() {key} = {value} {when} of {sig.name}: a non-finite "
+            f"output is the plant's fault (a divergence is |r| > {DIVERGENCE_RATE:g} rad/s)"
+        )
 
 
 def _healthy(y: Reading) -> bool:

@@ -15,7 +15,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from toolbox.config import Config
+from toolbox.config import Config, require_config
+from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel, rk4
 from toolbox.validation.protocol import DisturbanceFunction, PlantOutput, PlantStart
 
@@ -33,6 +34,11 @@ class ToolboxPlant:
     """
 
     def __init__(self, model: SwayYawModel, name: str | None = None) -> None:
+        if not isinstance(model, SwayYawModel):
+            raise ConfigError(
+                f"ToolboxPlant: model = {model!r:.40} must be a toolbox.SwayYawModel "
+                "(or use ToolboxPlant.from_config(cfg))"
+            )
         self.model = model
         self.name = name or f"toolbox:{model.coefficients.name}"
         self._d: DisturbanceFunction | None = None
@@ -41,6 +47,7 @@ class ToolboxPlant:
     @classmethod
     def from_config(cls, cfg: Config) -> ToolboxPlant:
         """The ``[plant]`` of ``cfg``."""
+        cfg = require_config(cfg, "ToolboxPlant.from_config")
         return cls(SwayYawModel.from_settings(cfg.plant))
 
     @property

@@ -170,12 +170,29 @@ def as_trace(
             )
         return data
     signals = _signals(data, dict(columns or {}), psi_d)
+    _check_finite(signals)
     psi = np.unwrap(np.asarray(signals["psi"], dtype=float))
     ref = np.asarray(signals["psi_d"], dtype=float)
     ref = np.unwrap(np.broadcast_to(ref, psi.shape)) if ref.ndim else np.full(psi.shape, ref)
     return Trace.from_arrays(
         signals["t"], psi, ref, signals["delta"], signals.get("delta_c"), command_deg
     )
+
+
+def _check_finite(signals: Mapping[str, Any]) -> None:
+    """Every sample of a frame's signals finite: metrics of a NaN are NaN, and a
+    requirement on them would read as met (one line naming the signal and its time)."""
+    t = np.asarray(signals["t"], dtype=float)
+    for name, values in signals.items():
+        x = np.asarray(values, dtype=float)
+        bad = ~np.isfinite(x)
+        if bad.any():
+            i = int(np.flatnonzero(bad.ravel())[0])
+            when = f", the first at t = {t[i]:.6g} s" if x.shape == t.shape and i < t.size else ""
+            raise ConfigError(
+                f"trace_metrics: {name} has {int(bad.sum())} NaN or infinite value(s){when} "
+                "(drop or fill them; a diverged run is measured from its Trajectories)"
+            )
 
 
 def _signals(data: Any, columns: dict[str, str], psi_d: Any) -> dict[str, Any]:
@@ -195,7 +212,12 @@ def _signals(data: Any, columns: dict[str, str], psi_d: Any) -> dict[str, Any]:
         wanted = (columns[signal],) if signal in columns else names
         found = next((n for n in wanted if n in keys), None)
         if found is not None:
-            out[signal] = np.asarray(data[found], dtype=float)
+            try:
+                out[signal] = np.asarray(data[found], dtype=float)
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"trace_metrics: column {found!r} ({signal}) is not numeric"
+                ) from None
         elif signal in columns:
             raise ConfigError(f"trace_metrics: column {columns[signal]!r} ({signal}) not found")
     if "t" not in out and index is not None and getattr(index, "name", None) in ALIASES["t"]:
