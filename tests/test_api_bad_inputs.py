@@ -410,3 +410,180 @@ def test_every_point_of_a_search_box_is_a_gain_the_toolbox_accepts() -> None:
             assert low == (1e-6 if spec.strictly_positive else 0.0)
     res = toolbox.simulate(controller="pid", gains=[1.5, 1e-9, 0.0], scenarios="setpoint1")
     assert res.gains["ki"] == 1e-9
+
+
+# --- round two: certificates, foreign plants, trials, manoeuvres, the export ---------
+
+
+class _Plant:
+    """A first-order yaw plant for ``validate``; ``bad`` replaces outputs from sample ``at``."""
+
+    def __init__(self, bad: dict[str, Any] | None = None, at: int = 0) -> None:
+        self.bad, self.at, self.k, self.psi, self.r = bad, at, 0, 0.0, 0.0
+
+    def reset(self, start: Any) -> None:
+        self.psi, self.r, self.k = start.psi, start.r, 0
+
+    def advance(self, dt: float, delta_c: float) -> None:
+        self.r += dt * (0.8 * delta_c - self.r)
+        self.psi += dt * self.r
+        self.k += 1
+
+    def output(self) -> dict[str, Any]:
+        out = {"psi": self.psi, "r": self.r, "v": 0.0}
+        return {**out, **self.bad} if self.bad and self.k >= self.at else out
+
+
+class _Exits(_Plant):
+    def advance(self, dt: float, delta_c: float) -> None:
+        raise SystemExit(3)
+
+
+def _motion_trial(**change: Any) -> Any:
+    """A noise-free turn (:func:`test_trials.motion`) as a hand-made Trial."""
+    import pandas as pd
+    from test_trials import motion
+
+    from toolbox.trials.trial import Trial
+
+    frame = pd.DataFrame(motion())
+    for col, f in change.items():
+        frame[col] = f(frame[col].to_numpy())
+    return Trial("hand-made", frame.dropna(axis=1, how="all"))
+
+
+def _nan_at(x: np.ndarray, k: int = 40) -> np.ndarray:
+    y = x.astype(float)
+    y[k] = math.nan
+    return y
+
+
+def _validate(plant: Any, **kw: Any) -> Any:
+    return toolbox.validate(plant, None, CFG, disturbance=False, **kw)
+
+
+def _cert(**kw: Any) -> Any:
+    from toolbox.certificate.settings import CertificateSettings
+
+    return CertificateSettings(**kw)
+
+
+def _manoeuvre(**kw: Any) -> Any:
+    from toolbox.trials.manoeuvres import Manoeuvre
+
+    return Manoeuvre(**kw)
+
+
+def _run_manoeuvre(m: Any = None, model: Any = None, dt: Any = 0.01) -> Any:
+    from toolbox.trials.manoeuvres import Manoeuvre, run_manoeuvre
+
+    model = toolbox.SwayYawModel.from_settings(CFG.plant) if model is None else model
+    return run_manoeuvre(Manoeuvre("turn") if m is None else m, model, dt)
+
+
+def _frame(**change: Any) -> Any:
+    import pandas as pd
+
+    n = 100
+    data = {"t": np.arange(n) * 0.1, "psi": np.zeros(n), "psi_d": np.zeros(n),
+            "delta": np.zeros(n)}  # fmt: skip
+    return pd.DataFrame({**data, **change})
+
+
+G = [0.5, 0.5, 1.5, 1.0]
+ROUND_TWO: list[tuple[str, Callable[[], Any]]] = [
+    ("certify: cfg", lambda: toolbox.certify({}, G)),  # type: ignore[arg-type]
+    ("certify: cfg", lambda: toolbox.certify("engineering", G)),  # type: ignore[arg-type]
+    ("controller = 'lqr'", lambda: toolbox.certify(CFG, G, controller="lqr")),
+    ("objective", lambda: toolbox.certify(CFG, G, objective=1)),  # type: ignore[arg-type]
+    ("certificate.seed = 1180591620717411303424", lambda: toolbox.certify(CFG, G, seed=2**70)),
+    ("certificate.plants = '90'", lambda: toolbox.certify(CFG, G, plants="90")),  # type: ignore[arg-type]
+    ("certificate.epsilon = '0.05'", lambda: _cert(epsilon="0.05")),
+    ("certificate.plants = 90.5", lambda: _cert(plants=90.5)),
+    ("certificate.seed = None", lambda: _cert(seed=None)),
+    ("certificate.confidence", lambda: _cert(confidence=1.0)),
+    ("psi = nan right after reset", lambda: _validate(_Plant({"psi": math.nan}))),
+    ("r = inf right after reset", lambda: _validate(_Plant({"r": math.inf}))),
+    ("r = nan at t = 2 s of setpoint1", lambda: _validate(_Plant({"r": math.nan}, at=200))),
+    ("advance() raised SystemExit", lambda: _validate(_Exits())),
+    ("name", lambda: _validate(_Plant(), name=1)),
+    ("show no measurement noise", lambda: _identify([_motion_trial()])),
+    ("(r) has 1 NaN", lambda: _identify([_motion_trial(r=_nan_at)])),
+    ("not increasing", lambda: _identify([_motion_trial(t=lambda t: t[::-1].copy())])),
+    ("no delta_cmd signal", lambda: _identify([_motion_trial(delta_cmd=lambda x: x * np.nan)])),
+    ("folds = '3'", lambda: _identification().identify.IdentificationSettings(folds="3")),
+    ("(psi) has 1 NaN", lambda: _compare(_motion_trial(psi=_nan_at))),
+    ("rudder_deg = '20'", lambda: _manoeuvre(kind="zigzag", rudder_deg="20")),
+    ("harmonics = 2.5", lambda: _manoeuvre(kind="multisine", harmonics=2.5)),
+    ("run_manoeuvre: dt", lambda: _run_manoeuvre(dt=0.0)),
+    ("run_manoeuvre: dt", lambda: _run_manoeuvre(dt="0.01")),
+    ("model", lambda: _run_manoeuvre(model="remus100")),
+    ("run_manoeuvre: m", lambda: _run_manoeuvre(m="turn")),
+    ("command_rate_max = inf", lambda: _export(command_rate_max=math.inf)),
+    ("ToolboxPlant: model", lambda: toolbox.ToolboxPlant({})),  # type: ignore[arg-type]
+    ("ToolboxPlant.from_config: cfg", lambda: toolbox.ToolboxPlant.from_config({})),  # type: ignore[arg-type]
+    ("psi has 1 NaN", lambda: toolbox.trace_metrics(_frame(psi=_nan_at(np.zeros(100))))),
+    ("column 'delta' (delta) is not numeric", lambda: toolbox.trace_metrics(_frame(delta="x"))),
+]
+
+
+def _identify(trials: Any) -> Any:
+    return _identification().identify.identify(trials)
+
+
+def _compare(trial: Any) -> Any:
+    from test_bad_inputs import VEHICLE
+
+    from toolbox.identification.vehicle import load_vehicle
+
+    remus = (Path(toolbox.__file__).parent / "plant/data/remus100.toml").read_text()
+    text = VEHICLE.format(coefficients="\n".join(
+        line for line in remus.splitlines() if line and not line.startswith("#")
+    ))  # fmt: skip
+    vehicle = Path("vehicle.toml")
+    vehicle.write_text(text)
+    loaded = load_vehicle(vehicle)
+    vehicle.unlink()  # the check under test comes after: nothing may be left
+    return _identification().compare.compare_model(loaded, [trial])
+
+
+def _export(**kw: Any) -> Any:
+    return __import__("toolbox.export").export.export_design(_design(), "hc", **kw)
+
+
+@pytest.mark.parametrize(("culprit", "call"), ROUND_TWO, ids=[c for c, _ in ROUND_TWO])
+def test_round_two_front_doors_refuse_in_one_line_and_make_nothing(
+    culprit: str, call: Callable[[], Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from toolbox.errors import PlantError
+
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning on the way either
+        with pytest.raises((ConfigError, PlantError)) as info:
+            call()
+    message = str(info.value)
+    assert "\n" not in message and culprit in message, message
+    assert os.listdir(tmp_path) == []
+
+
+def test_round_two_files_refuse_in_one_line(tmp_path: Path) -> None:
+    """A zero-length MCAP and an infinite sample in a bag, through load_trials; a vehicle
+    file whose interval level is not a probability."""
+    from test_bad_inputs import VEHICLE
+    from test_trials import motion, write_bag
+
+    from toolbox.identification.vehicle import load_vehicle
+    from toolbox.trials import load_trials
+
+    (tmp_path / "zero.mcap").write_bytes(b"")
+    m = motion()
+    m["u"][70] = math.inf
+    bag = write_bag(tmp_path / "inf_bag", m)
+    vehicle = tmp_path / "v.toml"
+    vehicle.write_text(VEHICLE.format(coefficients="").replace("level = 0.95", "level = 1.5"))
+    before = sorted(os.listdir(tmp_path))
+    _one_line_error(lambda: load_trials([tmp_path / "zero.mcap"]), "empty file (0 bytes)")
+    _one_line_error(lambda: load_trials([bag]), "twist.twist.linear.x (u) has 1 NaN or infinite")
+    _one_line_error(lambda: load_vehicle(vehicle), "vehicle.level = 1.5")
+    assert sorted(os.listdir(tmp_path)) == before
