@@ -54,6 +54,7 @@ ROUND_TWO: list[tuple[str, list[str], str]] = [
     ("logs", ["identify", "{tmp}/inf.csv"], "column u_m_s (u) has 1 NaN or infinite"),
     ("logs", ["identify", "{tmp}/trial.csv"], "show no measurement noise"),
     ("logs", ["identify", "{tmp}/trial.csv", "--folds", "0"], "folds = 0"),
+    ("logs", ["identify", "{tmp}/trial.csv", "--folds", "2"], "--folds 2: more folds than"),
     ("logs", ["identify", "{tmp}/trial.csv", "--mapping", "{tmp}/gap0.toml"], "gap_factor"),
     ("vehicle", ["compare-model", "{tmp}/v_level.toml", "{tmp}/trial.csv"], "vehicle.level = 1.5"),
     ("vehicle", ["compare-model", "{tmp}/v_heavy.toml", "{tmp}/trial.csv"], "m = -30.48"),

@@ -57,6 +57,13 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     _check_out(args.out, args.name)
     trials = load_trials(args.trials, args.mapping)
+    if args.folds is not None and args.folds > len(trials):
+        from toolbox.errors import ConfigError
+
+        raise ConfigError(
+            f"--folds {args.folds}: more folds than trials ({len(trials)}); each fold "
+            "holds at least one trial (1 = no selection)"
+        )
     result = identify(trials, settings)
     report = result.to_dict()
     if args.out is not None:
