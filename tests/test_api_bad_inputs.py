@@ -511,6 +511,7 @@ ROUND_TWO: list[tuple[str, Callable[[], Any]]] = [
     ("(r) has 1 NaN", lambda: _identify([_motion_trial(r=_nan_at)])),
     ("not increasing", lambda: _identify([_motion_trial(t=lambda t: t[::-1].copy())])),
     ("no delta_cmd signal", lambda: _identify([_motion_trial(delta_cmd=lambda x: x * np.nan)])),
+    ("surge speed u = 0 m/s", lambda: _identify([_motion_trial(u=lambda u: 0 * u)])),
     ("folds = '3'", lambda: _identification().identify.IdentificationSettings(folds="3")),
     ("(psi) has 1 NaN", lambda: _compare(_motion_trial(psi=_nan_at))),
     ("rudder_deg = '20'", lambda: _manoeuvre(kind="zigzag", rudder_deg="20")),

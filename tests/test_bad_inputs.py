@@ -56,6 +56,11 @@ ROUND_TWO: list[tuple[str, list[str], str]] = [
     ("logs", ["identify", "{tmp}/trial.csv", "--folds", "0"], "folds = 0"),
     ("logs", ["identify", "{tmp}/trial.csv", "--folds", "2"], "--folds 2: more folds than"),
     ("logs", ["identify", "{tmp}/trial.csv", "--mapping", "{tmp}/gap0.toml"], "gap_factor"),
+    ("logs", ["identify", "{tmp}/at_rest.csv"], "surge speed u = 0 m/s at t = 0 s"),
+    ("logs", ["identify", "{tmp}/in_ms.csv"], "or is the time column t_s in ms"),
+    ("logs", ["identify", "{tmp}/good_bag", "--mapping", "{tmp}/text_field.toml"],
+     "header.frame_id: the field holds 'ned', not a number"),
+    ("logs", ["identify", "{tmp}/cut_run"], "(because"),
     ("vehicle", ["compare-model", "{tmp}/v_level.toml", "{tmp}/trial.csv"], "vehicle.level = 1.5"),
     ("vehicle", ["compare-model", "{tmp}/v_heavy.toml", "{tmp}/trial.csv"], "m = -30.48"),
     ("vehicle", ["compare-model", "{tmp}/v_nan.toml", "{tmp}/trial.csv"], "Nrr = nan"),
@@ -436,6 +441,14 @@ def write_round_two(root: Path) -> None:
     keep = (m["t"] < 0.99) | (m["t"] > 1.8)
     write_csv(root / "gap.csv", {k: v[keep] for k, v in m.items()})
     write_csv(root / "inf.csv", inf)
+    noisy = dict(m, r=m["r"] + np.random.default_rng(0).normal(0.0, 1e-3, m["t"].size))
+    write_csv(root / "at_rest.csv", dict(noisy, u=0 * m["u"]))
+    write_csv(root / "in_ms.csv", dict(m, t=1000 * m["t"]))
+    (root / "text_field.toml").write_text('[bag.u]\nfield = "header.frame_id"\n')
+    cut = record_synthetic_run(root / "cut_runs", ["setpoint1"], duration=10.0, chunk_size=8192)
+    data = cut.mcap_path.read_bytes()
+    cut.mcap_path.write_bytes(data[: len(data) // 2])
+    shutil.move(cut.run_dir, root / "cut_run")
     vehicle = (root / "vehicle.toml").read_text()
     for name, old, new in (("v_level.toml", "level = 0.95", "level = 1.5"),
                            ("v_heavy.toml", "m = 30.48", "m = -30.48"),

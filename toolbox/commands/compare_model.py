@@ -48,14 +48,17 @@ def _plot_folder(args: argparse.Namespace) -> Path:
 def run(args: argparse.Namespace) -> int:
     """Load the vehicle and trials, replay, write PNGs, print the fits."""
     from toolbox.commands.common import format_table, print_json
+    from toolbox.commands.native_stderr import plain_native_warnings
     from toolbox.identification.compare import compare_model, draw_comparison, plot_path
     from toolbox.identification.vehicle import load_vehicle
+    from toolbox.recording.cli_output import warnings_to_stderr
     from toolbox.sim.background import Forked
     from toolbox.trials import load_trials
 
     folder = None if args.no_plots else _plot_folder(args)
     vehicle = load_vehicle(args.vehicle)
-    trials = load_trials(args.trials, args.mapping)
+    with plain_native_warnings(), warnings_to_stderr():  # a run read in part: one line
+        trials = load_trials(args.trials, args.mapping)
     cmp = compare_model(vehicle, trials, args.hold)
     plots: dict[str, str] = {}
     if folder is not None:

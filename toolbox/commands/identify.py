@@ -51,12 +51,15 @@ def _check_out(out: str | None, name: str) -> None:
 def run(args: argparse.Namespace) -> int:
     """Load, identify, write the vehicle file, print the report."""
     from toolbox.commands.common import format_table, print_json
+    from toolbox.commands.native_stderr import plain_native_warnings
     from toolbox.identification.identify import identify
+    from toolbox.recording.cli_output import warnings_to_stderr
     from toolbox.trials import load_trials
 
     settings = settings_from_args(args)
     _check_out(args.out, args.name)
-    trials = load_trials(args.trials, args.mapping)
+    with plain_native_warnings(), warnings_to_stderr():  # a run read in part: one line
+        trials = load_trials(args.trials, args.mapping)
     if args.folds is not None and args.folds > len(trials):
         from toolbox.errors import ConfigError
 

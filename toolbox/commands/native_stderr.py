@@ -26,8 +26,9 @@ _NATIVE = re.compile(r"^\S+Z\s+(TRACE|DEBUG|INFO|WARN|ERROR)\s+(\S+?):\s+(.*)$")
 _REPORTED = re.compile(r"^warning: .*(MCAP file is truncated|damaged)")
 
 
-def summarise(text: str) -> list[str]:
-    """The lines to show for caught stderr ``text``: native log lines as one line."""
+def summarise(text: str, error: str = "") -> list[str]:
+    """The lines to show for caught stderr ``text``: native log lines as one line (none
+    when the toolbox's warnings, or the ``error`` the block ended with, report the fault)."""
     kept, native = [], []
     for line in _ANSI.sub("", text).splitlines():
         match = _NATIVE.match(line.strip())
@@ -35,7 +36,8 @@ def summarise(text: str) -> list[str]:
             native.append(match.group(3))
         elif line.strip():
             kept.append(line)
-    if native and not any(_REPORTED.match(line) for line in kept):
+    reported = any(_REPORTED.match(line) for line in [*kept, f"warning: {error}"])
+    if native and not reported:
         more = f" (and {len(native) - 1} more)" if len(native) > 1 else ""
         kept.append(f"warning: Rerun reader: {native[0]}{more}")
     return kept
@@ -51,14 +53,18 @@ def plain_native_warnings() -> Iterator[None]:
         return
     sys.stderr.flush()
     saved = os.dup(fd)
+    error = ""
     with tempfile.TemporaryFile() as caught:
         os.dup2(caught.fileno(), fd)
         try:
             yield
+        except Exception as exc:  # the one line the command will print for it
+            error = str(exc)
+            raise
         finally:
             sys.stderr.flush()
             os.dup2(saved, fd)
             os.close(saved)
             caught.seek(0)
-            for line in summarise(caught.read().decode("utf-8", "replace")):
+            for line in summarise(caught.read().decode("utf-8", "replace"), error):
                 print(line, file=sys.stderr)

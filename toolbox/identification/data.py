@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from toolbox.errors import ConfigError
 from toolbox.identification.simulator import NU, NX
+from toolbox.plant.params import SPEED_MIN
 from toolbox.trials.trial import Trial
 
 #: How the inputs are held over a step: their mean, or the start value.
@@ -91,6 +92,19 @@ def smooth_speed(u: Array, dt: float, window: float) -> Array:
     return savgol_filter(u, min(n, u.size if u.size % 2 else u.size - 1), 2)
 
 
+def _check_speed(trial: Trial) -> None:
+    """The surge speed within ``plant.speed``'s range throughout: the sway-yaw model (surge
+    frozen, every force scaled by ``U``) is only defined moving ahead."""
+    u = trial.signal("u")
+    k = int(np.argmin(u))
+    if not u[k] >= SPEED_MIN:
+        raise ConfigError(
+            f"trial {trial.name}: surge speed u = {u[k]:.6g} m/s at t = {trial.t[k]:.6g} s, "
+            f"below {SPEED_MIN:g} m/s (the model needs the vehicle moving ahead: cut the "
+            "trial to its moving part, or check the sign and unit of u)"
+        )
+
+
 def prepare(
     trial: Trial, delta_max: float, hold: str = "mid", speed_window: float = SPEED_WINDOW
 ) -> TrialData:
@@ -106,6 +120,7 @@ def prepare(
             f"trial {trial.name}: samples are not evenly spaced "
             f"(spacing {dt.min():.6g} to {dt.max():.6g} s); resample it first"
         )
+    _check_speed(trial)
     c, u = trial.signal("delta_cmd"), smooth_speed(trial.signal("u"), step, speed_window)
     if hold == "mid":
         c_step, u_step = 0.5 * (c[1:] + c[:-1]), 0.5 * (u[1:] + u[:-1])

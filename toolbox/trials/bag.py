@@ -73,6 +73,8 @@ def _pick(value: Any, msg: Any, sig: BagSignal, where: str) -> float:
     """One number from a field value: a scalar, or a sequence entry by joint name or index."""
     if isinstance(value, (int, float, np.floating, np.integer)):
         return float(value)
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ConfigError(f"{where}: the field holds {value!r:.40}, not a number")
     seq = list(value)
     if sig.joint:
         names = list(getattr(msg, "name", []))
@@ -83,6 +85,8 @@ def _pick(value: Any, msg: Any, sig: BagSignal, where: str) -> float:
         i = sig.index
     if i >= len(seq):
         raise ConfigError(f"{where}: '{sig.field}' has {len(seq)} entries, no entry {i}")
+    if not isinstance(seq[i], (int, float, np.floating, np.integer)):
+        raise ConfigError(f"{where}: entry {i} of '{sig.field}' is {seq[i]!r:.40}, not a number")
     return float(seq[i])
 
 
@@ -121,6 +125,8 @@ def _decode_topic(
             where = f"{src}: {topic} {sig.field}"
             value = _field(msg, sig.field, where)
             if sig.unit == "quaternion":
+                if not all(hasattr(value, k) for k in "xyzw"):
+                    raise ConfigError(f"{where}: the field holds {value!r:.40}, not a quaternion")
                 values[name].append((value.x, value.y, value.z, value.w))
             else:
                 values[name].append(_pick(value, msg, sig, where))

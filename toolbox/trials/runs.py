@@ -13,6 +13,7 @@ recorded ``plant.speed`` (the surge speed is frozen).
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -37,21 +38,32 @@ SIMULATION_SIGNALS: tuple[tuple[str, str, str], ...] = (
 def read_run(path: str | Path, mapping: TrialMapping) -> list[Trial]:
     """Every scenario of a recorded run (folder or its ``run.mcap``) as a trial."""
     from toolbox.recording import load_run, read_run_info
+    from toolbox.recording.mcap_read import LogReadWarning
 
     src = Path(path)
     mcap = src / "run.mcap" if src.is_dir() else src
-    info = read_run_info(mcap)
-    frames = load_run(mcap)
-    trials = []
-    for scenario in info.scenarios:
-        parts = {t: f[f["scenario"] == scenario] for t, f in frames.items()}
-        if MEASURED in frames:
-            trials.append(_manoeuvre_trial(mcap, info.run_id, scenario, parts, mapping))
-        else:
-            speed = info.config.get("plant.speed")
-            trials.append(_simulation_trial(mcap, info.run_id, scenario, parts, speed, mapping))
-    if not trials:
-        raise ConfigError(f"{src}: the run recorded no scenario")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LogReadWarning)
+        info = read_run_info(mcap)
+        frames = load_run(mcap)
+    damage = [str(w.message) for w in caught if issubclass(w.category, LogReadWarning)]
+    try:
+        trials = []
+        for scenario in info.scenarios:
+            parts = {t: f[f["scenario"] == scenario] for t, f in frames.items()}
+            if MEASURED in frames:
+                trials.append(_manoeuvre_trial(mcap, info.run_id, scenario, parts, mapping))
+            else:
+                speed = info.config.get("plant.speed")
+                trials.append(_simulation_trial(mcap, info.run_id, scenario, parts, speed, mapping))
+        if not trials:
+            raise ConfigError(f"{src}: the run recorded no scenario")
+    except ConfigError as exc:  # a cut or damaged run: say so in the one line
+        if damage:
+            raise ConfigError(f"{exc} (because {damage[0]})") from None
+        raise
+    for w in caught:  # a usable run read in part: its warnings, once each
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return trials
 
 

@@ -234,6 +234,9 @@ def check_heading_rate(frame: pd.DataFrame, where: str, origin: Mapping[str, str
     what = (
         "they turn in opposite senses: check world_frame and body_frame"
         if -1.33 <= k <= -0.75
+        else f"or is the time {origin.get('t', 't')} in ms (median spacing "
+        f"{float(np.median(np.diff(t))):.6g} s)?"
+        if 0.75e-3 <= abs(k) <= 1.33e-3
         else "is one of them in degrees?"
         if abs(k) > 20.0 or abs(k) < 0.05
         else "check their units, signs and frames"
