@@ -153,7 +153,12 @@ def test_the_mixed_comparison_check_fails_on_a_doctored_summary() -> None:
 def test_engineering_profile_campaign_ranks_feasibility_first(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    (tmp_path / "c.toml").write_text(CONFIG + CAMPAIGN)
+    # a run the vehicle can settle in (the engineering profile refuses one it cannot)
+    feasible = (
+        CONFIG.replace("duration = 3.0", "duration = 5.0") + "[metrics]\nsteady_window = 1.0\n"
+    )
+    budget = CAMPAIGN.replace("quick_budget = 60", "quick_budget = 80")  # 4 restarts of 2N = 20
+    (tmp_path / "c.toml").write_text(feasible + budget)
     args = ["campaign", "--quick", "--json", "--profile", "engineering", "--space", "paper"]
     args += ["--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "camp")]
     assert main(args) == 0

@@ -108,7 +108,7 @@ def test_compare_laws_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert all(f"\n{law:>5}  " in text for law in LAWS) and "min margin" in text
     assert "\npid needs: measured psi, r; reference psi_d, psi_d_dot; no model" in text
     assert "\nfosmc needs: measured psi, r, beta; reference psi_d, psi_d_dot, psi_d_ddot" in text
-    assert "deployable (requirements on every tuning plant; no certificate)" in text
+    assert ": NOT deployable (nominal plant and certificate (90 fresh plants, seed 0" in text
 
 
 # ------------------------------------------------------------------ design report

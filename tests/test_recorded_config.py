@@ -36,8 +36,11 @@ def _run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict[str, Any]:
 
 
 def _results(report: dict[str, Any]) -> dict[str, Any]:
-    """The report without paths and timings."""
-    return {k: v for k, v in report.items() if k not in VOLATILE}
+    """The report without paths and timings (also those of nested blocks, such as the
+    certificate's)."""
+    return {
+        k: _results(v) if isinstance(v, dict) else v for k, v in report.items() if k not in VOLATILE
+    }
 
 
 def _summary(run_dir: str) -> dict[str, Any]:

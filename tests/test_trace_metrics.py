@@ -22,9 +22,15 @@ DESIGN = [0.328, 0.439, 1.962, 0.221]
 
 @pytest.fixture(scope="module")
 def sim() -> toolbox.SimulationResult:
-    """The engineering design on the first two set points (30 s each)."""
+    """The engineering design on the first two set points (30 s each), the rudder
+    peak-to-peak counted beyond the linear model's need (the one the data estimates
+    are compared with)."""
     cfg = load_profile("engineering")
-    cfg = replace(cfg, simulation=replace(cfg.simulation, scenarios=("setpoint1", "setpoint2")))
+    cfg = replace(
+        cfg,
+        simulation=replace(cfg.simulation, scenarios=("setpoint1", "setpoint2")),
+        requirements=replace(cfg.requirements, p2p_basis="excess"),
+    )
     return toolbox.simulate(cfg, gains=DESIGN)
 
 

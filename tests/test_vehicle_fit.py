@@ -73,7 +73,13 @@ def test_the_fitted_reference_is_one_the_vehicle_follows(slow: tuple[Config, Veh
 
 
 def test_a_vehicle_whose_rudder_only_holds_cannot_be_fitted() -> None:
-    cfg = replace(Config(), disturbance=replace(Config().disturbance, bias=0.3, amplitude=0.8))
+    base = Config()
+    cfg = replace(
+        base,
+        disturbance=replace(base.disturbance, bias=0.3, amplitude=0.8),
+        uncertainty=replace(base.uncertainty, disturbance_scale=(0.0, 1.25)),  # within 1 rad/s^2
+        campaign=replace(base.campaign, disturbance_scale=(0.0, 1.25)),
+    )
     with pytest.raises(InfeasibleError, match=r"^cannot fit scenarios to the vehicle: holding"):
         fit_to_vehicle(cfg)
 
@@ -133,7 +139,7 @@ def test_tuning_infeasible_requirements_exits_3_and_creates_nothing(
     )
     logs = tmp_path / "logs"
     argv = ("tune", "--profile", "engineering", "--config", str(short), "--logs", str(logs))
-    code, out, err = run_cli(capsys, *argv, "--budget", "10")
+    code, out, err = run_cli(capsys, *argv, "--budget", "80")
     assert code == 3 and out == "" and err.count("\n") == 1
     assert "requirements infeasible on the nominal plant" in err
     assert "final_max_abs_error_deg in quick90: a 90 deg turn takes at least" in err

@@ -159,6 +159,18 @@ def p2p_need(
     return p2p_needs(settings, [model], dist, [scale])[0]
 
 
+def reported_need(
+    settings: RequirementSettings, model: SwayYawModel, dist: DisturbanceSettings
+) -> float:
+    """The holding need (deg) reported beside a design's rudder peak-to-peak: the one
+    the requirement counts (:func:`holding_p2p_exact` with ``p2p_basis =
+    "excess_exact"``), else the linear :func:`holding_p2p` (also under ``total``,
+    where it is information only)."""
+    if settings.p2p_basis == "excess_exact":
+        return p2p_need(settings, model, dist)
+    return holding_p2p(model, dist)
+
+
 #: Ways to estimate the holding need from a recorded rudder (:func:`need_from_trace`).
 NEED_METHODS: tuple[str, ...] = ("harmonic", "lowpass")
 #: Default cut-off of the ``lowpass`` estimate, Hz: above the disturbances a heading

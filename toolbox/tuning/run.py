@@ -112,7 +112,6 @@ def check_tuning(
     if backend not in BACKENDS:
         raise ConfigError(f"backend {backend!r} is unknown (allowed: {', '.join(BACKENDS)})")
     optimizer = make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
-    check_screen(cfg)
     if cfg.requirements.enforced:  # no budget spent on what no controller can meet
         from toolbox.requirements.feasible import check_feasible
 
@@ -125,6 +124,7 @@ def check_tuning(
     objective = make_objective(cfg, controller, None, backend, threads, constraint)
     objective.loop.law.check_gains(objective.space.fixed)
     check_size(cfg, optimizer, len(objective.space.bounds))
+    check_screen(cfg, optimizer, len(objective.space.bounds))
     return objective
 
 

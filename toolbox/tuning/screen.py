@@ -50,8 +50,10 @@ class Pool:
     seeds: tuple[int, ...]
 
 
-def check_screen(cfg: Config) -> None:
-    """The screening settings fit the run: a tuning ensemble, a budget to split."""
+def check_screen(cfg: Config, opt: Optimizer, dim: int) -> None:
+    """The screening settings fit the run: a tuning ensemble, and a budget whose
+    share of every restart covers the optimizer's initial batch in ``dim``
+    dimensions (SAR's is twice its population)."""
     r, t = cfg.robust, cfg.tuning
     if not r.screen_members:
         return
@@ -59,11 +61,12 @@ def check_screen(cfg: Config) -> None:
         raise ConfigError(
             "robust.screen_members needs a tuning ensemble (robust.members >= 1), got members = 0"
         )
-    if t.budget < r.screen_restarts * t.population:
+    init = opt.initial_size(dim)
+    if min(budgets(t.budget, r.screen_restarts)) < init:
         raise ConfigError(
             f"tuning.budget = {t.budget} is too small for robust.screen_restarts = "
-            f"{r.screen_restarts} restarts of population {t.population} (allowed: budget >= "
-            f"{r.screen_restarts * t.population})"
+            f"{r.screen_restarts} restarts of {t.optimizer}'s initial batch of {init} "
+            f"(allowed: budget >= {r.screen_restarts * init})"
         )
 
 
