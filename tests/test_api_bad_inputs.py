@@ -525,6 +525,10 @@ ROUND_TWO: list[tuple[str, Callable[[], Any]]] = [
     ("ToolboxPlant.from_config: cfg", lambda: toolbox.ToolboxPlant.from_config({})),  # type: ignore[arg-type]
     ("psi has 1 NaN", lambda: toolbox.trace_metrics(_frame(psi=_nan_at(np.zeros(100))))),
     ("column 'delta' (delta) is not numeric", lambda: toolbox.trace_metrics(_frame(delta="x"))),
+    (
+        "(step -0.1 s at t = 9.6 s",
+        lambda: toolbox.trace_metrics(_frame(t=np.arange(100)[::-1] * 0.1)),
+    ),
 ]
 
 

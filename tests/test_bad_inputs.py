@@ -57,6 +57,8 @@ ROUND_TWO: list[tuple[str, list[str], str]] = [
     ("logs", ["identify", "{tmp}/trial.csv", "--folds", "2"], "--folds 2: more folds than"),
     ("logs", ["identify", "{tmp}/trial.csv", "--mapping", "{tmp}/gap0.toml"], "gap_factor"),
     ("logs", ["identify", "{tmp}/at_rest.csv"], "surge speed u = 0 m/s at t = 0 s"),
+    ("logs", ["identify", "{tmp}/reversing.csv"], "surge speed u = -1.5 m/s"),
+    ("logs", ["compare-model", "{tmp}/vehicle.toml", "{tmp}/at_rest.csv"], "surge speed u = 0"),
     ("logs", ["identify", "{tmp}/in_ms.csv"], "or is the time column t_s in ms"),
     ("logs", ["identify", "{tmp}/good_bag", "--mapping", "{tmp}/text_field.toml"],
      "header.frame_id: the field holds 'ned', not a number"),
@@ -443,6 +445,7 @@ def write_round_two(root: Path) -> None:
     write_csv(root / "inf.csv", inf)
     noisy = dict(m, r=m["r"] + np.random.default_rng(0).normal(0.0, 1e-3, m["t"].size))
     write_csv(root / "at_rest.csv", dict(noisy, u=0 * m["u"]))
+    write_csv(root / "reversing.csv", dict(noisy, u=-m["u"]))
     write_csv(root / "in_ms.csv", dict(m, t=1000 * m["t"]))
     (root / "text_field.toml").write_text('[bag.u]\nfield = "header.frame_id"\n')
     cut = record_synthetic_run(root / "cut_runs", ["setpoint1"], duration=10.0, chunk_size=8192)
