@@ -507,6 +507,7 @@ ROUND_TWO: list[tuple[str, Callable[[], Any]]] = [
     ("r = nan at t = 2 s of setpoint1", lambda: _validate(_Plant({"r": math.nan}, at=200))),
     ("advance() raised SystemExit", lambda: _validate(_Exits())),
     ("name", lambda: _validate(_Plant(), name=1)),
+    ("from_run latest: logs = 1", lambda: toolbox.validate(_Plant(), "latest", logs=1)),  # type: ignore[arg-type]
     ("show no measurement noise", lambda: _identify([_motion_trial()])),
     ("(r) has 1 NaN", lambda: _identify([_motion_trial(r=_nan_at)])),
     ("not increasing", lambda: _identify([_motion_trial(t=lambda t: t[::-1].copy())])),

@@ -35,6 +35,7 @@ from toolbox.control.factory import make_law
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError, LogReadError
 from toolbox.jsonio import config_hash
+from toolbox.paths import as_path
 from toolbox.plant.model import SwayYawModel
 from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.run import with_gains
@@ -121,8 +122,9 @@ class Design:
         from toolbox.recording.run_folder import MCAP_NAME, resolve_run
         from toolbox.recording.runinfo import read_run_info
 
+        logs_dir = as_path(logs, f"from_run {run}: logs")
         try:
-            folder = resolve_run(Path(logs), str(run))
+            folder = resolve_run(logs_dir, str(run))
             info = read_run_info(folder / MCAP_NAME)
         except LogReadError as exc:
             raise ConfigError(f"from_run {run}: {exc}") from None
