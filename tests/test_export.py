@@ -13,10 +13,12 @@ output, raw command and fault flag is the same double (``==``, so ``0.0`` and
 
 from __future__ import annotations
 
+import functools
 import math
 import shutil
 import subprocess
-from dataclasses import dataclass, replace
+import tempfile
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,17 +27,23 @@ import pytest
 
 import toolbox
 from toolbox.control.controller import HeadingController
+from toolbox.control.factory import make_law
 from toolbox.control.fosmc import SWITCHING
 from toolbox.control.sample import INPUT_RANGES, INPUTS
+from toolbox.control.schedule import FEEDFORWARDS, SCHEDULES
 from toolbox.control.settings import CONTROLLERS
 from toolbox.control.sosmc import DISCRETISATIONS
 from toolbox.export import export_design
 from toolbox.export.native import STRICT_FLAGS, NativeController, compile_shared
+from toolbox.identification.vehicle import VehicleModel, apply_vehicle
+from toolbox.plant.coefficients import ExtendedCoefficients, load_coefficients
+from toolbox.plant.model import SwayYawModel
 from toolbox.sim.closed_loop import Trajectories
 from toolbox.sim.design import Design
 from toolbox.sim.scenarios import Prefilter, Scenario
 from toolbox.sim.setup import build_closed_loop
 from toolbox.sim.signals import ScenarioSignals
+from toolbox.sim.vehicle_fit import fit_to_vehicle
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a C compiler")
 #: The scenario replayed: a 30 deg turn and some holding.
@@ -44,23 +52,44 @@ TURN = Scenario("turn", duration=8.0, command_deg=30.0)
 
 @dataclass(frozen=True)
 class Case:
-    """One exported design: a law with its options, on a profile."""
+    """One exported design: a law with its options, on a profile.
+
+    ``law_options`` go to ``[controller.<kind>]``, ``controller_options`` to
+    ``[controller]``, ``plant_options`` to ``[plant]``, ``prefilter`` (``None``: off)
+    to ``[simulation.prefilter]``; ``gains`` replace the configured ones. ``vehicle``:
+    the plant is :func:`vehicle_file` (as ``--vehicle`` applies it; ``"fit"``: with the
+    prefilter ``--vehicle`` fits to it).
+    """
 
     name: str
     kind: str
     law_options: dict[str, Any]
     controller_options: dict[str, Any]
     command_rate_deg_s: float | None = None
-    prefilter: bool = False
+    prefilter: dict[str, float] | None = None
     profile: str = "engineering"
+    plant_options: dict[str, Any] = field(default_factory=dict)
+    gains: tuple[float, ...] | None = None
+    vehicle: str = ""
 
     def design(self) -> Design:
         cfg = toolbox.load_profile(self.profile)
+        if self.vehicle:
+            cfg = apply_vehicle(cfg, vehicle_file())
         ctl = replace(cfg.controller, kind=self.kind, **self.controller_options)
         table = replace(getattr(ctl, self.kind), **self.law_options)
         ctl = replace(ctl, **{self.kind: table})
-        sim = replace(cfg.simulation, prefilter=Prefilter(enabled=self.prefilter), custom=(TURN,))
-        return Design.from_config(replace(cfg, controller=ctl, simulation=sim), source=self.name)
+        pre = (
+            Prefilter(enabled=False)
+            if self.prefilter is None
+            else Prefilter(True, **self.prefilter)
+        )
+        if self.vehicle == "fit":
+            pre = fit_to_vehicle(cfg).config.simulation.prefilter
+        sim = replace(cfg.simulation, prefilter=pre, custom=(TURN,))
+        plant = replace(cfg.plant, **self.plant_options)
+        cfg = replace(cfg, plant=plant, controller=ctl, simulation=sim)
+        return Design.from_config(cfg, self.gains, source=self.name)
 
     @property
     def command_rate(self) -> float | None:
@@ -73,33 +102,58 @@ class Case:
         act = replace(ctrl.actuator, command_rate_max=self.command_rate)
         return HeadingController(
             ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,
-            reference=ctrl.reference_model,
+            reference=ctrl.reference_model, speed_parts=ctrl.speed_parts,
         )  # fmt: skip
 
 
+@functools.cache
+def vehicle_file() -> Path:
+    """An identified vehicle's file with every term of the extended family: REMUS 100
+    with part of its linear damping independent of the speed (``Yv``, ``Yr``, ``Nv``,
+    ``Nr``; so the nominal model is not simply ``C1h ~ U``) and a cross-flow coupling."""
+    c = load_coefficients("remus100")
+    extra = {"Yv": 0.75 * c.Yuv, "Nv": 0.75 * c.Nuv, "Yr": 0.45 * (c.Yur - c.m),
+             "Nr": 0.75 * c.Nur, "Nvr": -9.7}  # fmt: skip
+    hull = ExtendedCoefficients(**{**asdict(c), "name": "extended", **extra})
+    folder = Path(_VEHICLE_DIR.name)
+    vehicle = VehicleModel(hull, 0.1, math.inf, math.radians(15.0), (0.9, 2.1),
+                           servo_box={"T_delta": (0.09, 0.11)})  # fmt: skip
+    return vehicle.save(folder / "extended.toml")
+
+
+_VEHICLE_DIR = tempfile.TemporaryDirectory(prefix="sosmc-export-vehicle-")
+
+
 def law_variants() -> list[tuple[str, str, dict[str, Any]]]:
-    """Every law and every setting of its structure the toolbox has."""
+    """Every law and every setting of its structure the toolbox has: the super-twisting
+    law's discretisations, the first-order SMC's switching functions with and without
+    the speed schedule, the PID's schedules with each feed-forward."""
     table = {
         "sosmc": [{"discretisation": d} for d in DISCRETISATIONS],
-        "fosmc": [{"switching": s} for s in SWITCHING],
-        "pid": [{}],
+        "fosmc": [{"switching": s, "schedule": h} for s in SWITCHING for h in SCHEDULES],
+        "pid": [{"schedule": h, "feedforward": f} for h in SCHEDULES for f in FEEDFORWARDS],
     }
     assert set(table) == set(CONTROLLERS), "a new law: add its settings here"
     return [
-        (f"{kind}-{'-'.join(map(str, opts.values())) or 'plain'}", kind, opts)
+        (f"{kind}-{'-'.join(map(str, opts.values()))}", kind, opts)
         for kind, variants in table.items()
         for opts in variants
     ]
 
+
+#: The prefilter with the turn-rate and acceleration limits ``--vehicle`` fits.
+LIMITED = {"rate_max_deg_s": 6.0, "accel_max_deg_s2": 1.5}
+#: The engineering profile's scheduled laws away from their design speed (sigma != 1).
+OFF_DESIGN = {"speed": 1.2}
 
 CASES: list[Case] = [
     Case(f"{name}-{'rate' if rate else 'norate'}", kind, opts, {}, rate)
     for name, kind, opts in law_variants()
     for rate in (None, 20.0)
 ] + [
-    Case("sosmc-prefilter", "sosmc", {"discretisation": "implicit"}, {}, None, True),
-    Case("pid-prefilter-rate", "pid", {}, {}, 30.0, True),
-    Case("sosmc-50hz", "sosmc", {}, {"rate_hz": 50.0}, 20.0, True),
+    Case("sosmc-prefilter", "sosmc", {"discretisation": "implicit"}, {}, None, {}),
+    Case("pid-prefilter-rate", "pid", {}, {}, 30.0, {}),
+    Case("sosmc-50hz", "sosmc", {}, {"rate_hz": 50.0}, 20.0, {}),
     Case("sosmc-no-beta", "sosmc", {}, {"use_beta": False}),
     Case(
         "fosmc-tanh-no-beta-paper",
@@ -110,12 +164,39 @@ CASES: list[Case] = [
     ),
     Case("pid-no-anti-windup", "pid", {}, {"anti_windup": False}),
     Case("sosmc-explicit-paper", "sosmc", {}, {}, profile="paper"),
-    # The engineering profile's baselines are speed-scheduled (PID with the model
-    # feed-forward); the plain forms and PID's reference feed-forward as well.
     Case("pid-plain-paper", "pid", {}, {}, profile="paper"),
-    Case("fosmc-plain", "fosmc", {"schedule": "none"}, {}),
-    Case("pid-speed-reference-prefilter", "pid", {"feedforward": "reference"}, {}, None, True),
-    Case("pid-model-unscheduled-rate", "pid", {"schedule": "none"}, {}, 20.0),
+    # The scheduled laws: off their design speed, without the sideslip, at 50 Hz,
+    # behind the vehicle-fitted (limited) prefilter, with a tiny integral gain.
+    Case("fosmc-speed-off-design", "fosmc", {}, {}, None, None, plant_options=OFF_DESIGN),
+    Case("pid-speed-model-off-design-rate", "pid", {}, {}, 20.0, plant_options=OFF_DESIGN),
+    Case("pid-none-model-no-beta", "pid", {"schedule": "none"}, {"use_beta": False}),
+    Case("pid-speed-model-no-beta-rate", "pid", {}, {"use_beta": False}, 20.0),
+    Case("fosmc-speed-50hz-limited", "fosmc", {}, {"rate_hz": 50.0}, 20.0, LIMITED),
+    Case("pid-speed-reference-limited", "pid", {"feedforward": "reference"}, {}, None, LIMITED),
+    Case("sosmc-implicit-limited-rate", "sosmc", {}, {}, 20.0, LIMITED),
+    Case("pid-speed-model-scaled", "pid", {}, {"nominal_scale": (0.8, 1.2, 0.7)}, None),
+    # An identified vehicle (extended family): its nominal model and speed parts, as
+    # --vehicle gives them, with the prefilter --vehicle fits.
+    Case("sosmc-vehicle-fit-rate", "sosmc", {}, {}, 20.0, vehicle="fit"),
+    Case("pid-speed-model-vehicle", "pid", {}, {}, None, vehicle="plain"),
+    Case("fosmc-speed-vehicle-fit", "fosmc", {}, {}, None, vehicle="fit"),
+    Case(
+        "pid-none-reference-vehicle-off-design",
+        "pid",
+        {"schedule": "none", "feedforward": "reference"},
+        {},
+        20.0,
+        plant_options=OFF_DESIGN,
+        vehicle="plain",
+    ),
+    Case(
+        "pid-none-none-tiny-ki",
+        "pid",
+        {"schedule": "none", "feedforward": "none"},
+        {},
+        None,
+        gains=(4.078, 4.542e-07, 9.999),
+    ),
 ]
 IDS = [c.name for c in CASES]
 
@@ -298,3 +379,47 @@ def test_the_c_reproduces_the_step_api_on_very_long_sequences(library: Path, cas
     ctrl, c = case.controller(), native(library, case)
     out = compare(ctrl, c, random_inputs(100_000, seed=100 + CASES.index(case), bad_share=1e-3))
     assert np.array_equal(out["py"], out["c"]) and np.array_equal(out["py_raw"], out["c_raw"])
+
+
+@pytest.mark.parametrize("name", ["pid-speed-model-vehicle", "fosmc-speed-vehicle-fit"])
+def test_on_a_vehicle_the_c_follows_the_speed_as_the_tuning_ensemble_does(
+    library: Path, name: str
+) -> None:
+    """At a measured speed U the export's nominal model is the vehicle's linearisation
+    at U, the model each ensemble member's controller of the tuning and the certificate
+    has (``make_law`` at the drawn speed): the commands agree to a few ulps of the
+    rudder limit (the model is the same numbers computed in another order), where the
+    plain ``C1h ~ U`` scaling is degrees of rudder off."""
+    case = CASES[IDS.index(name)]
+    design = case.design()
+    cfg, ctrl = design.config, design.controller()
+    assert ctrl.speed_parts is not None and all(v != 0.0 for v in ctrl.speed_parts)
+    c = native(library, case)
+    worst, plain_gap = 0.0, 0.0
+    for k, speed in enumerate(np.linspace(0.9, 2.1, 7)):
+        model = SwayYawModel.from_settings(replace(cfg.plant, speed=float(speed)))
+        member = HeadingController(make_law(cfg.controller, model, case.kind), ctrl.gains,
+                                   ctrl.actuator)  # fmt: skip
+        plain = HeadingController(ctrl.law, ctrl.gains, ctrl.actuator,
+                                  nominal_speed=ctrl.nominal_speed)  # fmt: skip
+        rng = np.random.default_rng(500 + k)  # small errors and rates: mostly unsaturated
+        scale = [0.005, 0.01, 0.01, 0.6, 0.01, 0.005, 0.0]
+        u = rng.normal(0.0, scale, (300, 7))
+        u[:, 0] += u[:, 3]
+        u[:, 6] = speed
+        c.reset()
+        got = np.array([c.step(*row) for row in u])
+        want = np.array([member.step(*row[:6]) for row in u])
+        far = np.array([plain.step(*row[:6], speed=row[6]) for row in u])
+        inside = np.abs(want) < ctrl.actuator.delta_max
+        assert inside.mean() > 0.5, "mostly unsaturated"
+        worst = max(worst, float(np.abs(got - want).max()))
+        plain_gap = max(plain_gap, float(np.abs(far - want)[inside].max()))
+    ulp = float(np.spacing(ctrl.actuator.delta_max))  # 5.6e-17 rad at 15 deg
+    assert worst <= VEHICLE_ULPS * ulp, worst / ulp
+    assert plain_gap > math.radians(1.0), "the plain scaling is not the vehicle's model"
+
+
+#: Largest distance of the vehicle export's command from the ensemble member's, in
+#: ulps of the rudder limit (measured: 2, i.e. 1.1e-16 rad; docs/export.md).
+VEHICLE_ULPS = 4

@@ -1,8 +1,10 @@
 """``sosmc export``: the designed controller as dependency-free C for the vehicle.
 
 The design is a recorded run (``--from-run``, a ``tune`` or ``simulate`` run) or a
-profile or config with gains (``--profile``, ``--config``, ``--gains``,
-``--controller`` and the plant and discretisation overrides of ``simulate``);
+profile or config with gains (``--profile``, ``--config``, ``--vehicle``, ``--gains``,
+``--controller`` and the plant and discretisation overrides of ``simulate``; with
+``--vehicle`` the nominal model is the vehicle's, its prefilter fitted to it as
+``simulate --vehicle`` fits it);
 the work is :func:`toolbox.export.export_design`. Every check is made before the
 first file is written.
 """
@@ -16,7 +18,7 @@ HELP = "export the designed controller as C99 for the vehicle (hc.h, hc.c, READM
 
 #: Options that a recorded run fixes (refused beside --from-run).
 _DESIGN_OPTIONS = ("profile", "config", "gains", "controller", "discretisation", "speed",
-                   "coefficients")  # fmt: skip
+                   "coefficients", "vehicle")  # fmt: skip
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,6 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         add_logs_argument,
         add_plant_arguments,
         add_profile_argument,
+        add_vehicle_argument,
     )
 
     parser.add_argument(
@@ -43,6 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_logs_argument(parser, "folder of the recorded runs")
     add_profile_argument(parser)
     add_config_argument(parser)
+    add_vehicle_argument(parser)
     add_plant_arguments(parser)
     parser.add_argument(
         "--controller", default=None, choices=CONTROLLER_NAMES, help="sosmc, fosmc or pid"
@@ -90,7 +94,7 @@ def _source(args: argparse.Namespace) -> str:
     over = [f"--config {args.config}"] if args.config else []
     over += [
         f"--{name} {getattr(args, name)}"
-        for name in ("coefficients", "speed", "controller", "discretisation")
+        for name in ("vehicle", "coefficients", "speed", "controller", "discretisation")
         if getattr(args, name) is not None
     ]
     return base + (f" with {' '.join(over)}" if over else "")

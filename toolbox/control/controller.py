@@ -89,6 +89,11 @@ class HeadingController:
         speed=U)`` then scales it to ``U`` (``C1h ~ U``, ``C2h, C3h ~ U^2``).
     reference : ReferenceModel, optional
         The prefilter :meth:`reference` steps; default none (the command passes).
+    speed_parts : pair of float, optional
+        ``(C1h_c 1/s, C2h_c 1/s^2)``: the parts of the model's ``C1h`` independent of
+        the speed and of its ``C2h`` proportional to it, for a hull with
+        speed-independent damping (:mod:`toolbox.control.nominal`); needs
+        ``nominal_speed``. Default (or both 0): the plain scaling above.
 
     Raises
     ------
@@ -105,6 +110,7 @@ class HeadingController:
         *,
         nominal_speed: float | None = None,
         reference: ReferenceModel | None = None,
+        speed_parts: tuple[float, float] | None = None,
     ) -> None:
         from toolbox.sim.reference_model import ReferenceModel
 
@@ -123,6 +129,7 @@ class HeadingController:
             nominal_speed = float(nominal_speed)
         self.law = law
         self.nominal_speed = nominal_speed
+        self.speed_parts = _speed_parts(speed_parts, nominal_speed)
         self._gains = one_row(law, gains, "HeadingController")
         self._columns = [float(g) for g in self._gains[0]]
         self.reads = _reads(law, self.actuator, nominal_speed is not None)
@@ -335,7 +342,7 @@ class HeadingController:
         try:
             out, raw, z_next, aux = controller_sample(
                 self.law, self._columns, z0, self._previous, values,
-                self.nominal_speed, self.actuator, SCALAR,
+                self.nominal_speed, self.actuator, SCALAR, self.speed_parts,
             )  # fmt: skip
         except (ArithmeticError, ValueError):
             out = raw = math.nan
@@ -389,6 +396,26 @@ class HeadingController:
         if not self._ref_fault:
             self._ref_command = value
         return Reference(self._ref_command, 0.0, 0.0)
+
+
+def _speed_parts(
+    parts: tuple[float, float] | None, nominal_speed: float | None
+) -> tuple[float, float] | None:
+    """``parts`` as two finite floats, ``None`` when absent or both 0 (a one-line error
+    for anything else, or for parts without a ``nominal_speed``)."""
+    if parts is None:
+        return None
+    ok = isinstance(parts, (tuple, list)) and len(parts) == 2
+    values = [real_number("HeadingController", "speed_parts", v, "1/s, 1/s^2") for v in
+              (parts if ok else ())]  # fmt: skip
+    if not ok or not all(math.isfinite(v) for v in values):
+        raise ConfigError(
+            f"HeadingController: speed_parts = {describe(parts)} must be two finite numbers "
+            "(C1h_c 1/s, C2h_c 1/s^2)"
+        )
+    if nominal_speed is None and any(values):
+        raise ConfigError("HeadingController: speed_parts need a nominal_speed to scale from")
+    return None if not any(values) else (values[0], values[1])
 
 
 def _reads(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> tuple[bool, ...]:

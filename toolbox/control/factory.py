@@ -12,6 +12,7 @@ from toolbox.control.settings import CONTROLLERS, ControllerSettings
 from toolbox.control.sosmc import SuperTwisting
 from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel
+from toolbox.plant.parameters import LINEAR_PARTS
 
 
 def make_law(s: ControllerSettings, model: SwayYawModel, kind: str | None = None) -> HeadingLaw:
@@ -50,6 +51,26 @@ def design_rudder_gain(s: ControllerSettings, model: SwayYawModel) -> float:
     same coefficients and ``nominal_scale`` as the model at the measured speed."""
     at_design = replace(model, speed=s.design_speed)
     return NominalModel.from_paper_form(at_design.paper_form, s.nominal_scale).C3h  # type: ignore[arg-type]
+
+
+def speed_parts(s: ControllerSettings, model: SwayYawModel) -> tuple[float, float] | None:
+    """``(C1h_c 1/s, C2h_c 1/s^2)``: the parts of the nominal ``C1h`` independent of the
+    speed and of ``C2h`` proportional to it, at ``model.speed`` (times ``nominal_scale``),
+    so that the model follows the measured speed as the linearisation does
+    (:func:`toolbox.control.nominal.scaled`); ``None`` for a hull whose linear damping is
+    all proportional to U (the built-in sets: then ``C1h ~ U``, ``C2h ~ U^2`` exactly).
+
+    They are the model's ``C1``, ``C2`` less those of the same hull without its
+    speed-independent damping terms (``Yv``, ``Yr``, ``Nv``, ``Nr``).
+    """
+    c = model.coefficients
+    fixed = {name: 0.0 for name in LINEAR_PARTS.values() if getattr(c, name, 0.0) != 0.0}
+    if not fixed:
+        return None
+    full = model.paper_form
+    proportional = replace(model, coefficients=replace(c, **fixed)).paper_form
+    scale = s.nominal_scale
+    return (full.C1 - proportional.C1) * scale[0], (full.C2 - proportional.C2) * scale[1]
 
 
 def build_law(

@@ -15,6 +15,16 @@ the model is scaled as the hull's forces scale (damping ~ U, rudder lift ~ U^2,
 inertia constant)::
 
     C1 ~ U,   C2 ~ U^2,   C3 ~ U^2     (equivalently K ~ U, T ~ 1/U)
+
+A hull whose linear damping also has a part independent of U (an identified vehicle
+with the ``v`` and ``r`` terms, :class:`~toolbox.plant.coefficients.ExtendedCoefficients`:
+``Yuv U + Yv``, ...) has ``C1 = a U + b`` and ``C2 = a' U^2 + b' U``; with the
+*speed parts* ``(C1_c, C2_c) = (b, b' U0)`` of the model at ``U0`` and ``rho = U / U0``
+(:func:`scaled`)::
+
+    C1(U) = C1(U0) rho + C1_c (1 - rho),   C2(U) = C2(U0) rho^2 + C2_c (rho - rho^2)
+
+which is the linearisation at ``U`` again, and ``C1(U0)`` itself at ``rho = 1``.
 """
 
 from __future__ import annotations
@@ -75,26 +85,36 @@ def nominal_model(
     return scaled(NominalModel(float(C1), c2, float(C3)), ratio)
 
 
-def scaled(nominal: NominalModel, ratio: Any) -> NominalModel:
-    """The model at ``ratio`` times its speed: ``C1h ratio``, ``C2h ratio^2``, ``C3h ratio^2``.
+def scaled(nominal: NominalModel, ratio: Any, parts: tuple[Any, Any] | None = None) -> NominalModel:
+    """The model at ``ratio`` times its speed: ``C1h ratio``, ``C2h ratio^2``, ``C3h ratio^2``;
+    with the speed ``parts`` ``(C1_c 1/s, C2_c 1/s^2)`` (module docstring)
+    ``C1h ratio + C1_c (1 - ratio)`` and ``C2h ratio^2 + C2_c (ratio - ratio^2)``.
 
     Any backend (floats, numpy arrays, CasADi symbols); ``ratio = 1.0`` returns the
     same numbers bit for bit.
     """
     square = ratio * ratio
-    return NominalModel(nominal.C1h * ratio, nominal.C2h * square, nominal.C3h * square)
+    if parts is None:
+        return NominalModel(nominal.C1h * ratio, nominal.C2h * square, nominal.C3h * square)
+    c1, c2 = parts
+    return NominalModel(
+        nominal.C1h * ratio + c1 * (1.0 - ratio),
+        nominal.C2h * square + c2 * (ratio - square),
+        nominal.C3h * square,
+    )
 
 
-def law_at_speed(law: Any, ratio: Any) -> Any:
+def law_at_speed(law: Any, ratio: Any, parts: tuple[Any, Any] | None = None) -> Any:
     """``law`` with its nominal model at ``ratio`` times the speed it was built for
-    (:func:`scaled`); a law without a nominal model (or ``ratio`` None) as it is."""
+    (:func:`scaled`, with the speed ``parts`` if given); a law without a nominal model
+    (or ``ratio`` None) as it is."""
     nominal = getattr(law, "nominal", None)
     if ratio is None or nominal is None:
         return law
     # a copy with the one field changed: the law's own checks already passed, and
     # ``ratio > 0`` keeps C3h > 0 (``dataclasses.replace`` would re-run them every sample)
     out = copy.copy(law)
-    object.__setattr__(out, "nominal", scaled(nominal, ratio))
+    object.__setattr__(out, "nominal", scaled(nominal, ratio, parts))
     return out
 
 

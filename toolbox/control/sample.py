@@ -6,13 +6,15 @@ computes between its input checks and its state update, and what the exported C
 
     ratio        = speed / U0                       (nominal model at the measured speed)
     C1h, C2h, C3h = C1h0 ratio, C2h0 ratio^2, C3h0 ratio^2
+                   (+ C1h_c (1 - ratio), C2h_c (ratio - ratio^2) with speed parts)
     raw, z_next  = law.control(gains, z, (psi, r, beta), (psi_d, psi_d_dot, psi_d_ddot))
     out          = actuator.command(raw, previous, dt)           (command-side limits)
 
 ``U0`` is the speed the law's nominal model was built for (``None``: the model is
 used as built and ``speed`` is not read). The step inputs, their order and the
 range outside which a sample is held (:data:`INPUTS`, :data:`INPUT_RANGES`) are
-shared by the step API and the C.
+shared by the step API and the C. The speed parts ``(C1h_c, C2h_c)`` are those of a
+hull with speed-independent damping (:mod:`toolbox.control.nominal`), ``None`` otherwise.
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ def controller_sample(
     nominal_speed: Any | None,
     actuator: Actuator | None,
     ops: Ops,
+    speed_parts: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any, Any, dict[str, Any]]:
     """``(out, raw, z_next, aux)`` for one sample (module equations).
 
@@ -85,39 +88,52 @@ def controller_sample(
         Command-side limits of the output; ``None``: the raw command.
     ops : Ops
         Operation bundle of the backend.
+    speed_parts : pair, optional
+        ``(C1h_c 1/s, C2h_c 1/s^2)`` (:func:`toolbox.control.nominal.scaled`); default none.
     """
     psi, r, beta, psi_d, psi_d_dot, psi_d_ddot, speed = u
     ratio = None if nominal_speed is None else speed / nominal_speed
-    scaled = law_at_speed(law, ratio)
+    scaled = law_at_speed(law, ratio, speed_parts)
     meas, ref = Measurement(psi, r, beta), Reference(psi_d, psi_d_dot, psi_d_ddot)
     raw, z_next, aux = scaled.control(gains, z0, meas, ref, ops)
     out = raw if actuator is None else actuator.command(raw, previous, law.dt, ops)
     return out, raw, z_next, aux
 
 
-def parameter_names(law: HeadingLaw, scaled: bool) -> tuple[str, ...]:
+def parameter_names(law: HeadingLaw, scaled: bool, parts: bool = False) -> tuple[str, ...]:
     """The numbers a sample reads besides its inputs and state, in :func:`sample_function`'s
-    order: the gains, the nominal model ``C1h0, C2h0, C3h0`` (1/s, 1/s^2, 1/s^2) and,
-    when the model follows the speed (``scaled``), the speed ``U0`` (m/s) it is at."""
+    order: the gains, the nominal model ``C1h0, C2h0, C3h0`` (1/s, 1/s^2, 1/s^2), when
+    the model follows the speed (``scaled``) the speed ``U0`` (m/s) it is at and, with
+    speed ``parts``, ``C1h_c, C2h_c`` (1/s, 1/s^2); then a speed-scheduled law's
+    ``C3h_design`` (1/s^2)."""
+    design = ("C3h_design",) if getattr(law, "design_C3h", None) is not None else ()
     if getattr(law, "nominal", None) is None:
-        return tuple(law.gain_names)
-    return (*law.gain_names, "C1h0", "C2h0", "C3h0", *(("U0",) if scaled else ()))
+        return (*law.gain_names, *design)
+    speed = (("U0",) + (("C1h_c", "C2h_c") if parts else ())) if scaled else ()
+    return (*law.gain_names, "C1h0", "C2h0", "C3h0", *speed, *design)
 
 
 def parameter_values(
-    law: HeadingLaw, gains: Sequence[float], nominal_speed: float | None
+    law: HeadingLaw,
+    gains: Sequence[float],
+    nominal_speed: float | None,
+    speed_parts: tuple[float, float] | None = None,
 ) -> tuple[float, ...]:
-    """The values of :func:`parameter_names` for ``law``, one row of ``gains`` and
-    ``nominal_speed`` (m/s or ``None``)."""
+    """The values of :func:`parameter_names` for ``law``, one row of ``gains``,
+    ``nominal_speed`` (m/s or ``None``) and ``speed_parts`` (or ``None``)."""
     nominal = getattr(law, "nominal", None)
     values = [float(g) for g in gains]
     if nominal is not None:
         values += [float(nominal.C1h), float(nominal.C2h), float(nominal.C3h)]
-        values += [] if nominal_speed is None else [float(nominal_speed)]
-    return tuple(values)
+        if nominal_speed is not None:
+            values += [float(nominal_speed), *map(float, speed_parts or ())]
+    design = getattr(law, "design_C3h", None)
+    return tuple(values + ([] if design is None else [float(design)]))
 
 
-def sample_function(law: HeadingLaw, actuator: Actuator | None, scaled: bool) -> Any:
+def sample_function(
+    law: HeadingLaw, actuator: Actuator | None, scaled: bool, parts: bool = False
+) -> Any:
     """:func:`controller_sample` on CasADi symbols: ``(u, z, prev, p) -> [out, raw, z_next]``.
 
     ``u`` has the 7 :data:`INPUTS`, ``z`` the law's ``max(1, n_states)`` states (one
@@ -125,24 +141,28 @@ def sample_function(law: HeadingLaw, actuator: Actuator | None, scaled: bool) ->
     the :func:`parameter_names`: symbols, so that no number of the design is folded
     into the graph and every operation is the one numpy runs. The law's structure
     (discretisation, switching, options, sample period, rudder limit) and the
-    actuator's command-side limits are compiled in.
+    actuator's command-side limits are compiled in; ``parts``: the model follows the
+    speed with speed parts (:func:`controller_sample`).
     """
     import casadi as ca
 
     from toolbox.symbolic.ops import CASADI
 
-    names = parameter_names(law, scaled)
+    names = parameter_names(law, scaled, parts)
     n_g, nz = len(law.gain_names), max(1, law.n_states)
     u, z, prev, p = (
         ca.SX.sym(n, k) for n, k in (("u", 7), ("z", nz), ("prev", 1), ("p", len(names)))
     )
-    if len(names) > n_g:
-        symbols = NominalModel(p[n_g], p[n_g + 1], p[n_g + 2])  # type: ignore[arg-type]
+    at = {name: p[i] for i, name in enumerate(names)}
+    if "C1h0" in at:
+        symbols = NominalModel(at["C1h0"], at["C2h0"], at["C3h0"])  # type: ignore[arg-type]
         law = replace(law, nominal=symbols)  # type: ignore[type-var]
-    nominal_speed = p[n_g + 3] if "U0" in names else None
+    if "C3h_design" in at:
+        law = replace(law, design_C3h=at["C3h_design"])  # type: ignore[type-var]
+    speed_parts = (at["C1h_c"], at["C2h_c"]) if "C1h_c" in at else None
     out, raw, z_next, _ = controller_sample(
         law, [p[i] for i in range(n_g)], z[0] if law.n_states else None, prev,
-        [u[i] for i in range(len(INPUTS))], nominal_speed, actuator, CASADI,
+        [u[i] for i in range(len(INPUTS))], at.get("U0"), actuator, CASADI, speed_parts,
     )  # fmt: skip
     state = z_next if law.n_states else z[0]
     res = ca.vertcat(out, raw, state, *[z[i] for i in range(1, nz)])

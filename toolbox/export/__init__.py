@@ -136,6 +136,6 @@ def export_design(
         act = replace(ctrl.actuator, command_rate_max=float(command_rate_max))  # type: ignore[type-var]
         ctrl = HeadingController(
             ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,
-            reference=ctrl.reference_model,
+            reference=ctrl.reference_model, speed_parts=ctrl.speed_parts,
         )  # fmt: skip
     return export_controller(ctrl, design, out, prefix)

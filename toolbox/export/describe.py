@@ -9,15 +9,17 @@ from __future__ import annotations
 import math
 import textwrap
 from dataclasses import dataclass, fields
+from typing import Any
 
 from toolbox import __version__
 from toolbox.control.controller import HeadingController
+from toolbox.control.needs import law_needs, needs_text
 from toolbox.control.sample import INPUT_RANGES, INPUT_UNITS, INPUTS, sample_function
 from toolbox.export.emit import library_calls
 from toolbox.sim.design import Design
 
 #: Law fields the header lists apart (or not at all): the numbers and the model.
-_NOT_OPTIONS = ("nominal", "dt", "delta_max")
+_NOT_OPTIONS = ("nominal", "dt", "delta_max", "design_C3h")
 
 
 @dataclass(frozen=True)
@@ -54,11 +56,15 @@ class ExportInfo:
             f"Sample period: {c.dt!r} s ({1.0 / c.dt:g} Hz): {self.prefix}_reference, then "
             f"{self.prefix}_step, once per period",
         ]
+        lines.append(f"Reads: {needs_text(law_needs(c.law))}")
         if nominal is not None:
+            lines.append(self._nominal_line(nominal))
+        design = getattr(c.law, "design_C3h", None)
+        if design is not None:
             lines.append(
-                f"Nominal model: C1h0 = {nominal.C1h!r} 1/s, C2h0 = {nominal.C2h!r} 1/s^2, "
-                f"C3h0 = {nominal.C3h!r} 1/s^2 at U0 = {c.nominal_speed!r} m/s; scaled to the "
-                "measured speed (C1h ~ U, C2h and C3h ~ U^2)"
+                f"Speed schedule: the scheduled term times sigma = C3h_design / C3h(U), "
+                f"C3h_design = {design!r} 1/s^2 (the model's C3h at the design speed "
+                f"{cfg.controller.design_speed!r} m/s)"
             )
         lines.append(
             f"Output: rudder command, rad, within +-{act.delta_max!r} rad "
@@ -79,6 +85,28 @@ class ExportInfo:
         low, high = cfg.uncertainty.speed_range
         lines.append(f"Speeds of the design's plant set: {low:g} to {high:g} m/s")
         return lines
+
+    def _nominal_line(self, nominal: Any) -> str:
+        """The nominal model and how it follows the measured speed."""
+        c = self.controller
+        head = (
+            f"Nominal model: C1h0 = {nominal.C1h!r} 1/s, C2h0 = {nominal.C2h!r} 1/s^2, "
+            f"C3h0 = {nominal.C3h!r} 1/s^2"
+        )
+        if c.nominal_speed is None:
+            return head + " (not scaled to the speed)"
+        if c.speed_parts is None:
+            return head + (
+                f" at U0 = {c.nominal_speed!r} m/s; scaled to the measured speed U "
+                "(C1h ~ U, C2h and C3h ~ U^2)"
+            )
+        c1, c2 = c.speed_parts
+        return head + (
+            f" at U0 = {c.nominal_speed!r} m/s; at the measured speed U, with rho = U / U0, "
+            f"C1h = C1h0 rho + C1h_c (1 - rho), C2h = C2h0 rho^2 + C2h_c (rho - rho^2), "
+            f"C3h = C3h0 rho^2, C1h_c = {c1!r} 1/s, C2h_c = {c2!r} 1/s^2 (the hull's "
+            "speed-independent damping: the linearisation at U)"
+        )
 
 
 def _rate(value: float) -> str:
@@ -109,7 +137,8 @@ def header_comment(info: ExportInfo, name: str) -> str:
 def _library_note(info: ExportInfo) -> str:
     """Which C library functions of this export may round differently elsewhere."""
     c = info.controller
-    calls = sorted(library_calls(sample_function(c.law, c.actuator, c.nominal_speed is not None)))
+    fn = sample_function(c.law, c.actuator, c.nominal_speed is not None, c.speed_parts is not None)
+    calls = sorted(library_calls(fn))
     if not calls:
         return (
             "It calls no C library function whose last bit depends on the library (only "

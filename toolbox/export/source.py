@@ -2,8 +2,8 @@
 
 The arithmetic is generated (:mod:`toolbox.export.emit`) from the very functions the
 step API runs: one sample (:func:`toolbox.control.sample.sample_function`: the
-nominal model scaled to the measured speed, the law with its discretisation, the
-command-side limits) and the prefilter step
+nominal model scaled to the measured speed, the law with its discretisation and its
+speed schedule or feed-forward, the command-side limits) and the prefilter step
 (:func:`toolbox.sim.scenarios.prefilter_step`). Around them a fixed C shell, the
 same for every law, holds the state, checks the inputs against
 :data:`~toolbox.control.sample.INPUT_RANGES` and holds the last command on a bad
@@ -127,11 +127,11 @@ def c_files(
     ctrl: HeadingController, prefix: str, header_comment: str, source_comment: str
 ) -> CFiles:
     """``<prefix>.h`` and ``<prefix>.c`` of ``ctrl``, each opened by its comment."""
-    law, scaled = ctrl.law, ctrl.nominal_speed is not None
+    law, scaled, parts = ctrl.law, ctrl.nominal_speed is not None, ctrl.speed_parts is not None
     nz = max(1, law.n_states)
-    fn = sample_function(law, ctrl.actuator, scaled)
-    names = parameter_names(law, scaled)
-    values = parameter_values(law, list(ctrl.gains.values()), ctrl.nominal_speed)
+    fn = sample_function(law, ctrl.actuator, scaled, parts)
+    names = parameter_names(law, scaled, parts)
+    values = parameter_values(law, list(ctrl.gains.values()), ctrl.nominal_speed, ctrl.speed_parts)
     read = sum(1 << i for i, used in enumerate(ctrl.reads) if used)
     p = prefix
     lines = [

@@ -9,6 +9,7 @@ builds exactly the controller :func:`toolbox.simulate` runs for it::
                                                        servo T_delta and rate: the plant's)
     reference = ReferenceModel(prefilter, law.dt)       (if [simulation.prefilter] enabled)
     nominal_speed = cfg.plant.speed                     (the nominal model follows the speed)
+    speed_parts   = speed_parts(cfg.controller, model)  (as the linearisation does)
 
 A ``simulate`` run records its effective config (gains included); a ``tune`` run
 records the config it started from and the winner's gains as its ``gain_<name>``
@@ -31,7 +32,7 @@ from toolbox.control.actuator import Actuator
 from toolbox.control.arguments import describe, one_row
 from toolbox.control.base import HeadingLaw
 from toolbox.control.controller import HeadingController
-from toolbox.control.factory import make_law
+from toolbox.control.factory import make_law, speed_parts
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError, LogReadError
 from toolbox.jsonio import config_hash
@@ -157,14 +158,19 @@ class Design:
         return ReferenceModel.from_prefilter(pre, dt) if pre.enabled else None
 
     def controller(self) -> HeadingController:
-        """Exactly the controller ``simulate`` runs for this design (module docstring)."""
-        law = self.law()
+        """Exactly the controller ``simulate`` runs for this design (module docstring);
+        at another measured speed its nominal model is the linearisation at that speed,
+        as in the tuning's plant ensemble (:func:`~toolbox.control.factory.speed_parts`)."""
+        cfg = self.config
+        model = SwayYawModel.from_settings(cfg.plant)
+        law = make_law(cfg.controller, model, self.kind)
         return HeadingController(
             law,
             self.gains,
             self.actuator(),
-            nominal_speed=self.config.plant.speed,
+            nominal_speed=cfg.plant.speed,
             reference=self.reference_model(law.dt),
+            speed_parts=speed_parts(cfg.controller, model),
         )
 
 
