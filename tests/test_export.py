@@ -14,6 +14,7 @@ output, raw command and fault flag is the same double (``==``, so ``0.0`` and
 from __future__ import annotations
 
 import functools
+import json
 import math
 import shutil
 import subprocess
@@ -26,6 +27,7 @@ import numpy as np
 import pytest
 
 import toolbox
+from toolbox.cli import main
 from toolbox.control.controller import HeadingController
 from toolbox.control.factory import make_law
 from toolbox.control.fosmc import SWITCHING
@@ -423,3 +425,33 @@ def test_on_a_vehicle_the_c_follows_the_speed_as_the_tuning_ensemble_does(
 #: Largest distance of the vehicle export's command from the ensemble member's, in
 #: ulps of the rudder limit (measured: 2, i.e. 1.1e-16 rad; docs/export.md).
 VEHICLE_ULPS = 4
+
+
+def test_export_vehicle_is_the_design_simulate_vehicle_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``sosmc export --vehicle FILE`` exports the controller ``simulate --vehicle FILE``
+    runs (same config digest: the vehicle's coefficients, servo and fitted prefilter),
+    and its C is that run's ``HeadingController`` sample for sample at every speed."""
+    one = tmp_path / "one_scenario.toml"
+    one.write_text('[simulation]\nscenarios = ["setpoint1"]\n')
+    design = ["--profile", "engineering", "--config", str(one), "--vehicle", str(vehicle_file()),
+              "--controller", "pid", "--gains", "3.5,0.02,9.0"]  # fmt: skip
+    logs = tmp_path / "logs"
+    assert main(["simulate", *design, "--no-plot", "--json", "--logs", str(logs)]) == 0
+    run = Path(json.loads(capsys.readouterr().out)["run_dir"]).name
+    assert main(["export", *design, "--out", str(tmp_path / "d"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    ctrl = HeadingController.from_run(run, logs)
+    assert ctrl.speed_parts is not None and ctrl.reference_model is not None, "fitted"
+    assert summary["config_digest"] == run.rsplit("-", 1)[1]
+    assert summary["speed_parts"] == list(ctrl.speed_parts)
+    header = " ".join((tmp_path / "d" / "hc.h").read_text().replace(" * ", " ").split())
+    assert f"--vehicle {vehicle_file()}" in header and "C1h_c = " in header
+    c = NativeController(compile_shared([tmp_path / "d" / "hc.c"], tmp_path / "hc.so"))
+    u = random_inputs(3000, seed=21, bad_share=0.002)
+    u[:, 6] = np.clip(u[:, 6], 0.9, 2.1)
+    out = compare(ctrl, c, u)
+    assert np.array_equal(out["py"], out["c"]) and np.array_equal(out["py_raw"], out["c_raw"])
+    for _ in range(600):
+        assert c.reference(0.5) == tuple(ctrl.reference(0.5))

@@ -43,9 +43,27 @@ def comment_text(path: Path) -> str:
     return " ".join(re.sub(r"\n \*\s+", " ", path.read_text()).split())
 
 
+#: The engineering profile made small enough for a test: its ensemble, screening and
+#: held-out scores cut down, the certificate at its smallest (90 plants); still the
+#: profile's laws (scheduled PID with the model feed-forward) and a certifying tune.
+SMALL_ENGINEERING = """[simulation]
+scenarios = ["setpoint1"]
+[robust]
+members = 2
+noise_seeds = 2
+screen_members = 0
+screen_restarts = 1
+oos_noise_seeds = 0
+oos_members = 0
+[certificate]
+plants = 90
+"""
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
-    """A ``simulate`` and a ``tune`` run recorded in one logs folder."""
+    """A ``simulate``, a ``tune`` and an engineering ``tune`` (which certifies) run
+    recorded in one logs folder."""
     logs = tmp_path_factory.mktemp("logs")
     one = logs.parent / "one_scenario.toml"
     one.write_text('[simulation]\nscenarios = ["setpoint1"]\n')
@@ -61,9 +79,19 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
     )  # fmt: skip
     assert code == 0, err
     tuned = json.loads(out)
+    small = logs.parent / "small_engineering.toml"
+    small.write_text(SMALL_ENGINEERING)
+    code, out, err = cli(
+        "tune", "--profile", "engineering", "--config", str(small), "--controller", "pid",
+        "--budget", "20", "--population", "10", "--seed", "1", "--json", "--logs", str(logs),
+    )  # fmt: skip
+    assert code == 0, err
+    certified = json.loads(out)
+    assert "certificate" in certified
     with RunRecorder.create(logs, "campaign", {"campaign": {}}, seed=0) as rec:
         campaign = rec.run_dir.name
-    return {"logs": logs, "simulate": simulated, "tune": tuned, "config": one, "campaign": campaign}
+    return {"logs": logs, "simulate": simulated, "tune": tuned, "tune-engineering": certified,
+            "config": one, "campaign": campaign}  # fmt: skip
 
 
 def test_the_acceptance_line_exports_and_compiles(tmp_path: Path) -> None:
@@ -82,7 +110,7 @@ def test_the_acceptance_line_exports_and_compiles(tmp_path: Path) -> None:
     assert "exported sosmc" in text and "profile engineering" in text
 
 
-@pytest.mark.parametrize("kind", ["simulate", "tune"])
+@pytest.mark.parametrize("kind", ["simulate", "tune", "tune-engineering"])
 def test_an_export_from_a_run_is_the_runs_controller(
     runs: dict[str, object], kind: str, tmp_path: Path
 ) -> None:
@@ -99,6 +127,17 @@ def test_an_export_from_a_run_is_the_runs_controller(
     assert summary["run_id"] == run_id and summary["config_digest"] == run_id.rsplit("-", 1)[1]
     header = comment_text(tmp_path / "auv.h")
     assert f"run {run_id}" in header and summary["config_digest"] in header
+    if kind == "simulate":
+        assert summary["verdict"] == "" and "Verdict" not in header
+    else:  # what the run's certificate found, in the header
+        cert = report["certificate"]
+        assert summary["verdict"] in header and summary["verdict"].startswith(
+            f"deployable: {'yes' if report['deployable'] else 'no'}; certificate: "
+            f"{'certified' if cert['certified'] else 'not certified'}, "
+            f"{cert['violations']} of {cert['plants']} fresh plants break a requirement"
+        )
+    if kind == "tune-engineering":  # the profile's law: the scheduled PID
+        assert "schedule speed, feedforward model" in header
     lib = compile_shared([tmp_path / "auv.c"], tmp_path / "auv.so")
     c = NativeController(lib, "auv")
     rng = np.random.default_rng(3)
@@ -145,6 +184,9 @@ BAD: list[tuple[str, list[str]]] = [
     ("--profile", ["--profile", "nowhere"]),
     ("speed", ["--speed", "-1"]),
     ("a design comes from a tune or simulate run", ["--from-run", "{campaign}"]),
+    ("--from-run fixes the design: drop --vehicle", ["--from-run", "latest", "--vehicle", "v"]),
+    ("vehicle file not found: nowhere.toml", ["--vehicle", "nowhere.toml"]),
+    ("--vehicle and --coefficients", ["--vehicle", "v.toml", "--coefficients", "remus100"]),
 ]
 
 

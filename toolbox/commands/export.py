@@ -124,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
         f"exported {design.kind} ({result.info.gains_text}) at {1.0 / ctrl.dt:g} Hz from "
         f"{design.source} (config digest {design.digest})"
     )
+    if design.verdict:
+        print(f"verdict of the run: {design.verdict}")
     for path in (result.header, result.source, result.readme):
         print(f"  {path}")
     print(f"build it: cc -std=c99 -O2 -Wall -Wextra -Wpedantic -c {result.source}")

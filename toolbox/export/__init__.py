@@ -51,7 +51,8 @@ class ExportResult:
         return {
             "header": str(self.header), "source": str(self.source), "readme": str(self.readme),
             "prefix": self.info.prefix, "source_of_design": d.source, "run_id": d.run_id,
-            "config_digest": d.digest, "controller": d.kind, "gains": c.gains, "dt": c.dt,
+            "config_digest": d.digest, "verdict": d.verdict, "controller": d.kind,
+            "gains": c.gains, "dt": c.dt, "speed_parts": c.speed_parts,
             "nominal_speed": c.nominal_speed, "reads": dict(zip(_inputs(), c.reads, strict=True)),
         }  # fmt: skip
 

@@ -51,6 +51,7 @@ class ExportInfo:
         lines = [
             f"Design: {d.source}",
             f"Config digest: {d.digest}; toolbox {__version__}",
+            *([f"Verdict of the {d.source}: {d.verdict}"] if d.verdict else []),
             f"Law: {d.kind} ({self.law_options})",
             f"Gains: {self.gains_text}",
             f"Sample period: {c.dt!r} s ({1.0 / c.dt:g} Hz): {self.prefix}_reference, then "

@@ -59,12 +59,16 @@ class Design:
     digest : str
         Config digest: the run's recorded one, else that of :attr:`config` (what a
         ``simulate`` run of this design records).
+    verdict : str
+        What the run found of the design, in words: deployable or not and the
+        certificate (a ``tune`` run's; ``""`` for other designs).
     """
 
     config: Config
     source: str
     run_id: str | None = None
     digest: str = ""
+    verdict: str = ""
 
     def __post_init__(self) -> None:
         if not self.digest:
@@ -138,10 +142,12 @@ class Design:
         if not (folder / CONFIG_NAME).is_file():
             raise ConfigError(f"{where} recorded no {CONFIG_NAME}")
         cfg = load_config(folder / CONFIG_NAME)
+        verdict = ""
         if info.kind == "tuning":
             kind = info.labels.get("controller", cfg.controller.kind)
             cfg = _tuned(cfg, kind, info.metrics, where)
-        return cls(cfg, where, info.run_id, info.config_hash or "")
+            verdict = _verdict(cfg, info.metrics)
+        return cls(cfg, where, info.run_id, info.config_hash or "", verdict)
 
     def law(self) -> HeadingLaw:
         """The law as the simulator builds it (nominal model from the linearisation)."""
@@ -172,6 +178,24 @@ class Design:
             reference=self.reference_model(law.dt),
             speed_parts=speed_parts(cfg.controller, model),
         )
+
+
+def _verdict(cfg: Config, metrics: dict[str, Any]) -> str:
+    """A tune run's verdict in words, from its metrics (``""`` if it recorded none)."""
+    if "deployable" not in metrics:
+        return ""
+    text = f"deployable: {'yes' if metrics['deployable'] else 'no'}"
+    keys = ("certified", "certificate_plants", "certificate_violations", "violation_rate_upper")
+    if all(k in metrics for k in keys):
+        c = cfg.certificate
+        text += (
+            f"; certificate: {'certified' if metrics['certified'] else 'not certified'}, "
+            f"{metrics['certificate_violations']} of {metrics['certificate_plants']} fresh "
+            f"plants break a requirement (violation probability <= "
+            f"{float(metrics['violation_rate_upper']):.3g} at confidence {c.confidence:g}; "
+            f"epsilon = {c.epsilon:g})"
+        )
+    return text
 
 
 def _tuned(cfg: Config, kind: str, metrics: dict[str, Any], where: str) -> Config:
