@@ -78,8 +78,9 @@ class HeadingController:
         Any law (super-twisting explicit or implicit, first-order SMC, PID); its
         ``dt`` (s) is the controller's sample period.
     gains : array_like of shape (G,) or (1, G), or mapping
-        One set of gains in ``law.gain_names`` order, or by name; each non-zero
-        gain in ``[1e-6, 1e6]``.
+        One set of gains in ``law.gain_names`` order, or by name; each in its
+        range (:func:`~toolbox.control.gains.gain_range`: ``[1e-6, 1e6]`` for a gain
+        that must be positive, ``[0, 1e6]`` for one that may be 0).
     actuator : Actuator, optional
         The fin (:mod:`toolbox.control.actuator`): its command-side limits (position,
         optional command rate) are applied to the output; its servo side is the

@@ -21,8 +21,9 @@ from toolbox.errors import ConfigError
 
 Array = NDArray[np.float64]
 
-#: Range of a non-zero gain (1/s, rad/s ... whatever the gain's unit): the
-#: simulators and the eq. 15 check stay inside the float range there.
+#: Range of a gain that must be positive (1/s, rad/s ... whatever the gain's unit):
+#: the simulators and the eq. 15 check stay inside the float range there. A gain that
+#: may be 0 (PID's ``ki``, ``kd``) is in ``[0, GAIN_MAX]`` (:func:`gain_range`).
 GAIN_MIN, GAIN_MAX = 1e-6, 1e6
 
 

@@ -187,10 +187,10 @@ def readme_text(info: ExportInfo) -> str:
         f"if ({p}_fault(s)) {{ /* a bad input: delta_c is the previous command */ }}",
         "```",
         "",
-        "Angles in rad, rates in rad/s, speed in m/s (the measured surge speed: the",
-        "nominal model is scaled to it). The output is the rudder command in rad,",
-        "to the fin servo.",
+        "Angles in rad, rates in rad/s, speed in m/s. The output is the rudder command",
+        "in rad, to the fin servo.",
         "",
+        *_speed_note(info),
         "## Inputs and faults",
         "",
         f"A sample whose read inputs are all within range runs the law. Otherwise `{p}_step`",
@@ -217,6 +217,25 @@ def readme_text(info: ExportInfo) -> str:
         _library_note(info),
         "",
     ])  # fmt: skip
+
+
+def _speed_note(info: ExportInfo) -> list[str]:
+    """What the README says of the ``speed`` input (nothing for a law that ignores it)."""
+    c = info.controller
+    if not c.reads[INPUTS.index("speed")]:
+        return ["`speed` is not read by this law (any value: it cannot make a sample bad).", ""]
+    low, high = info.design.config.uncertainty.speed_range
+    scheduled = getattr(c.law, "design_C3h", None) is not None
+    return [
+        "`speed` is the measured surge speed through the water (the speed the hull's",
+        "forces scale with, not over ground): the nominal model follows it"
+        + (" and so do the speed-scheduled gains (`sigma = C3h_design / C3h(U)`)." if scheduled
+           else "."),
+        "The design was tuned with the exact speed: low-pass a noisy one first. Within",
+        f"{low:g} to {high:g} m/s it is the design that was tuned; beyond, the model is",
+        "extrapolated (a speed outside the good range below holds the sample).",
+        "",
+    ]  # fmt: skip
 
 
 def _limits(limits: tuple[float, float] | None) -> str:
