@@ -286,3 +286,26 @@ def test_the_worked_example_of_the_docs_runs_and_turns_the_vehicle(
     assert abs(math.degrees(x[1]) - 30.0) < 0.1
     exec(compile(branch, "step_api.md", "exec"), ns)
     assert ctrl.get_state() == ns["state"]
+
+
+def test_speed_parts_are_two_finite_numbers_with_a_nominal_speed() -> None:
+    """``speed_parts`` (a vehicle's speed-independent damping): refused in one line when
+    not two finite numbers or without a ``nominal_speed``; both 0 is the plain scaling."""
+    from toolbox.profiles import load_profile
+
+    ctrl = HeadingController.from_config(load_profile("engineering"))
+    args = (ctrl.law, ctrl.gains, ctrl.actuator)
+    for bad in ((1.0,), (1.0, math.nan), ("a", 1.0), 3.0):
+        with pytest.raises(ConfigError, match=r"speed_parts"):
+            HeadingController(*args, nominal_speed=1.5, speed_parts=bad)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"speed_parts need a nominal_speed"):
+        HeadingController(*args, speed_parts=(0.1, 0.2))
+    plain = HeadingController(*args, nominal_speed=1.5, speed_parts=(0.0, 0.0))
+    assert plain.speed_parts is None and ctrl.speed_parts is None, "built-in sets: none"
+    parted = HeadingController(*args, nominal_speed=1.5, speed_parts=(-0.2, -3.0))
+    for c in (plain, parted):
+        c.step(0.1, 0.05, 0.01, 0.0, speed=1.5)
+    assert parted.command.raw == plain.command.raw, "at U0 the parts change nothing"
+    plain.step(0.1, 0.05, 0.01, 0.0, speed=1.0)
+    parted.step(0.1, 0.05, 0.01, 0.0, speed=1.0)
+    assert parted.command.raw != plain.command.raw, "elsewhere they do"
