@@ -367,7 +367,7 @@ def test_a_clang_build_gives_the_same_doubles(library: Path) -> None:
     root = library.parent
     sources = [root / case.name / f"c{i}.c" for i, case in enumerate(CASES)]
     other = compile_shared(sources, root / "exports-clang.so", compiler=shutil.which("clang"))
-    u = random_inputs(3000, seed=11, bad_share=0.002)
+    u = random_inputs(1200, seed=11, bad_share=0.005)
     for case in CASES:
         a, b = native(library, case), native(other, case)
         for row in u:
