@@ -1,8 +1,10 @@
 """The exported C is the step API's controller, bit for bit.
 
-Every law and discretisation the toolbox has (and its options), with and without
-a command rate limit, with and without the prefilter, at 100 and 50 Hz, is
-exported, compiled once with the strict flags the export promises (warnings as
+Every law and discretisation the toolbox has (and its options: the first-order
+SMC's switching with and without the speed schedule, the PID's schedule with each
+feed-forward), with and without a command rate limit, with and without the
+prefilter (linear and limited), at 100 and 50 Hz, off the design speed, and for an
+identified vehicle whose nominal model has speed parts, is exported, compiled once with the strict flags the export promises (warnings as
 errors, ``-Wconversion -Wdouble-promotion``) and called through ``ctypes``
 beside ``HeadingController`` built from the same design: over long random input
 sequences (speeds across the design's range, saturating commands, the implicit
