@@ -1,16 +1,16 @@
 """The exported C is the step API's controller, bit for bit.
 
-Every law and discretisation the toolbox has (and its options: the first-order
-SMC's switching with and without the speed schedule, the PID's schedule with each
-feed-forward), with and without a command rate limit, with and without the
-prefilter (linear and limited), at 100 and 50 Hz, off the design speed, and for an
-identified vehicle whose nominal model has speed parts, is exported, compiled once with the strict flags the export promises (warnings as
-errors, ``-Wconversion -Wdouble-promotion``) and called through ``ctypes``
-beside ``HeadingController`` built from the same design: over long random input
-sequences (speeds across the design's range, saturating commands, the implicit
-law's two branches, bad samples) and over the scenarios' own inputs, every
-output, raw command and fault flag is the same double (``==``, so ``0.0`` and
-``-0.0`` count as equal; in practice the arrays are bitwise equal too).
+Every law and discretisation the toolbox has (and its options: the first-order SMC's
+switching with and without the speed schedule, the PID's schedule with each
+feed-forward), with and without a command rate limit, with and without the prefilter (linear
+and limited), at 100 and 50 Hz, off the design speed, and for an identified vehicle
+whose nominal model has speed parts, is exported, compiled once with the strict flags
+the export promises (warnings as errors, ``-Wconversion -Wdouble-promotion``) and called
+through ``ctypes`` beside ``HeadingController`` built from the same design: over long
+random input sequences (speeds across the design's range, saturating commands, the
+implicit law's two branches, bad samples) and over the scenarios' own inputs, every
+output, raw command and fault flag is the same double (``==``, so ``0.0`` and ``-0.0``
+count as equal; in practice the arrays are bitwise equal too).
 """
 
 from __future__ import annotations
@@ -54,6 +54,10 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a C c
 TURN = Scenario("turn", duration=8.0, command_deg=30.0)
 
 
+#: The designs of the cases by name (:meth:`Case.design`).
+_DESIGNS: dict[str, Design] = {}
+
+
 @dataclass(frozen=True)
 class Case:
     """One exported design: a law with its options, on a profile.
@@ -77,6 +81,12 @@ class Case:
     vehicle: str = ""
 
     def design(self) -> Design:
+        """The case's design (made once: a vehicle's scenario fit takes a while)."""
+        if self.name not in _DESIGNS:
+            _DESIGNS[self.name] = self._make_design()
+        return _DESIGNS[self.name]
+
+    def _make_design(self) -> Design:
         cfg = toolbox.load_profile(self.profile)
         if self.vehicle:
             cfg = apply_vehicle(cfg, vehicle_file())
