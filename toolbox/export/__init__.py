@@ -51,7 +51,8 @@ class ExportResult:
         return {
             "header": str(self.header), "source": str(self.source), "readme": str(self.readme),
             "prefix": self.info.prefix, "source_of_design": d.source, "run_id": d.run_id,
-            "config_digest": d.digest, "controller": d.kind, "gains": c.gains, "dt": c.dt,
+            "config_digest": d.digest, "verdict": d.verdict, "controller": d.kind,
+            "gains": c.gains, "dt": c.dt, "speed_parts": c.speed_parts,
             "nominal_speed": c.nominal_speed, "reads": dict(zip(_inputs(), c.reads, strict=True)),
         }  # fmt: skip
 
@@ -136,6 +137,6 @@ def export_design(
         act = replace(ctrl.actuator, command_rate_max=float(command_rate_max))  # type: ignore[type-var]
         ctrl = HeadingController(
             ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,
-            reference=ctrl.reference_model,
+            reference=ctrl.reference_model, speed_parts=ctrl.speed_parts,
         )  # fmt: skip
     return export_controller(ctrl, design, out, prefix)
