@@ -1,21 +1,18 @@
 """Strict TOML -> frozen-dataclass loading.
 
 Every section of a config file maps onto a frozen dataclass. Unknown keys are
-errors, types are checked, and each dataclass validates its own ranges in
-``__post_init__`` by raising :class:`~toolbox.errors.ConfigError`.
+errors and types are checked here; each dataclass validates its own ranges in
+``__post_init__`` with :mod:`toolbox.config_io.checks`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import numbers
 import os
 import tomllib
 import types
 import typing
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -146,58 +143,6 @@ def from_dict(cls: type[T], data: dict[str, Any], where: str = "config", nested:
         raise ConfigError(f"{where}: {exc}") from None
 
 
-def dumps_toml(data: Mapping[str, Any]) -> str:
-    """TOML text of a nested mapping, such that :func:`tomllib.loads` gives it back.
-
-    Scalars (bool, int, float including ``inf``/``nan``, str) and lists of them
-    or of tables; sub-tables become ``[section]`` headers, lists of tables inline
-    tables. ``None`` values are left out (TOML has no null); numpy scalars and
-    paths are written as their Python values.
-    """
-    lines: list[str] = []
-    _emit_table(data, (), lines)
-    return "\n".join(lines).lstrip("\n") + "\n"
-
-
-def _emit_table(table: Mapping[str, Any], keys: tuple[str, ...], lines: list[str]) -> None:
-    """Append ``table``'s scalar keys under its header, then its sub-tables."""
-    subs = {k: v for k, v in table.items() if isinstance(v, Mapping)}
-    if keys and (len(subs) < len(table) or not subs):
-        lines.append(f"\n[{'.'.join(_toml_key(k) for k in keys)}]")
-    for k, v in table.items():
-        if k not in subs and v is not None:
-            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
-    for k, v in subs.items():
-        _emit_table(v, (*keys, str(k)), lines)
-
-
-def _toml_key(key: Any) -> str:
-    """A bare key when possible, else a quoted one."""
-    text = str(key)
-    bare = text and all(c.isascii() and (c.isalnum() or c in "-_") for c in text)
-    return text if bare else json.dumps(text)
-
-
-def _toml_value(value: Any) -> str:
-    """One TOML value (inline)."""
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
-        value = value.tolist()  # numpy scalars and arrays
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        return ("inf" if value > 0 else "-inf") if math.isinf(value) else repr(value)
-    if isinstance(value, Mapping):
-        items = (f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items() if v is not None)
-        return "{" + ", ".join(items) + "}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return json.dumps(str(value), ensure_ascii=False)
-
-
 def to_dict(obj: Any) -> Any:
     """Dataclass -> plain dict/list/scalars (TOML and JSON friendly; inf kept as float)."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
@@ -205,44 +150,3 @@ def to_dict(obj: Any) -> Any:
     if isinstance(obj, (list, tuple)):
         return [to_dict(v) for v in obj]
     return obj
-
-
-def require(cond: bool, key: str, value: Any, allowed: str) -> None:
-    """Raise a one-line :class:`ConfigError` unless ``cond`` holds."""
-    if not cond:
-        if isinstance(value, float) and math.isnan(value):
-            value = "nan"
-        raise ConfigError(f"{key} = {value!r} is out of range (allowed: {allowed})")
-
-
-#: Largest seed: TOML's (and MCAP metadata's) largest integer, so that a run's
-#: recorded config reads back with any TOML reader.
-SEED_MAX = 2**63 - 1
-
-
-def require_seed(key: str, value: Any) -> None:
-    """:func:`require` that ``value`` is an integer seed in ``[0, SEED_MAX]``."""
-    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
-    require(ok and 0 <= value <= SEED_MAX, key, value, "integer 0 <= seed <= 2**63 - 1")
-
-
-def require_int(owner: str, key: str, value: Any, low: int) -> None:
-    """:func:`require` that ``value`` is an integer ``>= low`` (``owner: key = ...``)."""
-    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool) and value >= low
-    require(ok, f"{owner}: {key}", value, f"integer >= {low}")
-
-
-def require_real(
-    owner: str, key: str, value: Any, low: float, high: float = math.inf, open_low: bool = False
-) -> None:
-    """:func:`require` that ``value`` is a real number in ``[low, high]`` (``(low, high]``
-    with ``open_low``)."""
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
-    ok = ok and (value > low if open_low else value >= low) and value <= high
-    require(ok, f"{owner}: {key}", value, f"{'(' if open_low else '['}{low}, {high}]")
-
-
-def require_finite(owner: str, key: str, value: Any) -> None:
-    """:func:`require` that ``value`` is a finite real number (``owner: key = ...``)."""
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
-    require(ok and math.isfinite(value), f"{owner}: {key}", value, "a finite number")
