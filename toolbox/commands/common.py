@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -19,6 +18,7 @@ from toolbox.jsonio import print_json
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 from toolbox.profiles import load_profile
 from toolbox.sim.setup import check_trace_memory
+from toolbox.tables import text_table as format_table
 
 __all__ = [
     "add_config_argument",
@@ -135,22 +135,6 @@ def parse_floats(text: str, option: str) -> np.ndarray:
     if values.size == 0:
         raise ConfigError(f"{option} {text!r}: expected at least one number")
     return values
-
-
-def format_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """A plain aligned text table; floats with 4 significant digits."""
-
-    def cell(v: Any) -> str:
-        if isinstance(v, (float, np.floating)):
-            return "-" if not math.isfinite(v) else f"{v:.4g}"
-        return str(v)
-
-    text = [[cell(v) for v in row] for row in rows]
-    widths = [max(len(h), *(len(r[i]) for r in text)) for i, h in enumerate(headers)]
-    lines = ["  ".join(h.rjust(w) for h, w in zip(headers, widths, strict=True))]
-    lines.append("  ".join("-" * w for w in widths))
-    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in text]
-    return "\n".join(lines)
 
 
 def requirements_mode_text(mode: str) -> str:

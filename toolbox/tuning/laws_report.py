@@ -14,6 +14,8 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from toolbox.tables import md_table as table
+
 #: Display names of the laws.
 LAW_NAMES = {"sosmc": "super-twisting SMC", "fosmc": "first-order SMC", "pid": "PID"}
 #: Requirements the ablation table shows, with their short heads.
@@ -29,12 +31,6 @@ def fmt(v: Any, digits: int = 4) -> str:
     """A number with ``digits`` significant digits (``-`` for NaN: does not apply)."""
     v = float(v)  # also JSON's "inf" / "nan"
     return "-" if math.isnan(v) else f"{v:.{digits}g}"
-
-
-def table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A markdown table."""
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
 
 
 def yes(flag: bool) -> str:
