@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
     except BaseException:
         executor.close()
         raise
-    progress = _progress if not args.json and sys.stderr.isatty() else None
+    progress = PhaseProgress() if not args.json and sys.stderr.isatty() else None
     guard = InterruptGuard(once=True)
     guard.install()
     try:
@@ -143,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
             )
     finally:
         executor.close()
+        if progress is not None:
+            progress.close()
         if guard.received is None:  # once stopped by a signal, ignore more until the exit
             guard.restore()
     report = write_report(summary, args.report or Path(folder) / "report.md", folder)
@@ -174,10 +176,31 @@ def _check_size(cfg: Any, s: Any) -> None:
     check_trace_memory(cfg, s.robust_draws)
 
 
-def _progress(phase: str, done: int, total: int) -> None:
-    """One overwritten status line on stderr."""
-    end = "\n" if done == total else ""
-    print(f"\r{phase}: {done}/{total} tasks", end=end, file=sys.stderr, flush=True)
+class PhaseProgress:
+    """A tqdm bar of tasks per phase on stderr (tqdm, as ``sosmc tune``'s bar; the
+    caller shows it only on a terminal, and tqdm is imported only then)."""
+
+    def __init__(self) -> None:
+        self.bar: Any = None
+        self.phase: str | None = None
+
+    def __call__(self, phase: str, done: int, total: int) -> None:
+        if self.bar is None or phase != self.phase:
+            from tqdm import tqdm
+
+            self.close()
+            self.bar = tqdm(
+                total=total, desc=phase, unit="task", file=sys.stderr, dynamic_ncols=True
+            )
+            self.phase = phase
+        self.bar.update(done - self.bar.n)
+        if done >= total:
+            self.close()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def compact(summary: dict[str, Any], folder: Path, report: Path) -> dict[str, Any]:
