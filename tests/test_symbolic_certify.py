@@ -10,7 +10,7 @@ from mpmath import iv
 from toolbox.config import Config
 from toolbox.symbolic.certify import certify_sup_abs
 from toolbox.symbolic.envelope import Envelope
-from toolbox.symbolic.interval import IntervalFunction, box_of
+from toolbox.symbolic.interval import MPMATH, IntervalFunction
 from toolbox.symbolic.report import derivation_for
 
 
@@ -28,7 +28,7 @@ def test_interval_function_encloses_every_sampled_value(a_dot: tuple) -> None:
     rng = np.random.default_rng(1)
     for _ in range(20):
         a, b = np.sort(lo + (hi - lo) * rng.random((2, lo.size)), axis=0)
-        out = F(box_of(a, b)).values[0]
+        out = F(MPMATH.box(a, b)).values[0]
         pts = a + (b - a) * rng.random((200, lo.size))
         vals = np.asarray(f.map(200)(pts.T)).ravel()
         assert out.a <= vals.min() and vals.max() <= out.b

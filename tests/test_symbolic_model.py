@@ -5,18 +5,42 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+import scipy.linalg
 
 from toolbox.config import Config
 from toolbox.control.base import Measurement, NominalModel, Reference
 from toolbox.control.sosmc import SuperTwisting
-from toolbox.plant.model import SwayYawModel
-from toolbox.symbolic.lyapunov import lyapunov_derivative, phi_max, riccati_solution
-from toolbox.symbolic.model import derive_sliding, plant_expressions
+from toolbox.plant.model import SwayYawModel, rhs
+from toolbox.symbolic.lyapunov import lyapunov_derivative, phi_max
+from toolbox.symbolic.model import derive_sliding
+from toolbox.symbolic.ops import CASADI
 
 
 @pytest.fixture(scope="module")
 def model() -> SwayYawModel:
     return SwayYawModel.from_settings(Config().plant)
+
+
+def _plant_function(model: SwayYawModel) -> ca.Function:
+    """``F(x, delta_c, d) -> x_dot``: :func:`toolbox.plant.model.rhs` on SX symbols."""
+    x = [ca.SX.sym(n) for n in ("v", "r", "psi", "delta")]
+    delta_c, d = ca.SX.sym("delta_c"), ca.SX.sym("d")
+    x_dot = rhs(model, x, delta_c, d, CASADI)
+    return ca.Function("plant", [ca.vertcat(*x), delta_c, d], [ca.vertcat(*x_dot)])
+
+
+def _riccati_solution(k1: float, k2: float, Phi: float) -> np.ndarray:
+    """A ``P > 0`` of ``A^T P + P A + P B B^T P + Phi^2 C^T C = 0`` (``Phi < Phi_max``):
+    the stabilising solution, from the stable invariant subspace of the Hamiltonian."""
+    A = np.array([[-0.5 * k1, 0.5], [-k2, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    Q = Phi**2 * np.array([[1.0, 0.0], [0.0, 0.0]])
+    H = np.block([[A, B @ B.T], [-Q, -A.T]])
+    _, Z, n_stable = scipy.linalg.schur(H, sort="lhp")
+    assert n_stable == 2, f"no stabilising solution: Phi = {Phi} >= {phi_max(k1, k2)}"
+    X1, X2 = Z[:2, :2], Z[2:, :2]
+    P = np.real(np.linalg.solve(X1.T, X2.T)).T
+    return 0.5 * (P + P.T)
 
 
 def _random_states(rng: np.random.Generator, n: int, delta_max: float) -> np.ndarray:
@@ -29,7 +53,7 @@ def test_casadi_plant_matches_numpy(model: SwayYawModel) -> None:
     x = _random_states(rng, 500, model.delta_max)
     delta_c = (2.0 * rng.random(500) - 1.0) * model.delta_max
     d = rng.normal(0.0, 0.1, 500)
-    f = plant_expressions(model).function().map(500)
+    f = _plant_function(model).map(500)
     sym = np.asarray(f(x.T, delta_c[None], d[None])).T
     np.testing.assert_allclose(sym, model.derivatives(x, delta_c, d), rtol=0.0, atol=1e-12)
 
@@ -94,7 +118,7 @@ def test_symbolic_u_eq_is_the_laws(model: SwayYawModel, use_beta: bool) -> None:
 def test_lyapunov_derivative_negative_when_condition_holds() -> None:
     k1, k2, Phi = 4.0, 3.0, 2.0
     assert Phi < phi_max(k1, k2)
-    P = riccati_solution(k1, k2, 0.5 * (Phi + phi_max(k1, k2)))
+    P = _riccati_solution(k1, k2, 0.5 * (Phi + phi_max(k1, k2)))
     assert np.all(np.linalg.eigvalsh(P) > 0)
     s, _, V_dot = lyapunov_derivative()
     f = ca.Function("V_dot", list(s.values()), [V_dot]).map(2000)

@@ -58,12 +58,3 @@ def real_array(values: Any, what: str) -> NDArray[np.float64]:
         pass
     text = repr(values) if len(repr(values)) <= 40 else f"a {type(values).__name__}"
     raise ConfigError(f"{what} = {text} must be real numbers")
-
-
-def real_vector(values: Any, size: int, what: str) -> NDArray[np.float64]:
-    """``values`` as a float array of shape ``(size,)`` (:func:`real_array`), or a one-line
-    :class:`ConfigError` naming ``what`` and the shape it has."""
-    v = real_array(values, what)
-    if v.shape != (size,):
-        raise ConfigError(f"{what}: expected shape ({size},), got {v.shape}")
-    return v

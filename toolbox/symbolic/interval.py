@@ -197,8 +197,3 @@ class IntervalFunction:
         with np.errstate(all="ignore"):  # the array backend's 0 * inf, x / 0 are handled
             values = replay(self.program, box, apply, self._constants.__getitem__, self._zero)
         return IntervalResult(values, ~kinked if hasattr(kinked, "shape") else not kinked)
-
-
-def box_of(lo: Sequence[float], hi: Sequence[float]) -> list[Interval]:
-    """The ``mpmath.iv`` intervals ``[lo_i, hi_i]`` of a box (:meth:`IntervalBackend.box`)."""
-    return MPMATH.box(lo, hi)

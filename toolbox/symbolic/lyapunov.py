@@ -30,8 +30,6 @@ from __future__ import annotations
 import math
 
 import casadi as ca
-import numpy as np
-from numpy.typing import NDArray
 
 
 def lyapunov_derivative() -> tuple[dict[str, ca.SX], ca.SX, ca.SX]:
@@ -66,23 +64,3 @@ def phi_max(k1: float, k2: float) -> float:
     if k1 * k1 >= 4.0 * k2:
         return k2
     return 0.25 * k1 * math.sqrt(8.0 * k2 - k1 * k1)
-
-
-def riccati_solution(k1: float, k2: float, Phi: float) -> NDArray[np.float64]:
-    """A ``P > 0`` of ``A^T P + P A + P B B^T P + Phi^2 C^T C = 0`` (needs ``Phi < Phi_max``).
-
-    The stabilising solution, from the stable invariant subspace of the Hamiltonian.
-    Evaluated at a ``Phi`` above the actual bound, it makes the LMI strict there.
-    """
-    A = np.array([[-0.5 * k1, 0.5], [-k2, 0.0]])
-    B = np.array([[0.0], [1.0]])
-    Q = Phi**2 * np.array([[1.0, 0.0], [0.0, 0.0]])
-    H = np.block([[A, B @ B.T], [-Q, -A.T]])
-    import scipy.linalg  # here: a cached eq. 15 report must not pay its import (1 s loaded)
-
-    _, Z, n_stable = scipy.linalg.schur(H, sort="lhp")
-    if n_stable != 2:
-        raise ValueError(f"no stabilising solution: Phi = {Phi} >= Phi_max = {phi_max(k1, k2)}")
-    X1, X2 = Z[:2, :2], Z[2:, :2]
-    P = np.real(np.linalg.solve(X1.T, X2.T)).T
-    return 0.5 * (P + P.T)

@@ -59,44 +59,6 @@ ENVELOPE_VARIABLES: tuple[str, ...] = (
 
 
 @dataclass(frozen=True)
-class PlantExpressions:
-    """Symbolic plant ``x_dot = F(x, delta_c, d)`` (:func:`toolbox.plant.model.rhs`).
-
-    Attributes
-    ----------
-    state : ca.SX
-        ``[v, r, psi, delta]`` (m/s, rad/s, rad, rad).
-    delta_c : ca.SX
-        Commanded rudder, rad.
-    d : ca.SX
-        Yaw-acceleration disturbance, rad/s^2.
-    rhs : ca.SX
-        ``[v_dot, r_dot, psi_dot, delta_dot]``.
-    """
-
-    state: ca.SX
-    delta_c: ca.SX
-    d: ca.SX
-    rhs: ca.SX
-
-    def function(self) -> ca.Function:
-        """``F(state, delta_c, d) -> rhs`` as a CasADi function."""
-        return ca.Function("plant", [self.state, self.delta_c, self.d], [self.rhs])
-
-
-def plant_expressions(model: SwayYawModel) -> PlantExpressions:
-    """The plant of :func:`toolbox.plant.model.rhs` on SX symbols.
-
-    Saturation and rate limit of the rudder are the ``fmin``/``fmax`` of the
-    CasADi ``clip``; the current enters when ``model.current_speed`` is not zero.
-    """
-    x = [ca.SX.sym(n) for n in ("v", "r", "psi", "delta")]
-    delta_c, d = ca.SX.sym("delta_c"), ca.SX.sym("d")
-    x_dot = rhs(model, x, delta_c, d, CASADI)
-    return PlantExpressions(ca.vertcat(*x), delta_c, d, ca.vertcat(*x_dot))
-
-
-@dataclass(frozen=True)
 class SlidingDerivation:
     """Symbolic sliding dynamics of the super-twisting loop (see the module docstring).
 

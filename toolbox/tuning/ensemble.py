@@ -188,10 +188,6 @@ class Ensemble:
             parts[k] = evaluators[k](np.repeat(gains, len(idx), axis=0), plants=cases * len(gains))
         return merge_groups(parts, groups, len(gains), self.size)
 
-    def per_member(self, rows: Array) -> Array:
-        """Row values (..., B M) -> (..., B, M)."""
-        return rows.reshape(*rows.shape[:-1], -1, self.size)
-
     def combine(self, costs: Array) -> Array:
         """Member costs (B, M) -> aggregated costs (B,)."""
         return aggregate(costs, self.rule, self.alpha)

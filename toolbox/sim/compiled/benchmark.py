@@ -38,9 +38,7 @@ from toolbox.sim.closed_loop import simulate
 from toolbox.sim.compiled.backend import CompiledSimulator
 from toolbox.sim.compiled.bound import build_bound, one_thread_and_bound
 from toolbox.sim.compiled.build import DEFAULT_FLAGS, build_kernel, compile_flags, find_compiler
-from toolbox.sim.compiled.library import Kernel
 from toolbox.sim.compiled.targets import (
-    SimdTarget,
     cpu_name,
     host_isa,
     isa_target,
@@ -251,11 +249,6 @@ def run_benchmark(
         **times,
         "load_average": list(os.getloadavg()),
     }
-
-
-def _flags_text(isa: SimdTarget, kernel: Kernel, flags: tuple[str, ...]) -> str:
-    """Every flag the kernel was compiled with, as one string."""
-    return " ".join(compile_flags(isa.blocked(kernel.vectors), flags, find_compiler() or "cc"))
 
 
 def _bound_keys(

@@ -227,14 +227,3 @@ def _step_graph(
     stats = _accumulate(plant, dt, s, acc, u, extra, delta_c, x_next)
     out = ca.vertcat(*x_next, z_next, delta_c, diverged, *stats, p)
     return s, u, out, (x, delta_c, law_sx, p[:n_g], plant)
-
-
-def horizon_function(
-    structure: PlantStructure, law: HeadingLaw, dt: float, hold: int, n_steps: int
-) -> ca.Function:
-    """``closed_loop(s0, U) -> s_N``: the step folded over ``n_steps`` (a C loop).
-
-    ``U`` has shape (len(INPUT_ROWS), n_steps); ``s0`` and ``s_N`` as for
-    :func:`step_function`.
-    """
-    return step_function(structure, law, dt, hold).fold(n_steps)
