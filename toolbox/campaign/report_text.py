@@ -25,6 +25,7 @@ def setup_section(summary: dict[str, Any], folder: Any) -> list[str]:
         f"folder's task files; do not edit by hand. Paper (section 6, one run each): SAR is "
         f"better by {claims} in RMSE.",
         "",
+        provenance_line(summary),
         f"- optimizers: {', '.join(n.upper() for n in s['optimizers'])}; {s['seeds']} seeds "
         f"each{quick}",
         f"- spaces: {', '.join(s['spaces'])}; budget {s['budget']} FEs and population "
@@ -40,6 +41,20 @@ def setup_section(summary: dict[str, Any], folder: Any) -> list[str]:
         f"- campaign run id: `{summary['run_id']}` (topic `/campaign/results`)",
         "",
     ]
+
+
+def provenance_line(summary: dict[str, Any]) -> str:
+    """The code version that wrote the report and the digest of the config it ran
+    (:func:`toolbox.jsonio.config_hash` of the config as a dict; a test compares the
+    one of docs/results.md with the current default config's)."""
+    from toolbox import __version__
+    from toolbox.recording.metadata import code_revision
+
+    revision = code_revision() or "unknown (not a git checkout)"
+    return (
+        f"- code version: toolbox {__version__}, commit `{revision}`; config digest: "
+        f"`{summary.get('config_hash', 'unknown')}`"
+    )
 
 
 def method_lines(summary: dict[str, Any]) -> list[str]:
