@@ -10,19 +10,45 @@ run and no test reads or writes the user's cache; processes the tests start
 (``$SOSMC_BLOCKING``, unless set): results are bit-identical at any blocking
 (``tests/test_compiled_simd.py``), and measuring it compiles every kernel three
 times; ``tests/test_compiled_blocking.py`` tests the measurement itself.
+
+No test touches the user's folders or depends on the folder pytest starts in:
+``$XDG_CACHE_HOME`` and ``$MPLCONFIGDIR`` (matplotlib's font cache) point at a
+temporary folder before any test module is imported, and every test runs in its
+own empty working folder (``logs/``, the commands' default, lands there).
+
+Shared test data: :data:`SHORT` (one 3 s step of 20 deg, which keeps campaign
+tasks well below a second) as a mapping, a TOML text (:data:`SHORT_TOML`) and a
+:class:`Config` (``short_config``).
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from toolbox.config import Config
-from toolbox.plant.coefficients import load_coefficients
-from toolbox.plant.model import SwayYawModel
+# Before any test module imports matplotlib (or anything else that caches under $HOME).
+_HOME_CACHE = Path(tempfile.gettempdir()) / f"sosmc-test-cache-{os.getuid()}"
+os.environ.setdefault("XDG_CACHE_HOME", str(_HOME_CACHE / "xdg"))
+os.environ.setdefault("MPLCONFIGDIR", str(_HOME_CACHE / "matplotlib"))
+
+from toolbox.config import Config, config_from_dict  # noqa: E402
+from toolbox.config_io import dumps_toml  # noqa: E402
+from toolbox.plant.coefficients import load_coefficients  # noqa: E402
+from toolbox.plant.model import SwayYawModel  # noqa: E402
+
+#: One 3 s step of 20 deg: campaign and tuning tests on it take well below a second a task.
+SHORT = {
+    "simulation": {
+        "scenarios": ["short"],
+        "custom": [{"name": "short", "kind": "step", "duration": 3.0, "command_deg": 20.0}],
+    }
+}
+#: :data:`SHORT` as the text of a config file (other sections may be appended).
+SHORT_TOML = dumps_toml(SHORT)
 
 
 @pytest.fixture(scope="session")
@@ -41,6 +67,19 @@ def stable() -> SwayYawModel:
 def default_config() -> Config:
     """The built-in default configuration."""
     return Config()
+
+
+@pytest.fixture(scope="session")
+def short_config() -> Config:
+    """The defaults with :data:`SHORT`'s one 3 s step."""
+    return config_from_dict(SHORT)
+
+
+@pytest.fixture(autouse=True)
+def own_working_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every test runs in its own empty folder: none depends on the folder pytest was
+    started in, and output a command writes by default (``logs/``) lands there."""
+    monkeypatch.chdir(tmp_path)
 
 
 #: Blocking the test run pins (vectors per block).

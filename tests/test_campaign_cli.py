@@ -6,18 +6,11 @@ import json
 from pathlib import Path
 
 import pytest
+from conftest import SHORT_TOML
 
 from toolbox.cli import main
 
-CONFIG = """
-[simulation]
-scenarios = ["short"]
-[[simulation.custom]]
-name = "short"
-kind = "step"
-duration = 3.0
-command_deg = 20.0
-"""
+CONFIG = SHORT_TOML
 CAMPAIGN = """
 [campaign]
 optimizers = ["sar", "ga", "gwo"]

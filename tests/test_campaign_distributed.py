@@ -20,15 +20,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import SHORT_TOML
 
-CONFIG = """
-[simulation]
-scenarios = ["short"]
-[[simulation.custom]]
-name = "short"
-kind = "step"
-duration = 3.0
-command_deg = 20.0
+CONFIG = (
+    SHORT_TOML
+    + """
 [campaign]
 optimizers = ["sar", "ga"]
 spaces = ["paper"]
@@ -38,6 +34,7 @@ population = 10
 robust_draws = 2
 chattering = false
 """
+)
 DASK = shutil.which("dask", path=str(Path(sys.executable).parent))
 pytestmark = [
     pytest.mark.slow,

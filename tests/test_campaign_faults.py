@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import SHORT_TOML
 
 from toolbox.campaign.executors import LocalPool
 from toolbox.campaign.runner import run_campaign
@@ -18,15 +19,9 @@ from toolbox.campaign.settings import CampaignSettings
 from toolbox.campaign.store import CampaignStore, DamagedTaskWarning
 from toolbox.cli import build_parser
 from toolbox.commands.campaign import settings_from_args
-from toolbox.config import Config, config_from_dict
+from toolbox.config import Config
 from toolbox.errors import ToolboxError
 
-SHORT = {
-    "simulation": {
-        "scenarios": ["short"],
-        "custom": [{"name": "short", "kind": "step", "duration": 3.0, "command_deg": 20.0}],
-    }
-}
 SMALL = CampaignSettings(
     optimizers=("sar",),
     seeds=2,
@@ -38,14 +33,9 @@ SMALL = CampaignSettings(
     baselines=(),
 )
 #: A campaign whose tasks run for a while (so that a signal finds them running).
-SLOW_TOML = """
-[simulation]
-scenarios = ["short"]
-[[simulation.custom]]
-name = "short"
-kind = "step"
-duration = 3.0
-command_deg = 20.0
+SLOW_TOML = (
+    SHORT_TOML
+    + """
 [campaign]
 optimizers = ["sar", "ga"]
 spaces = ["paper"]
@@ -55,12 +45,7 @@ population = 10
 robust_draws = 0
 chattering = false
 """
-
-
-@pytest.fixture(scope="module")
-def short_config() -> Config:
-    """The defaults with one 3 s step."""
-    return config_from_dict(SHORT)
+)
 
 
 def test_half_written_task_file_is_redone_with_a_warning(

@@ -12,15 +12,8 @@ import pytest
 from toolbox.campaign.executors import DaskCluster, LocalPool
 from toolbox.campaign.runner import run_campaign
 from toolbox.campaign.settings import CampaignSettings
-from toolbox.config import Config, config_from_dict
+from toolbox.config import Config
 
-#: One short step keeps every task well below a second.
-SHORT = {
-    "simulation": {
-        "scenarios": ["short"],
-        "custom": [{"name": "short", "kind": "step", "duration": 3.0, "command_deg": 20.0}],
-    }
-}
 SETTINGS = CampaignSettings(
     optimizers=("sar", "ga"),
     seeds=2,
@@ -30,12 +23,6 @@ SETTINGS = CampaignSettings(
     workers=2,
     robust_draws=2,
 )
-
-
-@pytest.fixture(scope="module")
-def short_config() -> Config:
-    """The defaults with one 3 s step."""
-    return config_from_dict(SHORT)
 
 
 @pytest.fixture(scope="module")

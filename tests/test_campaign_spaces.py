@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SHORT
 
 from toolbox.campaign.settings import SPACE_CHOICES, CampaignSettings
 from toolbox.config import Config, config_from_dict
@@ -12,13 +13,6 @@ from toolbox.control.sosmc import SuperTwisting
 from toolbox.errors import ConfigError
 from toolbox.tuning.run import make_objective, tune
 from toolbox.tuning.space import make_space
-
-SHORT = {
-    "simulation": {
-        "scenarios": ["short"],
-        "custom": [{"name": "short", "kind": "step", "duration": 3.0, "command_deg": 20.0}],
-    }
-}
 
 
 def test_reduced_space_tunes_the_products_with_wt_fixed_at_one() -> None:

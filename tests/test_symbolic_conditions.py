@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -100,7 +101,9 @@ def test_synthesised_and_popular_gains_converge(report: dict[str, Any]) -> None:
 
 
 def test_envelope_toml_matches_defaults_and_rejects_unknown_keys() -> None:
-    assert load_envelope("experiments/configs/envelope.toml") == Envelope()
+    assert (
+        load_envelope(Path(__file__).parents[1] / "experiments/configs/envelope.toml") == Envelope()
+    )
     with pytest.raises(ConfigError, match="unknown key 'v_maxx'"):
         from_dict(Envelope, {"v_maxx": 1.0}, "envelope")
     with pytest.raises(ConfigError, match="kappa_min"):
