@@ -21,9 +21,9 @@ checks that span sections.
 
 from __future__ import annotations
 
+import os
 import typing
 from dataclasses import dataclass, field, fields
-from pathlib import Path
 from typing import Any
 
 from toolbox.campaign.settings import CampaignSettings
@@ -118,7 +118,7 @@ def require_config(cfg: Any, owner: str) -> Config:
     )
 
 
-def load_config(path: str | Path | None) -> Config:
+def load_config(path: str | os.PathLike[str] | None) -> Config:
     """Load a config file (``None``: the defaults); errors name the file and key."""
     if path is None:
         return Config()

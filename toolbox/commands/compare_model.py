@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import Any
 
 HELP = "replay trials through a vehicle model: fit % and RMS error per trial and signal, PNGs"
 
@@ -70,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             child.join()
         finally:
             child.reap()
-    report = cmp.to_dict() | {"plots": plots}
+    report: dict[str, Any] = cmp.to_dict() | {"plots": plots}
     if args.json:
         print_json(report)
         return 0

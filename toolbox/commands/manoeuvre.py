@@ -22,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_argument(parser)
     add_vehicle_argument(parser)
     add_plant_arguments(parser)
-    opt = {"type": float, "default": None}
+    opt: dict[str, Any] = {"type": float, "default": None}
     parser.add_argument(
         "--rudder", metavar="DEG", help="rudder (zig-zag, turn, pull-out) or multisine peak", **opt
     )

@@ -30,12 +30,12 @@ SEED_MAX = 2**63 - 1
 def require_seed(key: str, value: Any) -> None:
     """:func:`require` that ``value`` is an integer seed in ``[0, SEED_MAX]``."""
     ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
-    require(ok and 0 <= value <= SEED_MAX, key, value, "integer 0 <= seed <= 2**63 - 1")
+    require(ok and 0 <= int(value) <= SEED_MAX, key, value, "integer 0 <= seed <= 2**63 - 1")
 
 
 def require_int(owner: str, key: str, value: Any, low: int) -> None:
     """:func:`require` that ``value`` is an integer ``>= low`` (``owner: key = ...``)."""
-    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool) and value >= low
+    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool) and int(value) >= low
     require(ok, f"{owner}: {key}", value, f"integer >= {low}")
 
 

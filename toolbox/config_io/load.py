@@ -21,7 +21,7 @@ from toolbox.errors import ConfigError
 T = TypeVar("T")
 
 
-def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+def read_toml(path: str | os.PathLike[str], what: str = "config file") -> dict[str, Any]:
     """Read a TOML file, turning every failure into a one-line :class:`ConfigError`.
 
     ``what`` names the file in messages (``config file``, ``coefficient file``,
@@ -87,7 +87,7 @@ def _check_value(value: Any, tp: Any, where: str) -> Any:
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(f"{where}: expected a table")
-        return from_dict(tp, value, where, nested=True)
+        return from_dict(typing.cast(type, tp), value, where, nested=True)
     raise TypeError(f"unsupported config annotation {tp!r} at {where}")
 
 

@@ -32,22 +32,25 @@ from toolbox.errors import ConfigError
 from toolbox.plant.model import PaperForm
 
 Array = NDArray[np.float64]
+#: A signal the laws read: a numpy array (the batch path, shape (B,) or scalar) or a
+#: CasADi symbol (the symbolic derivation and the compiled kernel), one law for both.
+Signal = Any
 
 
 class Measurement(NamedTuple):
     """Measured heading psi (rad), yaw rate r (rad/s) and sideslip beta (rad)."""
 
-    psi: Array
-    r: Array
-    beta: Array
+    psi: Signal
+    r: Signal
+    beta: Signal
 
 
 class Reference(NamedTuple):
     """Desired heading psi_d (rad) and its first two derivatives."""
 
-    psi_d: ArrayLike
-    psi_d_dot: ArrayLike
-    psi_d_ddot: ArrayLike
+    psi_d: Signal
+    psi_d_dot: Signal
+    psi_d_ddot: Signal
 
 
 @dataclass(frozen=True)
@@ -134,17 +137,26 @@ def batch_step(
 class HeadingLaw(Protocol):
     """Protocol of a batch heading-control law (see the module docstring)."""
 
-    name: str
-    gain_specs: tuple[GainSpec, ...]
-    gain_names: tuple[str, ...]
-    n_states: int
-    dt: float
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def gain_specs(self) -> tuple[GainSpec, ...]: ...
+
+    @property
+    def gain_names(self) -> tuple[str, ...]: ...
+
+    @property
+    def n_states(self) -> int: ...
+
+    @property
+    def dt(self) -> float: ...
 
     def step(
         self, gains: Array, z: Array, meas: Measurement, ref: Reference
     ) -> tuple[Array, Array, dict[str, Array]]: ...
 
-    def check_gains(self, gains: Array) -> Array: ...
+    def check_gains(self, gains: ArrayLike) -> Array: ...
 
     def control(
         self, g: Any, z0: Any, meas: Measurement, ref: Reference, ops: Ops = ...

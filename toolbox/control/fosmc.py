@@ -21,6 +21,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from numpy.typing import ArrayLike
+
 from toolbox.config_io import require
 from toolbox.control.base import (
     Array,
@@ -93,7 +95,7 @@ class FirstOrderSMC:
         )
         check_design(self.name, self.schedule, self.design_C3h)
 
-    def check_gains(self, gains: Array) -> Array:
+    def check_gains(self, gains: ArrayLike) -> Array:
         """Gains as (B, 3); all finite and > 0."""
         return check_gain_matrix(gains, self.gain_specs, self.name)
 

@@ -57,8 +57,11 @@ class GainSpec:
 class HasGains(Protocol):
     """Anything (law class or instance) that declares ``name`` and ``gain_specs``."""
 
-    name: str
-    gain_specs: tuple[GainSpec, ...]
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def gain_specs(self) -> tuple[GainSpec, ...]: ...
 
 
 def names_of(specs: tuple[GainSpec, ...]) -> tuple[str, ...]:

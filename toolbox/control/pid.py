@@ -25,6 +25,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from numpy.typing import ArrayLike
+
 from toolbox.control.base import (
     Array,
     Measurement,
@@ -95,7 +97,7 @@ class PID:
         check_design(self.name, self.schedule, self.design_C3h)
         check_feedforward(self.name, self.feedforward)
 
-    def check_gains(self, gains: Array) -> Array:
+    def check_gains(self, gains: ArrayLike) -> Array:
         """Gains as (B, 3): kp > 0, ki >= 0, kd >= 0, all finite."""
         return check_gain_matrix(gains, self.gain_specs, self.name)
 

@@ -19,6 +19,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from numpy.typing import ArrayLike
+
 from toolbox.config_io import require
 from toolbox.control.base import (
     Array,
@@ -90,7 +92,7 @@ class SuperTwisting:
     def __post_init__(self) -> None:
         check_discretisation(self.discretisation)
 
-    def check_gains(self, gains: Array) -> Array:
+    def check_gains(self, gains: ArrayLike) -> Array:
         """Gains as (B, 4); all must be finite and > 0."""
         return check_gain_matrix(gains, self.gain_specs, self.name)
 

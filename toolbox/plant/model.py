@@ -153,7 +153,7 @@ class SwayYawModel:
     @cached_property
     def mass_inverse(self) -> Array:
         """M^-1 (2x2)."""
-        return np.linalg.inv(self.mass_matrix)
+        return np.asarray(np.linalg.inv(self.mass_matrix), dtype=np.float64)
 
     @cached_property
     def linear_forces(self) -> tuple[Array, Array]:

@@ -48,7 +48,7 @@ def profile_text(profile: str) -> str:
     return path.read_text(encoding="utf-8")
 
 
-def load_profile(profile: str | None, config: str | Path | None = None) -> Config:
+def load_profile(profile: str | None, config: str | os.PathLike[str] | None = None) -> Config:
     """The config of ``profile`` with the file ``config`` laid over it (see the module).
 
     ``profile=None`` is :func:`~toolbox.config.load_config` of ``config`` alone.
@@ -69,5 +69,5 @@ def layer(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
     for key, value in top.items():
         below = out.get(key)
         both = isinstance(value, Mapping) and isinstance(below, Mapping)
-        out[key] = layer(below, value) if both else value
+        out[key] = layer(below, value) if both else value  # type: ignore[arg-type]
     return out

@@ -105,7 +105,7 @@ class OpenChunk:
 
     def chunk(self, compressor: zstandard.ZstdCompressor) -> Chunk:
         """The chunk record (zstd-compressed, with the CRC of its uncompressed records)."""
-        data = b"".join(self.parts)
+        data = b"".join(bytes(p) for p in self.parts)
         return Chunk(
             compression="zstd",
             data=compressor.compress(data),

@@ -105,7 +105,7 @@ class RunRecorder:
     @classmethod
     def create(
         cls,
-        logs_dir: str | Path,
+        logs_dir: str | os.PathLike[str],
         kind: str,
         config: Mapping[str, Any],
         *,

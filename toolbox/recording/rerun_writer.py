@@ -51,7 +51,7 @@ class RerunWriter:
         self._rec.send_recording_name(recording_id)
         self._rec.send_recording_start_time_nanos(start_ns)
         if properties:
-            self._rec.send_property("run", rr.AnyValues(**dict(properties)))
+            self._rec.send_property("run", rr.AnyValues(**dict(properties)))  # type: ignore[arg-type]
         self._named: set[str] = set()
         self.plots: dict[str, list[str]] = {}
         self.topics: dict[str, list[str]] = {}

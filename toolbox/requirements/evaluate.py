@@ -103,7 +103,7 @@ class RequirementReport:
     @property
     def feasible(self) -> NDArray[np.bool_]:
         """Every requirement met, shape (B,)."""
-        return self.met.all(axis=0)
+        return np.asarray(self.met.all(axis=0), dtype=np.bool_)
 
     def to_list(self, b: int = 0) -> list[dict[str, Any]]:
         """Candidate ``b``: one ``{"name", "value", "limit", "margin", "met"}`` per

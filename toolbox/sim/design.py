@@ -18,6 +18,7 @@ with the design into the exported C (:mod:`toolbox.export`).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -109,7 +110,7 @@ class Design:
         return cls(cfg, source)
 
     @classmethod
-    def from_run(cls, run: str | Path, logs: str | Path = "logs") -> Design:
+    def from_run(cls, run: str | os.PathLike[str], logs: str | os.PathLike[str] = "logs") -> Design:
         """The design of a recorded ``simulate`` or ``tune`` run (see the module docstring).
 
         Raises

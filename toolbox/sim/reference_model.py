@@ -102,7 +102,7 @@ class ReferenceModel:
             raise ConfigError(f"ReferenceModel.set_state takes 3 values, got {len(values)}")
         for name, value in zip(Reference._fields, values, strict=True):
             require_finite("ReferenceModel.set_state", name, value)
-        psi_d, psi_d_dot, psi_d_ddot = (float(v) for v in values)  # type: ignore[arg-type]
+        psi_d, psi_d_dot, psi_d_ddot = (float(v) for v in values)
         self._x = (psi_d, psi_d_dot, psi_d_ddot)
 
     def step(self, psi_cmd: float, *, dt: float | None = None) -> Reference:

@@ -93,7 +93,7 @@ def make_signals(
     ``rng`` draws the noise; pass a generator spawned per scenario from the run seed.
     """
     n = int(round(scenario.duration / dt))
-    t = np.arange(n) * dt
+    t = np.arange(n, dtype=np.float64) * dt
     ref = np.stack(reference(scenario, t, prefilter, dt))
     dist = np.stack(
         [disturbance.value(t), disturbance.value(t + dt / 2), disturbance.value(t + dt)]
@@ -106,5 +106,5 @@ def make_signals(
             sensors.sway_noise / speed,
         ]
     )
-    noise = rng.standard_normal((n_ctrl, 3)) * sigma
+    noise = np.asarray(rng.standard_normal((n_ctrl, 3)) * sigma, dtype=np.float64)
     return ScenarioSignals(scenario.name, dt, hold, t, ref, dist, noise, scenario.final_command_deg)

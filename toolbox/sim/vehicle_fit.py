@@ -157,7 +157,7 @@ def _needed(cfg: Config, sim: SimulationSettings, sc: Scenario, settings: FitSet
     band = max(m.settle_fraction * size, math.radians(m.settle_floor_deg))
     horizon = size / rate + rate / accel + 20.0 / pre.omega  # a guess, doubled if short
     while True:
-        t = np.arange(int(round((start + horizon) / sim.dt))) * sim.dt
+        t = np.arange(int(round((start + horizon) / sim.dt)), dtype=np.float64) * sim.dt
         long = replace(sc, duration=float(t[-1] + sim.dt))
         psi_d = pre.apply(command(long, t), sim.dt)[0]
         outside = np.nonzero(np.abs(psi_d - math.radians(long.final_command_deg)) > band)[0]

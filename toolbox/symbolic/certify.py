@@ -182,13 +182,13 @@ def certify_sup_abs(
     heapq.heapify(queue)
     while queue and -queue[0][0] > _threshold(best, tol) and count < max_boxes:
         room = max(1, min(batch, (max_boxes - count) // 2))
-        taken = []
+        taken: list[tuple[float, int, float, Enclosure]] = []
         while queue and -queue[0][0] > _threshold(best, tol) and len(taken) < room:
             taken.append(heapq.heappop(queue))
-        sign, enclosed = _bisect(enc, taken, scale, by_contribution)
+        signs_of_halves, enclosed = _bisect(enc, taken, scale, by_contribution)
         centres = np.array([0.5 * (part.lo + part.hi) for part in enclosed])
         values = np.max(np.outer(enc.values(centres), sign_of), axis=1)
-        for s, part, centre, value in zip(sign, enclosed, centres, values, strict=True):
+        for s, part, centre, value in zip(signs_of_halves, enclosed, centres, values, strict=True):
             count += 1
             if value > best:
                 best, best_x = float(value), centre

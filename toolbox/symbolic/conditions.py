@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -33,7 +34,7 @@ from toolbox.symbolic.model import SlidingDerivation
 #: Points of the gamma grid of the Moreno-Osorio check.
 GAMMA_GRID = 201
 
-IPOPT_OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": 0}
+IPOPT_OPTIONS: dict[str, Any] = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": 0}
 
 
 @dataclass(frozen=True)

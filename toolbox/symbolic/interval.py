@@ -66,7 +66,7 @@ class IntervalBackend:
 
     name: str
     ops: Mapping[int, Callable[..., Interval]]
-    interval: Callable[[float, float], Interval]
+    interval: Callable[[Any, Any], Interval]
     ends: Callable[[Interval], tuple[float, float]]
     straddles: Callable[[Interval], bool]
 

@@ -182,7 +182,7 @@ def check_conditions(
             raise ConfigError(f"check_conditions: {key} = {value!r:.40} must be True or False")
     env = envelope if isinstance(envelope, Envelope) else load_envelope(envelope)
     model, der = derivation_for(cfg)
-    law = make_law(cfg.controller, model, "sosmc")
+    law: Any = make_law(cfg.controller, model, "sosmc")  # SuperTwisting: its discretisation
     chosen = default_gains(cfg.controller, "sosmc") if gains is None else gains
     g = one_row(law, chosen, "check_conditions")
     lam, mu1, mu2, wt = (float(v) for v in g[0])

@@ -58,7 +58,7 @@ class Program:
         if fun.n_in() != 1 or fun.n_out() != 1:
             raise ValueError(f"{fun.name()}: expected one input and one output")
         allowed = set(ARITY if supported is None else supported)
-        steps = []
+        steps: list[tuple[Any, ...]] = []
         for k in range(fun.n_instructions()):
             op, ins, out = (
                 fun.instruction_id(k),
