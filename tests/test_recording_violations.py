@@ -83,7 +83,11 @@ def test_unconstrained_run_records_no_violation_fields(tmp_path: Path) -> None:
     assert list(frame.columns[4:]) == ["fe", *GAINS, "cost"]
     assert frame["cost"].to_numpy().tobytes() == res.costs.tobytes()
     names, values = rrd_series(rec)
-    assert names == [f"{n} [{TOPICS[TOPIC][n][0]}]" for n in ["fe", *GAINS, "cost"]]
+    # fe and cost: the catalogue's units; the gains': the law's, given by the tuning recorder
+    units = {n: TOPICS[TOPIC][n][0] for n in ("fe", "cost")}
+    units |= {s.name: s.unit for s in SuperTwisting.gain_specs}
+    assert names == [f"{n} [{units[n]}]" for n in ["fe", *GAINS, "cost"]]
+    assert not set(GAINS) & set(TOPICS[TOPIC]), "the catalogue knows no law's gains"
     assert values.shape == (60, 6)
 
 

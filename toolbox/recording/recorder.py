@@ -227,7 +227,12 @@ class RunRecorder:
             self.close("failed", f"{type(exc).__name__}: {first_line}")
 
     def write_signals(
-        self, topic: str, scenario: str, t: ArrayLike, fields: Mapping[str, ArrayLike]
+        self,
+        topic: str,
+        scenario: str,
+        t: ArrayLike,
+        fields: Mapping[str, ArrayLike],
+        units: Mapping[str, str] | None = None,
     ) -> None:
         """Record a batch of samples: one MCAP message per sample, Rerun columns.
 
@@ -244,6 +249,10 @@ class RunRecorder:
             Sample times in seconds (>= 0), stored as integer nanoseconds.
         fields : mapping of str to array_like, each shape (N,)
             Field values: floats (recorded as float64), integers, bools or strings.
+        units : mapping of str to str, optional
+            Units of fields the topic catalogue does not hold (e.g. a law's gains,
+            which only the caller knows), or in its place; registered with the
+            topic's first batch.
         """
         self._check_open()
         check_topic(topic)
@@ -251,11 +260,12 @@ class RunRecorder:
         t_ns, columns = prepare_batch(topic, t, fields)
         if t_ns.size == 0:
             return
-        schema = self._schema_for(topic, columns)
+        given = dict(units or {})
+        units_now = {name: given.get(name) or unit_of(topic, name) for name in columns}
+        schema = self._schema_for(topic, columns, units_now)
         payload = schema.encode_pieces(scenario, t_ns, columns)
-        units = {name: unit_of(topic, name) for name in columns}
         with self._guard.critical():
-            self._rerun.write_signals(topic, scenario, t_ns, columns, units)
+            self._rerun.write_signals(topic, scenario, t_ns, columns, units_now)
             self._mcap.write(topic, t_ns, payload)
             self._counts[topic] = self._counts.get(topic, 0) + t_ns.size
             if scenario not in self._scenarios:
@@ -319,13 +329,15 @@ class RunRecorder:
         if self._status != "running":
             raise ToolboxError(f"run {self.run_id} is closed ({self._status})")
 
-    def _schema_for(self, topic: str, columns: Mapping[str, np.ndarray]) -> TopicSchema:
-        """The topic's schema, built and registered on its first batch."""
+    def _schema_for(
+        self, topic: str, columns: Mapping[str, np.ndarray], units: Mapping[str, str]
+    ) -> TopicSchema:
+        """The topic's schema, built and registered (with ``units``) on its first batch."""
         fields = tuple((name, field_kind(topic, name, v)) for name, v in columns.items())
         known = self._topics.get(topic)
         if known is None:
             known = self._topics[topic] = self._schemas.build(topic, fields)
-            self._mcap.register(known, {name: unit_of(topic, name) for name, _ in fields})
+            self._mcap.register(known, {name: units[name] for name, _ in fields})
         elif sorted(known.fields) != sorted(fields):
             raise ToolboxError(
                 f"{topic}: fields {sorted(dict(fields))} differ from the first "

@@ -13,9 +13,6 @@ import math
 import re
 from dataclasses import dataclass
 
-from toolbox.control.fosmc import FOSMC_GAINS
-from toolbox.control.pid import PID_GAINS
-from toolbox.control.sosmc import SOSMC_GAINS
 from toolbox.errors import ToolboxError
 
 #: Fields every message carries before its own fields (protobuf numbers 1 and 2).
@@ -78,12 +75,8 @@ TOPICS: dict[str, dict[str, tuple[str, str]]] = {
     },
     "/optimizer/evaluations": {
         "fe": ("1", "function-evaluation index"),
-        # One field per gain of the tuned law, named as the law names it.
-        **{
-            s.name: (s.unit, f"candidate {s.description}")
-            for specs in (SOSMC_GAINS, FOSMC_GAINS, PID_GAINS)
-            for s in specs
-        },
+        # Then one field per gain of the tuned law, named as the law names it; the
+        # tuning recorder gives their units (GainSpec.unit), as the catalogue knows no law.
         "cost": ("cost", "cost of the candidate"),
         # Constrained tuning only (enforced requirements).
         "violation": ("1", "total normalised requirement violation (0: feasible)"),

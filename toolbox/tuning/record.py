@@ -84,7 +84,8 @@ class TuningLogger:
             columns = {k: np.concatenate([np.asarray(b[k]) for b in batches]) for k in batches[0]}
             batches.clear()
             t = columns.pop("t")
-            self.rec.write_signals(topic, TUNING_SCENARIO, t, columns)
+            units = {s.name: s.unit for s in self.law.gain_specs}
+            self.rec.write_signals(topic, TUNING_SCENARIO, t, columns, units)
 
 
 def violation_columns(violations: np.ndarray | None) -> dict[str, np.ndarray]:
