@@ -119,3 +119,38 @@ def test_every_config_key_the_docs_name_exists() -> None:
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_docs_cite_no_machine_paths(page: Path) -> None:
     assert "/work/" not in page.read_text(encoding="utf-8")
+
+
+#: The report's provenance line (``toolbox.campaign.report_text.provenance_line``).
+PROVENANCE = re.compile(
+    r"^- code version: toolbox \S+, commit `[^`]+`; config digest: `(\w+)`", re.M
+)
+
+
+def test_the_report_writes_the_provenance_line_the_results_test_reads() -> None:
+    from toolbox.campaign.report_text import provenance_line
+    from toolbox.config import Config
+    from toolbox.config_io import to_dict
+    from toolbox.jsonio import config_hash
+
+    digest = config_hash(to_dict(Config()))
+    found = PROVENANCE.search(provenance_line({"config_hash": digest}))
+    assert found and found.group(1) == digest
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="docs/results.md predates its provenance header: regenerate it with "
+    "python experiments/reproduce_fig4.py (the full campaign, about 15 min on two idle cores)",
+)
+def test_results_page_came_from_the_current_default_config() -> None:
+    from toolbox.config import Config
+    from toolbox.config_io import to_dict
+    from toolbox.jsonio import config_hash
+
+    text = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
+    found = PROVENANCE.search(text)
+    assert found, "docs/results.md has no code version / config digest line"
+    assert found.group(1) == config_hash(to_dict(Config())), (
+        "docs/results.md is from another config: python experiments/reproduce_fig4.py"
+    )
