@@ -39,7 +39,7 @@ _EXPORTS: dict[str, str] = {
     "load_config": "toolbox.config",
     "load_profile": "toolbox.profiles",
     "SwayYawModel": "toolbox.plant.model",
-    "linearise": "toolbox.plant.nomoto",
+    "linearise": "toolbox.sim.setup",
     "build_closed_loop": "toolbox.sim.setup",
     "simulate": "toolbox.sim.run",
     "SimulationResult": "toolbox.sim.run",

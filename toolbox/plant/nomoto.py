@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.control.ops import NUMPY, Ops
+from toolbox.errors import ConfigError
 from toolbox.plant.model import STATE_NAMES, PaperForm, SwayYawModel, rhs
 
 Array = NDArray[np.float64]
@@ -189,16 +190,16 @@ def straight_ahead(sys: control.NonlinearIOSystem, n_states: int) -> tuple[Array
     return states, np.array(op.inputs, dtype=float)
 
 
-def linearise(model: SwayYawModel | Any = None) -> LinearAnalysis:
+def linearise(model: SwayYawModel) -> LinearAnalysis:
     """Linearise straight ahead (v = r = 0, delta = 0) at the model's surge speed.
 
-    ``model`` is a :class:`SwayYawModel`, or a :class:`~toolbox.config.Config` whose
-    ``[plant]`` builds one (``None``: the built-in defaults).
+    ``toolbox.linearise`` (:func:`toolbox.sim.setup.linearise`) takes a config as well.
     """
     if not isinstance(model, SwayYawModel):
-        from toolbox.config import require_config
-
-        model = SwayYawModel.from_settings(require_config(model, "linearise").plant)
+        text = repr(model) if len(repr(model)) <= 40 else f"a {type(model).__name__}"
+        raise ConfigError(
+            f"linearise: model = {text} must be a SwayYawModel (toolbox.linearise takes a Config)"
+        )
     hull = linear_model(model, _hull_dynamics, hull_nlsys(model))
     plant = linear_model(model, _plant_dynamics, plant_nlsys(model))
     with_servo = _named_ss(

@@ -10,7 +10,7 @@ import math
 import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from toolbox.resources import check_memory
 from toolbox.sim.closed_loop import TRACE_NAMES, Trajectories, simulate
 from toolbox.sim.metrics import compute_metrics, rudder_limits
 from toolbox.sim.signals import ScenarioSignals, make_signals
+
+if TYPE_CHECKING:
+    from toolbox.plant.nomoto import LinearAnalysis
 
 
 @dataclass(frozen=True)
@@ -110,3 +113,14 @@ def check_trace_memory(cfg: Config, batch: int, steps: int | None = None) -> Non
         steps = max(math.ceil(sc.duration / sim.dt) for sc in sim.available.values())
     estimate = 8.0 * batch * steps * (len(TRACE_NAMES) + 4)
     check_memory(estimate, f"{batch} candidate(s) x {steps:.3g} steps (simulation.dt = {sim.dt!r})")
+
+
+def linearise(cfg: Config | SwayYawModel | None = None) -> LinearAnalysis:
+    """:func:`toolbox.plant.nomoto.linearise` of a model, or of the plant ``cfg``'s
+    ``[plant]`` builds (``None``: the built-in defaults); the front door's
+    ``toolbox.linearise``."""
+    from toolbox.plant.nomoto import linearise as linearise_model
+
+    if isinstance(cfg, SwayYawModel):
+        return linearise_model(cfg)
+    return linearise_model(SwayYawModel.from_settings(require_config(cfg, "linearise").plant))
