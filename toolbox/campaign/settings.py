@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_interval
 from toolbox.errors import ConfigError
 from toolbox.optim.registry import BASELINES, OPTIMIZERS
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN
@@ -136,14 +136,14 @@ class CampaignSettings:
             self.coef_spread,
             "0 <= spread < 1",
         )
-        _check_range("campaign.speed_range", self.speed_range, 0.0)
+        require_interval("campaign.speed_range", self.speed_range, strict=True)
         require(
             self.speed_range[0] >= SPEED_MIN and self.speed_range[1] <= SPEED_MAX,
             "campaign.speed_range",
             self.speed_range,
             f"speeds in [{SPEED_MIN:g}, {SPEED_MAX:g}] m/s, plant.speed's range",
         )
-        _check_range("campaign.disturbance_scale", self.disturbance_scale, -1e-300)
+        require_interval("campaign.disturbance_scale", self.disturbance_scale, strict=False)
         require(
             self.success_error_deg > 0,
             "campaign.success_error_deg",
@@ -186,9 +186,3 @@ class CampaignSettings:
                 out, seeds=self.quick_seeds, budget=self.quick_budget, robust_draws=self.quick_draws
             )
         return out
-
-
-def _check_range(key: str, value: tuple[float, ...], low: float) -> None:
-    """``value`` must be ``[a, b]`` with ``low < a <= b`` (a one-line error otherwise)."""
-    require(len(value) == 2, key, value, "[low, high]")
-    require(low < value[0] <= value[1], key, value, f"{max(low, 0.0)} <= low <= high")

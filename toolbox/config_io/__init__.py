@@ -12,6 +12,7 @@ from toolbox.config_io.checks import (
     require,
     require_finite,
     require_int,
+    require_interval,
     require_real,
     require_seed,
 )
@@ -27,6 +28,7 @@ __all__ = [
     "require",
     "require_finite",
     "require_int",
+    "require_interval",
     "require_real",
     "require_seed",
     "to_dict",

@@ -53,3 +53,18 @@ def require_finite(owner: str, key: str, value: Any) -> None:
     """:func:`require` that ``value`` is a finite real number (``owner: key = ...``)."""
     ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
     require(ok and math.isfinite(value), f"{owner}: {key}", value, "a finite number")
+
+
+def require_interval(key: str, value: Any, strict: bool) -> None:
+    """:func:`require` that ``value`` is a finite ``(low, high)`` with ``0 < low <= high``
+    (``0 <= low`` unless ``strict``): the ranges of plant factors and speeds that
+    ``[uncertainty]`` and ``[campaign]`` draw from."""
+    ok = (
+        isinstance(value, (tuple, list))
+        and len(value) == 2
+        and all(isinstance(v, numbers.Real) and math.isfinite(v) for v in value)
+        and (value[0] > 0 if strict else value[0] >= 0)
+        and value[0] <= value[1]
+    )
+    rule = "0 < low" if strict else "0 <= low"
+    require(ok, key, list(value), f"finite [low, high] with {rule} <= high")

@@ -11,12 +11,11 @@ The ranges act on the true plant only; a controller keeps its nominal model.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_interval
 from toolbox.plant.coefficients import Coefficients
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 
@@ -56,8 +55,8 @@ class PlantUncertainty:
 
     def __post_init__(self) -> None:
         for name in ("coef_scale", "rudder_scale", "speed_range"):
-            _check_range(f"uncertainty.{name}", getattr(self, name), strict=True)
-        _check_range("uncertainty.disturbance_scale", self.disturbance_scale, strict=False)
+            require_interval(f"uncertainty.{name}", getattr(self, name), strict=True)
+        require_interval("uncertainty.disturbance_scale", self.disturbance_scale, strict=False)
         require(
             self.speed_range[0] >= SPEED_MIN and self.speed_range[1] <= SPEED_MAX,
             "uncertainty.speed_range",
@@ -127,15 +126,3 @@ class PlantDraw:
     coefficients: Coefficients
     speed: float
     disturbance_scale: float
-
-
-def _check_range(key: str, value: tuple[float, ...], strict: bool) -> None:
-    """``value`` is a finite ``(low, high)``, ``0 < low <= high`` (``0 <= low`` if not strict)."""
-    ok = (
-        len(value) == 2
-        and all(math.isfinite(v) for v in value)
-        and (value[0] > 0 if strict else value[0] >= 0)
-        and value[0] <= value[1]
-    )
-    rule = "0 < low" if strict else "0 <= low"
-    require(ok, key, list(value), f"finite [low, high] with {rule} <= high")
