@@ -18,7 +18,8 @@ own empty working folder (``logs/``, the commands' default, lands there).
 
 Shared test data: :data:`SHORT` (one 3 s step of 20 deg, which keeps campaign
 tasks well below a second) as a mapping, a TOML text (:data:`SHORT_TOML`) and a
-:class:`Config` (``short_config``).
+:class:`Config` (``short_config``); :func:`law_config`, the one builder of the
+law/plant case tables of the simulator agreement tests.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -49,6 +51,35 @@ SHORT = {
 }
 #: :data:`SHORT` as the text of a config file (other sections may be appended).
 SHORT_TOML = dumps_toml(SHORT)
+
+
+def law_config(
+    kind: str,
+    switching: str = "sat",
+    rate_hz: float = 100.0,
+    discretisation: str = "explicit",
+    schedule: str = "none",
+    feedforward: str = "none",
+    prefilter: bool = False,
+    **plant: float,
+) -> Config:
+    """The defaults with one law and its options, the controller rate and ``[plant]``
+    changes: one row of the agreement, SIMD and stacked-simulator case tables.
+
+    ``schedule`` applies to fosmc and pid, ``feedforward`` to pid, ``discretisation``
+    to sosmc; ``prefilter`` turns the reference prefilter on.
+    """
+    cfg = Config()
+    ctrl = replace(
+        cfg.controller,
+        kind=kind,
+        rate_hz=rate_hz,
+        fosmc=replace(cfg.controller.fosmc, switching=switching, schedule=schedule),
+        sosmc=replace(cfg.controller.sosmc, discretisation=discretisation),
+        pid=replace(cfg.controller.pid, schedule=schedule, feedforward=feedforward),
+    )
+    sim = replace(cfg.simulation, prefilter=replace(cfg.simulation.prefilter, enabled=prefilter))
+    return replace(cfg, controller=ctrl, plant=replace(cfg.plant, **plant), simulation=sim)
 
 
 @pytest.fixture(scope="session")

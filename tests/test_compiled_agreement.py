@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import law_config
 
-from toolbox.config import Config
 from toolbox.sim.compiled import CompiledSimulator, find_compiler, numpy_results
 from toolbox.sim.compiled.inputs import TRACE_ONLY_METRICS
 from toolbox.sim.metrics import METRIC_NAMES
@@ -31,47 +30,24 @@ GAINS = {
 TANH_GAINS = [[0.5, 0.3, 0.05], [2.0, 5.0, 0.2], [1.0, 1e308, 1e-300]]
 
 
-def _config(
-    kind: str,
-    switching: str = "sat",
-    rate_hz: float = 100.0,
-    discretisation: str = "explicit",
-    schedule: str = "none",
-    feedforward: str = "none",
-    prefilter: bool = False,
-    **plant: float,
-) -> Config:
-    cfg = Config()
-    ctrl = replace(
-        cfg.controller,
-        kind=kind,
-        rate_hz=rate_hz,
-        fosmc=replace(cfg.controller.fosmc, switching=switching, schedule=schedule),
-        sosmc=replace(cfg.controller.sosmc, discretisation=discretisation),
-        pid=replace(cfg.controller.pid, schedule=schedule, feedforward=feedforward),
-    )
-    sim = replace(cfg.simulation, prefilter=replace(cfg.simulation.prefilter, enabled=prefilter))
-    return replace(cfg, controller=ctrl, plant=replace(cfg.plant, **plant), simulation=sim)
-
-
 CASES = {
-    "sosmc": _config("sosmc"),
-    "sosmc_implicit": _config("sosmc", discretisation="implicit"),
-    "sosmc_hold2_rate_limit_current": _config(
+    "sosmc": law_config("sosmc"),
+    "sosmc_implicit": law_config("sosmc", discretisation="implicit"),
+    "sosmc_hold2_rate_limit_current": law_config(
         "sosmc", rate_hz=50.0, rudder_rate_max_deg_s=20.0, current_speed=0.3
     ),
-    "fosmc_sat": _config("fosmc", "sat"),
-    "fosmc_sign": _config("fosmc", "sign"),
-    "fosmc_tanh": _config("fosmc", "tanh"),
-    "pid": _config("pid"),
+    "fosmc_sat": law_config("fosmc", "sat"),
+    "fosmc_sign": law_config("fosmc", "sign"),
+    "fosmc_tanh": law_config("fosmc", "tanh"),
+    "pid": law_config("pid"),
     # Speed-scheduled laws away from the design speed (sigma = (1.5 / 1.8)^2), model and
     # reference feed-forward (a prefiltered reference, so psi_d_ddot is not zero).
-    "fosmc_sat_speed": _config("fosmc", "sat", schedule="speed", speed=1.8),
-    "pid_speed_model": _config("pid", schedule="speed", feedforward="model", speed=1.8),
-    "pid_speed_reference_prefilter": _config(
+    "fosmc_sat_speed": law_config("fosmc", "sat", schedule="speed", speed=1.8),
+    "pid_speed_model": law_config("pid", schedule="speed", feedforward="model", speed=1.8),
+    "pid_speed_reference_prefilter": law_config(
         "pid", schedule="speed", feedforward="reference", prefilter=True, speed=1.2
     ),
-    "pid_model_hold2_rate_limit": _config(
+    "pid_model_hold2_rate_limit": law_config(
         "pid", rate_hz=50.0, feedforward="model", rudder_rate_max_deg_s=20.0
     ),
 }

@@ -11,15 +11,14 @@ from the CPU and its place in the cache key.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import law_config
 
 from toolbox.campaign.robustness import ensemble_plants
-from toolbox.config import Config
 from toolbox.errors import ConfigError
 from toolbox.sim.compiled import build as build_module
 from toolbox.sim.compiled import find_compiler
@@ -41,30 +40,17 @@ EXTREME = {"sosmc": [1.0, 1e308, 1e308, 1e308], "fosmc": [1.0, 1e308, 1e-300],
 HIGH = {"sosmc": [5.0, 50.0, 30.0, 10.0], "fosmc": [4.0, 5.0, 0.2], "pid": [30.0, 20.0, 2.0]}
 
 
-def _config(kind: str, switching: str = "sat", rate_hz: float = 100.0, **kw: object) -> Config:
-    cfg = Config()
-    discretisation = str(kw.pop("discretisation", "explicit"))
-    ctrl = replace(
-        cfg.controller,
-        kind=kind,
-        rate_hz=rate_hz,
-        fosmc=replace(cfg.controller.fosmc, switching=switching),
-        sosmc=replace(cfg.controller.sosmc, discretisation=discretisation),
-    )
-    return replace(cfg, controller=ctrl, plant=replace(cfg.plant, **kw))
-
-
 CASES = {
-    "sosmc": _config("sosmc"),
-    "sosmc_implicit": _config("sosmc", discretisation="implicit"),
-    "sosmc_hold2_rate_limit_current": _config(
+    "sosmc": law_config("sosmc"),
+    "sosmc_implicit": law_config("sosmc", discretisation="implicit"),
+    "sosmc_hold2_rate_limit_current": law_config(
         "sosmc", rate_hz=50.0, rudder_rate_max_deg_s=20.0, current_speed=0.3
     ),
-    "fosmc_sign": _config("fosmc", "sign"),
-    "fosmc_sat_hold2": _config("fosmc", "sat", rate_hz=50.0),
-    "fosmc_tanh": _config("fosmc", "tanh"),
-    "pid": _config("pid"),
-    "pid_rate_limit": _config("pid", rudder_rate_max_deg_s=20.0),
+    "fosmc_sign": law_config("fosmc", "sign"),
+    "fosmc_sat_hold2": law_config("fosmc", "sat", rate_hz=50.0),
+    "fosmc_tanh": law_config("fosmc", "tanh"),
+    "pid": law_config("pid"),
+    "pid_rate_limit": law_config("pid", rudder_rate_max_deg_s=20.0),
 }
 #: Cases whose extreme candidate diverges (elsewhere its command stays finite).
 DIVERGING = {"sosmc", "sosmc_hold2_rate_limit_current"}

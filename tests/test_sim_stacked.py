@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import law_config
 
 from toolbox.config import Config
 from toolbox.sim.setup import build_closed_loop
@@ -23,23 +24,13 @@ GAINS = {
 
 
 def _config(kind: str, switching: str = "sat", rate_hz: float = 100.0, **plant: float) -> Config:
-    cfg = Config()
+    """A law case (:func:`law_config`) on the short scenarios."""
+    cfg = law_config(kind, switching, rate_hz, **plant)
     sim = cfg.simulation
     short = tuple(
         replace(sim.available[f"setpoint{n[-1]}"], name=n, duration=4.0) for n in SCENARIOS
     )
-    ctrl = replace(
-        cfg.controller,
-        kind=kind,
-        rate_hz=rate_hz,
-        fosmc=replace(cfg.controller.fosmc, switching=switching),
-    )
-    return replace(
-        cfg,
-        controller=ctrl,
-        plant=replace(cfg.plant, **plant),
-        simulation=replace(sim, custom=short, scenarios=SCENARIOS),
-    )
+    return replace(cfg, simulation=replace(sim, custom=short, scenarios=SCENARIOS))
 
 
 CASES = {
