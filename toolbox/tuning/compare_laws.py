@@ -38,6 +38,7 @@ import numpy as np
 
 from toolbox.config import Config
 from toolbox.control.needs import law_needs
+from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
 from toolbox.tuning.result import TuningResult
 from toolbox.tuning.run import check_tuning, resolve, tune
@@ -45,8 +46,8 @@ from toolbox.tuning.run import check_tuning, resolve, tune
 if TYPE_CHECKING:
     import pandas as pd
 
-#: The laws compared, in table order.
-LAWS: tuple[str, ...] = ("sosmc", "fosmc", "pid")
+#: The laws compared, in table order: every registered law.
+LAWS: tuple[str, ...] = CONTROLLERS
 #: The search space every law is tuned on.
 SPACE = "full"
 #: The basis of a tuning result's ``deployable`` when it does not state one: its

@@ -14,12 +14,14 @@ from collections.abc import Sequence
 import casadi as ca
 
 from toolbox.control.base import HeadingLaw, Measurement, Reference
+from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
 from toolbox.symbolic.ops import CASADI
 
 SX = ca.SX
-#: Laws the compiled kernel implements (``law.name``).
-COMPILED_LAWS: tuple[str, ...] = ("sosmc", "fosmc", "pid")
+#: Laws the compiled kernel implements (``law.name``): every registered law, as the
+#: kernel runs each law's own ``control()`` on the CasADi bundle (one state at most).
+COMPILED_LAWS: tuple[str, ...] = CONTROLLERS
 
 
 def matches_numpy_bitwise(law: HeadingLaw) -> bool:
