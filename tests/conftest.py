@@ -107,10 +107,13 @@ def short_config() -> Config:
 
 
 @pytest.fixture(autouse=True)
-def own_working_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Every test runs in its own empty folder: none depends on the folder pytest was
-    started in, and output a command writes by default (``logs/``) lands there."""
-    monkeypatch.chdir(tmp_path)
+def own_working_folder(
+    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Every test runs in its own empty folder (beside its ``tmp_path``, not in it): none
+    depends on the folder pytest was started in, and output a command writes by
+    default (``logs/``) lands there."""
+    monkeypatch.chdir(tmp_path_factory.mktemp("cwd"))
 
 
 #: Blocking the test run pins (vectors per block).
