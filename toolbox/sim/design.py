@@ -19,9 +19,9 @@ with the design into the exported C (:mod:`toolbox.export`).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 from numpy.typing import ArrayLike
@@ -115,7 +115,7 @@ class Design:
         return cls(cfg, source)
 
     @classmethod
-    def from_run(cls, run: str | Path, logs: str | Path = "logs") -> Design:
+    def from_run(cls, run: str | os.PathLike[str], logs: str | os.PathLike[str] = "logs") -> Design:
         """The design of a recorded ``simulate`` or ``tune`` run (see the module docstring).
 
         Raises
