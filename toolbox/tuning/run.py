@@ -42,7 +42,7 @@ from toolbox.tuning.scores import (
     tuning_seeds,
     with_noise_seed,
 )
-from toolbox.tuning.screen import check_screen, screened_minimize
+from toolbox.tuning.screen import check_restart_budget, check_screen, screened_minimize
 from toolbox.tuning.size import check_size
 from toolbox.tuning.space import make_space
 
@@ -125,6 +125,7 @@ def check_tuning(
     objective = make_objective(cfg, controller, None, backend, threads, constraint)
     objective.loop.law.check_gains(objective.space.fixed)
     check_size(cfg, optimizer, len(objective.space.bounds))
+    check_restart_budget(cfg, optimizer, len(objective.space.bounds))
     return objective
 
 

@@ -67,6 +67,22 @@ def check_screen(cfg: Config) -> None:
         )
 
 
+def check_restart_budget(cfg: Config, optimizer: Optimizer, dim: int) -> None:
+    """Every restart's share of the budget covers ``optimizer``'s initial batch in
+    ``dim`` dimensions (one line naming the budget and the restarts otherwise)."""
+    r, t = cfg.robust, cfg.tuning
+    if not r.screen_members:
+        return
+    init = optimizer.initial_size(dim)
+    share = min(budgets(t.budget, r.screen_restarts))
+    if share < init:
+        raise ConfigError(
+            f"tuning.budget = {t.budget} split over robust.screen_restarts = "
+            f"{r.screen_restarts} restarts gives {share} FEs each, below {optimizer.name}'s "
+            f"initial population ({init}) (allowed: budget >= {r.screen_restarts * init})"
+        )
+
+
 def member_pool(objective: TuningObjective) -> Pool:
     """The tuning cases of ``objective`` as a :class:`Pool` (each on its realisation's seed)."""
     ens = objective.ensemble
