@@ -1,7 +1,7 @@
 """Write ``docs/design.md``: the engineering design of each law for REMUS 100.
 
 Run from the repository root: ``python experiments/design_report.py [--budget N]``
-(a few minutes at the defaults). It tunes sosmc, fosmc and pid on the
+(tens of minutes: every law at the profile's budget). It tunes sosmc, fosmc and pid on the
 ``engineering`` profile with one optimizer, budget and seed
 (:func:`toolbox.tuning.compare_laws.compare_laws`; the profile gives every law the
 same nominal model: the baselines speed-scheduled, PID with model feed-forward),
@@ -34,6 +34,7 @@ import numpy as np
 from toolbox.tuning.laws_report import (
     LAW_NAMES,
     ablation_section,
+    certificate_table,
     deployability_lines,
     fmt,
     gains_text,
@@ -58,7 +59,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Budgets and seeds of the report."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--optimizer", default="sar", help="optimizer of every tuning run")
-    p.add_argument("--budget", type=int, default=2000, help="FEs per law (engineering)")
+    p.add_argument(
+        "--budget",
+        type=int,
+        default=None,
+        help="FEs per law (default: the engineering profile's [tuning] budget, as compare-laws)",
+    )
     p.add_argument("--paper-budget", type=int, default=2000, help="FEs of the paper tuning")
     p.add_argument("--seed", type=int, default=0, help="optimizer seed of every run")
     p.add_argument("--pareto-points", type=int, default=6, help="points of the trade-off curve")
@@ -104,6 +110,12 @@ def profile_settings(cfg: Any) -> dict[str, Any]:
         "pid_feedforward": cfg.controller.pid.feedforward,
         "fosmc_schedule": cfg.controller.fosmc.schedule,
         "design_speed": cfg.controller.design_speed,
+        "screen_members": r.screen_members,
+        "screen_restarts": r.screen_restarts,
+        "certificate_after_tune": cfg.certificate.after_tune,
+        "certificate_plants": cfg.certificate.size,
+        "certificate_epsilon": cfg.certificate.epsilon,
+        "certificate_confidence": cfg.certificate.confidence,
     }
 
 
@@ -217,10 +229,11 @@ def problem_section(d: dict[str, Any]) -> str:
         f"{r['name']} <= {fmt(r['limit'])}" for r in req if math.isfinite(float(r["limit"]))
     )
     plants = f"{p['oos_members']} fresh plants" if p["oos_members"] else "the nominal plant"
+    need = {"excess": "its linear model", "excess_exact": "the nonlinear plant"}
     basis = (
         "; the rudder peak-to-peak counts beyond what each plant needs to hold the "
-        'disturbance (`p2p_basis = "excess"`)'
-        if p.get("p2p_basis") == "excess"
+        f'disturbance ({need[p["p2p_basis"]]}, `p2p_basis = "{p["p2p_basis"]}"`)'
+        if p.get("p2p_basis") in need
         else ""
     )
     margin = p.get("tuning_margin", 0.0)
@@ -239,7 +252,32 @@ def problem_section(d: dict[str, Any]) -> str:
         f"{limits}{basis}\n"
         f"- held out: {p['oos_noise_seeds']} fresh noise seeds x {plants}, never seen by tuning\n"
         f"- tuning: {c['optimizer']} on the {c['space']} space of each law, {c['budget']} FEs, "
-        f"population {c['population']}, seed {c['seed']} (the same for every law)\n"
+        f"population {c['population']}, seed {c['seed']} (the same for every law)"
+        f"{screen_phrase(p)}\n"
+        f"{certificate_phrase(p)}"
+    )
+
+
+def screen_phrase(p: dict[str, Any]) -> str:
+    """The screened restarts of the tuning (empty when off)."""
+    if not p.get("screen_members"):
+        return ""
+    return (
+        f", the budget split over {p['screen_restarts']} restarts of which the one "
+        f"breaking the tuning constraint on the fewest of {p['members']} + "
+        f"{p['screen_members']} tuning plants is kept"
+    )
+
+
+def certificate_phrase(p: dict[str, Any]) -> str:
+    """The certificate of every tuned design (empty when tune does not certify)."""
+    if not p.get("certificate_after_tune"):
+        return ""
+    return (
+        f"- certificate: {p['certificate_plants']} plants drawn fresh from the box, each on "
+        f"its own noise; deployable = every requirement met on the nominal plant and the "
+        f"Clopper-Pearson bound on the violation probability <= {fmt(p['certificate_epsilon'])} "
+        f"at confidence {fmt(p['certificate_confidence'])}\n"
     )
 
 
@@ -284,6 +322,10 @@ def designs_section(d: dict[str, Any]) -> str:
         + table(heads, rows)
         + "\n\n"
         + needs_table(d["comparison"]["rows"])
+        + "\n\n"
+        + "Certified or not (the certificate each tuning ends with; `deployable` is the "
+        "nominal plant and the certificate together):\n\n"
+        + certificate_table(d["comparison"]["rows"])
         + "\n\n"
         + deployability_lines(d["comparison"]["rows"])
     )

@@ -115,3 +115,17 @@ def test_paper_tune_carries_a_certificate_saying_why_not(
         box = cert["reasons"][len(nominal) :]
         assert box[0].startswith(f"certificate: {cert['violations']} of 11 fresh plants")
         assert len(box) == 1 + len(broken) and all(math.isfinite(r["worst"]) for r in broken)
+
+
+def test_a_screened_budget_below_the_optimizers_first_batch_is_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Four restarts of 20 FEs each cannot start SAR (its first batch is 2 x 20): refused
+    before anything runs, naming the budget and the restarts (was an optimizer error)."""
+    logs = tmp_path / "logs"
+    argv = ["tune", "--profile", "engineering", "--budget", "80", "--logs", str(logs)]
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "tuning.budget = 80 split over robust.screen_restarts = 4" in err
+    assert "sar's initial population (40)" in err and "budget >= 160" in err
+    assert not logs.exists()

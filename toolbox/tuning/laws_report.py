@@ -82,14 +82,49 @@ def needs_table(rows: Sequence[dict[str, Any]]) -> str:
 
 
 def certificate_text(cert: dict[str, Any] | None) -> str:
-    """`` (certificate: 0 violations in 360 cases on 90 plants, bound 0.05 against 0.05)``."""
+    """`` (certificate: 11 of 700 fresh plants break a requirement, bound 0.0267 against 0.05)``."""
     if not cert:
         return ""
     return (
-        f" (certificate: {cert['violations']} violations in {cert['cases']} cases on "
-        f"{cert['plants']} plants, bound {fmt(cert['violation_rate_upper'], 3)} "
-        f"against {fmt(cert['epsilon'])})"
+        f" (certificate: {cert['violations']} of {cert['plants']} fresh plants break a "
+        f"requirement, bound {fmt(cert['violation_rate_upper'], 3)} against "
+        f"{fmt(cert['epsilon'])})"
     )
+
+
+def broken_text(cert: dict[str, Any]) -> str:
+    """The requirements broken on certificate plants: ``overshoot_pct 9 (worst 7.1)``
+    (plants breaking it and its worst value over every case), ``none`` when none is."""
+    rows = [r for r in cert["requirements"] if r["violations"]]
+    parts = [f"{r['name']} {r['violations']} (worst {fmt(r['worst'], 3)})" for r in rows]
+    return "; ".join(parts) or "none"
+
+
+def certificate_table(rows: Sequence[dict[str, Any]]) -> str:
+    """Per law: the nominal plant's verdict, the certificate's count, bound and verdict,
+    ``deployable`` and the requirements broken on the certificate's plants (``-`` for a
+    law whose result has no certificate)."""
+    heads = ["law", "nominal plant meets every requirement", "violating plants / N"]
+    heads += ["bound at confidence", "certified (bound <= epsilon)", "deployable"]
+    heads += ["requirements broken on certificate plants (plants, worst value)"]
+    body = []
+    for r in rows:
+        cert = r.get("certificate")
+        if not cert:
+            body.append([LAW_NAMES[r["controller"]], "-", "-", "-", "-", yes(r["deployable"]), "-"])
+            continue
+        body.append(
+            [
+                LAW_NAMES[r["controller"]],
+                yes(bool(cert["nominal"]["deployable"])),
+                f"{cert['violations']} / {cert['plants']}",
+                f"{fmt(cert['violation_rate_upper'], 3)} at {fmt(cert['confidence'])}",
+                f"{yes(cert['certified'])} (epsilon {fmt(cert['epsilon'])})",
+                "**yes**" if r["deployable"] else "no",
+                broken_text(cert),
+            ]
+        )
+    return table(heads, body)
 
 
 def deployability_lines(rows: Sequence[dict[str, Any]]) -> str:
