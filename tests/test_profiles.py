@@ -48,7 +48,7 @@ def test_engineering_profile_differs_where_it_says() -> None:
     assert (paper.robust.noise_seeds, paper.robust.noise_pairing) == (1, "all")
     assert eng.controller.sosmc.discretisation == "implicit"
     assert paper.controller.sosmc.discretisation == "explicit"
-    assert (eng.campaign.quick_seeds, eng.campaign.quick_budget) == (2, 100)
+    assert (eng.campaign.quick_seeds, eng.campaign.quick_budget) == (2, 160)
     assert (eng.robust.screen_members, eng.robust.screen_restarts) == (256, 4)
     assert paper.robust.screen_members == 0
     assert (eng.tuning.budget, paper.tuning.budget) == (6000, 2000)

@@ -48,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--quick",
         action="store_true",
         help="[campaign] quick sizes (paper: 3 seeds, budget 200, 4 draws; engineering: 2, "
-        "100, 2; each about a minute); an explicit "
+        "160, 2); an explicit "
         "--seeds, --budget or --draws wins",
     )
     add("--out", type=Path, default=None, help="campaign folder (default <logs>/campaigns/<id>)")
@@ -172,6 +172,21 @@ def _check_size(cfg: Any, s: Any) -> None:
     check_steps(fes * steps_per_evaluation(cfg), f"the campaign ({fes:.3g} FEs)")
     check_trace_memory(cfg, s.population)
     check_trace_memory(cfg, s.robust_draws)
+    _check_restarts(cfg, s)
+
+
+def _check_restarts(cfg: Any, s: Any) -> None:
+    """Refuse up front a budget whose screened restarts could not start an optimizer
+    (or a baseline) of the campaign, at every budget it runs (``--ladder`` included)."""
+    from dataclasses import replace
+
+    from toolbox.optim import make_optimizer
+    from toolbox.tuning.screen import check_restart_budget
+
+    for budget in (s.budget, *s.budget_ladder):
+        run = replace(cfg, tuning=replace(cfg.tuning, budget=budget, population=s.population))
+        for name in (*s.optimizers, *s.baselines):
+            check_restart_budget(run, make_optimizer(name, population=s.population), 4)
 
 
 def _progress(phase: str, done: int, total: int) -> None:
