@@ -197,3 +197,16 @@ def test_quick_campaign_with_a_budget_ladder_reports_every_rung(
     assert f"| 40 | SAR | {st['feasible']}/{st['n']} | {cells} |" in table
     assert "| 60 | RANDOM (calibration) |" in table
     assert rep["tasks"]["total"] == 2 * 3 * 2 + 1  # two budgets x three names x two seeds, a draw
+
+
+def test_a_budget_the_screened_restarts_cannot_split_is_refused_up_front(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The engineering profile splits every run over 4 screened restarts: 100 FEs give
+    25 each, below SAR's first batch (40); refused before any task or folder."""
+    logs = tmp_path / "logs"
+    argv = ["campaign", "--quick", "--profile", "engineering", "--budget", "100"]
+    assert main([*argv, "--logs", str(logs)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "robust.screen_restarts = 4" in err
+    assert "sar's initial population (40)" in err and not logs.exists()
