@@ -3,14 +3,17 @@
 For every optimizer seed S this runs, one after the other (never in parallel, so
 the wall times compare), the two commands a user runs::
 
-    sosmc tune --profile P --seed S --json
+    sosmc tune --profile P [--config F] --seed S --json
     sosmc certify --profile P --gains <the tuned design> --seed C --json
 
 and prints one Markdown table row per seed: the tuned J (in sample), the
 certificate's violating plants of N and its Clopper-Pearson bound at the
 profile's confidence, ``deployable`` of tune's certificate (the reserved stream,
 ``[certificate] seed``) and of the certificate on stream ``C``, and the wall time
-of each command. ``--out`` keeps every JSON object for later reading::
+of each command. ``--tune-config F`` tunes with another method (``F`` laid over the
+profile, e.g. ``experiments/configs/engineering_before_certificate.toml``) and still
+certifies with the profile as shipped, so two methods' designs meet the same
+test. ``--out`` keeps every JSON object for later reading::
 
     python experiments/certificate_acceptance.py --profile engineering --seeds 0 1 2 3 4 \\
         --certify-seed 123456 --out cert.json
@@ -68,10 +71,14 @@ def cpu_model() -> str:
     return "unknown"
 
 
-def measure(profile: str, seed: int, certify_seed: int, logs: Path) -> dict[str, Any]:
-    """Tune with ``seed``, then certify the design on stream ``certify_seed``."""
+def measure(
+    profile: str, config: Path | None, seed: int, certify_seed: int, logs: Path
+) -> dict[str, Any]:
+    """Tune with ``seed`` (``config`` laid over the profile), then certify the design on
+    stream ``certify_seed`` with the profile alone (its requirements as shipped)."""
     base = ["--profile", profile, "--logs", str(logs)]
-    tuned, tune_s = run_json(["tune", *base, "--seed", str(seed)])
+    over = ["--config", str(config)] if config is not None else []
+    tuned, tune_s = run_json(["tune", *base, *over, "--seed", str(seed)])
     gains = gains_text(tuned)
     other, certify_s = run_json(
         ["certify", *base, "--gains", gains, "--seed", str(certify_seed), "--no-record"]
@@ -114,6 +121,13 @@ HEADER = (
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--profile", default="engineering")
+    parser.add_argument(
+        "--tune-config",
+        dest="config",
+        type=Path,
+        default=None,
+        help="TOML laid over the profile for tune only (a method to compare)",
+    )
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--certify-seed", type=int, default=123456)
     parser.add_argument("--out", type=Path, default=None)
@@ -121,14 +135,15 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory(prefix="sosmc-acceptance-") as tmp:
         for seed in args.seeds:
-            m = measure(args.profile, seed, args.certify_seed, Path(tmp))
+            m = measure(args.profile, args.config, seed, args.certify_seed, Path(tmp))
             m["gains_short"] = ",".join(f"{float(g):.4g}" for g in m["gains"].split(","))
             rows.append(m)
             keep(args.out, rows)
             print(row(m), file=sys.stderr, flush=True)
     a = [m["tune"]["certificate"] for m in rows]
     share = [c["violations"] / c["plants"] for c in a]
-    print(f"CPU: {cpu_model()}; profile {args.profile}; certify --seed {args.certify_seed}")
+    over = f" (tune --config {args.config})" if args.config else ""
+    print(f"CPU: {cpu_model()}; profile {args.profile}{over}; certify --seed {args.certify_seed}")
     print(HEADER)
     print("\n".join(row(m) for m in rows))
     print(
