@@ -53,7 +53,7 @@ def verdict_basis(rows: Sequence[dict[str, Any]]) -> str:
     bases = list(dict.fromkeys(r.get("deployable_basis") or "not stated" for r in rows))
     text = "; ".join(bases)
     cert = next((r["certificate"] for r in rows if r.get("certificate")), None)
-    if cert is not None:
+    if cert is not None and "certificate" not in text:
         text += (
             f": violation probability <= {fmt(cert['epsilon'])} at confidence "
             f"{fmt(cert['confidence'])} on {cert['plants']} fresh plants"
@@ -131,12 +131,14 @@ def deployability_lines(rows: Sequence[dict[str, Any]]) -> str:
     """Per law: deployable or not, with the tuning result's reasons and certificate."""
     lines = []
     for r in rows:
-        name, bound = LAW_NAMES[r["controller"]], certificate_text(r.get("certificate"))
+        name = LAW_NAMES[r["controller"]]
         if r["deployable"]:
-            lines.append(f"- {name}: deployable{bound}.")
+            lines.append(f"- {name}: deployable{certificate_text(r.get('certificate'))}.")
             continue
-        why = "; ".join(r["deployable_reasons"]) or "no reason given"
-        lines.append(f"- {name}: not deployable{bound}: {why}.")
+        cert = r.get("certificate")
+        # the certificate's own reasons name the nominal plant's ("nominal plant: ...")
+        why = "; ".join(cert["reasons"] if cert else r["deployable_reasons"]) or "no reason given"
+        lines.append(f"- {name}: not deployable: {why}.")
     return "\n".join(lines) + "\n"
 
 
