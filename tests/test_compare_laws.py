@@ -108,7 +108,8 @@ def test_compare_laws_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert all(f"\n{law:>5}  " in text for law in LAWS) and "min margin" in text
     assert "\npid needs: measured psi, r; reference psi_d, psi_d_dot; no model" in text
     assert "\nfosmc needs: measured psi, r, beta; reference psi_d, psi_d_dot, psi_d_ddot" in text
-    assert "deployable (requirements on every tuning plant; no certificate)" in text
+    # tune certifies every design (the paper profile's box, 90 plants): the basis says so
+    assert "NOT deployable (nominal plant and certificate (90 fresh plants, seed 0" in text
 
 
 # ------------------------------------------------------------------ design report
@@ -271,13 +272,23 @@ def test_design_markdown_shows_the_certified_verdict_when_the_results_carry_one(
     dr = design_report()
     d = fake_data({"sosmc": 1.0, "pid": 3.0})
     cert = {"plants": 90, "cases": 360, "violations": 0, "violation_rate_upper": 0.0499}
-    cert |= {"epsilon": 0.05, "confidence": 0.99}
+    cert |= {"epsilon": 0.05, "confidence": 0.99, "certified": True, "reasons": []}
+    cert |= {"nominal": {"deployable": True}, "requirements": []}
+    broken = {"name": "overshoot_pct", "violations": 30, "worst": 12.5}
+    bad = cert | {"violations": 30, "violation_rate_upper": 0.44, "certified": False}
+    bad |= {"requirements": [broken], "nominal": {"deployable": False}}
+    bad |= {"reasons": ["nominal plant: overshoot is 6 % > 5 %", "certificate: 30 of 90"]}
     for row in d["comparison"]["rows"]:
         row["deployable_basis"] = "nominal plant and certificate (90 fresh plants)"
     d["comparison"]["rows"][0]["certificate"] = cert
+    d["comparison"]["rows"][1]["certificate"] = bad
     text = dr.build_markdown(d)
-    assert "(90 fresh plants): violation probability <= 0.05 at confidence 0.99" in text
-    assert "- super-twisting SMC: deployable (certificate: 0 violations in 360 cases" in text
+    assert "nominal plant and certificate (90 fresh plants)" in text
+    assert "on 90 fresh plants" not in text, "the basis names its certificate once"
+    assert "- super-twisting SMC: deployable (certificate: 0 of 90 fresh plants break" in text
+    assert "| super-twisting SMC | yes | 0 / 90 | 0.0499 at 0.99 | yes (epsilon 0.05) |" in text
+    assert "| PID | no | 30 / 90 | 0.44 at 0.99 | no (epsilon 0.05) | no | overshoot_pct 30" in text
+    assert "- PID: not deployable: nominal plant: overshoot is 6 % > 5 %; certificate: 30" in text
 
 
 def test_design_markdown_with_a_trade_off_curve() -> None:
