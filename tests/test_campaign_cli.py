@@ -153,7 +153,10 @@ def test_the_mixed_comparison_check_fails_on_a_doctored_summary() -> None:
 def test_engineering_profile_campaign_ranks_feasibility_first(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    (tmp_path / "c.toml").write_text(CONFIG + CAMPAIGN)
+    # one run per task: 60 FEs cannot be split over the profile's 4 screened restarts
+    extra = "[robust]\nscreen_members = 0\n[metrics]\nsteady_window = 0.5\n"  # a 3 s step
+    extra += "[certificate]\nplants = 0\n"  # the binomial minimum (90): a fast test
+    (tmp_path / "c.toml").write_text(CONFIG + CAMPAIGN + extra)
     args = ["campaign", "--quick", "--json", "--profile", "engineering", "--space", "paper"]
     args += ["--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "camp")]
     assert main(args) == 0
