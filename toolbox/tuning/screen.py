@@ -50,10 +50,8 @@ class Pool:
     seeds: tuple[int, ...]
 
 
-def check_screen(cfg: Config, opt: Optimizer, dim: int) -> None:
-    """The screening settings fit the run: a tuning ensemble, and a budget whose
-    share of every restart covers the optimizer's initial batch in ``dim``
-    dimensions (SAR's is twice its population)."""
+def check_screen(cfg: Config) -> None:
+    """The screening settings fit the run: a tuning ensemble, a budget to split."""
     r, t = cfg.robust, cfg.tuning
     if not r.screen_members:
         return
@@ -61,12 +59,27 @@ def check_screen(cfg: Config, opt: Optimizer, dim: int) -> None:
         raise ConfigError(
             "robust.screen_members needs a tuning ensemble (robust.members >= 1), got members = 0"
         )
-    init = opt.initial_size(dim)
-    if min(budgets(t.budget, r.screen_restarts)) < init:
+    if t.budget < r.screen_restarts * t.population:
         raise ConfigError(
             f"tuning.budget = {t.budget} is too small for robust.screen_restarts = "
-            f"{r.screen_restarts} restarts of {t.optimizer}'s initial batch of {init} "
-            f"(allowed: budget >= {r.screen_restarts * init})"
+            f"{r.screen_restarts} restarts of population {t.population} (allowed: budget >= "
+            f"{r.screen_restarts * t.population})"
+        )
+
+
+def check_restart_budget(cfg: Config, optimizer: Optimizer, dim: int) -> None:
+    """Every restart's share of the budget covers ``optimizer``'s initial batch in
+    ``dim`` dimensions (one line naming the budget and the restarts otherwise)."""
+    r, t = cfg.robust, cfg.tuning
+    if not r.screen_members:
+        return
+    init = optimizer.initial_size(dim)
+    share = min(budgets(t.budget, r.screen_restarts))
+    if share < init:
+        raise ConfigError(
+            f"tuning.budget = {t.budget} split over robust.screen_restarts = "
+            f"{r.screen_restarts} restarts gives {share} FEs each, below {optimizer.name}'s "
+            f"initial population ({init}) (allowed: budget >= {r.screen_restarts * init})"
         )
 
 
