@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -22,7 +22,7 @@ from toolbox.plant.model import SwayYawModel
 from toolbox.resources import check_memory
 from toolbox.sim.closed_loop import TRACE_NAMES, Trajectories, simulate
 from toolbox.sim.metrics import compute_metrics, rudder_limits
-from toolbox.sim.signals import ScenarioSignals, make_signals
+from toolbox.sim.signals import ScenarioSignals, make_signals, sensor_noise
 
 
 @dataclass(frozen=True)
@@ -97,6 +97,25 @@ def build_closed_loop(
         for n in names
     )
     return ClosedLoop(cfg, model, law, signals)
+
+
+def reseeded(loop: ClosedLoop, cfg: Config, controller: str | None = None) -> ClosedLoop:
+    """``build_closed_loop(cfg, controller)`` for a ``cfg`` that differs from
+    ``loop.config`` in ``[simulation] seed`` alone (another noise realisation of the
+    same plant, law and scenarios), bit for bit: ``loop``'s plant, law, references
+    and disturbances (none depends on the seed) with the sensor noise drawn from
+    the new seed (:func:`scenario_rng`: a scenario's signals are named as its key).
+    Any other difference builds the closed loop afresh."""
+    same = replace(cfg, simulation=loop.config.simulation) == loop.config
+    same = same and tuple(s.name for s in loop.signals) == tuple(cfg.simulation.scenarios)
+    if not same or (controller or cfg.controller.kind) != loop.law.name:
+        return build_closed_loop(cfg, controller)
+    seed, sensors, speed = cfg.simulation.seed, cfg.sensors, loop.model.speed
+    signals = tuple(
+        replace(s, noise=sensor_noise(len(s.noise), sensors, speed, scenario_rng(seed, s.name)))
+        for s in loop.signals
+    )
+    return ClosedLoop(cfg, loop.model, loop.law, signals)
 
 
 def check_trace_memory(cfg: Config, batch: int, steps: int | None = None) -> None:

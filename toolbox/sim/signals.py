@@ -98,7 +98,15 @@ def make_signals(
     dist = np.stack(
         [disturbance.value(t), disturbance.value(t + dt / 2), disturbance.value(t + dt)]
     )
-    n_ctrl = -(-n // hold)
+    noise = sensor_noise(-(-n // hold), sensors, speed, rng)
+    return ScenarioSignals(scenario.name, dt, hold, t, ref, dist, noise, scenario.final_command_deg)
+
+
+def sensor_noise(
+    samples: int, sensors: SensorSettings, speed: float, rng: np.random.Generator
+) -> Array:
+    """White Gaussian noise (samples, 3) on the measured ``psi`` (rad), ``r`` (rad/s) and
+    ``beta`` (rad) at each controller sample, drawn from ``rng``."""
     sigma = np.array(
         [
             math.radians(sensors.heading_noise_deg),
@@ -106,5 +114,4 @@ def make_signals(
             sensors.sway_noise / speed,
         ]
     )
-    noise = rng.standard_normal((n_ctrl, 3)) * sigma
-    return ScenarioSignals(scenario.name, dt, hold, t, ref, dist, noise, scenario.final_command_deg)
+    return rng.standard_normal((samples, 3)) * sigma

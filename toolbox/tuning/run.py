@@ -24,7 +24,7 @@ from toolbox.config_io import override
 from toolbox.errors import ConfigError, ToolboxError
 from toolbox.optim.registry import make_optimizer
 from toolbox.optim.result import IterationInfo
-from toolbox.sim.setup import build_closed_loop, check_trace_memory
+from toolbox.sim.setup import build_closed_loop, check_trace_memory, reseeded
 from toolbox.tuning.objective import (
     BACKENDS,
     Constraint,
@@ -76,9 +76,8 @@ def make_objective(
     sp = make_space(loop.law, cfg.tuning, loop.default_gains, space)
     evaluator, used = make_evaluator(loop, backend, threads)
     ensemble = tuning_ensemble(cfg, loop.law.name)
-    loops = [
-        build_closed_loop(with_noise_seed(cfg, seed), controller) for seed in tuning_seeds(cfg)[1:]
-    ]
+    seeds = tuning_seeds(cfg)[1:]
+    loops = [reseeded(loop, with_noise_seed(cfg, seed), controller) for seed in seeds]
     noisy = tuple(make_evaluator(other, backend, threads)[0] for other in loops)
     return TuningObjective(loop, sp, cfg.objective, evaluator, used, ensemble, constraint, noisy)
 

@@ -29,7 +29,7 @@ from toolbox.plant.model import SwayYawModel
 from toolbox.requirements import evaluate, summary
 from toolbox.requirements.need import p2p_need, p2p_needs
 from toolbox.sim.compiled import PlantCase
-from toolbox.sim.setup import build_closed_loop
+from toolbox.sim.setup import ClosedLoop, build_closed_loop, reseeded
 from toolbox.tuning.ensemble import (
     HELD_OUT_STREAM,
     TUNING_STREAM,
@@ -185,7 +185,9 @@ def on_cases(
     validation and certificate scores go through the tuning's evaluator.
     """
     law = objective.loop.law.name
-    loops = [build_closed_loop(with_noise_seed(cfg, s), law) for s in ensemble.noise_seeds]
+    first, *rest = ensemble.noise_seeds
+    loops = [build_closed_loop(with_noise_seed(cfg, first), law)]
+    loops += [reseeded(loops[0], with_noise_seed(cfg, s), law) for s in rest]
     evaluators = [make_evaluator(loop, backend, threads)[0] for loop in loops]
     return replace(
         objective,
@@ -308,8 +310,10 @@ def out_of_sample(
     if isinstance(constraint, RequirementConstraint):  # the held-out plants' needs
         constraint = replace(constraint, cases=cases, plant_ids=())
     costs, rmse, cv, metrics, labels = [], [], [], [], []
+    loop: ClosedLoop | None = None
     for seed in seeds:
-        loop = build_closed_loop(with_noise_seed(cfg, seed), law)
+        seeded = with_noise_seed(cfg, seed)
+        loop = build_closed_loop(seeded, law) if loop is None else reseeded(loop, seeded, law)
         evaluator, _ = make_evaluator(loop, backend, threads)
         scorer = replace(
             objective,

@@ -35,10 +35,9 @@ from toolbox.sim.compiled.build import (
     build_kernel,
     find_compiler,
 )
-from toolbox.sim.compiled.inputs import initial_states, metrics_from_final, step_inputs
-from toolbox.sim.compiled.kernel import shared_inputs
+from toolbox.sim.compiled.inputs import initial_states, metrics_from_final, signal_stack
 from toolbox.sim.compiled.laws import COMPILED_LAWS, matches_numpy_bitwise
-from toolbox.sim.compiled.library import Kernel, stack_inputs
+from toolbox.sim.compiled.library import Kernel
 from toolbox.sim.compiled.plants import (
     CaseRows,
     PlantCase,
@@ -112,19 +111,10 @@ class CompiledSimulator:
     kernels: dict[tuple[int, PlantStructure, bool], Kernel] = field(
         default_factory=dict, init=False
     )
-    inputs: list[Array] = field(default_factory=list, init=False)
     stacks: dict[tuple[int, ...], tuple[tuple[ClosedLoop, ...], Array]] = field(
         default_factory=dict, init=False
     )
     rows: CaseRows = field(default_factory=lambda: CaseRows(), init=False)
-
-    def step_inputs(self) -> list[Array]:
-        """The per-step input matrix of every scenario (computed once: the closed
-        loop's signals do not change)."""
-        if not self.inputs:
-            ms = self.closed_loop.config.metrics
-            self.inputs.extend(step_inputs(sig, ms) for sig in self.closed_loop.signals)
-        return self.inputs
 
     def kernel(
         self,
@@ -240,14 +230,8 @@ class CompiledSimulator:
         key = (*scenarios, -1, *(id(loop) for loop in loops))
         if key not in self.stacks:
             ms = self.closed_loop.config.metrics
-            own = self.step_inputs()
-            mats = [
-                own[s] if k == 0 else step_inputs(sigs[s], ms)
-                for s in scenarios
-                for k, sigs in enumerate(sets)
-            ]
-            _check_shared(mats)
-            self.stacks[key] = (tuple(loops), stack_inputs(mats))  # the loops pin their ids
+            signals = [sigs[s] for s in scenarios for sigs in sets]
+            self.stacks[key] = (tuple(loops), signal_stack(signals, ms))  # the loops pin their ids
         return self.stacks[key][1]
 
 
@@ -267,17 +251,6 @@ def _realisations(noise: ArrayLike | None, rows: int, extra: int) -> NDArray[np.
     if out.shape != (rows,) or (out.size and (out.min() < 0 or out.max() > extra)):
         raise ConfigError(f"noise realisations: need {rows} indices in 0..{extra}")
     return out
-
-
-def _check_shared(matrices: Sequence[Array]) -> None:
-    """The rows every group shares must be equal in every group (same time grid and hold)."""
-    shared = shared_inputs()
-    first = matrices[0][shared]
-    for m in matrices[1:]:
-        if m.shape != matrices[0].shape or not np.array_equal(m[shared], first):
-            raise ConfigError(
-                "scenarios of one kernel call must share dt, hold and the metric windows"
-            )
 
 
 def initial_plant_state(x0: ArrayLike | None, batch: int) -> Array:

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.control.base import HeadingLaw
+from toolbox.errors import ConfigError
 from toolbox.sim.compiled.kernel import ACCUMULATOR_START, ACCUMULATORS, INPUT_ROWS
 from toolbox.sim.metrics import METRIC_NAMES, MetricSettings
 from toolbox.sim.signals import ScenarioSignals
@@ -31,25 +32,51 @@ def _windows(n: int, dt: float, s: MetricSettings) -> tuple[Array, Array]:
     return (k >= n - n_final).astype(float), (k >= n - n_steady).astype(float)
 
 
+#: Where the signals of a scenario go among :data:`INPUT_ROWS` (the grouped rows).
+_REF = slice(INPUT_ROWS.index("psi_d"), INPUT_ROWS.index("psi_d_ddot") + 1)
+_DIST = slice(INPUT_ROWS.index("d0"), INPUT_ROWS.index("d1") + 1)
+_NOISE = slice(INPUT_ROWS.index("noise_psi"), INPUT_ROWS.index("noise_beta") + 1)
+_GRID = slice(INPUT_ROWS.index("sample"), len(INPUT_ROWS))
+
+
+def _grid_rows(n: int, hold: int, dt: float, s: MetricSettings) -> Array:
+    """The rows of the time grid (``sample, k, w_final, w_steady, w_diff``), (5, N)."""
+    k = np.arange(n)
+    w_final, w_steady = _windows(n, dt, s)
+    return np.vstack([(k % hold == 0).astype(float), k.astype(float), w_final, w_steady,
+                      (k < n - 1).astype(float)])  # fmt: skip
+
+
+def signal_stack(signals: Sequence[ScenarioSignals], s: MetricSettings) -> Array:
+    """The kernel inputs of G scenario signals on one time grid, one per group.
+
+    Returns the (G, len(INPUT_ROWS), N) view of a C-contiguous (G, N, n_u) block
+    (the kernel's memory layout, as :func:`~toolbox.sim.compiled.library.stack_inputs`
+    gives), filled in one pass: the grid rows once, each group's reference,
+    disturbance and held noise (sample ``k // hold`` at step ``k``) into its place.
+
+    Raises
+    ------
+    ConfigError
+        Signals on different time grids (N, ``dt`` or ``hold``).
+    """
+    first = signals[0]
+    n, hold, dt = first.n_steps, first.hold, first.dt
+    if any((sig.n_steps, sig.hold, sig.dt) != (n, hold, dt) for sig in signals):
+        raise ConfigError("scenarios of one kernel call must share N, dt and hold")
+    block = np.empty((len(signals), n, len(INPUT_ROWS)))
+    block[:, :, _GRID] = _grid_rows(n, hold, dt, s).T
+    held = np.arange(n) // hold
+    for g, sig in enumerate(signals):
+        block[g, :, _REF] = sig.ref.T
+        block[g, :, _DIST] = sig.dist.T
+        block[g, :, _NOISE] = sig.noise[held]
+    return block.transpose(0, 2, 1)
+
+
 def step_inputs(sig: ScenarioSignals, s: MetricSettings) -> Array:
     """Per-step input matrix, shape (len(INPUT_ROWS), N), Fortran order for CasADi."""
-    n = sig.n_steps
-    k = np.arange(n)
-    noise = sig.noise[k // sig.hold].T
-    w_final, w_steady = _windows(n, sig.dt, s)
-    rows = [
-        sig.ref,
-        sig.dist,
-        noise,
-        (k % sig.hold == 0).astype(float)[None],
-        k.astype(float)[None],
-        w_final[None],
-        w_steady[None],
-        (k < n - 1).astype(float)[None],
-    ]
-    out = np.vstack(rows)
-    assert out.shape[0] == len(INPUT_ROWS)
-    return np.asfortranarray(out)
+    return signal_stack([sig], s)[0]
 
 
 def initial_states(

@@ -77,11 +77,6 @@ def grouped_inputs() -> frozenset[int]:
     return frozenset(INPUT_ROWS.index(name) for name in GROUPED_ROWS)
 
 
-def shared_inputs() -> list[int]:
-    """Indices of the input rows every row of a call shares (not :data:`GROUPED_ROWS`)."""
-    return [i for i in range(len(INPUT_ROWS)) if i not in grouped_inputs()]
-
-
 def state_size(law: HeadingLaw) -> int:
     """Length of the carried vector: 4 plant, controller, held command, accumulators,
     then the gains, :data:`EXTRA_PARAMS` and ``CASE_PARAMS`` (constant)."""
