@@ -42,9 +42,12 @@ def violation_rate_upper(violations: int, plants: int, confidence: float) -> flo
         raise ValueError(f"confidence = {confidence!r}: need 0 < confidence < 1")
     if violations == plants:
         return 1.0
-    from scipy.stats import beta  # imported on use: the settings need only math
+    # scipy.special's inverse regularised incomplete beta function is what
+    # scipy.stats.beta.ppf evaluates (the same values), without importing
+    # scipy.stats (seconds); imported on use: the settings need only math.
+    from scipy.special import betaincinv
 
-    return float(beta.ppf(confidence, violations + 1, plants - violations))
+    return float(betaincinv(violations + 1, plants - violations, confidence))
 
 
 def minimum_plants(epsilon: float, confidence: float) -> int:
