@@ -29,8 +29,10 @@ ratio is measured against a figure of the same run. Measurements (``--only``):
 * ``campaign``: ``sosmc campaign --seeds S`` (a measured subset), scaled to the
   full campaign's tasks, <= 6 min.
 
-``--docs FILE`` rewrites the goals table of FILE between its markers
-(:mod:`bench_table`) from the results (``--from``: a saved ``--out`` file).
+``--out FILE`` is written after every measurement. ``--docs FILE`` rewrites the
+goals table of FILE between its markers (:mod:`bench_table`) from the results;
+``--from FILE`` starts from a saved ``--out`` file (with ``--only``: those
+measured again and merged in).
 """
 
 from __future__ import annotations
@@ -168,9 +170,7 @@ def engineering_work(cfg: Any, rep: dict[str, Any]) -> dict[str, int]:
     held_out = 2 * r.oos_noise_seeds * max(1, r.oos_members)
     scores = 1 + 1 + 2 * cases + 2 + held_out
     cert = rep.get("certificate") or {}
-    plants = int(cert.get("settings", {}).get("plants", 0) or cert.get("plants_n", 0) or 0)
-    if not plants and cert:
-        plants = len(cert.get("plants", [])) or cfg.certificate.plants
+    plants = int(cert.get("plants", 0))
     return {
         "optimisation": int(rep["candidate_steps"]),
         "screening": screen * per_case,
@@ -298,10 +298,11 @@ def ci(args: argparse.Namespace, tmp: str) -> dict[str, Any]:
     return {"wall_s": wall, "returncode": proc.returncode, "summary": tail, "load": load()}
 
 
-def measure(args: argparse.Namespace) -> dict[str, Any]:
-    """Every selected measurement, in the order of :data:`MEASUREMENTS`."""
+def measure(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]:
+    """Every selected measurement, in the order of :data:`MEASUREMENTS`, added to
+    ``out`` (written to ``--out`` after each one)."""
     date = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    out: dict[str, Any] = {"cpu": cpu_name(), "date": date, "load_before": load()}
+    out.update({"cpu": cpu_name(), "date": date, "load_before": load()})
     with tempfile.TemporaryDirectory() as tmp:
         command(["simulate", "--json"], tmp)  # warm the kernel cache
         for name in MEASUREMENTS:
@@ -312,7 +313,9 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
                 out[name] = certify(args, tmp, out.get("tune_engineering", {}).get("gains"))
             else:
                 out[name] = RUNS[name](args, tmp)
-    out["load_after"] = load()
+            out["load_after"] = load()
+            if args.out:
+                args.out.write_text(json.dumps(out, indent=1) + "\n")
     return out
 
 
@@ -341,9 +344,9 @@ def main() -> int:
     parser.add_argument("--docs", type=Path, default=None)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    res = json.loads(args.source.read_text()) if args.source else measure(args)
-    if args.out:
-        args.out.write_text(json.dumps(res, indent=1) + "\n")
+    res = json.loads(args.source.read_text()) if args.source else {}
+    if not args.source or args.only:  # --from with --only: measure those again, merged
+        res = measure(args, res)
     if args.docs:
         rewrite_docs(args.docs, res)
     if args.json:

@@ -28,6 +28,12 @@ def _walls(runs: list[float]) -> str:
     return ", ".join(f"{w:.2f}" for w in runs) + " s"
 
 
+def _cpu(res: dict[str, Any]) -> str:
+    """`` (CPU a, b s)``: user + system seconds of the command and its children."""
+    cpu = res.get("cpu_s")
+    return f" (CPU {_walls(cpu)})" if cpu else ""
+
+
 def _status(ok: bool) -> str:
     return "met" if ok else "**missed**"
 
@@ -74,7 +80,8 @@ def _tune_engineering(e: dict[str, Any]) -> list[Row]:
         "speed, same run) + 1 s",
         f"**{_s(e['wall_s'])}** for {sum(w.values()) / 1e6:,.0f} M candidate-steps ({parts}) at "
         f"{e['kernel_two_thread_candidate_steps_per_s'] / 1e6:.2f} M/s: floor "
-        f"{_s(e['floor_s'])}, limit {_s(e['limit_s'])}; optimisation and screening "
+        f"{_s(e['floor_s'])}, limit {_s(e['limit_s'])}; CPU {_s(e['cpu_s'])}; optimisation and "
+        f"screening "
         f"(`elapsed_s`) {_s(e['elapsed_s'])}; the certificate {_s(e['certificate_s'] or 0)}; "
         f"load {e['load']:.1f}",
         _status(e["wall_s"] <= e["limit_s"]),
@@ -85,7 +92,7 @@ def _simulate(s: dict[str, Any]) -> list[Row]:
     best = min(s["wall_s"])
     return [(
         "`sosmc simulate` <= 1.5 s",
-        f"{_walls(s['wall_s'])} (best **{_s(best)}**); load {s['load']:.1f}",
+        f"{_walls(s['wall_s'])}{_cpu(s)}, best **{_s(best)}**; load {s['load']:.1f}",
         _status(best <= 1.5),
     )]  # fmt: skip
 
@@ -93,7 +100,8 @@ def _simulate(s: dict[str, Any]) -> list[Row]:
 def _tune_paper(t: dict[str, Any]) -> list[Row]:
     runs = t["runs"]
     text = "; ".join(
-        f"{r['wall_s']:.2f} s for {r['elapsed_s']:.2f} s (limit {1.3 * r['elapsed_s'] + 0.5:.2f} s)"
+        f"{r['wall_s']:.2f} s (CPU {r['cpu_s']:.2f} s) for {r['elapsed_s']:.2f} s "
+        f"(limit {1.3 * r['elapsed_s'] + 0.5:.2f} s)"
         for r in runs
     )
     ok = any(r["wall_s"] <= 1.3 * r["elapsed_s"] + 0.5 for r in runs)
@@ -108,7 +116,8 @@ def _campaign(c: dict[str, Any]) -> list[Row]:
         "full campaign <= 6 min",
         f"estimated **{est / 60:.1f} min** from a measured campaign of {c['seeds']} of the 30 "
         f"seeds ({c['tasks']['total']} tasks, {c['wall_s']:.0f} s wall; its tuning tasks "
-        f"{c['task_s']:.0f} s over 2 workers, scaled to 30 seeds); load {c['load']:.1f}",
+        f"{c['task_s']:.0f} s over 2 workers, scaled to 30 seeds; CPU {c['cpu_s']:.0f} s); load "
+        f"{c['load']:.1f}",
         _status(est <= 360) + " (estimate)",
     )]  # fmt: skip
 
@@ -129,7 +138,8 @@ def _certify(c: dict[str, Any]) -> list[Row]:
         best = min(r["wall_s"] for r in runs)
         rows.append((
             f"certificate ({key.split('_')[1]} plants x 4 scenarios, `sosmc certify`) <= 3 s",
-            f"{_walls([r['wall_s'] for r in runs])} wall (best **{_s(best)}**), of it the "
+            f"{_walls([r['wall_s'] for r in runs])} wall (CPU "
+            f"{_walls([r['cpu_s'] for r in runs])}), best **{_s(best)}**; of it the "
             f"certificate itself {_walls([r['elapsed_s'] for r in runs])}; load "
             f"{statistics.median(r['load'] for r in runs):.1f}",
             _status(best <= 3.0),
@@ -143,7 +153,8 @@ def _compare_model(m: dict[str, Any]) -> list[Row]:
         best = min(m[key]["wall_s"])
         rows.append((
             f"`sosmc compare-model` on all {m['trials']} shared trials, {label} <= 3 s",
-            f"{_walls(m[key]['wall_s'])} (best **{_s(best)}**); load {m[key]['load']:.1f}",
+            f"{_walls(m[key]['wall_s'])}{_cpu(m[key])}, best **{_s(best)}**; load "
+            f"{m[key]['load']:.1f}",
             _status(best <= 3.0),
         ))  # fmt: skip
     return rows
