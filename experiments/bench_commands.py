@@ -7,8 +7,11 @@ Usage::
     python experiments/bench_commands.py --from results.json --docs docs/performance.md
 
 Each measurement runs ``sosmc`` as a fresh process from a temporary folder (its
-run folders land there) with the kernel cache of the environment (warmed by a
-first, untimed ``simulate``). The machine may be shared: the load average and
+run folders land there) with the kernel cache of the environment and Python's
+bytecode cache, as a user's install has them (both warmed by a first, untimed
+``simulate``; ``PYTHONDONTWRITEBYTECODE`` is dropped from the commands'
+environment, else an editable install recompiles every module of the package
+in every command). The machine may be shared: the load average and
 the CPU (``lscpu``'s model name) go with the figures, and every goal that is a
 ratio is measured against a figure of the same run. Measurements (``--only``):
 
@@ -78,10 +81,11 @@ class Run:
 
 def command(args: list[str], cwd: str) -> Run:
     """``sosmc <args>`` in a fresh process: its times and JSON output."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, "-m", "toolbox", *args], capture_output=True, text=True, cwd=cwd
+        [sys.executable, "-m", "toolbox", *args], capture_output=True, text=True, cwd=cwd, env=env
     )
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -101,6 +105,10 @@ def cpu_name() -> str:
         return platform.processor() or platform.machine()
     names = [line.split(":", 1)[1].strip() for line in out.splitlines() if "Model name" in line]
     return names[0] if names else "unknown"
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
 
 
 def load() -> float:
@@ -185,6 +193,8 @@ def tune_engineering(args: argparse.Namespace, tmp: str) -> dict[str, Any]:
     speed = tune_kernel_speed(cfg, args.repeats)
     run = command(["tune", "--profile", "engineering", "--json"], tmp)
     wall, rep = run.wall, run.rep
+    if args.reports:  # the whole output, e.g. for experiments/regression.py
+        (args.reports / "tune_engineering.json").write_text(json.dumps(rep, indent=1) + "\n")
     work = engineering_work(cfg, rep)
     floor = sum(work.values()) / speed
     cert = rep.get("certificate") or {}
@@ -239,6 +249,7 @@ def write_vehicle(folder: str) -> Path:
         rudder_max=float(np.radians(p.rudder_max_deg)),
         speed_range=(1.0, 2.0),
         structure="full",
+        servo_box={"T_delta": (p.rudder_time_constant, p.rudder_time_constant)},
     )
     return vehicle.save(Path(folder) / "vehicle.toml")
 
@@ -301,8 +312,9 @@ def ci(args: argparse.Namespace, tmp: str) -> dict[str, Any]:
 def measure(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]:
     """Every selected measurement, in the order of :data:`MEASUREMENTS`, added to
     ``out`` (written to ``--out`` after each one)."""
-    date = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    out.update({"cpu": cpu_name(), "date": date, "load_before": load()})
+    out.setdefault("date", _now())
+    out.setdefault("load_before", load())
+    out["cpu"] = cpu_name()
     with tempfile.TemporaryDirectory() as tmp:
         command(["simulate", "--json"], tmp)  # warm the kernel cache
         for name in MEASUREMENTS:
@@ -313,7 +325,7 @@ def measure(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]:
                 out[name] = certify(args, tmp, out.get("tune_engineering", {}).get("gains"))
             else:
                 out[name] = RUNS[name](args, tmp)
-            out["load_after"] = load()
+            out["load_after"], out["date_end"] = load(), _now()
             if args.out:
                 args.out.write_text(json.dumps(out, indent=1) + "\n")
     return out
@@ -343,6 +355,7 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--docs", type=Path, default=None)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--reports", type=Path, default=None, help="folder for whole outputs")
     args = parser.parse_args()
     res = json.loads(args.source.read_text()) if args.source else {}
     if not args.source or args.only:  # --from with --only: measure those again, merged

@@ -51,7 +51,7 @@ def _kernel(res: dict[str, Any]) -> list[Row]:
             f"(medians {b['one_thread_over_bound_median']:.2f}x); "
         )  # fmt: skip
         rows.append((
-            f"kernel, `--target {target}` ({b['march']}): one thread >= 0.8x the bound"
+            f"kernel, `--target {target}` (`{b['march']}`): one thread >= 0.8x the bound"
             + (", >= 4,000x python-control" if target == "native" else ""),
             f"{bound}{b['compiled_over_python_control']:,.0f}x python-control; W = "
             f"{b['vector_width']} ({b['vectors_per_block']} vectors of {b['vector_lanes']}); "
@@ -189,9 +189,9 @@ def goal_rows(res: dict[str, Any]) -> list[Row]:
 def table(res: dict[str, Any]) -> str:
     """The goals table (markdown) with its header line (CPU, load)."""
     head = (
-        f"Measured in one run of `experiments/bench_commands.py` on an **{res['cpu']}** "
-        f"(load average {res['load_before']:.1f} before, {res['load_after']:.1f} after; "
-        f"{res.get('date', 'date not recorded')}):\n\n"
+        f"Measured by `experiments/bench_commands.py` on an **{res['cpu']}** "
+        f"({res.get('date', 'date not recorded')} to {res.get('date_end', '?')}; load average "
+        f"{res['load_before']:.1f} at the start, {res['load_after']:.1f} at the end):\n\n"
         "| goal | measured | status |\n|---|---|---|\n"
     )
     return head + "\n".join(f"| {g} | {m} | {s} |" for g, m, s in goal_rows(res)) + "\n"

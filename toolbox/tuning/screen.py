@@ -93,13 +93,16 @@ def pool_violations(
     pool: Pool,
     backend: str,
     threads: int | None,
+    needs: list[float] | None = None,
 ) -> Array:
     """Tuning-constraint violation (the limits less ``tuning_margin``) of one design
-    ``gains`` (1, G) on every pool plant (P,)."""
+    ``gains`` (1, G) on every pool plant (P,); ``needs``: the pool's
+    :func:`~toolbox.tuning.scores.case_needs` when already computed."""
     from toolbox.certificate.run import score_plants
 
     scores = score_plants(objective, cfg, gains, pool.cases, list(pool.seeds), backend, threads)
-    need = np.tile(case_needs(cfg, pool.cases), (len(scores.metrics), 1))
+    needs = case_needs(cfg, pool.cases) if needs is None else needs
+    need = np.tile(needs, (len(scores.metrics), 1))
     return evaluate(cfg.requirements.for_tuning(), scores.metrics, None, need).violation
 
 
@@ -164,6 +167,7 @@ def screened_minimize(
     plants on which the winner breaks the tuning constraint)."""
     r, t = cfg.robust, cfg.tuning
     pool, members = draw_pool(cfg, objective.loop.law.name), member_pool(objective)
+    pool_needs, member_needs = case_needs(cfg, pool.cases), case_needs(cfg, members.cases)
     results: list[OptimizeResult] = []
     log: list[dict[str, Any]] = []
     for k, budget in enumerate(budgets(t.budget, r.screen_restarts)):
@@ -178,8 +182,8 @@ def screened_minimize(
         )
         results.append(res)
         winner = objective.space.to_gains(res.x)
-        cv = pool_violations(objective, cfg, winner, pool, backend, threads)
-        own = pool_violations(objective, cfg, winner, members, backend, threads)
+        cv = pool_violations(objective, cfg, winner, pool, backend, threads, pool_needs)
+        own = pool_violations(objective, cfg, winner, members, backend, threads, member_needs)
         log.append({"restart": k, "budget": budget, "cost": res.cost, "violation": res.violation,
                     "member_violators": int((own > 0).sum()),
                     "pool_violators": int((cv > 0).sum())})  # fmt: skip
