@@ -19,9 +19,9 @@ with the design into the exported C (:mod:`toolbox.export`).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 from numpy.typing import ArrayLike
@@ -36,6 +36,7 @@ from toolbox.control.factory import make_law, speed_parts
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError, LogReadError
 from toolbox.jsonio import config_hash
+from toolbox.paths import as_path
 from toolbox.plant.model import SwayYawModel
 from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.run import with_gains
@@ -114,7 +115,7 @@ class Design:
         return cls(cfg, source)
 
     @classmethod
-    def from_run(cls, run: str | Path, logs: str | Path = "logs") -> Design:
+    def from_run(cls, run: str | os.PathLike[str], logs: str | os.PathLike[str] = "logs") -> Design:
         """The design of a recorded ``simulate`` or ``tune`` run (see the module docstring).
 
         Raises
@@ -126,8 +127,9 @@ class Design:
         from toolbox.recording.run_folder import MCAP_NAME, resolve_run
         from toolbox.recording.runinfo import read_run_info
 
+        logs_dir = as_path(logs, f"from_run {run}: logs")
         try:
-            folder = resolve_run(Path(logs), str(run))
+            folder = resolve_run(logs_dir, str(run))
             info = read_run_info(folder / MCAP_NAME)
         except LogReadError as exc:
             raise ConfigError(f"from_run {run}: {exc}") from None

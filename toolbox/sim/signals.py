@@ -93,7 +93,7 @@ def make_signals(
     ``rng`` draws the noise; pass a generator spawned per scenario from the run seed.
     """
     n = int(round(scenario.duration / dt))
-    t = np.arange(n) * dt
+    t = np.arange(n, dtype=np.float64) * dt
     ref = np.stack(reference(scenario, t, prefilter, dt))
     dist = np.stack(
         [disturbance.value(t), disturbance.value(t + dt / 2), disturbance.value(t + dt)]
@@ -114,4 +114,4 @@ def sensor_noise(
             sensors.sway_noise / speed,
         ]
     )
-    return rng.standard_normal((samples, 3)) * sigma
+    return np.asarray(rng.standard_normal((samples, 3)) * sigma, dtype=np.float64)

@@ -66,7 +66,7 @@ class IntervalBackend:
 
     name: str
     ops: Mapping[int, Callable[..., Interval]]
-    interval: Callable[[float, float], Interval]
+    interval: Callable[[Any, Any], Interval]
     ends: Callable[[Interval], tuple[float, float]]
     straddles: Callable[[Interval], bool]
 
@@ -197,8 +197,3 @@ class IntervalFunction:
         with np.errstate(all="ignore"):  # the array backend's 0 * inf, x / 0 are handled
             values = replay(self.program, box, apply, self._constants.__getitem__, self._zero)
         return IntervalResult(values, ~kinked if hasattr(kinked, "shape") else not kinked)
-
-
-def box_of(lo: Sequence[float], hi: Sequence[float]) -> list[Interval]:
-    """The ``mpmath.iv`` intervals ``[lo_i, hi_i]`` of a box (:meth:`IntervalBackend.box`)."""
-    return MPMATH.box(lo, hi)
