@@ -18,7 +18,7 @@ estimates; :mod:`~toolbox.identification.stats` turns it into intervals.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -96,19 +96,26 @@ class _Problem:
     fitted: tuple[bool, ...]  # per state: in the cost
     base: Array
     stride: int = 1  # residuals at every stride-th sample
+    x0_base: Array = field(init=False)  # (T, NX) first samples
+    mask: tuple[Array, ...] = field(init=False)  # per trial, (NX,) states in the cost
+
+    def __post_init__(self) -> None:
+        # Computed once: a staged fit's problem has hundreds of windows.
+        object.__setattr__(self, "x0_base", np.array([d.x0 for d in self.data]))
+        masks = tuple(
+            np.array([d.measured[i] and self.fitted[i] for i in range(NX)]) for d in self.data
+        )
+        object.__setattr__(self, "mask", masks)
 
     def split(self, z: Array) -> tuple[Array, Array]:
         p = self.base.copy()
         p[list(self.free)] = z[: len(self.free)]
-        x0 = np.array([d.x0 for d in self.data])
+        x0 = self.x0_base.copy()
         k = len(self.free)
         for t, idx in enumerate(self.x0_free):
             x0[t, list(idx)] = z[k : k + len(idx)]
             k += len(idx)
         return p, x0
-
-    def masks(self) -> list[Array]:
-        return [np.array([d.measured[i] and self.fitted[i] for i in range(NX)]) for d in self.data]
 
     def residuals(self, z: Array) -> list[Array]:
         p, x0 = self.split(z)
@@ -120,11 +127,11 @@ class _Problem:
         n = d.outputs.shape[0]
         model = np.vstack([x0, X[: n - 1]])
         r = (model - d.outputs) / self.sigma
-        r[:, ~self.masks()[t]] = np.nan
+        r[:, ~self.mask[t]] = np.nan
         return r
 
     def flat(self, z: Array) -> Array:
-        parts = [r[:: self.stride, m] for r, m in zip(self.residuals(z), self.masks(), strict=True)]
+        parts = [r[:: self.stride, m] for r, m in zip(self.residuals(z), self.mask, strict=True)]
         out = np.concatenate([p.ravel() for p in parts])
         out[~np.isfinite(out)] = DIVERGED
         return np.clip(out, -DIVERGED, DIVERGED)
@@ -137,7 +144,7 @@ class _Problem:
         blocks = []
         k0 = len(self.free)
         offsets = np.cumsum([0, *(len(i) for i in self.x0_free)])
-        for t, (d, m) in enumerate(zip(self.data, self.masks(), strict=True)):
+        for t, (d, m) in enumerate(zip(self.data, self.mask, strict=True)):
             n = d.outputs.shape[0]
             J = np.zeros((n, NX, n_z))
             J[1:, :, : len(self.free)] = Jp[t, : n - 1][:, :, list(self.free)]
@@ -189,7 +196,10 @@ def output_error_fit(
     data = tuple(data)
     batch = Batch.of([d.inputs for d in data])
     free_idx = tuple(PARAMETERS.index(n) for n in PARAMETERS if n in set(free))
-    x0_free = tuple(tuple(i for i in range(NX) if d.measured[i] and fitted[i]) for d in data)
+    x0_free = tuple(
+        tuple(i for i in range(NX) if d.measured[i] and fitted[i] and fit_initial_state)
+        for d in data
+    )
     problem = _Problem(
         batch, data, free_idx, x0_free, np.asarray(sigma, float), tuple(fitted),
         parameter_vector(start), stride,

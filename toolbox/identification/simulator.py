@@ -44,22 +44,26 @@ DRIVER = """
 #define NX 4
 #define NU 4
 #define NP %(np)d
-static int call(int (*f)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int),
-                int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi_int*),
-                const casadi_real** arg, casadi_real** res) {
+/* Work arrays of a generated function, sized once per replay. */
+typedef struct { casadi_int* iw; casadi_real* w; } work_t;
+static int work_alloc(int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi_int*), work_t* k) {
   casadi_int n_arg, n_res, n_iw, n_w;
   work(&n_arg, &n_res, &n_iw, &n_w);
-  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (n_iw + 1));
-  casadi_real* w = (casadi_real*)malloc(sizeof(casadi_real) * (n_w + 1));
-  int flag = f(arg, res, iw, w, 0);
-  free(iw); free(w);
-  return flag;
+  k->iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(n_iw + 1));
+  k->w = (casadi_real*)malloc(sizeof(casadi_real) * (size_t)(n_w + 1));
+  return k->iw == 0 || k->w == 0;
 }
+static void work_free(work_t* k) { free(k->iw); free(k->w); }
 CASADI_SYMBOL_EXPORT int ident_replay(long long T, long long S, const long long* steps,
     const double* inputs, const double* p, const double* x0, int want_jac,
     double* X, double* Jp, double* Jx) {
   double x[NX], xn[NX], A[NX * NX], B[NX * NP], Sx[NX * NX], Sp[NX * NP];
   double Sxn[NX * NX], Spn[NX * NP];
+  work_t wk;
+  if (want_jac ? work_alloc(ident_step_jac_work, &wk) : work_alloc(ident_step_work, &wk)) {
+    work_free(&wk);
+    return 1;
+  }
   for (long long t = 0; t < T; ++t) {
     memcpy(x, x0 + t * NX, sizeof x);
     memset(Sp, 0, sizeof Sp);
@@ -70,7 +74,7 @@ CASADI_SYMBOL_EXPORT int ident_replay(long long T, long long S, const long long*
       const casadi_real* arg[3] = {x, u, p};
       if (want_jac) {
         casadi_real* res[3] = {xn, A, B};
-        if (call(ident_step_jac, ident_step_jac_work, arg, res)) return 1;
+        if (ident_step_jac(arg, res, wk.iw, wk.w, 0)) { work_free(&wk); return 1; }
         /* A, B column-major: A[i + NX s] = dxn_i/dx_s, B[i + NX j] = dxn_i/dp_j */
         for (int i = 0; i < NX; ++i) {
           for (int j = 0; j < NP; ++j) {
@@ -90,12 +94,13 @@ CASADI_SYMBOL_EXPORT int ident_replay(long long T, long long S, const long long*
         memcpy(Jx + ((t * S + k) * NX) * NX, Sx, sizeof Sx);
       } else {
         casadi_real* res[1] = {xn};
-        if (call(ident_step, ident_step_work, arg, res)) return 1;
+        if (ident_step(arg, res, wk.iw, wk.w, 0)) { work_free(&wk); return 1; }
       }
       memcpy(x, xn, sizeof x);
       memcpy(X + (t * S + k) * NX, x, sizeof x);
     }
   }
+  work_free(&wk);
   return 0;
 }
 """
