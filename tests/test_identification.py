@@ -167,10 +167,42 @@ def test_vehicle_file_round_trip_and_apply(
     assert cfg.plant.coefficients == str(path) and cfg.uncertainty.speed_range == v.speed_range
     with pytest.raises(ConfigError, match="outside the speed range"):
         apply_vehicle(replace(Config(), plant=replace(Config().plant, speed=3.0)), v)
+    box = cfg.uncertainty.box
+    assert set(v.coefficient_box) <= set(box) and box["Yvdot"] == (STABLE.Yvdot,) * 2
+    assert cfg.uncertainty.rudder_scale[0] < 1.0 < cfg.uncertainty.rudder_scale[1]
     bad = tmp_path / "bad.toml"
     bad.write_text(path.read_text().replace("rudder_max_deg", "rudder_mx_deg"))
     with pytest.raises(ConfigError, match="servo: unknown key 'rudder_mx_deg'"):
         load_vehicle(bad)
+
+
+def test_tuning_draws_plants_from_an_identified_box(tmp_path: Path) -> None:
+    """--vehicle: the ensemble's plants lie in the vehicle's box, the wider family's
+    terms (Nv, Nvr, ...) included; without a box the draws are those of before."""
+    from toolbox.config import Config
+    from toolbox.plant.uncertainty import PlantUncertainty
+    from toolbox.tuning.ensemble import TUNING_STREAM, draw_members
+
+    theta = normalised_from_coefficients(REMUS) | {"T_delta": 0.1, "nv": -0.05, "nvr": -2.0}
+    coef = to_coefficients(theta, MassProperties(), "boxed", "")
+    box = {n: tuple(sorted((0.9 * getattr(coef, n), 1.1 * getattr(coef, n))))
+           for n in ("Yuv", "Nuv", "Nur", "Nv", "Nvr", "Nuu_delta")}  # fmt: skip
+    v = VehicleModel(coef, 0.1, math.inf, math.radians(15), (1.0, 2.0), coefficient_box=box)
+    path = v.save(tmp_path / "v.toml")
+    cfg = apply_vehicle(Config(), load_vehicle(path))
+    members = draw_members(cfg, "sosmc", 16, TUNING_STREAM)
+    for name, (lo, hi) in box.items():
+        drawn = [getattr(m.model.coefficients, name) for m in members]
+        assert all(lo <= x <= hi for x in drawn), name
+        assert max(drawn) - min(drawn) > 0.5 * (hi - lo), name  # spread over the box
+    assert all(m.model.coefficients.Yvdot == coef.Yvdot for m in members)  # held
+    rng_a, rng_b = np.random.default_rng(3), np.random.default_rng(3)
+    plain = PlantUncertainty().draw(REMUS, rng_a)
+    boxed = PlantUncertainty(coefficient_box=(("Nuv", -1.0, -0.5),)).draw(REMUS, rng_b)
+    assert -1.0 <= boxed.coefficients.Nuv <= -0.5
+    assert replace(boxed.coefficients, Nuv=plain.coefficients.Nuv) == plain.coefficients
+    with pytest.raises(ConfigError, match="coefficient_box"):
+        PlantUncertainty(coefficient_box=(("Nuv", -0.5, -1.0),))
 
 
 def test_compare_model_with_the_true_plant_fits_to_the_noise() -> None:

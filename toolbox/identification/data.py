@@ -133,10 +133,22 @@ def noise_sigma(data: Sequence[TrialData]) -> Array:
     """
     out = np.full(NX, np.nan)
     for i in range(NX):
-        d2 = [np.diff(d.outputs[:, i], 2) for d in data if d.measured[i]]
-        if not d2:
-            continue
-        x = np.concatenate(d2)
-        mad = float(np.median(np.abs(x - np.median(x))))
-        out[i] = 1.4826 * mad / math.sqrt(6.0)
+        series = [d.outputs[:, i] for d in data if d.measured[i]]
+        if series:
+            out[i] = white_noise_sigma(series)
     return out
+
+
+def white_noise_sigma(series: Sequence[Array]) -> float:
+    """Standard deviation of white noise on smooth signals (:func:`noise_sigma`'s
+    estimator: robust scale of the pooled second differences over ``sqrt(6)``)."""
+    x = np.concatenate([np.diff(y, 2) for y in series])
+    mad = float(np.median(np.abs(x - np.median(x))))
+    return 1.4826 * mad / math.sqrt(6.0)
+
+
+def speed_sd(trials: Sequence[Trial]) -> list[float]:
+    """Per trial, the sd (m/s) of its mean measured speed: ``sigma_u / sqrt(N)``,
+    ``sigma_u`` pooled over the trials (the input error of ``speed_window = inf``)."""
+    sigma = white_noise_sigma([t.signal("u") for t in trials])
+    return [max(sigma, 1e-12) / math.sqrt(t.signal("u").size) for t in trials]

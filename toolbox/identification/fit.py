@@ -34,6 +34,8 @@ DIVERGED = 1e6
 #: Replays and residual stride of each window stage of :func:`staged_fit` (it only
 #: has to bring the estimate into the basin of the whole-trial fit).
 STAGE_NFEV, STAGE_STRIDE = 20, 5
+#: Step of the central differences of the speed offsets, m/s.
+SPEED_STEP = 1e-5
 #: Bounds of the servo parameters: time constant (s), rate limit (rad/s).
 SERVO_BOUNDS = {"T_delta": (1e-3, 5.0), "rate_max": (1e-3, NO_RATE_LIMIT)}
 
@@ -96,6 +98,7 @@ class _Problem:
     fitted: tuple[bool, ...]  # per state: in the cost
     base: Array
     stride: int = 1  # residuals at every stride-th sample
+    speed_weight: Array | None = None  # (T,) 1 / prior sd of each trial's speed offset
     x0_base: Array = field(init=False)  # (T, NX) first samples
     mask: tuple[Array, ...] = field(init=False)  # per trial, (NX,) states in the cost
 
@@ -117,9 +120,22 @@ class _Problem:
             k += len(idx)
         return p, x0
 
+    def offsets(self, z: Array) -> Array:
+        """Each trial's speed offset (m/s; the last entries of ``z``), or none."""
+        n = 0 if self.speed_weight is None else len(self.data)
+        return z[z.size - n :]
+
+    def shifted(self, b: Array) -> Batch:
+        """The batch with each trial's speed moved by ``b`` (m/s)."""
+        if b.size == 0:
+            return self.batch
+        inputs = self.batch.inputs.copy()
+        inputs[:, :, 1] += b[:, None]
+        return Batch(inputs, self.batch.steps)
+
     def residuals(self, z: Array) -> list[Array]:
         p, x0 = self.split(z)
-        X, _, _ = simulate(self.batch, p, x0)
+        X, _, _ = simulate(self.shifted(self.offsets(z)), p, x0)
         return [self._trial_residual(t, x0[t], X[t]) for t in range(len(self.data))]
 
     def _trial_residual(self, t: int, x0: Array, X: Array) -> Array:
@@ -132,13 +148,17 @@ class _Problem:
 
     def flat(self, z: Array) -> Array:
         parts = [r[:: self.stride, m] for r, m in zip(self.residuals(z), self.mask, strict=True)]
+        if self.speed_weight is not None:
+            parts.append(self.speed_weight * self.offsets(z))
         out = np.concatenate([p.ravel() for p in parts])
         out[~np.isfinite(out)] = DIVERGED
         return np.clip(out, -DIVERGED, DIVERGED)
 
     def jacobian(self, z: Array) -> Array:
         p, x0 = self.split(z)
-        _, Jp, Jx = simulate(self.batch, p, x0, sensitivities=True)
+        b = self.offsets(z)
+        _, Jp, Jx = simulate(self.shifted(b), p, x0, sensitivities=True)
+        dU = self._speed_sensitivity(p, x0, b)
         assert Jp is not None and Jx is not None
         n_z = z.size
         blocks = []
@@ -152,12 +172,29 @@ class _Problem:
             cols = slice(k0 + offsets[t], k0 + offsets[t + 1])
             J[1:, :, cols] = Jx[t, : n - 1][:, :, idx]
             J[0, idx, cols] = np.eye(len(idx))
+            if dU is not None:
+                J[1:, :, n_z - len(self.data) + t] = dU[t, : n - 1]
             with np.errstate(over="ignore", invalid="ignore"):  # a diverged replay: 0 below
                 J /= self.sigma[None, :, None]
             blocks.append(J[:: self.stride, m, :].reshape(-1, n_z))
+        if self.speed_weight is not None:
+            prior = np.zeros((len(self.data), n_z))
+            prior[:, n_z - len(self.data) :] = np.diag(self.speed_weight)
+            blocks.append(prior)
         out = np.concatenate(blocks)
         out[~np.isfinite(out)] = 0.0
         return out
+
+
+    def _speed_sensitivity(self, p: Array, x0: Array, b: Array) -> Array | None:
+        """``dX/db`` (T, S, NX) of each trial's speed offset: central differences
+        (two replays for all trials at once; a trial's offset moves only its rows)."""
+        if self.speed_weight is None:
+            return None
+        h = SPEED_STEP
+        Xp, _, _ = simulate(self.shifted(b + h), p, x0)
+        Xm, _, _ = simulate(self.shifted(b - h), p, x0)
+        return (Xp - Xm) / (2.0 * h)
 
 
 def output_error_fit(
@@ -170,6 +207,7 @@ def output_error_fit(
     max_nfev: int = 60,
     stride: int = 1,
     fit_initial_state: bool = False,
+    speed_sd: Sequence[float] | None = None,
 ) -> Fit:
     """Fit the ``free`` parameters (names of :data:`PARAMETERS`) to ``data``.
 
@@ -192,6 +230,12 @@ def output_error_fit(
     fit_initial_state : bool
         Fit each trial's initial state too (nuisance parameters), instead of
         starting from the first sample.
+    speed_sd : sequence of float, optional
+        Per trial, the standard deviation (m/s) of the error of its speed input
+        (e.g. ``sigma_u / sqrt(N)`` for a constant speed taken as the mean of
+        ``N`` noisy samples). Each trial's speed offset ``b`` is then a nuisance
+        parameter with the residual ``b / speed_sd`` (errors in variables: the
+        input's own error enters the covariance). Default: the speed is exact.
     """
     data = tuple(data)
     batch = Batch.of([d.inputs for d in data])
@@ -200,13 +244,18 @@ def output_error_fit(
         tuple(i for i in range(NX) if d.measured[i] and fitted[i] and fit_initial_state)
         for d in data
     )
+    weight = None if speed_sd is None else 1.0 / np.asarray(speed_sd, float)
     problem = _Problem(
         batch, data, free_idx, x0_free, np.asarray(sigma, float), tuple(fitted),
-        parameter_vector(start), stride,
+        parameter_vector(start), stride, weight,
     )  # fmt: skip
     x0 = np.array([d.x0 for d in data]) if x0_start is None else np.asarray(x0_start)
     z0 = np.concatenate(
-        [problem.base[list(free_idx)], *(x0[t, list(i)] for t, i in enumerate(x0_free))]
+        [
+            problem.base[list(free_idx)],
+            *(x0[t, list(i)] for t, i in enumerate(x0_free)),
+            np.zeros(0 if weight is None else len(data)),
+        ]
     )
     lo, hi = np.full(z0.size, -np.inf), np.full(z0.size, np.inf)
     for k, i in enumerate(free_idx):
@@ -279,6 +328,7 @@ def staged_fit(
     max_nfev: int = 60,
     stride: int = 1,
     fit_initial_state: bool = False,
+    speed_sd: Sequence[float] | None = None,
 ) -> Fit:
     """:func:`output_error_fit` on windows of growing length, then on the whole trials.
 
@@ -298,7 +348,7 @@ def staged_fit(
         ).values  # fmt: skip
     return output_error_fit(
         data, free, values, sigma, fitted, max_nfev=max_nfev, stride=stride,
-        fit_initial_state=fit_initial_state,
+        fit_initial_state=fit_initial_state, speed_sd=speed_sd,
     )  # fmt: skip
 
 

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from toolbox.errors import ConfigError
-from toolbox.identification.data import TrialData, noise_sigma, prepare
+from toolbox.identification.data import TrialData, noise_sigma, prepare, speed_sd
 from toolbox.identification.family import NO_RATE_LIMIT, STRUCTURES, Structure
 from toolbox.identification.fit import (
     Fit,
@@ -84,16 +84,18 @@ def _fit(
     stride: int,
     start: dict[str, float] | None = None,
     final: bool = False,
+    speed: list[float] | None = None,
 ) -> Fit:
     free = (*st.hull_parameters, "T_delta")
     if start is not None:
         return output_error_fit(
             data, free, start, sigma, s.fitted, max_nfev=s.max_nfev, stride=stride,
-            fit_initial_state=final and s.fit_initial_state,
+            fit_initial_state=final and s.fit_initial_state, speed_sd=speed if final else None,
         )  # fmt: skip
     return staged_fit(
         data, free, hull_start(data, st) | fixed, sigma, s.horizons, s.fitted,
         max_nfev=s.max_nfev, stride=stride, fit_initial_state=final and s.fit_initial_state,
+        speed_sd=speed if final else None,
     )  # fmt: skip
 
 
@@ -224,17 +226,19 @@ def _identify(
     t_sel = time.perf_counter()
     structure, candidates, why = select_structure(data, sigma, s, fixed)
     t_fit = time.perf_counter()
-    coarse = _fit(data, structure, sigma, s, fixed, s.stride, final=s.stride == s.final_stride)
+    speed = speed_sd(trials) if s.speed_offset and math.isinf(s.speed_window) else None
+    one = s.stride == s.final_stride
+    coarse = _fit(data, structure, sigma, s, fixed, s.stride, final=one, speed=speed)
     fit = coarse
-    if s.final_stride != s.stride:
-        fit = _fit(data, structure, sigma, s, fixed, s.final_stride, coarse.values, True)
+    if not one:
+        fit = _fit(data, structure, sigma, s, fixed, s.final_stride, coarse.values, True, speed)
     limited, servo = _servo(data, fit, sigma, s)
     if limited is not None:
         fixed_rate = dict(fit.values) | {
             "rate_max": limited.values["rate_max"],
             "T_delta": limited.values["T_delta"],
         }
-        fit = _fit(data, structure, sigma, s, fixed_rate, s.final_stride, fixed_rate, True)
+        fit = _fit(data, structure, sigma, s, fixed_rate, s.final_stride, fixed_rate, True, speed)
         fit = replace(fit, values=fit.values | {"rate_max": servo.rate_max})
     est = estimates(
         fit.names, np.array([fit.values[n] for n in fit.names]), fit.jacobian, fit.cost, s.level

@@ -113,6 +113,7 @@ class IdentificationSettings:
     final_stride: int = 1
     max_nfev: int = 60
     fit_initial_state: bool = True
+    speed_offset: bool = True
     level: float = 0.95
     lags: int = 20
     delta_max_deg: float = 0.0

@@ -114,7 +114,7 @@ class VehicleModel:
             "speed_range": list(self.speed_range),
             "coefficients": {k: list(v) for k, v in self.coefficient_box.items()},
             "normalised": {k: list(v) for k, v in self.normalised_box.items()},
-            "servo": {"time_constant": list(self.servo_box.get("T_delta", ()))},
+            "servo": {"time_constant": list(v) for v in [self.servo_box.get("T_delta")] if v},
         }
 
     def to_toml(self) -> str:
@@ -227,7 +227,11 @@ def load_vehicle(path: str | Path) -> VehicleModel:
         normalised={k: float(v) for k, v in normalised.items()},
         normalised_box=_pairs(unc["normalised"], f"{p}: uncertainty.normalised"),
         coefficient_box=_pairs(unc["coefficients"], f"{p}: uncertainty.coefficients"),
-        servo_box={"T_delta": _pairs(unc["servo"], f"{p}: uncertainty.servo")["time_constant"]},
+        servo_box={
+            "T_delta": v
+            for k, v in _pairs(unc["servo"], f"{p}: uncertainty.servo").items()
+            if k == "time_constant"
+        },
         level=float(head["level"]),
         trials=tuple(head["trials"]),
         path=str(p),
@@ -262,5 +266,40 @@ def apply_vehicle(cfg: Config, vehicle: VehicleModel | str | Path) -> Config:
         rudder_rate_max_deg_s=math.degrees(v.rudder_rate_max),
         rudder_max_deg=math.degrees(v.rudder_max),
     )
-    unc = replace(cfg.uncertainty, speed_range=(lo, hi))
+    unc = replace(cfg.uncertainty, speed_range=(lo, hi), **vehicle_box(v))
     return replace(cfg, plant=plant, uncertainty=unc)
+
+
+#: Mass properties a vehicle file is given, not identified: held at their values by
+#: :func:`vehicle_box` (the identified box already carries the dynamics' uncertainty).
+HELD: tuple[str, ...] = ("Yvdot", "Nrdot", "Yrdot", "Nvdot")
+
+
+def vehicle_box(v: VehicleModel) -> dict[str, Any]:
+    """The ``[uncertainty]`` settings of the vehicle's identified box.
+
+    ``coefficient_box``: every identified coefficient drawn in its ``level``
+    interval, the given added mass held (a point range): the data determine the
+    mass-normalised dynamics, and scaling the added mass by ``coef_scale`` would
+    move them outside what the trials allow. ``rudder_scale``: the interval of
+    ``Nuu_delta`` over its estimate (the rudder factor of the interval
+    certificate). A vehicle without a box (built in Python) changes neither.
+    """
+    if not v.coefficient_box:
+        return {}
+    coef = v.coefficients
+    rows: list[tuple[str | float, ...]] = [
+        (name, float(lo), float(hi)) for name, (lo, hi) in v.coefficient_box.items()
+    ]
+    boxed = set(v.coefficient_box)
+    for name in HELD:
+        if name not in boxed:
+            value = float(getattr(coef, name))
+            rows.append((name, value, value))
+    out: dict[str, Any] = {"coefficient_box": tuple(rows)}
+    nominal = float(coef.Nuu_delta)
+    if "Nuu_delta" in v.coefficient_box and nominal != 0.0:
+        a, b = (x / nominal for x in v.coefficient_box["Nuu_delta"])
+        if min(a, b) > 0.0:
+            out["rudder_scale"] = (min(a, b), max(a, b))
+    return out

@@ -47,12 +47,20 @@ class PlantUncertainty:
         so its nominal model follows it.
     disturbance_scale : tuple of float
         Factor on the amplitude of the yaw disturbance (default 0 to 2).
+    coefficient_box : tuple of (str, float, float)
+        Per-coefficient ranges ``[name, low, high]`` in the coefficient's own
+        unit (e.g. an identified vehicle's 95 % intervals; ``--vehicle`` fills
+        it). A named coefficient is drawn uniformly in its range instead of
+        scaled by ``coef_scale`` or ``rudder_scale``; any numeric coefficient
+        of the plant's set may be named (the wider family's terms too), the
+        rigid-body ``m`` and ``Izz`` excepted. Default: none.
     """
 
     coef_scale: tuple[float, ...] = (0.7, 1.3)
     rudder_scale: tuple[float, ...] = (0.5, 1.5)
     speed_range: tuple[float, ...] = (1.0, 2.0)
     disturbance_scale: tuple[float, ...] = (0.0, 2.0)
+    coefficient_box: tuple[tuple[str | float, ...], ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("coef_scale", "rudder_scale", "speed_range"):
@@ -64,6 +72,12 @@ class PlantUncertainty:
             list(self.speed_range),
             f"speeds in [{SPEED_MIN:g}, {SPEED_MAX:g}] m/s, plant.speed's range",
         )
+        _check_box(self.coefficient_box)
+
+    @property
+    def box(self) -> dict[str, tuple[float, float]]:
+        """:attr:`coefficient_box` as ``name -> (low, high)``."""
+        return {str(n): (float(lo), float(hi)) for n, lo, hi in self.coefficient_box}
 
     @property
     def is_nominal(self) -> bool:
@@ -74,7 +88,14 @@ class PlantUncertainty:
         """One plant of the box, drawn uniformly.
 
         Draw order (fixed, for reproducibility): speed, disturbance factor, the
-        :data:`HYDRO` factors in field order, the rudder factor.
+        :data:`HYDRO` factors in field order, the rudder factor, then one uniform
+        value per :attr:`coefficient_box` row in its order (none without a box,
+        so a config without one draws exactly as before).
+
+        Raises
+        ------
+        ConfigError
+            A box names a coefficient the plant's set does not have.
         """
         speed = float(rng.uniform(*self.speed_range))
         scale = float(rng.uniform(*self.disturbance_scale))
@@ -82,17 +103,25 @@ class PlantUncertainty:
         rudder = float(rng.uniform(*self.rudder_scale))
         factors = dict(zip(HYDRO, hydro.tolist(), strict=True))
         factors.update({name: rudder for name in RUDDER})
-        true = replace(
-            coefficients, **{k: getattr(coefficients, k) * f for k, f in factors.items()}
-        )
-        return PlantDraw(true, speed, scale)
+        values = {k: getattr(coefficients, k) * f for k, f in factors.items()}
+        for name, (lo, hi) in self.box.items():
+            require(
+                hasattr(coefficients, name),
+                "uncertainty.coefficient_box",
+                name,
+                f"coefficients of the plant's set {coefficients.name!r}",
+            )
+            values[name] = float(rng.uniform(lo, hi))
+        return PlantDraw(replace(coefficients, **values), speed, scale)
 
     def coefficient_ranges(self, coefficients: Coefficients) -> dict[str, tuple[float, float]]:
         """Closed range ``(low, high)`` of every numeric coefficient over the box.
 
         Rigid-body values are points; a negative coefficient's range is ordered
-        (``low <= high``) whatever the sign of the factor range.
+        (``low <= high``) whatever the sign of the factor range; a coefficient of
+        :attr:`coefficient_box` has its range from there.
         """
+        box = self.box
         out: dict[str, tuple[float, float]] = {}
         for f in fields(Coefficients):
             if f.name in ("name", "description"):
@@ -106,7 +135,7 @@ class PlantUncertainty:
                 else (1.0, 1.0)
             )
             a, b = value * scale[0], value * scale[1]
-            out[f.name] = (min(a, b), max(a, b))
+            out[f.name] = box.get(f.name, (min(a, b), max(a, b)))
         return out
 
 
@@ -127,6 +156,24 @@ class PlantDraw:
     coefficients: Coefficients
     speed: float
     disturbance_scale: float
+
+
+def _check_box(box: tuple[tuple[str | float, ...], ...]) -> None:
+    """Every row ``[name, low, high]``: a coefficient's name once, finite ``low <= high``."""
+    seen: set[str] = set()
+    for i, row in enumerate(box):
+        key = f"uncertainty.coefficient_box[{i}]"
+        ok = (
+            len(row) == 3
+            and isinstance(row[0], str)
+            and all(isinstance(v, float) and math.isfinite(v) for v in row[1:])
+        )
+        require(ok, key, list(row), "[name, low, high] with finite numbers")
+        name, lo, hi = str(row[0]), float(row[1]), float(row[2])
+        require(name not in RIGID, key, name, "a hydrodynamic coefficient (not m, Izz)")
+        require(name not in seen, key, name, "each coefficient once")
+        require(lo <= hi, key, [lo, hi], "low <= high")
+        seen.add(name)
 
 
 def _check_range(key: str, value: tuple[float, ...], strict: bool) -> None:
