@@ -185,7 +185,6 @@ class _Problem:
         out[~np.isfinite(out)] = 0.0
         return out
 
-
     def _speed_sensitivity(self, p: Array, x0: Array, b: Array) -> Array | None:
         """``dX/db`` (T, S, NX) of each trial's speed offset: central differences
         (two replays for all trials at once; a trial's offset moves only its rows)."""

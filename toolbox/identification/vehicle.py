@@ -114,7 +114,11 @@ class VehicleModel:
             "speed_range": list(self.speed_range),
             "coefficients": {k: list(v) for k, v in self.coefficient_box.items()},
             "normalised": {k: list(v) for k, v in self.normalised_box.items()},
-            "servo": {"time_constant": list(v) for v in [self.servo_box.get("T_delta")] if v},
+            "servo": (
+                {"time_constant": list(self.servo_box["T_delta"])}
+                if "T_delta" in self.servo_box
+                else {}
+            ),
         }
 
     def to_toml(self) -> str:
@@ -163,6 +167,11 @@ def _pairs(table: Any, where: str) -> dict[str, tuple[float, float]]:
             raise ConfigError(f"{where}.{k} = {v!r}: expected [low, high] with low <= high")
         out[k] = (float(v[0]), float(v[1]))
     return out
+
+
+def _servo_box(pairs: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+    """``[uncertainty.servo]`` -> the servo box (``time_constant`` is ``T_delta``; optional)."""
+    return {"T_delta": pairs["time_constant"]} if "time_constant" in pairs else {}
 
 
 def _strict(table: Any, keys: tuple[str, ...], where: str) -> dict[str, Any]:
@@ -227,11 +236,7 @@ def load_vehicle(path: str | Path) -> VehicleModel:
         normalised={k: float(v) for k, v in normalised.items()},
         normalised_box=_pairs(unc["normalised"], f"{p}: uncertainty.normalised"),
         coefficient_box=_pairs(unc["coefficients"], f"{p}: uncertainty.coefficients"),
-        servo_box={
-            "T_delta": v
-            for k, v in _pairs(unc["servo"], f"{p}: uncertainty.servo").items()
-            if k == "time_constant"
-        },
+        servo_box=_servo_box(_pairs(unc["servo"], f"{p}: uncertainty.servo")),
         level=float(head["level"]),
         trials=tuple(head["trials"]),
         path=str(p),
