@@ -38,6 +38,15 @@ FIT = [
     "A09_turn+15_U2.0",
 ]  # fmt: skip
 TEST = ["A10_pullout10_U1.5", "A11_multisine_U1.5", "A12_autopilot_U1.5"]
+#: Trial sets of the truth-known check: (manoeuvre, rudder deg, speed m/s, duration s).
+DESIGNS: dict[str, list[tuple[str, float, float, float]]] = {
+    # four short trials (zig-zag 20/20 at three speeds, a turn)
+    "short": [("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0),
+              ("zigzag", 20.0, 2.0, 40.0), ("turn", 15.0, 1.5, 30.0)],
+    # the shared trials' fit set: zig-zags 10/10 and 20/20 (120 s), turns (90 s), 3 speeds
+    "shared": [(k, a, u, d) for k, a, d in (("zigzag", 10.0, 120.0), ("zigzag", 20.0, 120.0),
+               ("turn", 15.0, 90.0)) for u in (1.0, 1.5, 2.0)],
+}  # fmt: skip
 
 
 def cpu() -> str:
@@ -123,8 +132,7 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
     from toolbox.trials.trial import Trial
 
     coef = load_coefficients(args.plant)
-    specs = [("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0), ("zigzag", 20.0, 2.0, 40.0),
-             ("turn", 15.0, 1.5, 30.0)]  # fmt: skip
+    specs = DESIGNS[args.design]
     if args.long:
         specs = [(k, a, u, 1.5 * d) for k, a, u, d in specs] + [("zigzag", 10.0, 1.5, 60.0)]
     runs = []
@@ -180,6 +188,7 @@ def main() -> None:
     p.add_argument("--first-seed", type=int, default=0)
     p.add_argument("--plant", default="nomoto_stable", help="coefficient set of the truth")
     p.add_argument("--long", action="store_true", help="longer trials and a 10/10 zig-zag")
+    p.add_argument("--design", choices=tuple(DESIGNS), default="short", help="trial set")
     p.add_argument("--out", default="results")
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     args = p.parse_args()
@@ -187,7 +196,7 @@ def main() -> None:
     t0 = time.perf_counter()
     out = shared(args) if args.part == "shared" else coverage(args)
     out["wall_s"] = time.perf_counter() - t0
-    size = "_long" if args.long else ""
+    size = ("_long" if args.long else "") + ("" if args.design == "short" else f"_{args.design}")
     suffix = f"_{args.plant}{size}_{args.first_seed}" if args.part == "coverage" else ""
     path = Path(args.out) / f"identification_{args.part}{suffix}.json"
     path.write_text(json.dumps(out, indent=1, default=lambda x: None if x != x else str(x)))

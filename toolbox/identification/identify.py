@@ -101,21 +101,30 @@ def _fit(
 
 def select_structure(
     data: Sequence[TrialData], sigma: np.ndarray, s: IdentificationSettings, fixed: dict[str, float]
-) -> tuple[Structure, list[Candidate], str]:
-    """The structure with the lowest held-out cost, every candidate's record, and why."""
+) -> tuple[Structure, list[Candidate], str, dict[str, float] | None]:
+    """The structure with the lowest held-out cost, every candidate's record, why, and
+    its fit on every trial at the cross-validation stride (None without a selection).
+
+    Each candidate is fitted once on every trial (staged); each fold's fit starts
+    from that estimate and runs to convergence on its own trials, so only its start,
+    never its optimum, has seen the held-out fold.
+    """
     structures = [STRUCTURES[n] for n in s.structures]
     folds = make_folds(data, s.folds)
     if len(structures) == 1 or len(folds) < 2:
         why = "one candidate" if len(structures) == 1 else "fewer than two folds: no selection"
-        return structures[0], [], why
-    records = []
+        return structures[0], [], why, None
+    records, warm_fits = [], {}
     for st in structures:
         t0 = time.perf_counter()
         costs, total, count = [], 0.0, 0
+        # One staged fit on every trial; each fold's fit starts from it (a few
+        # Gauss-Newton steps instead of a staged fit per fold).
+        warm = warm_fits[st.name] = _fit(data, st, sigma, s, fixed, s.stride).values
         for held in folds:
             train = [d for i, d in enumerate(data) if i not in held]
             test = [data[i] for i in held]
-            fit = _fit(train, st, sigma, s, fixed, s.stride)
+            fit = _fit(train, st, sigma, s, fixed, s.stride, warm)
             c, n = held_out_cost(test, fit.values, sigma, s.fitted)
             costs.append(c / n)
             total, count = total + c, count + n
@@ -130,7 +139,7 @@ def select_structure(
         f"lowest held-out cost ({best.structure.name}: {best.cost:.4g}; "
         f"{chosen.structure.name}: {chosen.cost:.4g})"
     )
-    return chosen.structure, records, why
+    return chosen.structure, records, why, warm_fits[chosen.structure.name]
 
 
 def _delta_max(trials: Sequence[Trial], s: IdentificationSettings) -> float:
@@ -224,14 +233,16 @@ def _identify(
     sigma = np.nan_to_num(sigma, nan=1.0)
     fixed = {"T_delta": servo_start(data), "rate_max": NO_RATE_LIMIT}
     t_sel = time.perf_counter()
-    structure, candidates, why = select_structure(data, sigma, s, fixed)
+    structure, candidates, why, warm = select_structure(data, sigma, s, fixed)
     t_fit = time.perf_counter()
     speed = speed_sd(trials) if s.speed_offset and math.isinf(s.speed_window) else None
-    one = s.stride == s.final_stride
-    coarse = _fit(data, structure, sigma, s, fixed, s.stride, final=one, speed=speed)
-    fit = coarse
-    if not one:
-        fit = _fit(data, structure, sigma, s, fixed, s.final_stride, coarse.values, True, speed)
+    if warm is None:  # no selection: the staged fit at the cross-validation stride first
+        one = s.stride == s.final_stride
+        coarse = _fit(data, structure, sigma, s, fixed, s.stride, final=one, speed=speed)
+        warm = None if one else coarse.values
+        fit = coarse
+    if warm is not None:
+        fit = _fit(data, structure, sigma, s, fixed, s.final_stride, warm, True, speed)
     limited, servo = _servo(data, fit, sigma, s)
     if limited is not None:
         fixed_rate = dict(fit.values) | {
