@@ -152,16 +152,23 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
             meas = run.measured(noise_rng(seed, f"{run.manoeuvre.name}-{i}"))
             cols = {"t": run.columns["t"], **meas, "delta_cmd": run.columns["delta_cmd"]}
             trials.append(Trial(f"{run.manoeuvre.name}@{run.speed}", pd.DataFrame(cols), {}))
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         est = identify(trials, settings).estimates
-        seconds.append(time.perf_counter() - t0)
+        seconds.append(time.process_time() - t0)
+        oracle = linear_oracle(trials, runs, truth, est.names)
         for n, v, sd in zip(est.names, est.values, est.sd, strict=True):
             lo, hi = est.interval(n)
             flagged = any(w.startswith(f"{n} is not") for w in est.warnings())
             rows.append({"seed": seed, "name": n, "estimate": float(v), "sd": float(sd),
                          "truth": truth[n], "covered": bool(lo <= truth[n] <= hi),
-                         "flagged": flagged})  # fmt: skip
-        print(f"seed {seed}: {sum(r['covered'] for r in rows[-len(est.names) :])}/{len(est.names)}")
+                         "flagged": flagged, "oracle_z": oracle[n],
+                         "oracle_covered": abs(oracle[n]) <= est.z})  # fmt: skip
+        last = rows[-len(est.names) :]
+        print(
+            f"seed {seed}: {sum(r['covered'] for r in last)}/{len(est.names)} "
+            f"(perfect: {sum(r['oracle_covered'] for r in last)})",
+            flush=True,
+        )
     identifiable = [r for r in rows if not r["flagged"]]
     return {
         "cpu": cpu(),
@@ -169,14 +176,40 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
         "trials": [f"{k} {a:g} deg at {u:g} m/s, {d:g} s" for k, a, u, d in specs],
         "coverage_all": float(np.mean([r["covered"] for r in rows])),
         "coverage_identifiable": float(np.mean([r["covered"] for r in identifiable])),
+        "oracle_coverage_all": float(np.mean([r["oracle_covered"] for r in rows])),
+        "oracle_coverage_identifiable": float(np.mean([r["oracle_covered"] for r in identifiable])),
         "identifiable_count": len(identifiable),
         "per_parameter": {
             n: float(np.mean([r["covered"] for r in rows if r["name"] == n]))
             for n in dict.fromkeys(r["name"] for r in rows)
         },
-        "seconds_per_identification": float(np.median(seconds)),
+        "cpu_seconds_per_identification": float(np.median(seconds)),
         "rows": rows,
     }
+
+
+def linear_oracle(
+    trials: list[Any], runs: list[Any], truth: dict[str, float], names: tuple[str, ...]
+) -> dict[str, float]:
+    """Per parameter, the error in sd of the linearised estimate from the truth, with the
+    true speeds and noise sigmas (:func:`~toolbox.identification.fit.linearised_step`):
+    exactly standard normal, so its coverage is that of a perfect interval on these draws."""
+    from toolbox.identification.data import prepare
+    from toolbox.identification.family import NO_RATE_LIMIT
+    from toolbox.identification.fit import linearised_step
+    from toolbox.trials.trial import Trial
+
+    data = []
+    for trial, run in zip(trials, runs, strict=True):
+        frame = trial.frame.copy()
+        frame["u"] = run.speed
+        data.append(prepare(Trial(trial.name, frame, {}), math.radians(15.0), "start", math.inf))
+    noise = runs[0].manoeuvre.noise.sigmas()
+    sigma = np.array([noise["v"], noise["r"], noise["psi"], noise["delta"]])
+    got, step, sd = linearised_step(
+        data, names, truth | {"rate_max": NO_RATE_LIMIT}, sigma, (True, True, False, True)
+    )
+    return {n: float(x / s) for n, x, s in zip(got, step, sd, strict=True)}
 
 
 def main() -> None:
@@ -202,7 +235,11 @@ def main() -> None:
     path.write_text(json.dumps(out, indent=1, default=lambda x: None if x != x else str(x)))
     print(f"{args.part}: {out['wall_s']:.1f} s on {out['cpu']}; written {path}")
     if args.part == "coverage":
-        print(f"coverage {out['coverage_identifiable']:.3f} of {out['identifiable_count']}")
+        print(
+            f"coverage {out['coverage_identifiable']:.3f} of {out['identifiable_count']} "
+            f"(a perfect interval's on these draws: {out['oracle_coverage_identifiable']:.3f}); "
+            f"all {out['coverage_all']:.3f}, perfect {out['oracle_coverage_all']:.3f}"
+        )
     else:
         for name, fits in out["compare"]["fits"].items():
             print(name, {s: round(f["fit_percent"], 1) for s, f in fits.items()})

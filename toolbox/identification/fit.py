@@ -365,3 +365,38 @@ def held_out_cost(
     """
     fit = output_error_fit(data, (), values, sigma, fitted, max_nfev=20, fit_initial_state=True)
     return fit.cost, fit.samples
+
+
+def linearised_step(
+    data: Sequence[TrialData],
+    free: Sequence[str],
+    values: Mapping[str, float],
+    sigma: Array,
+    fitted: Sequence[bool] = (True, True, True, True),
+) -> tuple[tuple[str, ...], Array, Array]:
+    """The Gauss-Newton step from ``values`` and the sd of the linearised estimate.
+
+    At the truth of noisy trials, ``values + step`` is the estimate of the
+    linearised problem (each trial's initial state fitted too) and
+    ``step / sd`` is exactly standard normal when the noise is white with the
+    given ``sigma``: the coverage a perfect interval would have on those very
+    draws, which separates the luck of a few noise seeds from an interval's
+    own error. Returns the free names (:data:`PARAMETERS` order), the step and
+    the sd.
+    """
+    data = tuple(data)
+    free_idx = tuple(PARAMETERS.index(n) for n in PARAMETERS if n in set(free))
+    x0_free = tuple(tuple(i for i in range(NX) if d.measured[i] and fitted[i]) for d in data)
+    problem = _Problem(
+        Batch.of([d.inputs for d in data]), data, free_idx, x0_free, np.asarray(sigma, float),
+        tuple(fitted), parameter_vector(values),
+    )  # fmt: skip
+    x0 = problem.x0_base
+    z = np.concatenate(
+        [problem.base[list(free_idx)], *(x0[t, list(i)] for t, i in enumerate(x0_free))]
+    )
+    J, r = problem.jacobian(z), problem.flat(z)
+    cov = np.linalg.pinv(J.T @ J)
+    k = len(free_idx)
+    step = -(cov @ (J.T @ r))[:k]
+    return tuple(PARAMETERS[i] for i in free_idx), step, np.sqrt(np.diag(cov)[:k])
