@@ -206,8 +206,9 @@ def linear_oracle(
         data.append(prepare(Trial(trial.name, frame, {}), math.radians(15.0), "start", math.inf))
     noise = runs[0].manoeuvre.noise.sigmas()
     sigma = np.array([noise["v"], noise["r"], noise["psi"], noise["delta"]])
+    x0 = np.array([[run.columns[c][0] for c in ("v", "r", "psi", "delta")] for run in runs])
     got, step, sd = linearised_step(
-        data, names, truth | {"rate_max": NO_RATE_LIMIT}, sigma, (True, True, False, True)
+        data, names, truth | {"rate_max": NO_RATE_LIMIT}, sigma, (True, True, False, True), x0
     )
     return {n: float(x / s) for n, x, s in zip(got, step, sd, strict=True)}
 

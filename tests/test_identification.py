@@ -97,8 +97,9 @@ def oracle_coverage(seed: int, specs: tuple[tuple[str, float, float, float], ...
         frame["u"] = speed
         data.append(prepare(Trial(trial.name, frame, {}), math.radians(15), "start", math.inf))
     free = [n for n in TRUTH if n[1:] in ("Uv", "Ur", "vv", "rr", "Ud") or n == "T_delta"]
+    x0 = np.zeros((len(data), 4))  # the manoeuvres start from straight running, heading 0
     _, step, sd = linearised_step(
-        data, free, TRUTH | {"rate_max": 1e6}, sigma, TRUTH_SETTINGS.fitted
+        data, free, TRUTH | {"rate_max": 1e6}, sigma, TRUTH_SETTINGS.fitted, x0
     )
     return float(np.mean(np.abs(step / sd) <= 1.96))
 

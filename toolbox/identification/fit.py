@@ -373,8 +373,10 @@ def linearised_step(
     values: Mapping[str, float],
     sigma: Array,
     fitted: Sequence[bool] = (True, True, True, True),
+    x0: Array | None = None,
 ) -> tuple[tuple[str, ...], Array, Array]:
-    """The Gauss-Newton step from ``values`` and the sd of the linearised estimate.
+    """The Gauss-Newton step from ``values`` (and the initial states ``x0``, shape
+    (T, NX), default the first samples) and the sd of the linearised estimate.
 
     At the truth of noisy trials, ``values + step`` is the estimate of the
     linearised problem (each trial's initial state fitted too) and
@@ -391,7 +393,7 @@ def linearised_step(
         Batch.of([d.inputs for d in data]), data, free_idx, x0_free, np.asarray(sigma, float),
         tuple(fitted), parameter_vector(values),
     )  # fmt: skip
-    x0 = problem.x0_base
+    x0 = problem.x0_base if x0 is None else np.asarray(x0, float)
     z = np.concatenate(
         [problem.base[list(free_idx)], *(x0[t, list(i)] for t, i in enumerate(x0_free))]
     )
