@@ -9,6 +9,7 @@ builds exactly the controller :func:`toolbox.simulate` runs for it::
                                                        servo T_delta and rate: the plant's)
     reference = ReferenceModel(prefilter, law.dt)       (if [simulation.prefilter] enabled)
     nominal_speed = cfg.plant.speed                     (the nominal model follows the speed)
+    speed_parts   = speed_parts(cfg.controller, model)  (as the linearisation does)
 
 A ``simulate`` run records its effective config (gains included); a ``tune`` run
 records the config it started from and the winner's gains as its ``gain_<name>``
@@ -18,9 +19,9 @@ with the design into the exported C (:mod:`toolbox.export`).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 from numpy.typing import ArrayLike
@@ -31,10 +32,11 @@ from toolbox.control.actuator import Actuator
 from toolbox.control.arguments import describe, one_row
 from toolbox.control.base import HeadingLaw
 from toolbox.control.controller import HeadingController
-from toolbox.control.factory import make_law
+from toolbox.control.factory import make_law, speed_parts
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError, LogReadError
 from toolbox.jsonio import config_hash
+from toolbox.paths import as_path
 from toolbox.plant.model import SwayYawModel
 from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.run import with_gains
@@ -58,12 +60,16 @@ class Design:
     digest : str
         Config digest: the run's recorded one, else that of :attr:`config` (what a
         ``simulate`` run of this design records).
+    verdict : str
+        What the run found of the design, in words: deployable or not and the
+        certificate (a ``tune`` run's; ``""`` for other designs).
     """
 
     config: Config
     source: str
     run_id: str | None = None
     digest: str = ""
+    verdict: str = ""
 
     def __post_init__(self) -> None:
         if not self.digest:
@@ -109,7 +115,7 @@ class Design:
         return cls(cfg, source)
 
     @classmethod
-    def from_run(cls, run: str | Path, logs: str | Path = "logs") -> Design:
+    def from_run(cls, run: str | os.PathLike[str], logs: str | os.PathLike[str] = "logs") -> Design:
         """The design of a recorded ``simulate`` or ``tune`` run (see the module docstring).
 
         Raises
@@ -121,8 +127,9 @@ class Design:
         from toolbox.recording.run_folder import MCAP_NAME, resolve_run
         from toolbox.recording.runinfo import read_run_info
 
+        logs_dir = as_path(logs, f"from_run {run}: logs")
         try:
-            folder = resolve_run(Path(logs), str(run))
+            folder = resolve_run(logs_dir, str(run))
             info = read_run_info(folder / MCAP_NAME)
         except LogReadError as exc:
             raise ConfigError(f"from_run {run}: {exc}") from None
@@ -137,10 +144,12 @@ class Design:
         if not (folder / CONFIG_NAME).is_file():
             raise ConfigError(f"{where} recorded no {CONFIG_NAME}")
         cfg = load_config(folder / CONFIG_NAME)
+        verdict = ""
         if info.kind == "tuning":
             kind = info.labels.get("controller", cfg.controller.kind)
             cfg = _tuned(cfg, kind, info.metrics, where)
-        return cls(cfg, where, info.run_id, info.config_hash or "")
+            verdict = _verdict(cfg, info.metrics)
+        return cls(cfg, where, info.run_id, info.config_hash or "", verdict)
 
     def law(self) -> HeadingLaw:
         """The law as the simulator builds it (nominal model from the linearisation)."""
@@ -157,15 +166,38 @@ class Design:
         return ReferenceModel.from_prefilter(pre, dt) if pre.enabled else None
 
     def controller(self) -> HeadingController:
-        """Exactly the controller ``simulate`` runs for this design (module docstring)."""
-        law = self.law()
+        """Exactly the controller ``simulate`` runs for this design (module docstring);
+        at another measured speed its nominal model is the linearisation at that speed,
+        as in the tuning's plant ensemble (:func:`~toolbox.control.factory.speed_parts`)."""
+        cfg = self.config
+        model = SwayYawModel.from_settings(cfg.plant)
+        law = make_law(cfg.controller, model, self.kind)
         return HeadingController(
             law,
             self.gains,
             self.actuator(),
-            nominal_speed=self.config.plant.speed,
+            nominal_speed=cfg.plant.speed,
             reference=self.reference_model(law.dt),
+            speed_parts=speed_parts(cfg.controller, model),
         )
+
+
+def _verdict(cfg: Config, metrics: dict[str, Any]) -> str:
+    """A tune run's verdict in words, from its metrics (``""`` if it recorded none)."""
+    if "deployable" not in metrics:
+        return ""
+    text = f"deployable: {'yes' if metrics['deployable'] else 'no'}"
+    keys = ("certified", "certificate_plants", "certificate_violations", "violation_rate_upper")
+    if all(k in metrics for k in keys):
+        c = cfg.certificate
+        text += (
+            f"; certificate: {'certified' if metrics['certified'] else 'not certified'}, "
+            f"{metrics['certificate_violations']} of {metrics['certificate_plants']} fresh "
+            f"plants break a requirement (violation probability <= "
+            f"{float(metrics['violation_rate_upper']):.3g} at confidence {c.confidence:g}; "
+            f"epsilon = {c.epsilon:g})"
+        )
+    return text
 
 
 def _tuned(cfg: Config, kind: str, metrics: dict[str, Any], where: str) -> Config:
