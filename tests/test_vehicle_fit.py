@@ -16,7 +16,7 @@ from toolbox.plant.model import SwayYawModel
 from toolbox.requirements.capability import holding, steady_turn
 from toolbox.requirements.feasible import InfeasibleError, infeasibilities
 from toolbox.sim.settings import FitSettings
-from toolbox.sim.vehicle_fit import VehicleFit, fit_to_vehicle
+from toolbox.sim.vehicle_fit import VehicleFit, fit_basis, fit_to_vehicle, slowest_plant
 
 
 def slow_vehicle_config(tmp_path: Path, rudder: float = 0.4) -> Config:
@@ -38,7 +38,7 @@ def slow_vehicle_config(tmp_path: Path, rudder: float = 0.4) -> Config:
 @pytest.fixture(scope="module")
 def slow(tmp_path_factory: pytest.TempPathFactory) -> tuple[Config, VehicleFit]:
     cfg = slow_vehicle_config(tmp_path_factory.mktemp("vehicle"))
-    return cfg, fit_to_vehicle(cfg)
+    return cfg, fit_to_vehicle(cfg, FitSettings(basis="nominal"))
 
 
 def test_a_slow_vehicle_gets_a_slow_reference_and_long_enough_runs(
@@ -73,18 +73,58 @@ def test_the_fitted_reference_is_one_the_vehicle_follows(slow: tuple[Config, Veh
 
 
 def test_a_vehicle_whose_rudder_only_holds_cannot_be_fitted() -> None:
-    cfg = replace(Config(), disturbance=replace(Config().disturbance, bias=0.3, amplitude=0.8))
+    cfg = replace(Config(), disturbance=replace(Config().disturbance, bias=0.5, amplitude=0.5))
     with pytest.raises(InfeasibleError, match=r"^cannot fit scenarios to the vehicle: holding"):
         fit_to_vehicle(cfg)
+
+
+def test_the_reference_fits_the_slowest_plant_of_the_box(tmp_path: Path) -> None:
+    cfg = slow_vehicle_config(tmp_path, rudder=1.0)  # the stable set, 2.2 deg/s at 1.3 m/s
+    unc = replace(cfg.uncertainty, speed_range=(1.3, 2.0), rudder_scale=(0.8, 1.2))
+    cfg = replace(cfg, uncertainty=replace(unc, disturbance_scale=(0.0, 1.25)))
+    assert fit_basis(cfg) == "box", "auto: the engineering profile tunes on the box"
+    fit = fit_to_vehicle(cfg)
+    nominal = fit_to_vehicle(cfg, FitSettings(basis="nominal"))
+    corner = slowest_plant(cfg)
+    assert (corner.speed, corner.rudder_scale, corner.disturbance_scale) == (1.3, 0.8, 1.25)
+    hold = holding(corner.model, cfg.disturbance, 1.25)
+    turn = steady_turn(corner.model, 0.7 * (corner.model.delta_max - hold.peak))
+    pre = fit.config.simulation.prefilter
+    assert pre.limits == pytest.approx((turn.turn_rate, turn.turn_accel))
+    assert pre.rate_max_deg_s < 0.8 * nominal.config.simulation.prefilter.rate_max_deg_s
+    slowest = fit.config.simulation.available["setpoint4_fit"].duration
+    assert slowest > nominal.config.simulation.available["setpoint4_fit"].duration
+    assert fit.to_dict()["basis_plant"] == {
+        "speed": 1.3, "rudder_scale": 0.8, "disturbance_scale": 1.25,
+    }  # fmt: skip
+    assert "the box's slowest plant (1.3 m/s, rudder x0.8, disturbance x1.25)" in fit.summary()
+    # the slowest speed follows the fitted 90 deg step
+    plant = replace(cfg.plant, speed=1.3)
+    sim = toolbox.simulate(replace(fit.config, plant=plant), scenarios="setpoint4_fit")
+    assert not sim.rows[0]["diverged"] and abs(sim.rows[0]["final_error_deg"]) < 0.5
+
+
+def test_a_box_whose_slowest_plant_cannot_hold_is_refused_with_the_way_out(
+    slow: tuple[Config, VehicleFit],
+) -> None:
+    cfg, _ = slow  # rudder x0.5 at 1 m/s under twice the disturbance: 100 deg and more
+    with pytest.raises(InfeasibleError, match=r"on the box's slowest plant \(1 m/s, rudder x0.5"):
+        fit_to_vehicle(cfg)
+    no_box = replace(cfg, robust=replace(cfg.robust, members=0))
+    assert fit_basis(no_box) == "nominal" and fit_to_vehicle(no_box).basis is None
 
 
 def test_bad_fit_settings_are_one_line() -> None:
     with pytest.raises(toolbox.errors.ConfigError, match=r"simulation.fit.authority = 0.0"):
         FitSettings(authority=0.0)
+    with pytest.raises(toolbox.errors.ConfigError, match=r"simulation.fit.basis = 'worst'"):
+        FitSettings(basis="worst")
     assert math.isinf(toolbox.Config().simulation.prefilter.rate_max_deg_s)
 
 
-def weak_vehicle_file(tmp_path: Path, rudder: float = 0.4) -> Path:
+def weak_vehicle_file(
+    tmp_path: Path, rudder: float = 0.4, speeds: tuple[float, float] = (1.0, 2.0)
+) -> Path:
     """A vehicle file (as ``sosmc identify`` writes) of the stable Nomoto set with a
     weaker rudder."""
     from toolbox.identification.vehicle import VehicleModel
@@ -93,7 +133,7 @@ def weak_vehicle_file(tmp_path: Path, rudder: float = 0.4) -> Path:
     c = load_coefficients("nomoto_stable")
     weak = replace(c, name="weak", Yuu_delta=rudder * c.Yuu_delta, Nuu_delta=rudder * c.Nuu_delta)
     vehicle = VehicleModel(
-        weak, 0.1, math.inf, math.radians(15), (1.0, 2.0), servo_box={"T_delta": (0.09, 0.11)}
+        weak, 0.1, math.inf, math.radians(15), speeds, servo_box={"T_delta": (0.09, 0.11)}
     )
     return vehicle.save(tmp_path / "weak.toml")
 
@@ -114,7 +154,10 @@ def test_vehicle_fits_the_scenarios_and_says_so(
 ) -> None:
     path = weak_vehicle_file(tmp_path)
     logs = str(tmp_path / "logs")
+    nominal = tmp_path / "nominal.toml"
+    nominal.write_text('[simulation.fit]\nbasis = "nominal"\n')
     args = ("simulate", "--profile", "engineering", "--vehicle", str(path), "--no-plot")
+    args += ("--config", str(nominal))
     code, out, err = run_cli(capsys, *args, "--scenario", "setpoint1_fit", "--logs", logs)
     assert code == 0, err
     assert err.startswith(f"scenarios fitted to {path}: the reference turns at most 0.6")
@@ -133,8 +176,41 @@ def test_tuning_infeasible_requirements_exits_3_and_creates_nothing(
     )
     logs = tmp_path / "logs"
     argv = ("tune", "--profile", "engineering", "--config", str(short), "--logs", str(logs))
-    code, out, err = run_cli(capsys, *argv, "--budget", "10")
+    code, out, err = run_cli(capsys, *argv, "--budget", "80")
     assert code == 3 and out == "" and err.count("\n") == 1
     assert "requirements infeasible on the nominal plant" in err
     assert "final_max_abs_error_deg in quick90: a 90 deg turn takes at least" in err
     assert not logs.exists()
+
+
+def test_tune_with_a_vehicle_tunes_and_records_the_fitted_problem(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    import json
+
+    path = weak_vehicle_file(tmp_path, rudder=1.0, speeds=(1.3, 2.0))
+    small = tmp_path / "small.toml"
+    small.write_text(
+        '[simulation]\nscenarios = ["setpoint2"]\n'
+        "[uncertainty]\nrudder_scale = [0.8, 1.2]\ndisturbance_scale = [0.0, 1.25]\n"
+        "[tuning]\nbudget = 4\npopulation = 2\n"
+        "[robust]\nmembers = 2\nnoise_seeds = 2\nscreen_members = 0\nscreen_restarts = 1\n"
+        "oos_members = 0\noos_noise_seeds = 0\n[certificate]\nafter_tune = false\n"
+    )
+    logs = tmp_path / "logs"
+    argv = ("tune", "--profile", "engineering", "--config", str(small), "--vehicle", str(path))
+    code, out, err = run_cli(capsys, *argv, "--logs", str(logs), "--json")
+    assert code == 0, err
+    assert err == "", "--json: no summary line on stderr"
+    res = json.loads(out)
+    assert res["scenarios"] == ["setpoint2_fit"]
+    cfg = toolbox.load_config(Path(res["run_dir"]) / "config.toml")
+    again = replace(cfg, simulation=replace(cfg.simulation, prefilter=replace(
+        cfg.simulation.prefilter, rate_max_deg_s=math.inf, accel_max_deg_s2=math.inf)))  # fmt: skip
+    fit = fit_to_vehicle(again)  # the recorded config is the fitted one: fitting it again
+    assert cfg.simulation.prefilter.limits == pytest.approx(fit.config.simulation.prefilter.limits)
+    assert fit.basis is not None and fit.basis.speed == 1.3, "the vehicle's slowest speed"
+    assert cfg.simulation.available["setpoint2_fit"].duration > 30.0
+    code, out, err = run_cli(capsys, *argv, "--logs", str(logs), "--no-fit-scenarios", "--json")
+    assert code == 0, err
+    assert json.loads(out)["scenarios"] == ["setpoint2"]

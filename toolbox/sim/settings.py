@@ -11,6 +11,9 @@ from dataclasses import dataclass, field
 from toolbox.config_io import require, require_seed
 from toolbox.sim.scenarios import PAPER_SETPOINTS, Prefilter, Scenario
 
+#: What ``[simulation.fit] basis`` may name.
+FIT_BASES: tuple[str, ...] = ("auto", "box", "nominal")
+
 
 @dataclass(frozen=True)
 class FitSettings:
@@ -20,12 +23,18 @@ class FitSettings:
     ``authority``: share of the rudder left after holding the heading that the
     reference's turns may use, in (0, 1]; ``margin_s``: time to settle after the
     reference arrives, before the steady window, s (>= 0); ``round_s``: durations
-    are rounded up to a multiple of it, s (> 0).
+    are rounded up to a multiple of it, s (> 0); ``basis``: the plant the turn
+    limits come from, ``"box"`` (the slowest corner of ``[uncertainty]``: its
+    lowest speed and weakest rudder, under its largest disturbance, so that every
+    plant a design is tuned and certified on can follow the reference),
+    ``"nominal"`` (the nominal plant alone) or ``"auto"`` (``box`` when the tuning
+    works on an ensemble of the box, ``[robust] members > 0``, else ``nominal``).
     """
 
     authority: float = 0.7
     margin_s: float = 5.0
     round_s: float = 5.0
+    basis: str = "auto"
 
     def __post_init__(self) -> None:
         require(
@@ -33,6 +42,7 @@ class FitSettings:
         )
         require(self.margin_s >= 0.0, "simulation.fit.margin_s", self.margin_s, ">= 0 s")
         require(self.round_s > 0.0, "simulation.fit.round_s", self.round_s, "> 0 s")
+        require(self.basis in FIT_BASES, "simulation.fit.basis", self.basis, " or ".join(FIT_BASES))
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,12 @@ config (a built-in model or an identified vehicle) and returns the config with
   vehicle's own open-loop turn at the manoeuvring rudder (a share ``authority``
   of what is left of the rudder once the disturbance is held:
   ``delta_turn = authority (delta_max - holding peak)``, ``[simulation.fit]``;
-  :func:`~toolbox.requirements.capability.steady_turn`), the prefilter switched on;
+  :func:`~toolbox.requirements.capability.steady_turn`), the prefilter switched on.
+  With ``basis = "box"`` (``"auto"``, the default, when the tuning works on an
+  ensemble of the box: ``[robust] members > 0``) the vehicle is the slowest corner of the
+  ``[uncertainty]`` box (:func:`slowest_plant`: its lowest speed and weakest
+  rudder, holding against its largest disturbance): a reference the slowest plant
+  of the box cannot follow makes every design fail there, whatever its gains;
 - every scenario long enough for its step: the limited reference's arrival in
   the settling band, plus ``margin_s`` to settle, plus the metrics' steady window,
   rounded up to a multiple of ``round_s`` (never shorter than configured; a
@@ -29,6 +34,7 @@ import numpy as np
 
 from toolbox.config import Config
 from toolbox.plant.model import SwayYawModel
+from toolbox.plant.uncertainty import RUDDER
 from toolbox.requirements.capability import HoldingRudder, TurnCapability, holding, steady_turn
 from toolbox.requirements.feasible import InfeasibleError, last_step
 from toolbox.sim.scenarios import PAPER_SETPOINTS, Scenario, command
@@ -47,17 +53,20 @@ class VehicleFit:
     config : Config
         The fitted config.
     holding : HoldingRudder
-        The rudder holding the heading against the disturbance.
+        The rudder holding the heading against the disturbance (on the basis plant).
     turn : TurnCapability
-        The vehicle's turn at the manoeuvring rudder (the reference's limits).
+        The basis plant's turn at the manoeuvring rudder (the reference's limits).
     durations : dict of str to (str, float, float)
         Per configured scenario: its fitted name, configured and fitted duration, s.
+    basis : BasisPlant or None
+        The slowest corner of the box the limits come from (``None``: the nominal plant).
     """
 
     config: Config
     holding: HoldingRudder
     turn: TurnCapability
     durations: dict[str, tuple[str, float, float]]
+    basis: BasisPlant | None = None
 
     def summary(self, vehicle: str = "the vehicle") -> str:
         """One line: what the reference may ask and which scenarios grew."""
@@ -67,9 +76,11 @@ class VehicleFit:
             for s in d["scenarios"]
             if s["fitted_duration_s"] != s["duration_s"]
         ]
+        corner = self.basis
+        where = "its" if corner is None else f"the box's slowest plant ({corner.describe()}):"
         return (
             f"scenarios fitted to {vehicle}: the reference turns at most "
-            f"{d['turn_rate_deg_s']:.3g} deg/s, {d['turn_accel_deg_s2']:.3g} deg/s^2 (its turn "
+            f"{d['turn_rate_deg_s']:.3g} deg/s, {d['turn_accel_deg_s2']:.3g} deg/s^2 ({where} turn "
             f"with {d['manoeuvring_rudder_deg']:.3g} deg of rudder, "
             f"{d['holding_rudder_deg']:.3g} deg held against the disturbance); "
             f"{', '.join(grown) or 'no scenario longer'}"
@@ -77,7 +88,10 @@ class VehicleFit:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values (deg, s) for reports and ``--json``."""
+        corner = self.basis
         return {
+            "basis": "nominal" if corner is None else "box",
+            "basis_plant": None if corner is None else corner.to_dict(),
             "manoeuvring_rudder_deg": math.degrees(self.turn.delta),
             "holding_rudder_deg": math.degrees(self.holding.peak),
             "turn_rate_deg_s": math.degrees(self.turn.turn_rate),
@@ -100,14 +114,26 @@ def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleF
         or the vehicle does not turn at the manoeuvring rudder.
     """
     settings = settings or cfg.simulation.fit
-    model = SwayYawModel.from_settings(cfg.plant)
-    hold = holding(model, cfg.disturbance)
+    corner = slowest_plant(cfg) if fit_basis(cfg, settings) == "box" else None
+    if corner is None:
+        model, scale = SwayYawModel.from_settings(cfg.plant), 1.0
+    else:
+        model, scale = corner.model, corner.disturbance_scale
+    hold = holding(model, cfg.disturbance, scale)
     spare = model.delta_max - hold.peak
     if spare <= 0.0:
         peak, limit = math.degrees(hold.peak), math.degrees(model.delta_max)
+        on, hint = "", ""
+        if corner is not None:
+            on = f" on the box's slowest plant ({corner.describe()})"
+            hint = (
+                " (narrow [uncertainty] speed_range, rudder_scale or disturbance_scale to the "
+                "plants the design must hold, or fit to the nominal plant: "
+                '[simulation.fit] basis = "nominal")'
+            )
         raise InfeasibleError(
-            f"cannot fit scenarios to the vehicle: holding the heading takes {peak:.3g} deg "
-            f"of its {limit:.3g} deg rudder"
+            f"cannot fit scenarios to the vehicle: holding the heading{on} takes {peak:.3g} deg "
+            f"of its {limit:.3g} deg rudder{hint}"
         )
     turn = steady_turn(model, settings.authority * spare)
     if not turn.turn_rate > 0.0:
@@ -123,7 +149,62 @@ def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleF
     custom.update({sc.name: sc for sc in fitted})  # a custom one in place, a built-in renamed
     names = tuple(durations[n][0] for n in sim.scenarios)
     sim = replace(sim, custom=tuple(custom.values()), scenarios=names)
-    return VehicleFit(replace(cfg, simulation=sim), hold, turn, durations)
+    return VehicleFit(replace(cfg, simulation=sim), hold, turn, durations, corner)
+
+
+@dataclass(frozen=True)
+class BasisPlant:
+    """The slowest corner of an ``[uncertainty]`` box: the plant at its lowest speed
+    with its weakest rudder (hydrodynamic coefficients nominal), and the largest
+    disturbance factor it holds against."""
+
+    model: SwayYawModel
+    speed: float
+    rudder_scale: float
+    disturbance_scale: float
+
+    def describe(self) -> str:
+        """``0.93 m/s, rudder x0.9, disturbance x2``."""
+        return (
+            f"{self.speed:.3g} m/s, rudder x{self.rudder_scale:.3g}, "
+            f"disturbance x{self.disturbance_scale:.3g}"
+        )
+
+    def to_dict(self) -> dict[str, float]:
+        """Speed (m/s) and the two factors."""
+        return {
+            "speed": self.speed,
+            "rudder_scale": self.rudder_scale,
+            "disturbance_scale": self.disturbance_scale,
+        }
+
+
+def fit_basis(cfg: Config, settings: FitSettings | None = None) -> str:
+    """``box`` or ``nominal``: ``settings.basis`` (default ``[simulation.fit]``), with
+    ``auto`` resolved to ``box`` when the tuning draws an ensemble (``[robust]
+    members > 0``)."""
+    basis = (settings or cfg.simulation.fit).basis
+    if basis == "auto":
+        return "box" if cfg.robust.members > 0 else "nominal"
+    return basis
+
+
+def slowest_plant(cfg: Config) -> BasisPlant:
+    """The plant of ``cfg``'s ``[uncertainty]`` box that turns slowest and holds hardest.
+
+    The turn rate grows with the speed and the rudder's effectiveness (about
+    ``U`` and ``U^2`` times the rudder factor for the rate and the acceleration),
+    and the holding rudder with the disturbance, so the corner is the box's lowest
+    speed and rudder factor under its largest disturbance factor. The other
+    hydrodynamic factors stay nominal: their effect on the turn is second order,
+    and ``[simulation.fit] authority`` keeps a share of the rudder for it.
+    """
+    unc = cfg.uncertainty
+    nominal = SwayYawModel.from_settings(cfg.plant)
+    c, rudder = nominal.coefficients, unc.rudder_scale[0]
+    weak = replace(c, **{k: getattr(c, k) * rudder for k in RUDDER})
+    slow = SwayYawModel.from_settings(replace(cfg.plant, speed=unc.speed_range[0]), weak)
+    return BasisPlant(slow, unc.speed_range[0], rudder, unc.disturbance_scale[1])
 
 
 def _fit_scenarios(
