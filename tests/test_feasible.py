@@ -66,7 +66,7 @@ def test_a_long_turn_on_a_slow_vehicle_is_infeasible_in_one_line() -> None:
 
 def test_a_disturbance_beyond_the_rudder_or_a_total_p2p_limit_is_infeasible() -> None:
     cfg = load_profile("paper")
-    strong = replace(cfg, disturbance=replace(cfg.disturbance, bias=0.3, amplitude=0.8))
+    strong = replace(cfg, disturbance=replace(cfg.disturbance, bias=0.5, amplitude=0.5))
     reasons = [f.requirement for f in infeasibilities(strong)]
     assert reasons[:2] == ["all", "final_rudder_p2p_deg"]
     tight = replace(cfg, requirements=replace(cfg.requirements, final_rudder_p2p_deg=1.0))

@@ -56,7 +56,10 @@ def test_a_frame_with_a_wrapped_heading_gives_the_same_metrics(
     for name in ("rmse_deg", "overshoot_pct", "final_rudder_p2p_deg", "rudder_rate_rms_deg_s"):
         assert rep.metrics[name] == pytest.approx(row[name], rel=1e-9), name
     assert rep.deployable == sim.to_dict()["scenarios"][1]["requirements_met"]
-    assert rep.to_dict()["requirements"][3]["basis"] == "excess"
+    assert rep.to_dict()["requirements"][3]["basis"] == sim.config.requirements.p2p_basis
+    assert rep.to_dict()["requirements"][3]["value"] == pytest.approx(
+        row["final_rudder_p2p_deg"] - rep.row["holding_rudder_p2p_deg"]
+    ), "counted beyond the need estimated from the data"
     assert list(rep.to_frame().index) == ["trace"]
 
 

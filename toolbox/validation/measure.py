@@ -81,10 +81,12 @@ def scenario_row(
 
 def requirement_report(cfg: Config, rows: Sequence[Mapping[str, Any]]) -> RequirementReport:
     """:func:`toolbox.requirements.evaluate` of the rows (one plant), the peak-to-peak
-    counted beyond each row's holding need with ``p2p_basis = "excess"``."""
+    counted beyond each row's holding need with ``p2p_basis`` ``"excess"`` or
+    ``"excess_exact"`` (the row's need: from the data, or the design model's linear or
+    nonlinear one, :class:`NeedRule`)."""
     dicts = [{n: np.array([row[n]], dtype=float) for n in REQUIREMENTS} for row in rows]
     needs = None
-    if cfg.requirements.p2p_basis == "excess":
+    if cfg.requirements.p2p_basis != "total":
         needs = [_finite_or_zero(row["holding_rudder_p2p_deg"]) for row in rows]
     return evaluate(cfg.requirements, dicts, None, needs)
 
