@@ -40,11 +40,12 @@ HERE = Path(__file__).resolve().parent
 SIX_DOF = HERE / "plants" / "remus100_6dof.py"
 FIT_TRIALS = "A0[1-9]_*"  # the zig-zags and turning circles
 SCALES = (0.5, 1.0, 1.5, 2.0)  # disturbance factors of the capability table
+#: (metric, column, decimals) of the table: identified plant (simulate) / other (validate).
 COLUMNS = (
-    ("overshoot_pct", "overshoot %"),
-    ("final_max_abs_error_deg", "max abs e last 10 s, deg"),
-    ("final_rudder_p2p_excess_deg", "rudder p2p beyond need, deg"),
-    ("rudder_rate_rms_deg_s", "RMS rudder rate, deg/s"),
+    ("overshoot_pct", "overshoot %", 2),
+    ("final_max_abs_error_deg", "max abs e last 10 s, deg", 3),
+    ("final_rudder_p2p_excess_deg", "rudder p2p beyond need, deg", 2),
+    ("rudder_rate_rms_deg_s", "RMS rudder rate, deg/s", 2),
 )
 
 
@@ -191,13 +192,15 @@ def report(record: dict[str, Any]) -> None:
         f"({cert['cases']} cases), bound {cert['violation_rate_upper']:.4f} at "
         f"{cert['confidence']:g} (epsilon {cert['epsilon']:g}), certified {cert.get('certified')}"
     )
-    print("\n| plant | speed m/s | set point | " + " | ".join(c[1] for c in COLUMNS) + " | met |")
-    print("|---|---|---|" + "---|" * (len(COLUMNS) + 1))
+    print("\n| speed m/s | set point | " + " | ".join(c[1] for c in COLUMNS) + " | met |")
+    print("|---|---|" + "---|" * (len(COLUMNS) + 1))
     for sim, val in zip(record["simulate"], record["validate"], strict=True):
-        for sc in sim["result"]["scenarios"]:
-            _row("identified (simulate)", sim["result"]["speed"], sc)
-        for sc in val["result"]["scenarios"]:
-            _row("other (validate)", val["result"]["speed"], sc)
+        pairs = zip(sim["result"]["scenarios"], val["result"]["scenarios"], strict=True)
+        for a, b in pairs:
+            cells = [f"{a[key]:.{d}f} / {b[key]:.{d}f}" for key, _, d in COLUMNS]
+            met = f"{a['requirements_met']} / {b['requirements_met']}"
+            head = f"{sim['result']['speed']:g} | {a['name']} ({a['command_deg']:g} deg)"
+            print(f"| {head} | " + " | ".join(cells) + f" | {met} |")
     print("\n| speed m/s | full-rudder turn deg/s | deg/s^2 | " + " | ".join(
         f"holding x{k:g} deg" for k in SCALES) + " |")  # fmt: skip
     print("|---|---|---|" + "---|" * len(SCALES))
@@ -215,19 +218,15 @@ def report(record: dict[str, Any]) -> None:
             print(f"| {kind} at {at:g} m/s | {one['wall_s']:.1f} | {one['cpu_s']:.1f} |")
 
 
-def _row(plant: str, speed: Any, sc: dict[str, Any]) -> None:
-    cells = [f"{sc[key]:.3g}" for key, _ in COLUMNS]
-    name = sc.get("scenario") or sc.get("name")
-    print(f"| {plant} | {speed} | {name} | " + " | ".join(cells) + f" | {sc['requirements_met']} |")
-
-
 def main() -> None:
+    """Run the steps, or with ``--report FILE`` print the tables of a saved record."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", help="the trials' folder (identify on A01-A09)")
     parser.add_argument("--vehicle", help="a vehicle file (skips identify)")
     parser.add_argument("--structure", help="identify this structure only (no selection)")
     parser.add_argument("--seed", type=int, default=0, help="tune's --seed")
-    parser.add_argument("--plant", default=f"{SIX_DOF}:make_plant", help="validate's --plant")
+    plant = f"{os.path.relpath(SIX_DOF)}:make_plant"
+    parser.add_argument("--plant", default=plant, help="validate's --plant")
     parser.add_argument(
         "--speeds", type=float, nargs="*", default=[1.0, 2.0],
         help="validate also at these speeds (m/s)",
@@ -239,7 +238,11 @@ def main() -> None:
     parser.add_argument("--logs", default="logs", help="folder of the runs")
     parser.add_argument("--workdir", default="logs", help="where the identified vehicle goes")
     parser.add_argument("--out", help="write every command's JSON and timing here")
+    parser.add_argument("--report", help="print the tables of a record --out saved, run nothing")
     args = parser.parse_args()
+    if args.report:
+        report(json.loads(Path(args.report).read_text()))
+        return
     record: dict[str, Any] = {"cpu": platform.processor() or platform.machine()}
     record["load_before"] = os.getloadavg()
     vehicle = identify(args, record)
