@@ -14,7 +14,7 @@ from toolbox.requirements.evaluate import (
     rows_violation,
     summary,
 )
-from toolbox.requirements.need import holding_p2p, p2p_need
+from toolbox.requirements.need import holding_p2p, p2p_need, reported_need
 from toolbox.requirements.settings import MODES, P2P_BASES, REQUIREMENTS, RequirementSettings
 
 __all__ = [
@@ -28,6 +28,7 @@ __all__ = [
     "holding_p2p",
     "p2p_need",
     "reasons",
+    "reported_need",
     "rows_violation",
     "summary",
 ]

@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -157,6 +157,17 @@ def p2p_need(
 ) -> float:
     """:func:`p2p_needs` of one plant ``model`` under ``scale`` times ``dist``."""
     return p2p_needs(settings, [model], dist, [scale])[0]
+
+
+def reported_need(
+    settings: RequirementSettings, model: SwayYawModel, dist: DisturbanceSettings
+) -> float:
+    """The holding need (deg) a scenario row reports as ``holding_rudder_p2p_deg``: the
+    one ``final_rudder_p2p_deg`` is counted beyond (:func:`p2p_need`: linear with
+    ``p2p_basis = "excess"``, nonlinear with ``"excess_exact"``), and the linear one for
+    information with ``"total"``."""
+    basis = settings.p2p_basis if settings.p2p_basis != "total" else "excess"
+    return p2p_need(replace(settings, p2p_basis=basis), model, dist)
 
 
 #: Ways to estimate the holding need from a recorded rudder (:func:`need_from_trace`).

@@ -33,7 +33,7 @@ from toolbox.requirements import (
     REQUIREMENTS,
     RequirementReport,
     evaluate_on_plant,
-    holding_p2p,
+    reported_need,
     summary,
 )
 from toolbox.sim.closed_loop import Trajectories
@@ -74,7 +74,8 @@ class SimulationResult:
         Per scenario: ``name``, ``command_deg``, ``diverged``, every metric of
         :data:`toolbox.sim.metrics.METRIC_NAMES` (deg, s, %), and the rudder's
         ``holding_rudder_p2p_deg`` (the peak-to-peak holding the heading against the
-        disturbance needs, :func:`toolbox.requirements.holding_p2p`) and
+        disturbance needs, the one the requirement counts beyond:
+        :func:`toolbox.requirements.reported_need`) and
         ``final_rudder_p2p_excess_deg`` (``final_rudder_p2p_deg`` minus it: the
         limit-cycle and noise part; negative when the rudder moves less than the
         disturbance needs).
@@ -257,7 +258,7 @@ def simulate(
     g = loop.default_gains[None, :] if gains is None else one_row(loop.law, gains, "simulate")
     loop = replace(loop, config=with_gains(cfg, loop.law.name, loop.law.gain_names, g[0]))
     trajs = simulate_scenarios(loop, g)
-    holding = holding_p2p(loop.model, cfg.disturbance)
+    holding = reported_need(cfg.requirements, loop.model, cfg.disturbance)
     rows = []
     for tr, metrics in zip(trajs, loop.metrics(trajs), strict=True):
         row: dict[str, Any] = {

@@ -23,7 +23,7 @@ from typing import Any
 from toolbox.config import Config
 from toolbox.errors import ConfigError
 from toolbox.plant.model import SwayYawModel
-from toolbox.requirements import p2p_need
+from toolbox.requirements import reported_need
 from toolbox.sim.setup import build_closed_loop
 from toolbox.sim.trace import Trace
 from toolbox.validation.design import resolve_design
@@ -169,7 +169,5 @@ def _need_rule(cfg: Config, need: str, method: str, disturbed: bool) -> NeedRule
     if need == "data":
         return NeedRule(method=method)
     dist = cfg.disturbance if disturbed else replace(cfg.disturbance, bias=0.0, amplitude=0.0)
-    req = cfg.requirements  # the model's need as the tuning counts it (linear or nonlinear)
-    basis = req.p2p_basis if req.p2p_basis.startswith("excess") else "excess"
-    model = SwayYawModel.from_settings(cfg.plant)
-    return NeedRule(value=p2p_need(replace(req, p2p_basis=basis), model, dist))
+    model = SwayYawModel.from_settings(cfg.plant)  # the need as simulate reports it
+    return NeedRule(value=reported_need(cfg.requirements, model, dist))
