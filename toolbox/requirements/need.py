@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -162,12 +162,13 @@ def p2p_need(
 def reported_need(
     settings: RequirementSettings, model: SwayYawModel, dist: DisturbanceSettings
 ) -> float:
-    """The holding need (deg) a scenario row reports as ``holding_rudder_p2p_deg``: the
-    one ``final_rudder_p2p_deg`` is counted beyond (:func:`p2p_need`: linear with
-    ``p2p_basis = "excess"``, nonlinear with ``"excess_exact"``), and the linear one for
-    information with ``"total"``."""
-    basis = settings.p2p_basis if settings.p2p_basis != "total" else "excess"
-    return p2p_need(replace(settings, p2p_basis=basis), model, dist)
+    """The holding need (deg) reported beside a design's rudder peak-to-peak: the one
+    the requirement counts (:func:`holding_p2p_exact` with ``p2p_basis =
+    "excess_exact"``), else the linear :func:`holding_p2p` (also under ``total``,
+    where it is information only)."""
+    if settings.p2p_basis == "excess_exact":
+        return p2p_need(settings, model, dist)
+    return holding_p2p(model, dist)
 
 
 #: Ways to estimate the holding need from a recorded rudder (:func:`need_from_trace`).

@@ -74,8 +74,8 @@ class SimulationResult:
         Per scenario: ``name``, ``command_deg``, ``diverged``, every metric of
         :data:`toolbox.sim.metrics.METRIC_NAMES` (deg, s, %), and the rudder's
         ``holding_rudder_p2p_deg`` (the peak-to-peak holding the heading against the
-        disturbance needs, the one the requirement counts beyond:
-        :func:`toolbox.requirements.reported_need`) and
+        disturbance needs, :func:`toolbox.requirements.reported_need`: the nonlinear
+        plant's with ``p2p_basis = "excess_exact"``, else the linear one) and
         ``final_rudder_p2p_excess_deg`` (``final_rudder_p2p_deg`` minus it: the
         limit-cycle and noise part; negative when the rudder moves less than the
         disturbance needs).
