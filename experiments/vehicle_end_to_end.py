@@ -174,6 +174,18 @@ def validate(args: argparse.Namespace, res: dict[str, Any], record: dict[str, An
         save(args, record)
 
 
+def certify(args: argparse.Namespace, res: dict[str, Any], record: dict[str, Any]) -> None:
+    """``sosmc certify --from-run RUN --gains G --seed S``: the certificate on another
+    stream (``--certify-seed``; skipped without it)."""
+    if args.certify_seed is None:
+        return
+    gains = ",".join(repr(float(g)) for g in res["best"].values())
+    argv = ["certify", "--from-run", res["run_dir"], "--gains", gains, "--no-record"]
+    argv += ["--seed", str(args.certify_seed), "--json", "--logs", args.logs]
+    data, wall, cpu = run(argv)
+    record["certify"] = {"wall_s": wall, "cpu_s": cpu, "result": data}
+
+
 def save(args: argparse.Namespace, record: dict[str, Any]) -> None:
     """``--out``: everything so far (written after every step, so an interrupted run
     keeps what it measured)."""
@@ -187,6 +199,13 @@ def report(record: dict[str, Any]) -> None:
     cert = res["certificate"]
     print(f"design {res['best']}, J in sample {res['cost']:.4g} deg")
     print(f"deployable {res['deployable']}: {res['deployable_reasons']}")
+    if "certify" in record:
+        other = record["certify"]["result"]
+        other = other.get("certificate", other)
+        print(
+            f"certify --seed {other['seed']}: {other['violations']} of {other['plants']} plants "
+            f"violate, bound {other['violation_rate_upper']:.4f}, deployable {other['deployable']}"
+        )
     print(
         f"certificate: {cert['violations']} of {cert['plants']} plants violate "
         f"({cert['cases']} cases), bound {cert['violation_rate_upper']:.4f} at "
@@ -209,7 +228,7 @@ def report(record: dict[str, Any]) -> None:
         turn = f"{c['turn_rate_deg_s']:.2f} | {c['turn_accel_deg_s2']:.2f}"
         print(f"| {c['speed']:.3g} | {turn} | {held} |")
     print("\n| command | wall s | CPU s |\n|---|---|---|")
-    for name in ("identify", "tune"):
+    for name in ("identify", "tune", "certify"):
         if name in record:
             print(f"| {name} | {record[name]['wall_s']:.1f} | {record[name]['cpu_s']:.1f} |")
     for kind in ("simulate", "validate"):
@@ -235,6 +254,7 @@ def main() -> None:
         "--disturbance-scale", type=float, nargs=2, default=(0.0, 1.0),
         help="the box's factor on the disturbance (default 0 1: up to the nominal one)",
     )  # fmt: skip
+    parser.add_argument("--certify-seed", type=int, help="certify the design again on this seed")
     parser.add_argument("--logs", default="logs", help="folder of the runs")
     parser.add_argument("--workdir", default="logs", help="where the identified vehicle goes")
     parser.add_argument("--out", help="write every command's JSON and timing here")
@@ -251,6 +271,7 @@ def main() -> None:
     res = tune(args, vehicle, record)
     save(args, record)
     validate(args, res, record)
+    certify(args, res, record)
     record["load_after"] = os.getloadavg()
     save(args, record)
     report(record)
