@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 from toolbox.config_io import require
 from toolbox.control.base import Array, HeadingLaw, NominalModel
@@ -64,7 +65,9 @@ def speed_parts(s: ControllerSettings, model: SwayYawModel) -> tuple[float, floa
     speed-independent damping terms (``Yv``, ``Yr``, ``Nv``, ``Nr``).
     """
     c = model.coefficients
-    fixed = {name: 0.0 for name in LINEAR_PARTS.values() if getattr(c, name, 0.0) != 0.0}
+    fixed: dict[str, Any] = {
+        name: 0.0 for name in LINEAR_PARTS.values() if getattr(c, name, 0.0) != 0.0
+    }
     if not fixed:
         return None
     full = model.paper_form
