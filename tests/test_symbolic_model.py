@@ -10,10 +10,10 @@ import scipy.linalg
 from toolbox.config import Config
 from toolbox.control.base import Measurement, NominalModel, Reference
 from toolbox.control.sosmc import SuperTwisting
+from toolbox.ops.symbolic import CASADI
 from toolbox.plant.model import SwayYawModel, rhs
 from toolbox.symbolic.lyapunov import lyapunov_derivative, phi_max
 from toolbox.symbolic.model import derive_sliding
-from toolbox.symbolic.ops import CASADI
 
 
 @pytest.fixture(scope="module")

@@ -28,8 +28,8 @@ from typing import Any
 
 from toolbox.arrays import real_number
 from toolbox.config_io import require_real
-from toolbox.control.ops import NUMPY, Ops
 from toolbox.errors import ConfigError
+from toolbox.ops.numeric import NUMPY, Ops
 from toolbox.plant.params import RUDDER_MAX_DEG, PlantSettings
 
 #: Largest position limit of a fin, rad (the plant's ``rudder_max_deg`` range).

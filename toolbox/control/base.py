@@ -27,8 +27,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from toolbox.arrays import real_array
 from toolbox.control.gains import GainSpec, HasGains, check_gain_range, names_of
-from toolbox.control.ops import NUMPY, Ops, ssa_numpy
 from toolbox.errors import ConfigError
+from toolbox.ops.numeric import NUMPY, Ops, ssa_numpy
 from toolbox.plant.model import PaperForm
 
 Array = NDArray[np.float64]

@@ -48,7 +48,6 @@ from toolbox.control.factory import build_law
 from toolbox.control.fosmc import DEFAULT_SWITCHING
 from toolbox.control.gains import gains_to_dict
 from toolbox.control.nominal import nominal_for
-from toolbox.control.ops import SCALAR
 from toolbox.control.sample import (
     INPUT_UNITS,
     INPUTS,
@@ -60,6 +59,7 @@ from toolbox.control.sample import (
 )
 from toolbox.control.settings import PERIOD_RANGE
 from toolbox.errors import ConfigError
+from toolbox.ops.numeric import SCALAR
 
 if TYPE_CHECKING:
     from toolbox.config import Config

@@ -35,8 +35,8 @@ from toolbox.control.base import (
     tracking_errors,
 )
 from toolbox.control.gains import GainSpec, names_of
-from toolbox.control.ops import NUMPY, Ops
 from toolbox.control.schedule import check_design, scheduled
+from toolbox.ops.numeric import NUMPY, Ops
 
 SWITCHING = ("sign", "sat", "tanh")
 #: The one default switching function (the law's and ``[controller.fosmc]``'s).

@@ -38,13 +38,13 @@ from toolbox.control.base import (
     tracking_errors,
 )
 from toolbox.control.gains import GainSpec, names_of
-from toolbox.control.ops import NUMPY, Ops
 from toolbox.control.schedule import (
     check_design,
     check_feedforward,
     feedforward_rudder,
     scheduled,
 )
+from toolbox.ops.numeric import NUMPY, Ops
 
 #: The gains of the PID law, in column order.
 PID_GAINS = (

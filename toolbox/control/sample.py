@@ -28,7 +28,7 @@ from typing import Any
 from toolbox.control.actuator import Actuator
 from toolbox.control.base import HeadingLaw, Measurement, NominalModel, Reference
 from toolbox.control.nominal import law_at_speed
-from toolbox.control.ops import Ops
+from toolbox.ops.numeric import Ops
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 
 #: The step's inputs, in the order of ``HeadingController.step`` and ``hc_step``.
@@ -146,7 +146,7 @@ def sample_function(
     """
     import casadi as ca
 
-    from toolbox.symbolic.ops import CASADI
+    from toolbox.ops.symbolic import CASADI
 
     names = parameter_names(law, scaled, parts)
     n_g, nz = len(law.gain_names), max(1, law.n_states)

@@ -34,7 +34,7 @@ from toolbox.control.base import (
     tracking_errors,
 )
 from toolbox.control.gains import GainSpec, names_of
-from toolbox.control.ops import NUMPY, Ops
+from toolbox.ops.numeric import NUMPY, Ops
 
 #: Discretisations of the twisting term (``[controller.sosmc] discretisation``).
 DISCRETISATIONS: tuple[str, ...] = ("explicit", "implicit")
@@ -101,7 +101,7 @@ class SuperTwisting:
     ) -> tuple[Any, Any, dict[str, Any]]:
         """The law for gain columns ``g = (lam, mu1, mu2, wt)`` and state ``z0 = nu``.
 
-        Written once for any :class:`~toolbox.control.ops.Ops` backend (numpy
+        Written once for any :class:`~toolbox.ops.numeric.Ops` backend (numpy
         arrays of shape (B,), or CasADi symbols); returns ``(delta_c, nu_next, aux)``.
         """
         lam, mu1, mu2, wt = g[0], g[1], g[2], g[3]
@@ -150,7 +150,7 @@ def implicit_twisting(
 
     Then ``U_st = nu_k - (mu2 y + h mu1) sigma`` and ``nu_{k+1} = nu_k - h mu1 sigma``
     (Acary and Brogliato 2010; Brogliato, Polyakov and Efimov 2020). Written for
-    any :class:`~toolbox.control.ops.Ops` backend, branch-free.
+    any :class:`~toolbox.ops.numeric.Ops` backend, branch-free.
 
     Parameters
     ----------

@@ -54,7 +54,7 @@ def prefilter_function(limited: bool = False) -> ca.Function:
     """``(x[3], cmd[1], m[12]) -> x_next[3]``: :func:`prefilter_step` with ``m`` the
     entries of ``Ad`` (row by row) and ``Bd``; ``limited``: ``m[14]``, its last two
     the rate and acceleration limits."""
-    from toolbox.symbolic.ops import CASADI
+    from toolbox.ops.symbolic import CASADI
 
     x, cmd, m = ca.SX.sym("x", 3), ca.SX.sym("cmd", 1), ca.SX.sym("m", 14 if limited else 12)
     Ad = [[m[3 * i + j] for j in range(3)] for i in range(3)]

@@ -28,8 +28,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.identification.family import PARAMETERS, normalised_plant
+from toolbox.ops.symbolic import CASADI
 from toolbox.plant.model import rk4
-from toolbox.symbolic.ops import CASADI
 
 Array = NDArray[np.float64]
 #: States (v, r, psi, delta) and step inputs (delta_c, U, dt, delta_max).

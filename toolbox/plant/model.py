@@ -25,7 +25,7 @@ through the relative sway velocity ``v_r = v - V_c sin(beta_c - psi)`` in the
 hydrodynamic (damping and lift) terms; inertia acts on ``v``.
 
 :func:`rhs` (and :func:`rk4` on it) is written once against an operation bundle
-(:class:`~toolbox.control.ops.Ops`), so the same code evaluates numpy arrays and
+(:class:`~toolbox.ops.numeric.Ops`), so the same code evaluates numpy arrays and
 CasADi symbols: one source of truth for the numpy simulator, the compiled kernel,
 the linearisation, the python-control system and the symbolic stability checks.
 It reads the plant's numbers from :class:`~toolbox.plant.parameters.PlantParameters`
@@ -45,8 +45,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.config_io import require_finite, require_real
-from toolbox.control.ops import NUMPY, Ops
 from toolbox.errors import ConfigError
+from toolbox.ops.numeric import NUMPY, Ops
 from toolbox.plant.coefficients import Coefficients, load_coefficients
 from toolbox.plant.parameters import PlantParameters, hull_products
 from toolbox.plant.params import PlantSettings

@@ -26,8 +26,8 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from toolbox.control.ops import NUMPY, Ops
 from toolbox.errors import ConfigError
+from toolbox.ops.numeric import NUMPY, Ops
 from toolbox.plant.model import STATE_NAMES, PaperForm, SwayYawModel, rhs
 
 Array = NDArray[np.float64]
@@ -104,7 +104,7 @@ def linear_model(
     """
     import casadi as ca
 
-    from toolbox.symbolic.ops import CASADI
+    from toolbox.ops.symbolic import CASADI
 
     x_op, u_op = straight_ahead(sys, sys.nstates)
     x, u = ca.SX.sym("x", sys.nstates), ca.SX.sym("u", sys.ninputs)

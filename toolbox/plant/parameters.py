@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from toolbox.control.actuator import servo_rate
-from toolbox.control.ops import NUMPY, Ops
+from toolbox.ops.numeric import NUMPY, Ops
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.control.base import HeadingLaw, Measurement, Reference, initial_state
-from toolbox.control.ops import NUMPY, Ops
+from toolbox.ops.numeric import NUMPY, Ops
 from toolbox.plant.model import PlantState, SwayYawModel, rk4
 from toolbox.plant.parameters import PlantParameters
 from toolbox.sim.signals import ScenarioSignals

@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.config_io import require, require_real
-from toolbox.control.ops import SCALAR, Ops
 from toolbox.errors import ConfigError
+from toolbox.ops.numeric import SCALAR, Ops
 
 Array = NDArray[np.float64]
 KINDS = ("step", "staircase", "sine")

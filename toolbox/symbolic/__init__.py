@@ -2,7 +2,7 @@
 
 :mod:`toolbox.symbolic.model` builds the plant and the sliding-variable derivatives from
 :func:`toolbox.plant.model.rhs` and the law's own ``control`` on SX symbols (with the
-CasADi operation bundle of :mod:`toolbox.symbolic.ops`),
+CasADi operation bundle of :mod:`toolbox.ops.symbolic`),
 :mod:`toolbox.symbolic.lyapunov` the Moreno-Osorio quadratic Lyapunov function,
 :mod:`toolbox.symbolic.envelope` the operating envelope and
 :mod:`toolbox.symbolic.conditions` the bound ``Phi = sup |a_dot|`` and the checks,

@@ -21,7 +21,7 @@ from dataclasses import replace
 import casadi as ca
 import sympy as sp
 
-from toolbox.symbolic.ops import CASADI
+from toolbox.ops.symbolic import CASADI
 from toolbox.symbolic.sx_replay import Program, replay
 
 #: The CasADi bundle with ``ssa`` the identity: the expressions on ``|e| < pi``.

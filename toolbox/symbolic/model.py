@@ -1,7 +1,7 @@
 """CasADi (SX) expressions of the plant and of the super-twisting sliding dynamics.
 
 The expressions are built by calling the simulator's own code on SX symbols with
-the CasADi operation bundle (:data:`toolbox.symbolic.ops.CASADI`): the plant is
+the CasADi operation bundle (:data:`toolbox.ops.symbolic.CASADI`): the plant is
 :func:`toolbox.plant.model.rhs`, and ``x``, ``U_eq`` and ``U_st`` come from
 :meth:`toolbox.control.sosmc.SuperTwisting.control` (one source of truth).
 
@@ -38,11 +38,11 @@ from dataclasses import dataclass, replace
 import casadi as ca
 
 from toolbox.control.base import Measurement, NominalModel, Reference
-from toolbox.control.ops import Ops
 from toolbox.control.sosmc import SuperTwisting
+from toolbox.ops.numeric import Ops
+from toolbox.ops.symbolic import CASADI
 from toolbox.plant.model import SwayYawModel, rhs
 from toolbox.plant.parameters import PlantParameters
-from toolbox.symbolic.ops import CASADI
 
 #: Names (in order) of the envelope variables of :attr:`SlidingDerivation.w`.
 ENVELOPE_VARIABLES: tuple[str, ...] = (

@@ -22,6 +22,7 @@ import math
 import casadi as ca
 
 from toolbox.control.base import HeadingLaw, Measurement, Reference
+from toolbox.ops.symbolic import CASADI, ssa_sx
 from toolbox.plant.model import rk4
 from toolbox.plant.parameters import PlantParameters
 from toolbox.sim.closed_loop import divergence_flag
@@ -34,7 +35,6 @@ from toolbox.sim.compiled.plants import (
     symbolic_plant,
     with_law_values,
 )
-from toolbox.symbolic.ops import CASADI, ssa_sx
 
 SX = ca.SX
 DEG = 180.0 / math.pi

@@ -1,7 +1,7 @@
 """The heading-control laws, built with CasADi SX operations.
 
 The laws of :mod:`toolbox.control` are written once against an
-:class:`~toolbox.control.ops.Ops` bundle; :data:`toolbox.symbolic.ops.CASADI` is the
+:class:`~toolbox.ops.numeric.Ops` bundle; :data:`toolbox.ops.symbolic.CASADI` is the
 CasADi one, so the compiled kernel evaluates the very same law, operation by
 operation, and reproduces the numpy reference path to rounding. ``meas`` is ``(psi, r, beta)``
 and ``ref`` is ``(psi_d, psi_d_dot, psi_d_ddot)``, radians and seconds.
@@ -16,7 +16,7 @@ import casadi as ca
 from toolbox.control.base import HeadingLaw, Measurement, Reference
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError
-from toolbox.symbolic.ops import CASADI
+from toolbox.ops.symbolic import CASADI
 
 SX = ca.SX
 #: Laws the compiled kernel implements (``law.name``): every registered law, as the

@@ -1,4 +1,4 @@
-"""The CasADi SX operation bundle (:class:`~toolbox.control.ops.Ops`).
+"""The CasADi SX operation bundle (:class:`~toolbox.ops.numeric.Ops`).
 
 With :data:`CASADI` the plant, the divergence rule and the control laws build
 symbolic expressions from the very code that runs numpy batches: the compiled
@@ -15,7 +15,7 @@ import sys
 
 import casadi as ca
 
-from toolbox.control.ops import Ops
+from toolbox.ops.numeric import Ops
 
 SX = ca.SX
 #: Largest finite double; ``|x| <= _BIG`` fails for infinities and NaN.

@@ -4,7 +4,7 @@ The plant (:func:`toolbox.plant.model.rhs`, :func:`toolbox.plant.model.rk4`), th
 divergence rule (:func:`toolbox.sim.closed_loop.divergence_flag`) and the laws in
 :mod:`toolbox.control` are written once against an :class:`Ops` bundle:
 :data:`NUMPY` runs them on batches of candidates (arrays of shape (B,)) or on
-scalars, and :data:`toolbox.symbolic.ops.CASADI` builds the same code on CasADi SX
+scalars, and :data:`toolbox.ops.symbolic.CASADI` builds the same code on CasADi SX
 symbols, operation for operation, for the compiled kernel and the symbolic analysis.
 """
 
