@@ -1,6 +1,6 @@
 """Benchmark of the recording layer: write and read 1,000,000 samples.
 
-The measurement is :func:`toolbox.recording.benchmark.run_benchmark` (also
+The measurement is :func:`toolbox.bench.recording.run_benchmark` (also
 ``sosmc bench --logging``): one ``/controller/state`` message per sample
 (timestamp, scenario and 8 float64 fields) in four scenarios, written with
 ``RunRecorder`` (MCAP + RRD) and read back into pandas with the toolbox's
@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from toolbox.recording.benchmark import run_benchmark
+from toolbox.bench.recording import run_benchmark
 
 READERS = (
     ("toolbox `load_topic` (column decoder, CRC check, sort)", "log_read_s", "load_topic"),

@@ -22,15 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
-from toolbox.config import Config
-from toolbox.sim.compiled.backend import CompiledSimulator
-from toolbox.sim.compiled.benchmark import (
+from toolbox.bench.simulator import (
     bench_gains,
     bench_loop,
     best_time,
     format_rate,
     run_benchmark,
 )
+from toolbox.config import Config
+from toolbox.sim.compiled.backend import CompiledSimulator
 
 FLAG_SETS: tuple[tuple[str, ...], ...] = (
     ("-O2", "-march=native", "-ffp-contract=off"),

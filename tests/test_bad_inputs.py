@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from toolbox.bench.synthetic import record_synthetic_run
 from toolbox.cli import main
-from toolbox.recording.synthetic import record_synthetic_run
 
 LONG = "x" * 300
 

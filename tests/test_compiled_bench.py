@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
+from toolbox.bench.bound import bound_command, bound_rate, build_bound
 from toolbox.cli import main
 from toolbox.sim.compiled import find_compiler
-from toolbox.sim.compiled.bound import bound_command, bound_rate, build_bound
 
 TINY = ("--candidates", "3", "--steps", "40", "--repeats", "1")
 TINY_PC = ("--pc-candidates", "1", "--pc-steps", "20")

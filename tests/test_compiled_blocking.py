@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from toolbox.bench.bound import bound_command
+from toolbox.bench.simulator import bench_loop, run_benchmark
 from toolbox.config import Config
 from toolbox.errors import ConfigError
 from toolbox.sim.compiled import CompiledSimulator, find_compiler
 from toolbox.sim.compiled import blocking as blocking_module
 from toolbox.sim.compiled import targets as targets_module
-from toolbox.sim.compiled.benchmark import bench_loop, run_benchmark
-from toolbox.sim.compiled.bound import bound_command
 from toolbox.sim.compiled.build import build_kernel
 from toolbox.sim.compiled.inputs import initial_states, step_inputs
 from toolbox.sim.compiled.kernel import GROUPED_ROWS, INPUT_ROWS
@@ -103,9 +103,7 @@ def test_bound_is_built_for_the_target(tmp_path: Path) -> None:
 
 @needs_compiler
 def test_a_target_this_cpu_lacks_is_compiled_not_run(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(
-        "toolbox.sim.compiled.benchmark.missing_cpu_flags", lambda isa: ("avx512f",)
-    )
+    monkeypatch.setattr("toolbox.bench.simulator.missing_cpu_flags", lambda isa: ("avx512f",))
     rep = run_benchmark(Config(), candidates=3, steps=20, repeats=1, target="avx2")
     assert rep["ran"] is False and "avx512f" in rep["not_run_reason"]
     assert rep["target"] == "avx2" and rep["vector_width"] % 4 == 0 and rep["cpu"]

@@ -18,13 +18,13 @@ import numpy as np
 import pytest
 from conftest import law_config
 
+from toolbox.bench.simulator import bench_loop
 from toolbox.campaign.robustness import ensemble_plants
 from toolbox.errors import ConfigError
 from toolbox.sim.compiled import build as build_module
 from toolbox.sim.compiled import find_compiler
 from toolbox.sim.compiled import source as source_module
 from toolbox.sim.compiled import targets as targets_module
-from toolbox.sim.compiled.benchmark import bench_loop
 from toolbox.sim.compiled.inputs import initial_states, step_inputs
 from toolbox.sim.compiled.plants import PlantStructure, case_matrix, resolve_cases
 from toolbox.sim.setup import ClosedLoop

@@ -21,7 +21,7 @@ from toolbox import APP_ID
 RECORD = """
 import sys
 from toolbox.recording.rerun_process import NATIVE_MODULE
-from toolbox.recording.synthetic import record_synthetic_run
+from toolbox.bench.synthetic import record_synthetic_run
 rec = record_synthetic_run(sys.argv[1], ["setpoint1", "setpoint2"], duration=1.0)
 print(rec.run_id, type(rec._rerun).__name__, NATIVE_MODULE in sys.modules)
 """

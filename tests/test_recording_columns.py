@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 from mcap.writer import IndexType, Writer
 
+from toolbox.bench.synthetic import record_synthetic_run
 from toolbox.recording import load_topic, mcap_columns, mcap_read
 from toolbox.recording.schema import SchemaBuilder
-from toolbox.recording.synthetic import record_synthetic_run
 from toolbox.recording.wire import join_rows, message_pieces, total_lengths
 from toolbox.recording.wire_decode import Buffer, decode_messages, layout_fields
 

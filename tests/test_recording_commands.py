@@ -13,9 +13,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from toolbox import APP_ID
+from toolbox.bench.synthetic import record_synthetic_run, scenario_signals
 from toolbox.errors import LogReadError, ToolboxError
 from toolbox.recording import find_mcap_files, load_topic
-from toolbox.recording.synthetic import record_synthetic_run, scenario_signals
 
 COMMANDS = {"runs": "runs", "query": "query", "replay": "replay", "compare-runs": "compare_runs"}
 

@@ -9,10 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from toolbox.bench.synthetic import record_synthetic_run
 from toolbox.cli import main
 from toolbox.recording import DamagedRunWarning, load_run, runs_table
 from toolbox.recording.mcap_columns import _message_index, read_summary
-from toolbox.recording.synthetic import record_synthetic_run
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from toolbox.bench.synthetic import record_synthetic_run
 from toolbox.recording import (
     DamagedRunWarning,
     LogReadWarning,
@@ -23,7 +24,6 @@ from toolbox.recording import (
     load_topic,
     runs_table,
 )
-from toolbox.recording.synthetic import record_synthetic_run
 
 #: A child that records /controller/state in batches of 50 samples, says where
 #: its run is after batch ``STOP``, then waits (or keeps writing) to be signalled.

@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from toolbox.bench.synthetic import SIM_TOPICS, record_synthetic_run, scenario_signals
 from toolbox.errors import LogReadError, ToolboxError
 from toolbox.recording import find_mcap_files, load_run, load_runs, load_topic, runs_table
-from toolbox.recording.synthetic import SIM_TOPICS, record_synthetic_run, scenario_signals
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,8 @@ from mcap_protobuf.decoder import DecoderFactory
 from rerun.chunk import McapReader, RrdReader
 
 from toolbox import APP_ID
+from toolbox.bench.synthetic import record_synthetic_run
 from toolbox.recording import RunRecorder, load_run, read_run_info
-from toolbox.recording.synthetic import record_synthetic_run
 
 EDGE = np.array([0.0, -0.0, 1e-300, -1.7976931348623157e308, np.pi, 1.0 / 3.0, 5e-324, 2.5])
 

@@ -70,7 +70,7 @@ def _check(args: argparse.Namespace) -> None:
         if getattr(args, name) < 1:
             raise ConfigError(f"--{name.replace('_', '-')} must be >= 1")
     if args.bound is not None:
-        from toolbox.sim.compiled.bound import bound_command
+        from toolbox.bench.bound import bound_command
 
         bound_command(Path(args.bound))  # readable, with a gcc line, before any timing
     if args.logging:
@@ -80,7 +80,7 @@ def _check(args: argparse.Namespace) -> None:
 
 def rows(rep: dict[str, Any]) -> list[list[str]]:
     """Table rows: path, candidates x steps, throughput, speed-up over python-control."""
-    from toolbox.sim.compiled.benchmark import format_rate
+    from toolbox.bench.simulator import format_rate
 
     pc = rep["python_control_steps_per_s"]
     grid = f"{rep['candidates']} x {rep['steps']}"
@@ -131,8 +131,8 @@ def _not_run_line(rep: dict[str, Any]) -> str:
 
 def _run_logging(args: argparse.Namespace) -> int:
     """``sosmc bench --logging``."""
+    from toolbox.bench.recording import run_benchmark
     from toolbox.commands.common import format_table, print_json
-    from toolbox.recording.benchmark import run_benchmark
 
     rep = run_benchmark(args.samples, args.repeats)
     if args.json:
@@ -149,13 +149,13 @@ def _run_logging(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Measure and print the benchmark as a table or JSON."""
+    from toolbox.bench.simulator import run_benchmark
     from toolbox.commands.common import (
         check_trace_memory,
         config_from_args,
         format_table,
         print_json,
     )
-    from toolbox.sim.compiled.benchmark import run_benchmark
 
     _check(args)
     if args.logging:

@@ -30,13 +30,13 @@ from typing import Any
 
 import numpy as np
 
+from toolbox.bench.bound import build_bound, one_thread_and_bound
 from toolbox.campaign.robustness import ensemble_plants
 from toolbox.config import Config
 from toolbox.control.base import Measurement, Reference
 from toolbox.plant.model import rk4
 from toolbox.sim.closed_loop import simulate
 from toolbox.sim.compiled.backend import CompiledSimulator
-from toolbox.sim.compiled.bound import build_bound, one_thread_and_bound
 from toolbox.sim.compiled.build import DEFAULT_FLAGS, build_kernel, compile_flags, find_compiler
 from toolbox.sim.compiled.targets import (
     cpu_name,

@@ -2,7 +2,7 @@
 
 A sample is one ``/controller/state`` message (timestamp, scenario and the 8
 float64 fields of the widest simulation topic), with smooth synthetic values
-(:mod:`toolbox.recording.synthetic`) in four scenarios. :func:`run_benchmark`
+(:mod:`toolbox.bench.synthetic`) in four scenarios. :func:`run_benchmark`
 times, in one process and one run,
 
 * writing with :class:`~toolbox.recording.recorder.RunRecorder` (MCAP + RRD),
@@ -29,12 +29,12 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
 
+from toolbox.bench.synthetic import scenario_signals
 from toolbox.recording.mcap_columns import forget_checked
 from toolbox.recording.mcap_writer import McapRunWriter
 from toolbox.recording.query import load_topic
 from toolbox.recording.recorder import RunRecorder
 from toolbox.recording.schema import SchemaBuilder
-from toolbox.recording.synthetic import scenario_signals
 
 TOPIC = "/controller/state"
 FIELDS = ("e", "e_dot", "x", "nu", "u_eq", "u_st", "delta_c", "delta_c_sat")
