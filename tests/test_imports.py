@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -51,3 +52,17 @@ def test_building_the_parser_imports_nothing_heavy() -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "", f"build_parser imported {proc.stdout.strip()}"
+
+
+def test_the_layer_contracts_hold() -> None:
+    """The import-linter contracts of pyproject.toml (docs/architecture.md's layer
+    order): the operation bundles at the bottom, benchmarks and the command line on
+    top, models and laws without the config, recording without the laws."""
+    root = Path(__file__).resolve().parents[1]
+    lint = Path(sys.executable).with_name("lint-imports")
+    done = subprocess.run(
+        [str(lint), str(root / "pyproject.toml"), "--no-cache"],
+        cwd=root, capture_output=True, text=True, check=False, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-2000:]
+    assert "0 broken" in done.stdout
