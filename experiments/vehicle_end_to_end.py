@@ -33,8 +33,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from toolbox.identification.vehicle import VehicleModel, load_vehicle
-from toolbox.plant.uncertainty import HYDRO, RUDDER
+from toolbox.identification.vehicle import load_vehicle
 
 HERE = Path(__file__).resolve().parent
 SIX_DOF = HERE / "plants" / "remus100_6dof.py"
@@ -108,40 +107,19 @@ def capability(vehicle: Path, speeds: tuple[float, ...]) -> list[dict[str, Any]]
     return rows
 
 
-def relative_width(vehicle: VehicleModel, names: tuple[str, ...]) -> float:
-    """Largest relative half-width ``max |bound / estimate - 1|`` of the identified
-    intervals of ``names`` (those the file bounds and the data determine: an interval
-    that contains 0 says nothing relative)."""
-    widths = [0.0]
-    for name in names:
-        if name not in vehicle.coefficient_box:
-            continue
-        est, (lo, hi) = getattr(vehicle.coefficients, name), vehicle.coefficient_box[name]
-        if est != 0.0 and lo * hi > 0.0:
-            widths.append(max(abs(lo / est - 1.0), abs(hi / est - 1.0)))
-    return max(widths)
-
-
 def box_config(args: argparse.Namespace, vehicle: Path, record: dict[str, Any]) -> Path:
-    """The ``[uncertainty]`` box of the identified vehicle, as a config file for ``--config``.
+    """The run's ``[uncertainty]`` beside the vehicle's own box, as a file for ``--config``.
 
-    ``coef_scale`` and ``rudder_scale`` take the widest relative 95 % interval of
-    the hydrodynamic and of the rudder coefficients (a box holding every interval
-    of the classic coefficients; the added masses, given, get the same spread);
-    the speed range is the file's (``--vehicle`` applies it); the disturbance
-    factor is ``--disturbance-scale``.
+    ``--vehicle`` sets the identified box (every identified coefficient in its 95 %
+    interval, ``coefficient_box``; the rudder factor from ``Nuu_delta``'s; the
+    speed range of the trials); the disturbance the design must hold is not the
+    vehicle's to say: ``--disturbance-scale``.
     """
-    v = load_vehicle(vehicle)
-    hydro, rudder = relative_width(v, HYDRO), relative_width(v, RUDDER)
-    box = {
-        "coef_scale": [round(1.0 - hydro, 4), round(1.0 + hydro, 4)],
-        "rudder_scale": [round(1.0 - rudder, 4), round(1.0 + rudder, 4)],
-        "disturbance_scale": list(args.disturbance_scale),
-    }
     path = Path(args.workdir) / "box.toml"
-    lines = ["[uncertainty]", *(f"{k} = {v!r}" for k, v in box.items())]
-    path.write_text("\n".join(lines) + "\n")
-    record["box"] = {**box, "speed_range": list(v.speed_range), "file": str(path)}
+    scale = list(args.disturbance_scale)
+    path.write_text(f"[uncertainty]\ndisturbance_scale = {scale!r}\n")
+    v = load_vehicle(vehicle)
+    record["box"] = {"disturbance_scale": scale, "speed_range": list(v.speed_range)}
     return path
 
 
