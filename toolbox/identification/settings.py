@@ -86,6 +86,12 @@ class IdentificationSettings:
         In the final fit, fit each trial's initial state (nuisance parameters;
         else it is the trial's first sample, whose noise then biases the fit a
         little).
+    speed_offset : bool
+        In the final fit, with ``speed_window = inf`` (each trial's speed its
+        measured mean), fit each trial's speed offset as a nuisance parameter
+        with the prior sd ``sigma_u / sqrt(N)`` (errors in variables: the mean's
+        own error then widens the intervals instead of biasing the estimates).
+        Ignored for other windows.
     level : float
         Coverage of the reported intervals (and of the ``[uncertainty]`` box).
     lags : int
