@@ -146,12 +146,10 @@ def test_the_mixed_comparison_check_fails_on_a_doctored_summary() -> None:
 def test_engineering_profile_campaign_ranks_feasibility_first(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # a run the vehicle can settle in (the engineering profile refuses one it cannot)
-    feasible = (
-        CONFIG.replace("duration = 3.0", "duration = 5.0") + "[metrics]\nsteady_window = 1.0\n"
-    )
-    budget = CAMPAIGN.replace("quick_budget = 60", "quick_budget = 80")  # 4 restarts of 2N = 20
-    (tmp_path / "c.toml").write_text(feasible + budget)
+    # one run per task: 60 FEs cannot be split over the profile's 4 screened restarts
+    extra = "[robust]\nscreen_members = 0\n[metrics]\nsteady_window = 0.5\n"  # a 3 s step
+    extra += "[certificate]\nplants = 0\n"  # the binomial minimum (90): a fast test
+    (tmp_path / "c.toml").write_text(CONFIG + CAMPAIGN + extra)
     args = ["campaign", "--quick", "--json", "--profile", "engineering", "--space", "paper"]
     args += ["--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "camp")]
     assert main(args) == 0
@@ -195,3 +193,16 @@ def test_quick_campaign_with_a_budget_ladder_reports_every_rung(
     assert f"| 40 | SAR | {st['feasible']}/{st['n']} | {cells} |" in table
     assert "| 60 | RANDOM (calibration) |" in table
     assert rep["tasks"]["total"] == 2 * 3 * 2 + 1  # two budgets x three names x two seeds, a draw
+
+
+def test_a_budget_the_screened_restarts_cannot_split_is_refused_up_front(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The engineering profile splits every run over 4 screened restarts: 100 FEs give
+    25 each, below SAR's first batch (40); refused before any task or folder."""
+    logs = tmp_path / "logs"
+    argv = ["campaign", "--quick", "--profile", "engineering", "--budget", "100"]
+    assert main([*argv, "--logs", str(logs)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "robust.screen_restarts = 4" in err
+    assert "sar's initial population (40)" in err and not logs.exists()
