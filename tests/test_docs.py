@@ -4,8 +4,9 @@
 (``experiments/config_docs.py``) and must be current, with a row for every key;
 every ``sosmc COMMAND`` README.md and docs/*.md name is a command, every option
 given to it is one of its options, every other ``--option`` is one of a command
-or an experiment script (or of the few other tools the pages quote), and every
-``[section] key`` and ``section.key`` is a key of the config.
+or an experiment script (or of the few other tools the pages quote), every
+``[section] key`` and ``section.key`` is a key of the config, and every file named
+by its path exists.
 """
 
 from __future__ import annotations
@@ -154,3 +155,19 @@ def test_results_page_came_from_the_current_default_config() -> None:
     assert found.group(1) == config_hash(to_dict(Config())), (
         "docs/results.md is from another config: python experiments/reproduce_fig4.py"
     )
+
+
+def test_every_file_the_docs_name_exists() -> None:
+    """Scripts, configs and tests named by their path from the repository root, and the
+    modules docs/architecture.md names by their path in the package."""
+    bad = []
+    for page in PAGES:
+        text = page.read_text(encoding="utf-8")
+        for path in re.findall(r"(?<![\w/.])((?:experiments|tests)/[\w/]+\.(?:py|toml))", text):
+            if not (ROOT / path).exists():
+                bad.append(f"{page.name}: {path}")
+    architecture = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    for path in re.findall(r"`((?:toolbox/)?[a-z_]+/[a-z_/]+\.py)`", architecture):
+        if not (ROOT / path).exists() and not (ROOT / "toolbox" / path).exists():
+            bad.append(f"architecture.md: {path}")
+    assert not bad, f"files the docs name that do not exist: {sorted(set(bad))}"
