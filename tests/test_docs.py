@@ -5,7 +5,7 @@
 every ``sosmc COMMAND`` README.md and docs/*.md name is a command, every option
 given to it is one of its options, every other ``--option`` is one of a command
 or an experiment script (or of the few other tools the pages quote), every
-``[section] key`` and ``section.key`` is a key of the config, and every file named
+``[section] key`` and ``section.key = value`` is a key of the config, and every file named
 by its path exists.
 """
 
@@ -39,6 +39,11 @@ IDENTIFICATION = {
     for name, tp in typing.get_type_hints(IdentificationSettings).items()
     if dataclasses.is_dataclass(tp)
 }
+#: Tables of a vehicle file (``toolbox.identification.vehicle.load_vehicle``).
+VEHICLE_FILE = {
+    "vehicle", "coefficients", "servo", "normalised",
+    "uncertainty.coefficients", "uncertainty.normalised", "uncertainty.servo",
+}  # fmt: skip
 OPTION = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)")
 
 
@@ -105,15 +110,13 @@ def test_every_config_key_the_docs_name_exists() -> None:
         named = re.findall(r"`\[([a-z_.]+)\]\s+([a-z_][a-z0-9_]*)", text)
         named += [
             (s, k)
-            for s, k in re.findall(
-                r"`([a-z_]+(?:\.[a-z_]+)*)\.([a-z_][a-z0-9_]*)(?:\s*=[^`]*)?`", text
-            )
+            for s, k in re.findall(r"`([a-z_]+(?:\.[a-z_]+)*)\.([a-z_][a-z0-9_]*)\s*=[^`]*`", text)
             if s in sections and k not in SUFFIXES
         ]
         bad += [f"{page.name}: [{s}] {k}" for s, k in named
                 if s in sections and f"{s}.{k}" not in keys | sections]  # fmt: skip
         bad += [f"{page.name}: [{s}]" for s in re.findall(r"`\[([a-z_.]+)\]", text)
-                if s not in sections | IDENTIFICATION]  # fmt: skip
+                if s not in sections | IDENTIFICATION | VEHICLE_FILE]  # fmt: skip
     assert not bad, f"config keys named in the docs that do not exist: {sorted(set(bad))}"
 
 

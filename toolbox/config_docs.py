@@ -85,6 +85,7 @@ KEYS: tuple[Key, ...] = (
     K("uncertainty", "coef_scale, rudder_scale", "-", "finite [low, high], 0 < low <= high", "factor on each hydrodynamic coefficient (drawn independently), on the rudder effectiveness (`Yuu_delta`, `Nuu_delta` together)"),
     K("uncertainty", "speed_range", "m/s", "[low, high] within `plant.speed`'s range", "surge speed of the drawn plants (the controller measures it)"),
     K("uncertainty", "disturbance_scale", "-", "finite [low, high], 0 <= low <= high", "factor on the disturbance amplitude"),
+    K("uncertainty", "coefficient_box", "the coefficient's", "rows [name, low, high], low <= high; any numeric coefficient but m, Izz", "per-coefficient ranges drawn uniformly instead of scaled by `coef_scale` / `rudder_scale` (an identified vehicle's intervals; `--vehicle` fills it; `docs/identification.md`)"),
     K("requirements", "mode", "-", "report, enforce", "reported only, or constraints of the tuning (section \"Requirements\")"),
     K("requirements", "overshoot_pct, settling_time_s", "% of the step, s", "> 0 (inf = off)", "largest overshoot, settling time"),
     K("requirements", "final_max_abs_error_deg, final_rudder_p2p_deg", "deg", "> 0 (inf = off)", "over the last `metrics.steady_window`: largest |e|, rudder peak-to-peak"),
