@@ -6,18 +6,11 @@ import json
 from pathlib import Path
 
 import pytest
+from conftest import SHORT_TOML
 
 from toolbox.cli import main
 
-CONFIG = """
-[simulation]
-scenarios = ["short"]
-[[simulation.custom]]
-name = "short"
-kind = "step"
-duration = 3.0
-command_deg = 20.0
-"""
+CONFIG = SHORT_TOML
 CAMPAIGN = """
 [campaign]
 optimizers = ["sar", "ga", "gwo"]
@@ -153,10 +146,12 @@ def test_the_mixed_comparison_check_fails_on_a_doctored_summary() -> None:
 def test_engineering_profile_campaign_ranks_feasibility_first(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # one run per task: 60 FEs cannot be split over the profile's 4 screened restarts
-    extra = "[robust]\nscreen_members = 0\n[metrics]\nsteady_window = 0.5\n"  # a 3 s step
-    extra += "[certificate]\nplants = 0\n"  # the binomial minimum (90): a fast test
-    (tmp_path / "c.toml").write_text(CONFIG + CAMPAIGN + extra)
+    # a run the vehicle can settle in (the engineering profile refuses one it cannot)
+    feasible = (
+        CONFIG.replace("duration = 3.0", "duration = 5.0") + "[metrics]\nsteady_window = 1.0\n"
+    )
+    budget = CAMPAIGN.replace("quick_budget = 60", "quick_budget = 80")  # 4 restarts of 2N = 20
+    (tmp_path / "c.toml").write_text(feasible + budget)
     args = ["campaign", "--quick", "--json", "--profile", "engineering", "--space", "paper"]
     args += ["--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "camp")]
     assert main(args) == 0
@@ -212,4 +207,4 @@ def test_a_budget_the_screened_restarts_cannot_split_is_refused_up_front(
     assert main([*argv, "--logs", str(logs)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "robust.screen_restarts = 4" in err
-    assert "sar's initial population (40)" in err and not logs.exists()
+    assert "sar's initial batch of 40" in err and not logs.exists()

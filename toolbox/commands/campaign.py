@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
     except BaseException:
         executor.close()
         raise
-    progress = _progress if not args.json and sys.stderr.isatty() else None
+    progress = PhaseProgress() if not args.json and sys.stderr.isatty() else None
     guard = InterruptGuard(once=True)
     guard.install()
     try:
@@ -143,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
             )
     finally:
         executor.close()
+        if progress is not None:
+            progress.close()
         if guard.received is None:  # once stopped by a signal, ignore more until the exit
             guard.restore()
     report = write_report(summary, args.report or Path(folder) / "report.md", folder)
@@ -181,18 +183,39 @@ def _check_restarts(cfg: Any, s: Any) -> None:
     from dataclasses import replace
 
     from toolbox.optim import make_optimizer
-    from toolbox.tuning.screen import check_restart_budget
+    from toolbox.tuning.screen import check_screen
 
     for budget in (s.budget, *s.budget_ladder):
-        run = replace(cfg, tuning=replace(cfg.tuning, budget=budget, population=s.population))
         for name in (*s.optimizers, *s.baselines):
-            check_restart_budget(run, make_optimizer(name, population=s.population), 4)
+            t = replace(cfg.tuning, budget=budget, population=s.population, optimizer=name)
+            check_screen(replace(cfg, tuning=t), make_optimizer(name, population=s.population), 4)
 
 
-def _progress(phase: str, done: int, total: int) -> None:
-    """One overwritten status line on stderr."""
-    end = "\n" if done == total else ""
-    print(f"\r{phase}: {done}/{total} tasks", end=end, file=sys.stderr, flush=True)
+class PhaseProgress:
+    """A tqdm bar of tasks per phase on stderr (tqdm, as ``sosmc tune``'s bar; the
+    caller shows it only on a terminal, and tqdm is imported only then)."""
+
+    def __init__(self) -> None:
+        self.bar: Any = None
+        self.phase: str | None = None
+
+    def __call__(self, phase: str, done: int, total: int) -> None:
+        if self.bar is None or phase != self.phase:
+            from tqdm import tqdm
+
+            self.close()
+            self.bar = tqdm(
+                total=total, desc=phase, unit="task", file=sys.stderr, dynamic_ncols=True
+            )
+            self.phase = phase
+        self.bar.update(done - self.bar.n)
+        if done >= total:
+            self.close()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def compact(summary: dict[str, Any], folder: Path, report: Path) -> dict[str, Any]:
