@@ -38,6 +38,15 @@ FIT = [
     "A09_turn+15_U2.0",
 ]  # fmt: skip
 TEST = ["A10_pullout10_U1.5", "A11_multisine_U1.5", "A12_autopilot_U1.5"]
+#: Trial sets of the truth-known check: (manoeuvre, rudder deg, speed m/s, duration s).
+DESIGNS: dict[str, list[tuple[str, float, float, float]]] = {
+    # four short trials (zig-zag 20/20 at three speeds, a turn)
+    "short": [("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0),
+              ("zigzag", 20.0, 2.0, 40.0), ("turn", 15.0, 1.5, 30.0)],
+    # the shared trials' fit set: zig-zags 10/10 and 20/20 (120 s), turns (90 s), 3 speeds
+    "shared": [(k, a, u, d) for k, a, d in (("zigzag", 10.0, 120.0), ("zigzag", 20.0, 120.0),
+               ("turn", 15.0, 90.0)) for u in (1.0, 1.5, 2.0)],
+}  # fmt: skip
 
 
 def cpu() -> str:
@@ -123,8 +132,7 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
     from toolbox.trials.trial import Trial
 
     coef = load_coefficients(args.plant)
-    specs = [("zigzag", 20.0, 1.0, 40.0), ("zigzag", 20.0, 1.5, 40.0), ("zigzag", 20.0, 2.0, 40.0),
-             ("turn", 15.0, 1.5, 30.0)]  # fmt: skip
+    specs = DESIGNS[args.design]
     if args.long:
         specs = [(k, a, u, 1.5 * d) for k, a, u, d in specs] + [("zigzag", 10.0, 1.5, 60.0)]
     runs = []
@@ -144,16 +152,23 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
             meas = run.measured(noise_rng(seed, f"{run.manoeuvre.name}-{i}"))
             cols = {"t": run.columns["t"], **meas, "delta_cmd": run.columns["delta_cmd"]}
             trials.append(Trial(f"{run.manoeuvre.name}@{run.speed}", pd.DataFrame(cols), {}))
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         est = identify(trials, settings).estimates
-        seconds.append(time.perf_counter() - t0)
+        seconds.append(time.process_time() - t0)
+        oracle = linear_oracle(trials, runs, truth, est.names)
         for n, v, sd in zip(est.names, est.values, est.sd, strict=True):
             lo, hi = est.interval(n)
             flagged = any(w.startswith(f"{n} is not") for w in est.warnings())
             rows.append({"seed": seed, "name": n, "estimate": float(v), "sd": float(sd),
                          "truth": truth[n], "covered": bool(lo <= truth[n] <= hi),
-                         "flagged": flagged})  # fmt: skip
-        print(f"seed {seed}: {sum(r['covered'] for r in rows[-len(est.names) :])}/{len(est.names)}")
+                         "flagged": flagged, "oracle_z": oracle[n],
+                         "oracle_covered": abs(oracle[n]) <= est.z})  # fmt: skip
+        last = rows[-len(est.names) :]
+        print(
+            f"seed {seed}: {sum(r['covered'] for r in last)}/{len(est.names)} "
+            f"(perfect: {sum(r['oracle_covered'] for r in last)})",
+            flush=True,
+        )
     identifiable = [r for r in rows if not r["flagged"]]
     return {
         "cpu": cpu(),
@@ -161,14 +176,41 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
         "trials": [f"{k} {a:g} deg at {u:g} m/s, {d:g} s" for k, a, u, d in specs],
         "coverage_all": float(np.mean([r["covered"] for r in rows])),
         "coverage_identifiable": float(np.mean([r["covered"] for r in identifiable])),
+        "oracle_coverage_all": float(np.mean([r["oracle_covered"] for r in rows])),
+        "oracle_coverage_identifiable": float(np.mean([r["oracle_covered"] for r in identifiable])),
         "identifiable_count": len(identifiable),
         "per_parameter": {
             n: float(np.mean([r["covered"] for r in rows if r["name"] == n]))
             for n in dict.fromkeys(r["name"] for r in rows)
         },
-        "seconds_per_identification": float(np.median(seconds)),
+        "cpu_seconds_per_identification": float(np.median(seconds)),
         "rows": rows,
     }
+
+
+def linear_oracle(
+    trials: list[Any], runs: list[Any], truth: dict[str, float], names: tuple[str, ...]
+) -> dict[str, float]:
+    """Per parameter, the error in sd of the linearised estimate from the truth, with the
+    true speeds and noise sigmas (:func:`~toolbox.identification.fit.linearised_step`):
+    exactly standard normal, so its coverage is that of a perfect interval on these draws."""
+    from toolbox.identification.data import prepare
+    from toolbox.identification.family import NO_RATE_LIMIT
+    from toolbox.identification.fit import linearised_step
+    from toolbox.trials.trial import Trial
+
+    data = []
+    for trial, run in zip(trials, runs, strict=True):
+        frame = trial.frame.copy()
+        frame["u"] = run.speed
+        data.append(prepare(Trial(trial.name, frame, {}), math.radians(15.0), "start", math.inf))
+    noise = runs[0].manoeuvre.noise.sigmas()
+    sigma = np.array([noise["v"], noise["r"], noise["psi"], noise["delta"]])
+    x0 = np.array([[run.columns[c][0] for c in ("v", "r", "psi", "delta")] for run in runs])
+    got, step, sd = linearised_step(
+        data, names, truth | {"rate_max": NO_RATE_LIMIT}, sigma, (True, True, False, True), x0
+    )
+    return {n: float(x / s) for n, x, s in zip(got, step, sd, strict=True)}
 
 
 def main() -> None:
@@ -180,6 +222,7 @@ def main() -> None:
     p.add_argument("--first-seed", type=int, default=0)
     p.add_argument("--plant", default="nomoto_stable", help="coefficient set of the truth")
     p.add_argument("--long", action="store_true", help="longer trials and a 10/10 zig-zag")
+    p.add_argument("--design", choices=tuple(DESIGNS), default="short", help="trial set")
     p.add_argument("--out", default="results")
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     args = p.parse_args()
@@ -187,13 +230,17 @@ def main() -> None:
     t0 = time.perf_counter()
     out = shared(args) if args.part == "shared" else coverage(args)
     out["wall_s"] = time.perf_counter() - t0
-    size = "_long" if args.long else ""
+    size = ("_long" if args.long else "") + ("" if args.design == "short" else f"_{args.design}")
     suffix = f"_{args.plant}{size}_{args.first_seed}" if args.part == "coverage" else ""
     path = Path(args.out) / f"identification_{args.part}{suffix}.json"
     path.write_text(json.dumps(out, indent=1, default=lambda x: None if x != x else str(x)))
     print(f"{args.part}: {out['wall_s']:.1f} s on {out['cpu']}; written {path}")
     if args.part == "coverage":
-        print(f"coverage {out['coverage_identifiable']:.3f} of {out['identifiable_count']}")
+        print(
+            f"coverage {out['coverage_identifiable']:.3f} of {out['identifiable_count']} "
+            f"(a perfect interval's on these draws: {out['oracle_coverage_identifiable']:.3f}); "
+            f"all {out['coverage_all']:.3f}, perfect {out['oracle_coverage_all']:.3f}"
+        )
     else:
         for name, fits in out["compare"]["fits"].items():
             print(name, {s: round(f["fit_percent"], 1) for s, f in fits.items()})

@@ -126,6 +126,6 @@ def test_a_screened_budget_below_the_optimizers_first_batch_is_one_line(
     argv = ["tune", "--profile", "engineering", "--budget", "80", "--logs", str(logs)]
     code, _, err = run_cli(capsys, *argv)
     assert code == 2 and len(err.strip().splitlines()) == 1
-    assert "tuning.budget = 80 is too small for robust.screen_restarts = 4" in err
-    assert "sar's initial batch of 40" in err and "budget >= 160" in err
+    assert "tuning.budget = 80 split over robust.screen_restarts = 4" in err
+    assert "sar's initial population (40)" in err and "budget >= 160" in err
     assert not logs.exists()

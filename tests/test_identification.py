@@ -12,12 +12,14 @@ import pytest
 
 from toolbox.errors import ConfigError
 from toolbox.identification.compare import compare_model
+from toolbox.identification.data import prepare
 from toolbox.identification.family import (
     MassProperties,
     normalised_from_coefficients,
     normalised_plant,
     to_coefficients,
 )
+from toolbox.identification.fit import linearised_step
 from toolbox.identification.identify import identify
 from toolbox.identification.result import IdentificationResult
 from toolbox.identification.settings import IdentificationSettings
@@ -85,9 +87,34 @@ def test_identify_recovers_a_toolbox_plant(truth_result: IdentificationResult) -
     assert (not res.servo.identified and "not" in res.servo.why) or res.settings.rate_limit == "off"
 
 
+def oracle_coverage(seed: int, specs: tuple[tuple[str, float, float, float], ...]) -> float:
+    """Share of a perfect interval's hits on the draws of ``seed``: the linearised
+    estimate's error from the truth (true speeds, true sigmas) within 1.96 sd."""
+    sigma = np.array([0.01, math.radians(0.05), math.radians(0.1), math.radians(0.05)])
+    data = []
+    for (_, _, speed, _), trial in zip(specs, truth_trials(seed, specs), strict=True):
+        frame = trial.frame.copy()
+        frame["u"] = speed
+        data.append(prepare(Trial(trial.name, frame, {}), math.radians(15), "start", math.inf))
+    free = [n for n in TRUTH if n[1:] in ("Uv", "Ur", "vv", "rr", "Ud") or n == "T_delta"]
+    x0 = np.zeros((len(data), 4))  # the manoeuvres start from straight running, heading 0
+    _, step, sd = linearised_step(
+        data, free, TRUTH | {"rate_max": 1e6}, sigma, TRUTH_SETTINGS.fitted, x0
+    )
+    return float(np.mean(np.abs(step / sd) <= 1.96))
+
+
 @pytest.mark.slow
-def test_intervals_cover_the_truth_over_ten_noise_seeds() -> None:
-    assert coverage(range(10), FULL) >= 0.90
+def test_intervals_cover_the_truth_over_noise_seeds() -> None:
+    """Five seeds (about 10 s of CPU): the intervals cover the truth nearly as often as a
+    perfect interval does on the same noise draws (a few seeds' coverage is mostly luck:
+    seed 3 alone puts ``nUr`` 4.1 sd from the truth in the linearised problem), and in at
+    least 85 % of the cases. ``experiments/identification_report.py coverage`` runs ten
+    and more (docs/identification.md, section 6)."""
+    seeds = range(5)
+    got = coverage(seeds, FULL)
+    perfect = float(np.mean([oracle_coverage(seed, FULL) for seed in seeds]))
+    assert got >= 0.85 and got >= perfect - 0.05, (got, perfect)
 
 
 def test_normalised_form_is_the_toolbox_model() -> None:
@@ -167,10 +194,42 @@ def test_vehicle_file_round_trip_and_apply(
     assert cfg.plant.coefficients == str(path) and cfg.uncertainty.speed_range == v.speed_range
     with pytest.raises(ConfigError, match="outside the speed range"):
         apply_vehicle(replace(Config(), plant=replace(Config().plant, speed=3.0)), v)
+    box = cfg.uncertainty.box
+    assert set(v.coefficient_box) <= set(box) and box["Yvdot"] == (STABLE.Yvdot,) * 2
+    assert cfg.uncertainty.rudder_scale[0] < 1.0 < cfg.uncertainty.rudder_scale[1]
     bad = tmp_path / "bad.toml"
     bad.write_text(path.read_text().replace("rudder_max_deg", "rudder_mx_deg"))
     with pytest.raises(ConfigError, match="servo: unknown key 'rudder_mx_deg'"):
         load_vehicle(bad)
+
+
+def test_tuning_draws_plants_from_an_identified_box(tmp_path: Path) -> None:
+    """--vehicle: the ensemble's plants lie in the vehicle's box, the wider family's
+    terms (Nv, Nvr, ...) included; without a box the draws are those of before."""
+    from toolbox.config import Config
+    from toolbox.plant.uncertainty import PlantUncertainty
+    from toolbox.tuning.ensemble import TUNING_STREAM, draw_members
+
+    theta = normalised_from_coefficients(REMUS) | {"T_delta": 0.1, "nv": -0.05, "nvr": -2.0}
+    coef = to_coefficients(theta, MassProperties(), "boxed", "")
+    box = {n: tuple(sorted((0.9 * getattr(coef, n), 1.1 * getattr(coef, n))))
+           for n in ("Yuv", "Nuv", "Nur", "Nv", "Nvr", "Nuu_delta")}  # fmt: skip
+    v = VehicleModel(coef, 0.1, math.inf, math.radians(15), (1.0, 2.0), coefficient_box=box)
+    path = v.save(tmp_path / "v.toml")
+    cfg = apply_vehicle(Config(), load_vehicle(path))
+    members = draw_members(cfg, "sosmc", 16, TUNING_STREAM)
+    for name, (lo, hi) in box.items():
+        drawn = [getattr(m.model.coefficients, name) for m in members]
+        assert all(lo <= x <= hi for x in drawn), name
+        assert max(drawn) - min(drawn) > 0.5 * (hi - lo), name  # spread over the box
+    assert all(m.model.coefficients.Yvdot == coef.Yvdot for m in members)  # held
+    rng_a, rng_b = np.random.default_rng(3), np.random.default_rng(3)
+    plain = PlantUncertainty().draw(REMUS, rng_a)
+    boxed = PlantUncertainty(coefficient_box=(("Nuv", -1.0, -0.5),)).draw(REMUS, rng_b)
+    assert -1.0 <= boxed.coefficients.Nuv <= -0.5
+    assert replace(boxed.coefficients, Nuv=plain.coefficients.Nuv) == plain.coefficients
+    with pytest.raises(ConfigError, match="coefficient_box"):
+        PlantUncertainty(coefficient_box=(("Nuv", -0.5, -1.0),))
 
 
 def test_compare_model_with_the_true_plant_fits_to_the_noise() -> None:

@@ -183,12 +183,12 @@ def _check_restarts(cfg: Any, s: Any) -> None:
     from dataclasses import replace
 
     from toolbox.optim import make_optimizer
-    from toolbox.tuning.screen import check_screen
+    from toolbox.tuning.screen import check_restart_budget
 
     for budget in (s.budget, *s.budget_ladder):
+        run = replace(cfg, tuning=replace(cfg.tuning, budget=budget, population=s.population))
         for name in (*s.optimizers, *s.baselines):
-            t = replace(cfg.tuning, budget=budget, population=s.population, optimizer=name)
-            check_screen(replace(cfg, tuning=t), make_optimizer(name, population=s.population), 4)
+            check_restart_budget(run, make_optimizer(name, population=s.population), 4)
 
 
 class PhaseProgress:

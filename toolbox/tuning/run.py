@@ -24,7 +24,7 @@ from toolbox.config_io import override
 from toolbox.errors import ConfigError, ToolboxError
 from toolbox.optim.registry import make_optimizer
 from toolbox.optim.result import IterationInfo
-from toolbox.sim.setup import build_closed_loop, check_trace_memory
+from toolbox.sim.setup import build_closed_loop, check_trace_memory, reseeded
 from toolbox.tuning.objective import (
     BACKENDS,
     Constraint,
@@ -42,7 +42,7 @@ from toolbox.tuning.scores import (
     tuning_seeds,
     with_noise_seed,
 )
-from toolbox.tuning.screen import check_screen, screened_minimize
+from toolbox.tuning.screen import check_restart_budget, check_screen, screened_minimize
 from toolbox.tuning.size import check_size
 from toolbox.tuning.space import make_space
 
@@ -76,9 +76,8 @@ def make_objective(
     sp = make_space(loop.law, cfg.tuning, loop.default_gains, space)
     evaluator, used = make_evaluator(loop, backend, threads)
     ensemble = tuning_ensemble(cfg, loop.law.name)
-    loops = [
-        build_closed_loop(with_noise_seed(cfg, seed), controller) for seed in tuning_seeds(cfg)[1:]
-    ]
+    seeds = tuning_seeds(cfg)[1:]
+    loops = [reseeded(loop, with_noise_seed(cfg, seed), controller) for seed in seeds]
     noisy = tuple(make_evaluator(other, backend, threads)[0] for other in loops)
     return TuningObjective(loop, sp, cfg.objective, evaluator, used, ensemble, constraint, noisy)
 
@@ -112,6 +111,7 @@ def check_tuning(
     if backend not in BACKENDS:
         raise ConfigError(f"backend {backend!r} is unknown (allowed: {', '.join(BACKENDS)})")
     optimizer = make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
+    check_screen(cfg)
     if cfg.requirements.enforced:  # no budget spent on what no controller can meet
         from toolbox.requirements.feasible import check_feasible
 
@@ -124,7 +124,7 @@ def check_tuning(
     objective = make_objective(cfg, controller, None, backend, threads, constraint)
     objective.loop.law.check_gains(objective.space.fixed)
     check_size(cfg, optimizer, len(objective.space.bounds))
-    check_screen(cfg, optimizer, len(objective.space.bounds))
+    check_restart_budget(cfg, optimizer, len(objective.space.bounds))
     return objective
 
 

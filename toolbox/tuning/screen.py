@@ -50,10 +50,8 @@ class Pool:
     seeds: tuple[int, ...]
 
 
-def check_screen(cfg: Config, opt: Optimizer, dim: int) -> None:
-    """The screening settings fit the run: a tuning ensemble, and a budget whose
-    share of every restart covers the optimizer's initial batch in ``dim``
-    dimensions (SAR's is twice its population)."""
+def check_screen(cfg: Config) -> None:
+    """The screening settings fit the run: a tuning ensemble, a budget to split."""
     r, t = cfg.robust, cfg.tuning
     if not r.screen_members:
         return
@@ -61,12 +59,27 @@ def check_screen(cfg: Config, opt: Optimizer, dim: int) -> None:
         raise ConfigError(
             "robust.screen_members needs a tuning ensemble (robust.members >= 1), got members = 0"
         )
-    init = opt.initial_size(dim)
-    if min(budgets(t.budget, r.screen_restarts)) < init:
+    if t.budget < r.screen_restarts * t.population:
         raise ConfigError(
             f"tuning.budget = {t.budget} is too small for robust.screen_restarts = "
-            f"{r.screen_restarts} restarts of {t.optimizer}'s initial batch of {init} "
-            f"(allowed: budget >= {r.screen_restarts * init})"
+            f"{r.screen_restarts} restarts of population {t.population} (allowed: budget >= "
+            f"{r.screen_restarts * t.population})"
+        )
+
+
+def check_restart_budget(cfg: Config, optimizer: Optimizer, dim: int) -> None:
+    """Every restart's share of the budget covers ``optimizer``'s initial batch in
+    ``dim`` dimensions (one line naming the budget and the restarts otherwise)."""
+    r, t = cfg.robust, cfg.tuning
+    if not r.screen_members:
+        return
+    init = optimizer.initial_size(dim)
+    share = min(budgets(t.budget, r.screen_restarts))
+    if share < init:
+        raise ConfigError(
+            f"tuning.budget = {t.budget} split over robust.screen_restarts = "
+            f"{r.screen_restarts} restarts gives {share} FEs each, below {optimizer.name}'s "
+            f"initial population ({init}) (allowed: budget >= {r.screen_restarts * init})"
         )
 
 
@@ -96,13 +109,16 @@ def pool_violations(
     pool: Pool,
     backend: str,
     threads: int | None,
+    needs: list[float] | None = None,
 ) -> Array:
     """Tuning-constraint violation (the limits less ``tuning_margin``) of one design
-    ``gains`` (1, G) on every pool plant (P,)."""
+    ``gains`` (1, G) on every pool plant (P,); ``needs``: the pool's
+    :func:`~toolbox.tuning.scores.case_needs` when already computed."""
     from toolbox.certificate.run import score_plants
 
     scores = score_plants(objective, cfg, gains, pool.cases, list(pool.seeds), backend, threads)
-    need = np.tile(case_needs(cfg, pool.cases), (len(scores.metrics), 1))
+    needs = case_needs(cfg, pool.cases) if needs is None else needs
+    need = np.tile(needs, (len(scores.metrics), 1))
     return evaluate(cfg.requirements.for_tuning(), scores.metrics, None, need).violation
 
 
@@ -167,6 +183,7 @@ def screened_minimize(
     plants on which the winner breaks the tuning constraint)."""
     r, t = cfg.robust, cfg.tuning
     pool, members = draw_pool(cfg, objective.loop.law.name), member_pool(objective)
+    pool_needs, member_needs = case_needs(cfg, pool.cases), case_needs(cfg, members.cases)
     results: list[OptimizeResult] = []
     log: list[dict[str, Any]] = []
     for k, budget in enumerate(budgets(t.budget, r.screen_restarts)):
@@ -181,8 +198,8 @@ def screened_minimize(
         )
         results.append(res)
         winner = objective.space.to_gains(res.x)
-        cv = pool_violations(objective, cfg, winner, pool, backend, threads)
-        own = pool_violations(objective, cfg, winner, members, backend, threads)
+        cv = pool_violations(objective, cfg, winner, pool, backend, threads, pool_needs)
+        own = pool_violations(objective, cfg, winner, members, backend, threads, member_needs)
         log.append({"restart": k, "budget": budget, "cost": res.cost, "violation": res.violation,
                     "member_violators": int((own > 0).sum()),
                     "pool_violators": int((cv > 0).sum())})  # fmt: skip

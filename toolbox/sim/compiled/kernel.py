@@ -22,6 +22,7 @@ import math
 import casadi as ca
 
 from toolbox.control.base import HeadingLaw, Measurement, Reference
+from toolbox.ops.symbolic import CASADI, ssa_sx
 from toolbox.plant.model import rk4
 from toolbox.plant.parameters import PlantParameters
 from toolbox.sim.closed_loop import divergence_flag
@@ -34,7 +35,6 @@ from toolbox.sim.compiled.plants import (
     symbolic_plant,
     with_law_values,
 )
-from toolbox.symbolic.ops import CASADI, ssa_sx
 
 SX = ca.SX
 DEG = 180.0 / math.pi
@@ -75,11 +75,6 @@ ACCUMULATOR_START: tuple[float, ...] = (
 def grouped_inputs() -> frozenset[int]:
     """Indices of :data:`GROUPED_ROWS` in :data:`INPUT_ROWS`."""
     return frozenset(INPUT_ROWS.index(name) for name in GROUPED_ROWS)
-
-
-def shared_inputs() -> list[int]:
-    """Indices of the input rows every row of a call shares (not :data:`GROUPED_ROWS`)."""
-    return [i for i in range(len(INPUT_ROWS)) if i not in grouped_inputs()]
 
 
 def state_size(law: HeadingLaw) -> int:
