@@ -22,12 +22,13 @@ def workspace(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """Two manoeuvres of the stable set at two speeds, and a vehicle identified from them."""
     tmp = tmp_path_factory.mktemp("ident_cli")
     logs = tmp / "logs"
-    runs = []
+    runs: list[Path] = []
     for kind, speed in (("zigzag", "1.2"), ("turn", "1.8")):
         argv = ["manoeuvre", kind, "--coefficients", "nomoto_stable", "--speed", speed,
                 "--duration", "30", "--logs", str(logs), "--seed", "3"]  # fmt: skip
         assert main(argv) == 0
-    runs = sorted(p for p in logs.iterdir() if p.is_dir())
+        # the new run folder (two runs of one second sort by their hash, not their order)
+        runs += [p for p in logs.iterdir() if p.is_dir() and p not in runs]
     vehicle = tmp / "vehicle.toml"
     argv = ["identify", *map(str, runs), "--structure", "prestero", "--out", str(vehicle)]
     assert main(argv) == 0
