@@ -32,11 +32,13 @@ from toolbox.config import Config, require_config
 from toolbox.control.gains import gains_to_array, gains_to_dict
 from toolbox.control.settings import LAWS
 from toolbox.errors import ConfigError
+from toolbox.plant.model import SwayYawModel
 from toolbox.requirements import evaluate
+from toolbox.requirements.need import p2p_needs
 from toolbox.sim.compiled import PlantCase
 from toolbox.tuning.ensemble import Ensemble
 from toolbox.tuning.objective import TuningObjective
-from toolbox.tuning.scores import case_needs, nominal_scores, on_cases
+from toolbox.tuning.scores import nominal_scores, on_cases
 from toolbox.tuning.space import Array
 
 #: Plants per batch of closed loops (each plant has its own noise, so its own inputs).
@@ -196,10 +198,13 @@ def assess(
     ``i`` on the noise of ``seeds[i]``: :func:`certify` on its own stream, or the
     same count and bound on validation plants (``experiments/certificate_method.py``)."""
     start = time.perf_counter()
-    nominal = nominal_scores(template, cfg, g)
-    scores = score_plants(template, cfg, g, cases, seeds, backend, threads)
     req = cfg.requirements
-    needs = np.array(case_needs(cfg, cases))
+    models = [SwayYawModel.from_settings(cfg.plant), *(c.model for c in cases)]
+    scales = [1.0, *(c.disturbance_scale for c in cases)]
+    need, *rest = p2p_needs(req, models, cfg.disturbance, scales)  # one run, nominal first
+    nominal = nominal_scores(template, cfg, g, need)
+    scores = score_plants(template, cfg, g, cases, seeds, backend, threads)
+    needs = np.array(rest)
     need = np.tile(needs, (len(scores.metrics), 1))
     per_plant = evaluate(req, scores.metrics, None, need)
     per_case = [evaluate(req, [m], None, need[s : s + 1]) for s, m in enumerate(scores.metrics)]

@@ -68,6 +68,8 @@ def holding_p2p(model: SwayYawModel, dist: DisturbanceSettings, scale: float = 1
 
 #: Samples per disturbance period, and periods let settle, of :func:`holding_p2p_exact`.
 EXACT_SAMPLES, EXACT_SETTLE = 256, 4
+#: The two rudder angles (rad) whose yaw accelerations fix the holding rudder, (2, 1).
+_RUDDER_0_1 = np.array([[0.0], [1.0]])
 
 
 def _stacked(models: Sequence[SwayYawModel]) -> PlantParameters:
@@ -109,11 +111,13 @@ def holding_p2p_exact(
     period = 2.0 * math.pi / dist.omega
     h = period / EXACT_SAMPLES
 
+    drift = None if p.current_speed is None else p.current_speed * np.sin(p.current_direction)
+
     def rudder_and_sway_rate(v: NDArray[np.float64], t: float) -> tuple[Any, Any]:
         d = scale * (dist.bias + dist.amplitude * math.sin(dist.omega * t + dist.phase))
-        v_r = v if p.current_speed is None else v - p.current_speed * np.sin(p.current_direction)
-        v0, r0 = p.hull_accelerations(v_r, 0.0, 0.0, d)
-        v1, r1 = p.hull_accelerations(v_r, 0.0, 1.0, d)
+        v_r = v if drift is None else v - drift
+        # rudder 0 and 1 in one call, rows (2, N): element-wise the same as two calls
+        (v0, v1), (r0, r1) = p.hull_accelerations(v_r, 0.0, _RUDDER_0_1, d)
         delta = -r0 / (r1 - r0)
         return delta, v0 + delta * (v1 - v0)
 

@@ -107,10 +107,13 @@ def case_weights(
     scenario-major over the cases ``cases`` (entry ``s C + c`` is case ``c``, repeated
     for every noise seed); case ``c`` is plant ``plant_ids[c]`` (default ``c``) and
     needs ``needs[c]`` (default: :func:`case_needs`). No labels on the nominal plant
-    alone."""
+    alone, whose need is ``needs[0]`` when given (else computed)."""
     req = cfg.requirements
     if not cases:
-        need = p2p_need(req, SwayYawModel.from_settings(cfg.plant), cfg.disturbance)
+        if needs:
+            need = needs[0]
+        else:
+            need = p2p_need(req, SwayYawModel.from_settings(cfg.plant), cfg.disturbance)
         return None, [need] * count if need else None
     ids = list(plant_ids) or list(range(len(cases)))
     index = [i % len(cases) for i in range(count)]
@@ -142,6 +145,26 @@ class RequirementConstraint:
         return evaluate(self.cfg.requirements.for_tuning(), metrics, *weights).violation
 
 
+def known_needs(
+    constraint: Constraint | None, cfg: Config, cases: Sequence[PlantCase]
+) -> list[float] | None:
+    """The needs ``constraint`` computed for ``cases`` when it is a
+    :class:`RequirementConstraint` on the same plants (models and disturbance
+    factors; the need does not involve the law) and the same need settings, else
+    None (nothing is computed twice)."""
+    if not cases or not isinstance(constraint, RequirementConstraint):
+        return None
+    if [(c.model, c.disturbance_scale) for c in constraint.cases] != [
+        (c.model, c.disturbance_scale) for c in cases
+    ]:
+        return None
+    same = (constraint.cfg.requirements.p2p_basis, constraint.cfg.disturbance) == (
+        cfg.requirements.p2p_basis,
+        cfg.disturbance,
+    )
+    return constraint.needs if same else None
+
+
 def requirement_constraint(cfg: Config) -> Constraint | None:
     """The tuning constraint of ``[requirements]`` (:class:`RequirementConstraint` on
     the ``[robust]`` tuning ensemble) when ``mode = "enforce"``; None (unconstrained)
@@ -160,11 +183,13 @@ def requirements_block(
     labels: list[str],
     cases: Sequence[PlantCase] = (),
     plant_ids: Sequence[int] = (),
+    needs: Sequence[float] | None = None,
 ) -> dict[str, Any]:
     """``requirements_mode, requirements, deployable, deployable_reasons`` of row 0 of
     ``metrics`` (one dict per case, scenario-major over ``cases``, case ``c`` being
-    plant ``plant_ids[c]``), worst over the cases (:func:`toolbox.requirements.summary`)."""
-    weights = case_weights(cfg, cases, len(metrics), plant_ids)
+    plant ``plant_ids[c]``), worst over the cases (:func:`toolbox.requirements.summary`);
+    ``needs``: the cases' needs (or the nominal plant's, ``[need]``) when known."""
+    weights = case_weights(cfg, cases, len(metrics), plant_ids, needs)
     report = evaluate(cfg.requirements, metrics, *weights)
     return summary(report, 0, cfg.metrics.steady_window, labels)
 
@@ -199,12 +224,15 @@ def on_cases(
     )
 
 
-def nominal_scores(objective: TuningObjective, cfg: Config, gains: Array) -> dict[str, Any]:
+def nominal_scores(
+    objective: TuningObjective, cfg: Config, gains: Array, need: float | None = None
+) -> dict[str, Any]:
     """Gain rows (B, G) on the nominal plant with the configured noise (``[simulation]
     seed``), as ``sosmc simulate`` runs them: ``cost`` and ``rmse_deg`` per scenario of
     row 0, ``noise_seed``, ``plants = "nominal"`` and row 0's requirements
-    (:func:`requirements_block`). ``objective``'s closed loop is the nominal plant;
-    its ensemble, realisations and constraint are left out."""
+    (:func:`requirements_block`; ``need``: the nominal plant's ``p2p_basis`` need when
+    already computed). ``objective``'s closed loop is the nominal plant; its
+    ensemble, realisations and constraint are left out."""
     nominal = replace(objective, ensemble=None, noise_evaluators=(), constraint=None)
     c = nominal.scenario_costs(gains)
     return {
@@ -212,7 +240,12 @@ def nominal_scores(objective: TuningObjective, cfg: Config, gains: Array) -> dic
         "cost": float(nominal.combine(c)[0]),
         "rmse_deg": nominal.scenario_rmse(c)[:, 0].tolist(),
         "noise_seed": cfg.simulation.seed,
-        **requirements_block(cfg, nominal.case_metrics(c), nominal.case_labels()),
+        **requirements_block(
+            cfg,
+            nominal.case_metrics(c),
+            nominal.case_labels(),
+            needs=None if need is None else [need],
+        ),
     }
 
 
@@ -247,6 +280,7 @@ def in_sample(
     """
     c = objective.scenario_costs(gains)
     J = objective.combine(c)
+    cases, ids = _members(objective)
     out: dict[str, Any] = {
         "role": "tuning",
         "cost": float(J[0]),
@@ -259,7 +293,12 @@ def in_sample(
         "default_cost": float(J[1]),
         **_settings(cfg),
         **requirements_block(
-            cfg, objective.case_metrics(c), objective.case_labels(), *_members(objective)
+            cfg,
+            objective.case_metrics(c),
+            objective.case_labels(),
+            cases,
+            ids,
+            known_needs(objective.constraint, cfg, cases),
         ),
     }
     cv = objective.violation(c)
@@ -340,7 +379,7 @@ def out_of_sample(
         "members": cfg.robust.oos_members,
         "default": _summary(J[1], cfg, penalty),
         **_settings(cfg),
-        **requirements_block(cfg, metrics, labels, cases),
+        **requirements_block(cfg, metrics, labels, cases, (), known_needs(constraint, cfg, cases)),
     }
     if objective.constraint is not None:
         out["violation"] = float(np.max(cv, axis=0)[0])

@@ -37,7 +37,7 @@ from toolbox.requirements import evaluate
 from toolbox.sim.compiled import PlantCase
 from toolbox.tuning.ensemble import TUNING_STREAM, draw_members
 from toolbox.tuning.objective import TuningObjective
-from toolbox.tuning.scores import TUNING_SEED_OFFSET, case_needs
+from toolbox.tuning.scores import TUNING_SEED_OFFSET, case_needs, known_needs
 from toolbox.tuning.space import Array
 
 
@@ -183,7 +183,10 @@ def screened_minimize(
     plants on which the winner breaks the tuning constraint)."""
     r, t = cfg.robust, cfg.tuning
     pool, members = draw_pool(cfg, objective.loop.law.name), member_pool(objective)
-    pool_needs, member_needs = case_needs(cfg, pool.cases), case_needs(cfg, members.cases)
+    pool_needs = case_needs(cfg, pool.cases)
+    member_needs = known_needs(objective.constraint, cfg, members.cases)
+    if member_needs is None:
+        member_needs = case_needs(cfg, members.cases)
     results: list[OptimizeResult] = []
     log: list[dict[str, Any]] = []
     for k, budget in enumerate(budgets(t.budget, r.screen_restarts)):
