@@ -10,8 +10,8 @@ HELP = "simulate the closed loop on the paper's set points (or your scenarios)"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sosmc simulate``."""
     from toolbox.commands.options import (
-        CONTROLLER_NAMES,
         add_config_argument,
+        add_design_arguments,
         add_discretisation_argument,
         add_from_run_argument,
         add_logs_argument,
@@ -25,21 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_vehicle_argument(parser)
     add_from_run_argument(parser)
     add_plant_arguments(parser)
-    parser.add_argument(
-        "--controller",
-        default=None,
-        choices=CONTROLLER_NAMES,
-        help="sosmc, fosmc or pid (default: config)",
-    )
-    parser.add_argument(
-        "--gains",
-        default=None,
-        help="comma-separated gains: sosmc lam,mu1,mu2,wt; fosmc lam,k,phi; pid kp,ki,kd",
-    )
-    parser.add_argument(
-        "--scenario", default=None, help="scenario name or 'all' (default: the config's list)"
-    )
-    parser.add_argument("--seed", type=int, default=None, help="noise seed (default: config)")
+    add_design_arguments(parser)
     add_discretisation_argument(parser)
     add_logs_argument(parser, "folder for run output")
     parser.add_argument(
