@@ -127,3 +127,19 @@ def test_certificates_are_carried_per_winner() -> None:
     from toolbox.campaign.report_tables import standing_table
 
     assert standing_table(s["tuning"]["full"]).splitlines()[0].endswith("| certified |")
+
+
+def test_the_overall_sentence_says_when_equivalent_comparisons_still_differ() -> None:
+    """Ten seeds of one tiny, consistent gap: the difference test is significant, the
+    TOST puts it inside the margin; the sentence must not call the difference
+    insignificant."""
+    many = {k: [v[0] + 1e-6 * i for i in range(10)] for k, v in PLATEAU.items()}
+    s = summary(many, False, "report", 10)
+    rows = s["tuning"]["full"]["improvement"]
+    assert {r["decision"] for r in rows} == {"equivalent"}
+    assert all(r["p_holm"] < 0.05 for r in rows)
+    out = text(claims_section(s))
+    assert "No comparison in J is decided better or worse. 2 of 2 differ significantly" in out
+    few = text(claims_section(summary(PLATEAU, False, "report", 3)))
+    assert "No comparison in J is decided better or worse." in few
+    assert "differ significantly" not in few

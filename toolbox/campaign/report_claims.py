@@ -7,6 +7,8 @@ from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
+from toolbox.campaign.verdicts import ALPHA
+
 
 def claim_line(space: str, r: dict[str, Any], seeds: int) -> str:
     """One claim: figure, measured improvement on its basis, p-values, the label, and
@@ -90,5 +92,12 @@ def _overall(rows: Sequence[dict[str, Any]]) -> list[str]:
             f"a median of {top['median_diff']:.3g} deg per seed."
         )
     else:
-        tail = "No comparison in J is significant."
+        tail = "No comparison in J is decided better or worse."
+        within = [r for r in rows if r["basis"] == "J" and r["decision"] == "equivalent"
+                  and r["p_holm"] < ALPHA]  # fmt: skip
+        if within:
+            tail += (
+                f" {len(within)} of {len(rows)} differ significantly (Holm p < {ALPHA:g}) "
+                "by less than the equivalence margin, so they are equivalent."
+            )
     return ["", f"Overall: {tally(rows)}. {tail}"]
