@@ -142,11 +142,6 @@ def test_the_report_writes_the_provenance_line_the_results_test_reads() -> None:
     assert found and found.group(1) == digest
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="docs/results.md predates its provenance header: regenerate it with "
-    "python experiments/reproduce_fig4.py (the full campaign, about 15 min on two idle cores)",
-)
 def test_results_page_came_from_the_current_default_config() -> None:
     from toolbox.config import Config
     from toolbox.config_io import to_dict
