@@ -14,6 +14,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import re
+import subprocess
+import sys
 import typing
 from pathlib import Path
 
@@ -169,3 +171,13 @@ def test_every_file_the_docs_name_exists() -> None:
         if not (ROOT / path).exists() and not (ROOT / "toolbox" / path).exists():
             bad.append(f"architecture.md: {path}")
     assert not bad, f"files the docs name that do not exist: {sorted(set(bad))}"
+
+
+def test_the_readme_tune_block_is_what_tune_prints() -> None:
+    """The README's ``sosmc tune`` example is the command's output today (all but the
+    wall time and the run folder): ``experiments/readme_tune.py --check``."""
+    script = ROOT / "experiments" / "readme_tune.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--check"], capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
