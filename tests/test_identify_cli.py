@@ -86,3 +86,27 @@ def test_compare_model_prints_fits_and_writes_pngs(
     assert Path(out["plots"][name]).is_file()
     assert main(["compare-model", str(workspace["tmp"] / "none.toml"), str(workspace["turn"])]) == 2
     assert "vehicle file not found" in capsys.readouterr().err
+
+
+def test_certify_takes_the_vehicle(
+    workspace: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``certify --vehicle`` certifies on the vehicle's box and scenarios: the same
+    certificate as the Python API on the vehicle's config, not the built-in plant's."""
+    from toolbox.certificate.run import certify
+    from toolbox.config import Config
+    from toolbox.identification.vehicle import apply_vehicle
+    from toolbox.jsonio import dumps
+    from toolbox.sim.vehicle_fit import fit_to_vehicle
+
+    v, gains = str(workspace["vehicle"]), [0.5, 0.4, 1.5, 1.0]
+    argv = ["certify", "--gains", ",".join(map(str, gains)), "--plants", "0", "--no-record",
+            "--json"]  # fmt: skip
+    out = run_json(capsys, *argv, "--vehicle", v)
+    cfg = fit_to_vehicle(apply_vehicle(Config(), v)).config
+    expected = certify(cfg, gains, plants=0).to_dict()
+    for report in (out, expected):
+        report.pop("elapsed_s")
+    assert json.loads(dumps(expected)) == out
+    builtin = run_json(capsys, *argv)
+    assert builtin["nominal"]["cost"] != out["nominal"]["cost"]

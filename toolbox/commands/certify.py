@@ -22,11 +22,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         add_from_run_argument,
         add_logs_argument,
         add_profile_argument,
+        add_vehicle_argument,
     )
 
     add_profile_argument(parser)
     add_config_argument(parser)
     add_from_run_argument(parser)
+    add_vehicle_argument(parser)
     parser.add_argument(
         "--gains",
         required=True,
