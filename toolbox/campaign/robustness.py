@@ -105,7 +105,8 @@ def _speed_and_scale(
     rng: np.random.Generator, speed_range: tuple[float, ...], scale_range: tuple[float, ...]
 ) -> tuple[float, float]:
     """Surge speed (m/s) and disturbance factor of one draw, in this order from ``rng``."""
-    return float(rng.uniform(*speed_range)), float(rng.uniform(*scale_range))
+    (v_lo, v_hi), (s_lo, s_hi) = speed_range, scale_range  # (low, high): checked on load
+    return float(rng.uniform(v_lo, v_hi)), float(rng.uniform(s_lo, s_hi))
 
 
 def ensemble_plants(cfg: Config, batch: int, seed: int = 0) -> list[PlantCase]:

@@ -97,10 +97,12 @@ class PlantUncertainty:
         ConfigError
             A box names a coefficient the plant's set does not have.
         """
-        speed = float(rng.uniform(*self.speed_range))
-        scale = float(rng.uniform(*self.disturbance_scale))
-        hydro = rng.uniform(*self.coef_scale, len(HYDRO))
-        rudder = float(rng.uniform(*self.rudder_scale))
+        (v_lo, v_hi), (s_lo, s_hi) = self.speed_range, self.disturbance_scale  # (low, high)
+        (c_lo, c_hi), (r_lo, r_hi) = self.coef_scale, self.rudder_scale  # by __post_init__
+        speed = float(rng.uniform(v_lo, v_hi))
+        scale = float(rng.uniform(s_lo, s_hi))
+        hydro = rng.uniform(c_lo, c_hi, len(HYDRO))
+        rudder = float(rng.uniform(r_lo, r_hi))
         factors = dict(zip(HYDRO, hydro.tolist(), strict=True))
         factors.update({name: rudder for name in RUDDER})
         values = {k: getattr(coefficients, k) * f for k, f in factors.items()}
