@@ -147,7 +147,8 @@ def exact_rank_sum_tail(ranks: ArrayLike) -> float:
         counts = np.repeat(counts, len(order))
         if i < len(twice):  # merge equal sums before the next block (not after the last)
             sums, inverse = np.unique(sums, axis=0, return_inverse=True)
-            counts = np.bincount(inverse.reshape(-1), weights=counts)
+            # numpy's stub types bincount as intp; with weights it returns float64
+            counts = np.bincount(inverse.reshape(-1), weights=counts)  # type: ignore[assignment]
     observed = int((twice.sum(axis=0) ** 2).sum())
     return float(counts[(sums**2).sum(axis=1) >= observed].sum() / counts.sum())
 
