@@ -7,7 +7,7 @@ comparisons are :func:`toolbox.campaign.comparison.family` rows.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -40,7 +40,9 @@ def convergence(groups: dict[str, list], budget: int) -> dict[str, Any]:
     for name, rows in groups.items():
         Y = np.array([_on_grid(r["history"], grid) for r in rows])
         # order statistics where some runs are not feasible yet (no inf - inf)
-        method = "linear" if np.isfinite(Y).all() else "inverted_cdf"
+        method: Literal["linear", "inverted_cdf"] = (
+            "linear" if np.isfinite(Y).all() else "inverted_cdf"
+        )
         q = np.percentile(Y, [25, 50, 75], axis=0, method=method)
         curves[name] = {"q25": q[0].tolist(), "median": q[1].tolist(), "q75": q[2].tolist()}
     return curves
@@ -188,8 +190,9 @@ def _deployability(rows: Sequence[dict[str, Any]], block: str | None = None) -> 
         "deployable_runs": [bool(s.get("deployable")) for s in src],
         "deployable_share": float(np.mean([bool(s.get("deployable")) for s in src])),
     }
-    certs = [r.get("certificate") for r in rows]
-    if block is None and certs and all(isinstance(c, dict) for c in certs):
+    got = [r.get("certificate") for r in rows]
+    certs = [c for c in got if isinstance(c, dict)]
+    if block is None and certs and len(certs) == len(got):
         verdicts = [_certified(c) for c in certs]
         out["certificate"] = {
             "certified": verdicts,
