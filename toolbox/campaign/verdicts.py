@@ -51,8 +51,9 @@ def decide_family(family: Mapping[str, Paired], alpha: float = ALPHA) -> dict[st
     """
     names = list(family)
     diff = dict(zip(names, holm([family[k].p_difference for k in names]), strict=True))
-    eq_names = [k for k in names if family[k].p_equivalence is not None]
-    eq = dict(zip(eq_names, holm([family[k].p_equivalence for k in eq_names]), strict=True))
+    eq_p = {k: p for k in names if (p := family[k].p_equivalence) is not None}
+    eq_names = list(eq_p)
+    eq = dict(zip(eq_names, holm(list(eq_p.values())), strict=True))
     out: dict[str, dict[str, Any]] = {}
     for k in names:
         c = family[k]
