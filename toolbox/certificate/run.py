@@ -53,7 +53,8 @@ def resolve_settings(
     for key, value in given.items():
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise ConfigError(f"certificate.{key} = {value!r}: expected an integer")
-    return replace(settings, **{k: int(v) for k, v in given.items()}) if given else settings
+    overrides: dict[str, Any] = {k: int(v) for k, v in given.items()}
+    return replace(settings, **overrides) if given else settings
 
 
 def nominal_config(cfg: Config) -> Config:
@@ -205,9 +206,11 @@ def assess(
     nominal = nominal_scores(template, cfg, g, need)
     scores = score_plants(template, cfg, g, cases, seeds, backend, threads)
     needs = np.array(rest)
-    need = np.tile(needs, (len(scores.metrics), 1))
-    per_plant = evaluate(req, scores.metrics, None, need)
-    per_case = [evaluate(req, [m], None, need[s : s + 1]) for s, m in enumerate(scores.metrics)]
+    need_rows = np.tile(needs, (len(scores.metrics), 1))
+    per_plant = evaluate(req, scores.metrics, None, need_rows)
+    per_case = [
+        evaluate(req, [m], None, need_rows[s : s + 1]) for s, m in enumerate(scores.metrics)
+    ]
     nominal_model = template.loop.model
     return CertificateResult(
         controller=template.loop.law.name,
