@@ -139,7 +139,7 @@ def export_design(
                 f"command_rate_max = {command_rate_max!r} is out of range (allowed: "
                 "0 < rate <= 17453 rad/s, i.e. 1e6 deg/s; none = no limit)"
             )
-        act = replace(ctrl.actuator, command_rate_max=float(command_rate_max))  # type: ignore[type-var]
+        act = replace(ctrl.actuator, command_rate_max=float(command_rate_max))
         ctrl = HeadingController(
             ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,
             reference=ctrl.reference_model, speed_parts=ctrl.speed_parts,

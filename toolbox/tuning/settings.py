@@ -57,7 +57,7 @@ class ObjectiveSettings:
 
 def bounds_of(section: Any, law: HasGains) -> dict[str, tuple[float, float]]:
     """The ``<gain>_bounds`` of ``section`` for every gain of ``law``, by gain name."""
-    return {s.name: tuple(getattr(section, f"{s.name}_bounds")) for s in law.gain_specs}  # type: ignore[misc]
+    return {s.name: tuple(getattr(section, f"{s.name}_bounds")) for s in law.gain_specs}
 
 
 def check_bounds(section: Any, law: HasGains, key: str) -> None:
