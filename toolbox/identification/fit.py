@@ -100,7 +100,7 @@ class _Problem:
     stride: int = 1  # residuals at every stride-th sample
     speed_weight: Array | None = None  # (T,) 1 / prior sd of each trial's speed offset
     x0_base: Array = field(init=False)  # (T, NX) first samples
-    mask: tuple[Array, ...] = field(init=False)  # per trial, (NX,) states in the cost
+    mask: tuple[NDArray[np.bool_], ...] = field(init=False)  # per trial, (NX,) states in the cost
 
     def __post_init__(self) -> None:
         # Computed once: a staged fit's problem has hundreds of windows.

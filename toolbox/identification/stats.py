@@ -79,9 +79,9 @@ class Estimates:
                     f"{n} is not determined by the data: its {100 * self.level:.0f} % interval "
                     f"{self.interval(n)[0]:.4g} .. {self.interval(n)[1]:.4g} includes 0"
                 )
-        n = len(self.names)
-        for i in range(n):
-            for j in range(i + 1, n):
+        n_names = len(self.names)
+        for i in range(n_names):
+            for j in range(i + 1, n_names):
                 c = self.correlation[i, j]
                 if abs(c) > CORRELATION_LIMIT:
                     out.append(
