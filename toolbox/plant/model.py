@@ -266,13 +266,14 @@ def rk4(
     x: Sequence[Any],
     delta_c: Any,
     d: tuple[Any, Any, Any],
-    dt: float,
+    dt: Any,
     ops: Ops = NUMPY,
 ) -> PlantState:
     """One classical Runge-Kutta step of :func:`rhs`, ``delta_c`` held (zero-order hold).
 
     ``x`` and ``delta_c`` as for :func:`rhs`; ``d = (d0, d_mid, d1)`` is the
-    disturbance at t, t + dt/2 and t + dt (rad/s^2); ``dt`` the step, s.
+    disturbance at t, t + dt/2 and t + dt (rad/s^2); ``dt`` the step, s (a float,
+    or a CasADi symbol with ``ops``).
     Returns the state ``(v, r, psi, delta)`` at t + dt.
     """
     d0, d_mid, d1 = d
