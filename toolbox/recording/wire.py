@@ -188,8 +188,9 @@ def _row_dtype(pieces: Sequence[Piece]) -> tuple[np.dtype, np.ndarray]:
         for p, w in zip(pieces, widths, strict=True)
     ]
     names = [f"p{k}" for k in range(len(pieces))]
-    spec = {"names": names, "formats": formats, "offsets": edges[:-1].tolist()}
-    return np.dtype({**spec, "itemsize": int(edges[-1])}), edges
+    offsets, size = edges[:-1].tolist(), int(edges[-1])
+    row = np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": size})
+    return row, edges
 
 
 def _template(pieces: Sequence[Piece], edges: np.ndarray) -> tuple[np.ndarray, list[int]]:
