@@ -152,6 +152,9 @@ class HeadingLaw(Protocol):
     @property
     def dt(self) -> float: ...
 
+    @property
+    def delta_max(self) -> float: ...
+
     def step(
         self, gains: Array, z: Array, meas: Measurement, ref: Reference
     ) -> tuple[Array, Array, dict[str, Array]]: ...
