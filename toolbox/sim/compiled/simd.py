@@ -139,7 +139,9 @@ def _step_lines(plan: Plan) -> list[str]:
         elif piece:
             lines += _loop(piece, plan.select_minmax, [])
     tail = [f"rec[(k * NREC + {j}) * W + i] = {v.at()};" for j, v in sorted(plan.records.items())]
-    return lines + _loop(plan.pieces[-1], plan.select_minmax, tail + _writes(plan.outputs))
+    last = plan.pieces[-1]
+    assert isinstance(last, list)  # a plan ends with a lane loop (a cut opens a new one)
+    return lines + _loop(last, plan.select_minmax, tail + _writes(plan.outputs))
 
 
 def _cut_line(node: Node) -> str:

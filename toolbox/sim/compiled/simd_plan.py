@@ -204,6 +204,7 @@ def _input(entry: int, carried: bool, fixed: set[int], grouped: frozenset[int]) 
 
 def make_plan(step: ca.Function, select_minmax: bool, grouped: frozenset[int]) -> Plan:
     """Walk the algorithm once (work slots renamed to one C name per value)."""
+    slots: dict[int, Value]  # work slot -> its value
     plan, slots, fixed = Plan(select_minmax), {}, _pass_through(step)
     for k, op, ins, outs in _instructions(step):
         if op == ca.OP_OUTPUT:
