@@ -52,10 +52,10 @@ def _typestore(connections: Sequence[Any]) -> Any:
         msgdef = getattr(conn, "msgdef", None)
         if msgdef is None or not msgdef.data:
             return get_typestore(Stores.ROS2_HUMBLE)
-        parse = get_types_from_idl if msgdef.format.name == "IDL" else get_types_from_msg
-        types = (
-            parse(msgdef.data) if parse is get_types_from_idl else parse(msgdef.data, conn.msgtype)
-        )
+        if msgdef.format.name == "IDL":
+            types = get_types_from_idl(msgdef.data)
+        else:
+            types = get_types_from_msg(msgdef.data, conn.msgtype)
         store.register(types)
     return store
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -101,7 +102,12 @@ def _manoeuvre_trial(
         state = parts["/auv/state"]
         for col in ("v", "r", "psi", "delta"):
             columns[f"{col}_true"] = _aligned(state, base, f"{where}: /auv/state", col)
-    meta = {"source": str(mcap), "format": "toolbox", "run_id": run_id, "scenario": scenario}
+    meta: dict[str, Any] = {
+        "source": str(mcap),
+        "format": "toolbox",
+        "run_id": run_id,
+        "scenario": scenario,
+    }
     meta["frames"] = {"world": "ned", "body": "frd"}
     return finish_frame(columns, f"{run_id}/{scenario}", where, origin, meta)
 
@@ -125,6 +131,11 @@ def _simulation_trial(
     for col, topic, field in SIMULATION_SIGNALS:
         columns[col] = _aligned(_topic(parts, topic, where), base, f"{where}: {topic}", field)
         origin[col] = f"{topic} {field}"
-    meta = {"source": str(mcap), "format": "toolbox", "run_id": run_id, "scenario": scenario}
+    meta: dict[str, Any] = {
+        "source": str(mcap),
+        "format": "toolbox",
+        "run_id": run_id,
+        "scenario": scenario,
+    }
     meta["frames"] = {"world": "ned", "body": "frd"}
     return finish_frame(columns, f"{run_id}/{scenario}", where, origin, meta)
