@@ -69,7 +69,7 @@ def _mapping(mapping: TrialMapping | str | Path | None) -> TrialMapping:
 
 
 def load_trials(
-    paths: Iterable[str | Path], mapping: TrialMapping | str | Path | None = None
+    paths: Iterable[str | os.PathLike[str]], mapping: TrialMapping | str | Path | None = None
 ) -> list[Trial]:
     """Every trial of ``paths`` (a run folder gives one per scenario), in order.
 
@@ -105,7 +105,9 @@ def load_trials(
     return out
 
 
-def load_trial(path: str | Path, mapping: TrialMapping | str | Path | None = None) -> Trial:
+def load_trial(
+    path: str | os.PathLike[str], mapping: TrialMapping | str | Path | None = None
+) -> Trial:
     """The one trial of ``path``; a run with several scenarios is an error (use load_trials)."""
     trials = load_trials([path], mapping)
     if len(trials) != 1:
