@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -64,7 +65,7 @@ def make_evaluator(
     if threads is not None:
         require_int("tuning", "threads", threads, 1)
     if backend == "compiled" or (backend == "auto" and compiled_available(loop)):
-        extra = {} if threads is None else {"threads": threads}
+        extra: dict[str, Any] = {} if threads is None else {"threads": threads}
         return CompiledSimulator(loop, **extra), "compiled"
     return partial(numpy_results, loop), "numpy"
 

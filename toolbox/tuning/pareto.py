@@ -197,7 +197,7 @@ class Sweep:
         a, penalty = self.archive(), self.base.settings.penalty
         ok = np.flatnonzero(a.real(penalty) & (a.req_violation == 0.0))
         front = ok[non_dominated(np.column_stack([a.effort[ok], a.cost[ok]]))]
-        return [self.point(*rows[j], "candidate") for j in front]
+        return [self.point(*rows[int(j)], "candidate") for j in front]
 
 
 def pareto(

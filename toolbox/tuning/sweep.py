@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from toolbox.optim.feasibility import Scored, selection_key
 from toolbox.optim.result import NONFINITE_PENALTY
@@ -64,9 +65,8 @@ class Logged:
     def concat(cls, logs: Sequence[Logged], dim: int, n_gains: int) -> Logged:
         """The batches ``logs`` as one archive (empty arrays of width ``dim``, ``n_gains``
         when there is none)."""
-        empty = cls(
-            np.empty((0, dim)), np.empty((0, n_gains)), *[np.empty(0)] * 4, constrained=False
-        )
+        e = np.empty(0)  # one array for the four (N,) fields
+        empty = cls(np.empty((0, dim)), np.empty((0, n_gains)), e, e, e, e, constrained=False)
         parts = [empty, *logs]
         arrays = {
             f.name: np.concatenate([getattr(p, f.name) for p in parts])
@@ -75,7 +75,7 @@ class Logged:
         }
         return cls(**arrays, constrained=any(p.constrained for p in logs))
 
-    def real(self, penalty: float) -> Array:
+    def real(self, penalty: float) -> NDArray[np.bool_]:
         """Designs simulated to a real cost and a finite effort, (N,) bool."""
         return (self.cost < penalty) & np.isfinite(self.effort)
 
@@ -134,11 +134,12 @@ def sweep_objective(base: TuningObjective, log: list[Logged], **options: Any) ->
     return SweepObjective(**own, log=log, **options)
 
 
-def ranking(archive: Logged, eps: float, minimise_effort: bool, penalty: float) -> Array:
+def ranking(archive: Logged, eps: float, minimise_effort: bool, penalty: float) -> NDArray[np.intp]:
     """Indices of ``archive`` from best to worst by the feasibility rules of a run with
     these settings (feasible by cost, then infeasible by violation; ties keep the
     evaluation order), shape (N,)."""
     f, cv = archive.scored(eps, minimise_effort, penalty)
+    assert cv is None or isinstance(cv, np.ndarray)  # Logged.scored's violations: an array
     raw = np.asarray(f, dtype=float)
     bad = ~np.isfinite(raw)
     key = selection_key(np.where(bad, NONFINITE_PENALTY, raw), cv, bad)
