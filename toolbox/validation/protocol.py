@@ -168,17 +168,20 @@ def read_output(raw: object, speed: float, label: str) -> Reading:
     for key in ("psi", "r"):
         if got[key] is None:
             raise ConfigError(f"plant {label}: output() has no {key}")
+    psi, r = got["psi"], got["r"]
+    assert psi is not None and r is not None  # checked just above
     v, beta, u = got["v"], got["beta"], got["u"]
     if v is None and beta is None:
         raise ConfigError(f"plant {label}: output() has neither v nor beta")
     measured = math.nan if u is None else u
     u = speed if u is None else u
     if beta is None:
+        assert v is not None  # one of v and beta is given (checked above)
         beta = v / u if u else math.nan
     if v is None:
         v = beta * u
     delta = math.nan if got["delta"] is None else got["delta"]
-    return Reading(got["psi"], got["r"], v, beta, delta, measured)
+    return Reading(psi, r, v, beta, delta, measured)
 
 
 def _real(label: str, key: str, value: Any) -> float | None:
