@@ -3,7 +3,8 @@
 The summary section gives the channels, their schemas and the chunk indexes.
 The first read of a file decompresses every chunk and checks its CRC; later
 reads (same file version, same process) only decompress the chunks that hold
-a requested channel in the time window. A chunk's message index gives where
+a requested channel in the time window. Chunk records are read by
+:mod:`toolbox.recording.mcap_chunk_read`, as in the linear scan. A chunk's message index gives where
 every message record starts, and the messages of a channel are decoded with
 numpy (:func:`toolbox.recording.wire_decode.decode_messages`). A channel whose
 schema or messages do not follow the fixed layout, and every channel of a file
@@ -16,7 +17,6 @@ linear scan of the data section (:mod:`toolbox.recording.mcap_scan`).
 from __future__ import annotations
 
 import struct
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +28,9 @@ from mcap.opcode import Opcode
 from mcap.records import ChunkIndex
 from mcap.summary import Summary
 
+from toolbox.recording.mcap_chunk_read import CorruptChunkError as CorruptChunkError
+from toolbox.recording.mcap_chunk_read import check_crc as check_crc  # looked up here
+from toolbox.recording.mcap_chunk_read import chunk_head, chunk_records, is_chunk_of
 from toolbox.recording.mcap_scan import file_summary
 from toolbox.recording.mcap_scan import read_summary as read_summary  # re-exported
 from toolbox.recording.wire_decode import Buffer, decode_messages, layout_fields
@@ -37,17 +40,6 @@ ALL_CHUNKS = -1
 _CHECKED: dict[tuple[str, int, int, int], set[int]] = {}
 #: Offsets of the fields of a message record (from its opcode byte).
 _CHANNEL_AT, _LOG_TIME_AT, _DATA_AT = 9, 15, 31
-_CHUNK_HEAD = struct.Struct("<BQQQQII")
-
-
-class CorruptChunkError(Exception):
-    """A chunk or its message index does not read back as written."""
-
-
-def check_crc(data: bytes, expected: int) -> None:
-    """Raise :class:`CorruptChunkError` unless ``data`` has the CRC-32 ``expected`` (0: none)."""
-    if expected and zlib.crc32(data) != expected:
-        raise CorruptChunkError("chunk CRC mismatch")
 
 
 @dataclass
@@ -110,25 +102,13 @@ def _chunk_note(index: ChunkIndex, number: int, total: int, exc: BaseException) 
 
 def _chunk_bytes(data: memoryview, index: ChunkIndex, checked: set[int]) -> Buffer:
     """Decompressed records of the chunk at ``index``, CRC checked unless in ``checked``."""
-    at = index.chunk_start_offset
-    opcode, _length, _start, _end, size, crc, name_len = _CHUNK_HEAD.unpack_from(data, at)
-    at += _CHUNK_HEAD.size
-    compression = bytes(data[at : at + name_len]).decode("utf-8", "replace")
-    (stored,) = struct.unpack_from("<Q", data, at + name_len)
-    body = data[at + name_len + 8 : at + name_len + 8 + stored]
-    if opcode != Opcode.CHUNK or size != index.uncompressed_size:
+    head = chunk_head(data, index.chunk_start_offset)
+    if not is_chunk_of(head, index.uncompressed_size):
         raise CorruptChunkError("chunk header does not match its index")
-    if compression == "zstd":
-        raw = zstandard.ZstdDecompressor().decompress(body, max_output_size=size)
-    elif compression == "":
-        raw = bytes(body)
-    else:
-        raise CorruptChunkError(f"unsupported chunk compression {compression!r}")
-    if len(raw) != size:
-        raise CorruptChunkError("chunk size mismatch")
-    if ALL_CHUNKS not in checked and index.chunk_start_offset not in checked:
-        check_crc(raw, crc)
-        checked.add(index.chunk_start_offset)
+    raw = chunk_records(data, head)
+    if ALL_CHUNKS not in checked and head.offset not in checked:
+        check_crc(raw, head.crc)
+        checked.add(head.offset)
     return Buffer(raw)
 
 

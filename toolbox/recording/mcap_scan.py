@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 import struct
-import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,9 +26,14 @@ from mcap.records import Channel, ChunkIndex, Metadata, Schema
 from mcap.summary import Summary
 
 from toolbox.errors import LogReadError
+from toolbox.recording.mcap_chunk_read import (
+    CorruptChunkError,
+    check_crc,
+    chunk_head,
+    chunk_records,
+)
 
 _RECORD = struct.Struct("<BQ")
-_CHUNK_HEAD = struct.Struct("<QQQII")
 _MAGIC_SIZE = 8
 _RECORD_LIMIT = 1 << 30
 
@@ -73,29 +77,22 @@ def _body(data: memoryview, at: int, end: int) -> ReadDataStream:
 
 def _chunk_index(data: memoryview, at: int, end: int) -> tuple[ChunkIndex, bytes | None]:
     """The chunk index of the chunk record at ``at``, and its records if they check out."""
-    start_ns, end_ns, size, crc, name_len = _CHUNK_HEAD.unpack_from(data, at + _RECORD.size)
-    name_at = at + _RECORD.size + _CHUNK_HEAD.size
-    compression = bytes(data[name_at : name_at + name_len]).decode("utf-8", "replace")
-    (stored,) = struct.unpack_from("<Q", data, name_at + name_len)
-    body = data[name_at + name_len + 8 : name_at + name_len + 8 + stored]
+    head = chunk_head(data, at)
     index = ChunkIndex(
-        message_start_time=start_ns,
-        message_end_time=end_ns,
+        message_start_time=head.start_ns,
+        message_end_time=head.end_ns,
         chunk_start_offset=at,
         chunk_length=end - at,
         message_index_offsets={},
         message_index_length=0,
-        compression=compression,
-        compressed_size=stored,
-        uncompressed_size=size,
+        compression=head.compression,
+        compressed_size=head.stored,
+        uncompressed_size=head.size,
     )
     try:
-        raw = bytes(body) if compression == "" else None
-        if compression == "zstd":
-            raw = zstandard.ZstdDecompressor().decompress(body, max_output_size=size)
-    except zstandard.ZstdError:
-        return index, None
-    if raw is None or len(raw) != size or (crc and zlib.crc32(raw) != crc):
+        raw = chunk_records(data, head)
+        check_crc(raw, head.crc)
+    except (CorruptChunkError, zstandard.ZstdError):
         return index, None
     return index, raw
 
