@@ -3,10 +3,11 @@
 The summary section gives the channels, their schemas and the chunk indexes.
 The first read of a file decompresses every chunk and checks its CRC; later
 reads (same file version, same process) only decompress the chunks that hold
-a requested channel in the time window. Chunk records are read by
-:mod:`toolbox.recording.mcap_chunk_read`, as in the linear scan. A chunk's message index gives where
-every message record starts, and the messages of a channel are decoded with
-numpy (:func:`toolbox.recording.wire_decode.decode_messages`). A channel whose
+a requested channel in the time window (chunk records are read by
+:mod:`toolbox.recording.mcap_chunk_read`, as in the linear scan). A chunk's
+message index gives where every message record starts, and the messages of a
+channel are decoded with numpy
+(:func:`toolbox.recording.wire_decode.decode_messages`). A channel whose
 schema or messages do not follow the fixed layout, and every channel of a file
 without chunk and message indexes, is left to the general decoder
 (:func:`read_columns` names it in ``rest``). A damaged chunk is skipped and
