@@ -53,3 +53,26 @@ def test_sosmc_bench_logging_json(capsys: pytest.CaptureFixture[str]) -> None:
 def test_sosmc_bench_logging_rejects_tiny_samples(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--logging", "--samples", "1"]) != 0
     assert "--samples" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_bench_mcap_read_script_small() -> None:
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "experiments" / "bench_mcap_read.py"),
+            "--samples",
+            "4000",
+            "--repeats",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = {line.split(" | ")[0]: line for line in done.stdout.splitlines() if line.startswith("|")}
+    assert {"| chunks", "| scan", "| read", "| window"} <= set(rows)
+    assert rows["| read"].endswith("| 4000, 4000 |")
+    assert "exact: True" in done.stdout
