@@ -102,14 +102,9 @@ def _manoeuvre_trial(
         state = parts["/auv/state"]
         for col in ("v", "r", "psi", "delta"):
             columns[f"{col}_true"] = _aligned(state, base, f"{where}: /auv/state", col)
-    meta: dict[str, Any] = {
-        "source": str(mcap),
-        "format": "toolbox",
-        "run_id": run_id,
-        "scenario": scenario,
-    }
-    meta["frames"] = {"world": "ned", "body": "frd"}
-    return finish_frame(columns, f"{run_id}/{scenario}", where, origin, meta)
+    return finish_frame(
+        columns, f"{run_id}/{scenario}", where, origin, _meta(mcap, run_id, scenario)
+    )
 
 
 def _simulation_trial(
@@ -131,11 +126,17 @@ def _simulation_trial(
     for col, topic, field in SIMULATION_SIGNALS:
         columns[col] = _aligned(_topic(parts, topic, where), base, f"{where}: {topic}", field)
         origin[col] = f"{topic} {field}"
-    meta: dict[str, Any] = {
+    return finish_frame(
+        columns, f"{run_id}/{scenario}", where, origin, _meta(mcap, run_id, scenario)
+    )
+
+
+def _meta(mcap: Path, run_id: str, scenario: str) -> dict[str, Any]:
+    """The trial metadata of one scenario of a toolbox run (NED world, FRD body)."""
+    return {
         "source": str(mcap),
         "format": "toolbox",
         "run_id": run_id,
         "scenario": scenario,
+        "frames": {"world": "ned", "body": "frd"},
     }
-    meta["frames"] = {"world": "ned", "body": "frd"}
-    return finish_frame(columns, f"{run_id}/{scenario}", where, origin, meta)
