@@ -238,7 +238,7 @@ CASES: list[tuple[str, list[str], str]] = [
     (
         "one range",
         ["campaign", "--quick", "--config", "{tmp}/campaign_speeds.toml"],
-        "campaign.speed_range",
+        "campaign.uncertainty.speed_range",
     ),
     ("one range", ["simulate", "--config", "{tmp}/prefilter_inf.toml"], "omega"),
     ("one range", ["simulate", "--seed", str(2**70)], "seed"),
@@ -364,7 +364,7 @@ CONFIGS = {
     "slow_plant.toml": "[plant]\nspeed = 1e-4\n",
     "scaled_disturbance.toml": "[disturbance]\namplitude = 0.5\n[uncertainty]\n"
     "disturbance_scale = [0.0, 3.0]\n",
-    "campaign_speeds.toml": "[campaign]\nspeed_range = [0.5, 20.0]\n",
+    "campaign_speeds.toml": "[campaign.uncertainty]\nspeed_range = [0.5, 20.0]\n",
     "prefilter_inf.toml": "[simulation.prefilter]\nenabled = true\nomega = inf\n",
     "pid_kd_huge.toml": "[controller.pid]\nkd = 2e6\n",
     "history_limit.toml": "[tuning]\nhistory_limit = 100\n",

@@ -85,7 +85,7 @@ def test_improvement_and_describe() -> None:
         {"seeds": 0},
         {"workers": 0},
         {"spaces": ("wide",)},
-        {"speed_range": (2.0, 1.0)},
+        {"uncertainty": {"speed_range": (2.0, 1.0)}},
         {"optimizers": ()},
         {"equivalence_margin": -0.01},
     ],

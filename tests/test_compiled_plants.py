@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from toolbox.campaign.robustness import RobustDraw, ensemble_plants, run_draw
+from toolbox.campaign.settings import STUDY_BOX
 from toolbox.config import Config
 from toolbox.config_io import to_dict
 from toolbox.control.factory import make_law
@@ -134,7 +135,7 @@ def test_robustness_draw_compiled_equals_numpy() -> None:
     cfg = Config()
     cfg = replace(cfg, simulation=replace(cfg.simulation, scenarios=SCENARIOS))
     controllers = (("a", tuple(GAINS[0])), ("b", tuple(GAINS[1])))
-    draw = RobustDraw(2, 0.3, (1.0, 2.0), (0.0, 2.0), 2.0, controllers, "test")
+    draw = RobustDraw(2, STUDY_BOX, 2.0, controllers, "test")
     fast = run_draw(draw, to_dict(cfg), "compiled")
     slow = run_draw(draw, to_dict(cfg), "numpy")
     assert fast.keys() == slow.keys()

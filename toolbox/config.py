@@ -26,9 +26,9 @@ import typing
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from toolbox.campaign.settings import CampaignSettings
+from toolbox.campaign.settings import REPLACED_KEYS, CampaignSettings
 from toolbox.certificate.settings import CertificateSettings
-from toolbox.config_io import from_dict, read_toml
+from toolbox.config_io import from_dict, read_toml, require
 from toolbox.control.base import check_gain_row
 from toolbox.control.settings import LAWS, ControllerSettings
 from toolbox.errors import ConfigError
@@ -72,6 +72,13 @@ class Config:
         for kind, law in LAWS.items():  # every law's table, not only the one that runs
             check_gain_row(law, self.controller.gain_vector(kind), f"controller.{kind}")
         _check_scaled_disturbance(self)
+        require(
+            self.uncertainty.rudder_factor == "shared",
+            "uncertainty.rudder_factor",
+            self.uncertainty.rudder_factor,
+            "shared (the interval certificate of the eq. 15 conditions bounds one rudder "
+            'factor; "each" is for [campaign.uncertainty])',
+        )
         hold = 1.0 / (self.controller.rate_hz * self.simulation.dt)
         if abs(hold - round(hold)) > 1e-9 or round(hold) < 1:
             raise ConfigError(
@@ -89,12 +96,13 @@ def _check_scaled_disturbance(cfg: Config) -> None:
     """The disturbance amplitude times the largest factor of each box that scales it
     stays within the amplitude's range (checked here, not when a draw is made)."""
     amplitude = cfg.disturbance.amplitude
-    for key in ("uncertainty.disturbance_scale", "campaign.disturbance_scale"):
-        section, name = key.split(".")
-        high = getattr(getattr(cfg, section), name)[1]
-        if amplitude * high > AMPLITUDE_MAX:
+    for key, box in (
+        ("uncertainty", cfg.uncertainty),
+        ("campaign.uncertainty", cfg.campaign.uncertainty),
+    ):
+        if amplitude * box.disturbance_scale[1] > AMPLITUDE_MAX:
             raise ConfigError(
-                f"{key} = {list(getattr(getattr(cfg, section), name))!r} scales "
+                f"{key}.disturbance_scale = {list(box.disturbance_scale)!r} scales "
                 f"disturbance.amplitude = {amplitude!r} beyond {AMPLITUDE_MAX:g} rad/s^2 "
                 f"(allowed: factors <= {AMPLITUDE_MAX / amplitude:.4g})"
             )
@@ -127,4 +135,11 @@ def load_config(path: str | os.PathLike[str] | None) -> Config:
 
 def config_from_dict(data: dict[str, Any], where: str = "config") -> Config:
     """Build a :class:`Config` from a nested mapping (as read from TOML)."""
+    campaign = data.get("campaign") if isinstance(data, dict) else None
+    for key, instead in REPLACED_KEYS.items():
+        if isinstance(campaign, dict) and key in campaign:
+            raise ConfigError(
+                f"{where}: campaign.{key} is replaced by the [campaign.uncertainty] table "
+                f"(the keys of [uncertainty]; write {instead} there)"
+            )
     return from_dict(Config, data, where)

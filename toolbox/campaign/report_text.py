@@ -252,19 +252,35 @@ def _redundancy_line(summ: dict[str, Any]) -> str:
 def robustness_intro(summary: dict[str, Any]) -> list[str]:
     """What a robustness draw is, with the campaign's numbers."""
     s = summary["settings"]
-    lo, hi = s["speed_range"]
-    d_lo, d_hi = s["disturbance_scale"]
+    box = s["uncertainty"]
+    lo, hi = box["speed_range"]
+    d_lo, d_hi = box["disturbance_scale"]
     return [
         f"{summary['robustness']['draws']} Monte Carlo draws, each applied to the median-seed "
-        "winner (feasibility first) of every optimizer and space: every hydrodynamic "
-        f"coefficient times U({1 - s['coef_spread']:.2g}, {1 + s['coef_spread']:.2g}), surge "
-        f"speed U({lo:g}, {hi:g}) m/s, disturbance amplitude times U({d_lo:g}, {d_hi:g}); the "
-        "controller keeps its nominal model. *Success*: no divergence and the largest "
+        f"winner (feasibility first) of every optimizer and space: {_coefficient_phrase(box)}, "
+        f"surge speed U({lo:g}, {hi:g}) m/s, disturbance amplitude times U({d_lo:g}, {d_hi:g}); "
+        "the controller keeps its nominal model. *Success*: no divergence and the largest "
         f"|e| of the final steady window below {s['success_error_deg']:g} deg on every set "
         "point. *Levant* / *Moreno-Osorio*: share of draws in which the eq. 15 sufficient "
         "condition holds on the drawn plant (default envelope). J is the mean RMSE, deg.",
         "",
     ]
+
+
+def _coefficient_phrase(box: dict[str, Any]) -> str:
+    """How a ``[campaign.uncertainty]`` box scales the coefficients, in words."""
+    (c_lo, c_hi), (r_lo, r_hi) = box["coef_scale"], box["rudder_scale"]
+    text = f"every hydrodynamic coefficient times U({c_lo:.2g}, {c_hi:.2g})"
+    if box["rudder_factor"] != "each" or (r_lo, r_hi) != (c_lo, c_hi):
+        how = "each its own factor" if box["rudder_factor"] == "each" else "one factor"
+        text = (
+            f"every hydrodynamic coefficient but the rudder's times U({c_lo:.2g}, {c_hi:.2g}), "
+            f"the rudder's two times U({r_lo:.2g}, {r_hi:.2g}) ({how})"
+        )
+    if box["coefficient_box"]:
+        names = ", ".join(str(row[0]) for row in box["coefficient_box"])
+        text += f", {names} uniform in their own ranges"
+    return text
 
 
 def chattering_outro(rows: list[dict[str, Any]], rho: float) -> list[str]:

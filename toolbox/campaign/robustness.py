@@ -1,11 +1,13 @@
 """Monte Carlo robustness of the tuned controllers (the paper's claims, under uncertainty).
 
-Every draw perturbs the plant the controllers were tuned on: each hydrodynamic
-coefficient (all but ``m`` and ``Izz``) by a factor uniform in ``1 +- spread``,
-the surge speed uniform in ``speed_range`` (m/s) and the disturbance amplitude
-by a factor uniform in ``disturbance_scale``. The controllers keep their nominal
-model (the unperturbed coefficients at the drawn speed: the speed is measured,
-the coefficients are not). A draw is a pure function of its fields.
+Every draw perturbs the plant the controllers were tuned on: a plant of the
+``[campaign.uncertainty]`` box (:class:`~toolbox.plant.uncertainty.PlantUncertainty`,
+the keys and draw of ``[uncertainty]``; by default every coefficient but ``m``
+and ``Izz`` times its own factor uniform in 1 +- 0.3, the surge speed uniform in
+1 to 2 m/s and the disturbance amplitude times a factor uniform in 0 to 2). The
+controllers keep their nominal model (the unperturbed coefficients at the drawn
+speed: the speed is measured, the coefficients are not). A draw is a pure
+function of its fields.
 
 Draws run on the compiled kernel when a C compiler is present (one kernel for
 every draw: the plant is a run-time input), else on the numpy reference path;
@@ -15,24 +17,22 @@ one per candidate, for batches in which every candidate has its own plant.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from toolbox.config import Config, config_from_dict
-from toolbox.control.factory import make_law
 from toolbox.control.gains import gains_to_dict
-from toolbox.plant.coefficients import Coefficients
 from toolbox.plant.model import SwayYawModel
+from toolbox.plant.uncertainty import PlantDraw, PlantUncertainty
 from toolbox.sim.compiled import PlantCase, evaluate
 from toolbox.sim.setup import build_closed_loop
 from toolbox.symbolic.conditions import gamma_range, levant_check, moreno_osorio_check, sup_a_dot
 from toolbox.symbolic.envelope import Envelope
 from toolbox.symbolic.model import derive_sliding
+from toolbox.tuning.ensemble import draw_cases
 
-#: Coefficients kept exact in the draws (rigid-body mass and inertia).
-RIGID = ("name", "description", "m", "Izz")
 #: Threads of the compiled path per draw (draws already run in parallel workers).
 DRAW_THREADS = 1
 
@@ -45,10 +45,8 @@ class RobustDraw:
     ----------
     index : int
         Draw number; seeds ``np.random.default_rng([index, 1])``.
-    coef_spread : float
-        Relative spread of the hydrodynamic coefficients.
-    speed_range, disturbance_scale : tuple of float
-        Ranges of the surge speed (m/s) and of the disturbance amplitude factor.
+    uncertainty : PlantUncertainty
+        The box of the draw (``[campaign.uncertainty]``).
     success_error_deg : float
         A controller succeeds when no scenario diverges and the largest |e| of the
         final ``[metrics] steady_window`` stays below this, deg.
@@ -59,9 +57,7 @@ class RobustDraw:
     """
 
     index: int
-    coef_spread: float
-    speed_range: tuple[float, ...]
-    disturbance_scale: tuple[float, ...]
+    uncertainty: PlantUncertainty
     success_error_deg: float
     controllers: tuple[tuple[str, tuple[float, ...]], ...]
     config_hash: str
@@ -83,50 +79,29 @@ class RobustDraw:
         return run_draw(self, cfg_dict)
 
 
-def perturb(coef: Coefficients, rng: np.random.Generator, spread: float) -> Coefficients:
-    """``coef`` with every hydrodynamic coefficient times ``U(1 - spread, 1 + spread)``."""
-    names = [f.name for f in fields(coef) if f.name not in RIGID]
-    factors = rng.uniform(1.0 - spread, 1.0 + spread, len(names))
-    return replace(coef, **{n: getattr(coef, n) * k for n, k in zip(names, factors, strict=True)})
-
-
-def draw_config(cfg: Config, draw: RobustDraw, rng: np.random.Generator) -> Config:
-    """The config of a draw: drawn speed, scaled disturbance, its own noise seed."""
-    speed, scale = _speed_and_scale(rng, draw.speed_range, draw.disturbance_scale)
+def draw_config(cfg: Config, draw: RobustDraw, plant: PlantDraw) -> Config:
+    """The config of a draw: the drawn speed, scaled disturbance, its own noise seed."""
     return replace(
         cfg,
-        plant=replace(cfg.plant, speed=speed),
-        disturbance=replace(cfg.disturbance, amplitude=cfg.disturbance.amplitude * scale),
+        plant=replace(cfg.plant, speed=plant.speed),
+        disturbance=replace(
+            cfg.disturbance, amplitude=cfg.disturbance.amplitude * plant.disturbance_scale
+        ),
         simulation=replace(cfg.simulation, seed=cfg.simulation.seed + 1 + draw.index),
     )
 
 
-def _speed_and_scale(
-    rng: np.random.Generator, speed_range: tuple[float, ...], scale_range: tuple[float, ...]
-) -> tuple[float, float]:
-    """Surge speed (m/s) and disturbance factor of one draw, in this order from ``rng``."""
-    (v_lo, v_hi), (s_lo, s_hi) = speed_range, scale_range  # (low, high): checked on load
-    return float(rng.uniform(v_lo, v_hi)), float(rng.uniform(s_lo, s_hi))
-
-
 def ensemble_plants(cfg: Config, batch: int, seed: int = 0) -> list[PlantCase]:
-    """``batch`` plants drawn like the robustness draws, one per candidate.
+    """``batch`` plants of the ``[campaign.uncertainty]`` box, one per candidate.
 
-    Member ``i`` draws from ``np.random.default_rng([seed, i, 2])``: the speed in
-    ``[campaign] speed_range``, the disturbance factor in ``disturbance_scale``
-    (here on the whole scenario disturbance, see :class:`PlantCase`) and the
-    coefficient factors in ``1 +- coef_spread``. Each member's controller is the
-    configured super-twisting law on the nominal model at the drawn speed.
+    Member ``i`` draws from ``np.random.default_rng([seed, i, 2])``
+    (:func:`~toolbox.tuning.ensemble.draw_cases`; the disturbance factor here
+    on the whole scenario disturbance, see :class:`PlantCase`). Each member's
+    controller is the configured super-twisting law on the nominal model at the
+    drawn speed.
     """
-    c, out = cfg.campaign, []
-    for i in range(batch):
-        rng = np.random.default_rng([seed, i, 2])
-        speed, scale = _speed_and_scale(rng, c.speed_range, c.disturbance_scale)
-        model = SwayYawModel.from_settings(replace(cfg.plant, speed=speed))
-        law = make_law(cfg.controller, model, "sosmc")
-        true = replace(model, coefficients=perturb(model.coefficients, rng, c.coef_spread))
-        out.append(PlantCase(true, law, scale))
-    return out
+    keys = [[seed, i, 2] for i in range(batch)]
+    return list(draw_cases(cfg, cfg.campaign.uncertainty, "sosmc", keys))
 
 
 def eq15(
@@ -172,10 +147,11 @@ def run_draw(draw: RobustDraw, cfg_dict: dict[str, Any], backend: str = "auto") 
         ``diverged``, ``success``, ``levant``, ``moreno_osorio`` and ``Phi``.
     """
     cfg = config_from_dict(cfg_dict)
-    rng = np.random.default_rng([draw.index, 1])
-    dcfg = draw_config(cfg, draw, rng)
+    nominal = SwayYawModel.from_settings(cfg.plant).coefficients
+    plant = draw.uncertainty.draw(nominal, np.random.default_rng([draw.index, 1]))
+    dcfg = draw_config(cfg, draw, plant)
     loop = build_closed_loop(dcfg, "sosmc")
-    true = replace(loop.model, coefficients=perturb(loop.model.coefficients, rng, draw.coef_spread))
+    true = replace(loop.model, coefficients=plant.coefficients)
     loop = replace(loop, model=true)
     gains = np.array([g for _, g in draw.controllers], dtype=float)
     res = evaluate(loop, gains, backend, threads=DRAW_THREADS)

@@ -220,15 +220,7 @@ def _space(s: CampaignSettings, rows: list[dict[str, Any]], method: Method) -> d
 def study_items(cfg: Config, s: CampaignSettings, controllers: tuple, chash: str) -> list[Any]:
     """Robustness draws of every winner, then the chattering cases of the reference's winner."""
     items: list[Any] = [
-        RobustDraw(
-            i,
-            s.coef_spread,
-            s.speed_range,
-            s.disturbance_scale,
-            s.success_error_deg,
-            controllers,
-            chash,
-        )
+        RobustDraw(i, s.uncertainty, s.success_error_deg, controllers, chash)
         for i in range(s.robust_draws)
     ]
     if s.chattering:

@@ -3,16 +3,27 @@ and the names of the campaign's space choices."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
-from toolbox.config_io import require, require_interval
+from toolbox.config_io import require
 from toolbox.errors import ConfigError
 from toolbox.optim.registry import BASELINES, OPTIMIZERS
-from toolbox.plant.params import SPEED_MAX, SPEED_MIN
+from toolbox.plant.uncertainty import PlantUncertainty
 from toolbox.tuning.settings import SPACES, TuningSettings
 
 #: Values of ``[campaign] infeasible_rank``.
 INFEASIBLE_RANKS = ("auto", "violation", "cost")
+
+#: The robustness study's box by default (the first release's study): every coefficient
+#: but ``m`` and ``Izz`` times its own factor in 1 +- 0.3, the rudder's two included.
+STUDY_BOX = PlantUncertainty(coef_scale=(0.7, 1.3), rudder_scale=(0.7, 1.3), rudder_factor="each")
+#: The ``[campaign]`` keys that ``[campaign.uncertainty]`` replaced, and what to write instead.
+REPLACED_KEYS = {
+    "coef_spread": "coef_scale = [1 - s, 1 + s], rudder_scale = [1 - s, 1 + s], "
+    'rudder_factor = "each"',
+    "speed_range": "speed_range",
+    "disturbance_scale": "disturbance_scale",
+}
 
 #: Campaign spaces by CLI name.
 SPACE_CHOICES: dict[str, tuple[str, ...]] = {
@@ -42,12 +53,9 @@ class CampaignSettings:
         Worker processes of the local pool.
     robust_draws : int
         Monte Carlo draws of the robustness study (0 skips it).
-    coef_spread : float
-        Relative spread of the hydrodynamic coefficients, uniform in ``1 +- spread``.
-    speed_range : tuple of float
-        Surge speed range of the draws, m/s.
-    disturbance_scale : tuple of float
-        Range of the factor on the disturbance amplitude.
+    uncertainty : PlantUncertainty
+        The box the robustness study draws its plants from (``[campaign.uncertainty]``,
+        the keys and checks of ``[uncertainty]``; default :data:`STUDY_BOX`).
     success_error_deg : float
         A draw succeeds when the largest |e| of the steady window stays below this, deg.
     chattering : bool
@@ -89,9 +97,7 @@ class CampaignSettings:
     population: int = 0
     workers: int = 2
     robust_draws: int = 40
-    coef_spread: float = 0.3
-    speed_range: tuple[float, ...] = (1.0, 2.0)
-    disturbance_scale: tuple[float, ...] = (0.0, 2.0)
+    uncertainty: PlantUncertainty = field(default_factory=lambda: STUDY_BOX)
     success_error_deg: float = 2.0
     chattering: bool = True
     quick_seeds: int = 3
@@ -131,19 +137,11 @@ class CampaignSettings:
         require(self.workers >= 1, "campaign.workers", self.workers, ">= 1")
         require(self.robust_draws >= 0, "campaign.robust_draws", self.robust_draws, ">= 0")
         require(
-            0.0 <= self.coef_spread < 1.0,
-            "campaign.coef_spread",
-            self.coef_spread,
-            "0 <= spread < 1",
+            isinstance(self.uncertainty, PlantUncertainty),
+            "campaign.uncertainty",
+            type(self.uncertainty).__name__,
+            "a PlantUncertainty ([campaign.uncertainty] table)",
         )
-        require_interval("campaign.speed_range", self.speed_range, strict=True)
-        require(
-            self.speed_range[0] >= SPEED_MIN and self.speed_range[1] <= SPEED_MAX,
-            "campaign.speed_range",
-            self.speed_range,
-            f"speeds in [{SPEED_MIN:g}, {SPEED_MAX:g}] m/s, plant.speed's range",
-        )
-        require_interval("campaign.disturbance_scale", self.disturbance_scale, strict=False)
         require(
             self.success_error_deg > 0,
             "campaign.success_error_deg",

@@ -137,10 +137,23 @@ def from_dict(cls: type[T], data: dict[str, Any], where: str = "config", nested:
         kwargs = {k: _check_value(v, hints[k], child(k)) for k, v in data.items()}
         return cls(**kwargs)
     except ConfigError as exc:
-        if nested or str(exc).startswith(f"{where}:"):
+        if nested:
+            raise _rerooted(exc, cls, where) from None
+        if str(exc).startswith(f"{where}:"):
             raise
         # Range checks name the full key (``simulation.dt``); add the file once.
         raise ConfigError(f"{where}: {exc}") from None
+
+
+def _rerooted(exc: ConfigError, cls: type, where: str) -> ConfigError:
+    """A range check's error of a settings class used as a table elsewhere: its keys
+    are named from the class's own ``SECTION`` (``uncertainty.speed_range``), which
+    becomes the table's path (``campaign.uncertainty.speed_range``)."""
+    section, text = getattr(cls, "SECTION", None), str(exc)
+    path = where.rsplit(": ", 1)[-1]
+    if section is None or path == section or not text.startswith(f"{section}."):
+        return exc
+    return ConfigError(path + text[len(section) :])
 
 
 def to_dict(obj: Any) -> Any:

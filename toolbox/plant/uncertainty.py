@@ -1,10 +1,13 @@
 """The set of plants a design must work on: ranges of the uncertain parameters.
 
-One definition serves two uses: drawing an ensemble of plants (robust tuning,
-out-of-sample scores; :meth:`PlantUncertainty.draw`) and bounding every plant of
-the box at once (interval certificates of the eq. 15 conditions;
+One definition serves every use: drawing plants (robust tuning, validation
+scores, the certificate, the campaign's robustness Monte Carlo;
+:meth:`PlantUncertainty.draw`) and bounding every plant of the box at once
+(interval certificates of the eq. 15 conditions;
 :meth:`PlantUncertainty.coefficient_ranges`). It is the ``[uncertainty]``
-section of a config file.
+section of a config file (the box a design must work on) and, with the same
+keys and checks, the ``[campaign.uncertainty]`` table (the box of the
+campaign's robustness study).
 
 The ranges act on the true plant only; a controller keeps its nominal model.
 """
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -28,6 +32,8 @@ RUDDER: tuple[str, ...] = ("Yuu_delta", "Nuu_delta")
 HYDRO: tuple[str, ...] = tuple(
     f.name for f in fields(Coefficients) if f.name not in ("name", "description", *RIGID, *RUDDER)
 )
+#: Values of ``rudder_factor``: one factor for both rudder coefficients, or one each.
+RUDDER_FACTORS: tuple[str, ...] = ("shared", "each")
 
 
 @dataclass(frozen=True)
@@ -47,6 +53,13 @@ class PlantUncertainty:
         so its nominal model follows it.
     disturbance_scale : tuple of float
         Factor on the amplitude of the yaw disturbance (default 0 to 2).
+    rudder_factor : str
+        ``shared`` (default): one factor of ``rudder_scale`` scales ``Yuu_delta``
+        and ``Nuu_delta`` together (the rudder's effectiveness); ``each``: each
+        of the two has its own factor, drawn after the hydrodynamic ones (the
+        campaign's robustness study, in which every coefficient but ``m`` and
+        ``Izz`` is scaled independently). The interval certificate bounds one
+        rudder factor, so ``[uncertainty]`` itself takes ``shared`` only.
     coefficient_box : tuple of (str, float, float)
         Per-coefficient ranges ``[name, low, high]`` in the coefficient's own
         unit (e.g. an identified vehicle's 95 % intervals; ``--vehicle`` fills
@@ -60,7 +73,12 @@ class PlantUncertainty:
     rudder_scale: tuple[float, ...] = (0.5, 1.5)
     speed_range: tuple[float, ...] = (1.0, 2.0)
     disturbance_scale: tuple[float, ...] = (0.0, 2.0)
+    rudder_factor: str = "shared"
     coefficient_box: tuple[tuple[str | float, ...], ...] = ()
+
+    #: The section the range checks name (a table elsewhere, e.g. ``[campaign.uncertainty]``,
+    #: has its own name put in front by the config loader).
+    SECTION: ClassVar[str] = "uncertainty"
 
     def __post_init__(self) -> None:
         for name in ("coef_scale", "rudder_scale", "speed_range"):
@@ -71,6 +89,12 @@ class PlantUncertainty:
             "uncertainty.speed_range",
             list(self.speed_range),
             f"speeds in [{SPEED_MIN:g}, {SPEED_MAX:g}] m/s, plant.speed's range",
+        )
+        require(
+            self.rudder_factor in RUDDER_FACTORS,
+            "uncertainty.rudder_factor",
+            self.rudder_factor,
+            " or ".join(RUDDER_FACTORS),
         )
         _check_box(self.coefficient_box)
 
@@ -88,9 +112,13 @@ class PlantUncertainty:
         """One plant of the box, drawn uniformly.
 
         Draw order (fixed, for reproducibility): speed, disturbance factor, the
-        :data:`HYDRO` factors in field order, the rudder factor, then one uniform
-        value per :attr:`coefficient_box` row in its order (none without a box,
-        so a config without one draws exactly as before).
+        :data:`HYDRO` factors in field order, the rudder factor (with
+        ``rudder_factor = "each"`` one per :data:`RUDDER` coefficient, in that
+        order), then one uniform value per :attr:`coefficient_box` row in its
+        order (none without a box, so a config without one draws exactly as
+        before). Coefficients of a wider family
+        (:class:`~toolbox.plant.coefficients.ExtendedCoefficients`) are scaled by
+        none of the factors; a :attr:`coefficient_box` row draws them.
 
         Raises
         ------
@@ -102,9 +130,12 @@ class PlantUncertainty:
         speed = float(rng.uniform(v_lo, v_hi))
         scale = float(rng.uniform(s_lo, s_hi))
         hydro = rng.uniform(c_lo, c_hi, len(HYDRO))
-        rudder = float(rng.uniform(r_lo, r_hi))
+        if self.rudder_factor == "each":
+            rudder = rng.uniform(r_lo, r_hi, len(RUDDER)).tolist()
+        else:
+            rudder = [float(rng.uniform(r_lo, r_hi))] * len(RUDDER)
         factors = dict(zip(HYDRO, hydro.tolist(), strict=True))
-        factors.update({name: rudder for name in RUDDER})
+        factors.update(zip(RUDDER, rudder, strict=True))
         values = {k: getattr(coefficients, k) * f for k, f in factors.items()}
         for name, (lo, hi) in self.box.items():
             require(

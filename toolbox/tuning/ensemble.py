@@ -36,6 +36,7 @@ import numpy as np
 from toolbox.config import Config
 from toolbox.control.factory import make_law
 from toolbox.plant.model import SwayYawModel
+from toolbox.plant.uncertainty import PlantUncertainty
 from toolbox.sim.compiled import CompiledSimulator, PlantCase, ScenarioResult
 from toolbox.tuning.settings import AGGREGATES
 from toolbox.tuning.space import Array
@@ -60,11 +61,22 @@ def draw_members(cfg: Config, controller: str, count: int, stream: int) -> tuple
     stream : int
         :data:`TUNING_STREAM` or :data:`HELD_OUT_STREAM`.
     """
+    keys = [[cfg.robust.seed, stream, i] for i in range(count)]
+    return draw_cases(cfg, cfg.uncertainty, controller, keys)
+
+
+def draw_cases(
+    cfg: Config, box: PlantUncertainty, controller: str, keys: Sequence[Sequence[int]]
+) -> tuple[PlantCase, ...]:
+    """One plant of ``box`` per seed key (``np.random.default_rng(key)``), as ensemble cases.
+
+    Each case's controller is the law ``controller`` on the nominal model at the
+    drawn speed (the speed is measured, the coefficients are not).
+    """
     nominal = SwayYawModel.from_settings(cfg.plant)
     out = []
-    for i in range(count):
-        rng = np.random.default_rng([cfg.robust.seed, stream, i])
-        d = cfg.uncertainty.draw(nominal.coefficients, rng)
+    for key in keys:
+        d = box.draw(nominal.coefficients, np.random.default_rng(list(key)))
         model = SwayYawModel.from_settings(replace(cfg.plant, speed=d.speed), nominal.coefficients)
         law = make_law(cfg.controller, model, controller)
         out.append(PlantCase(replace(model, coefficients=d.coefficients), law, d.disturbance_scale))
