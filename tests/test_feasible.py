@@ -70,7 +70,10 @@ def test_a_disturbance_beyond_the_rudder_or_a_total_p2p_limit_is_infeasible() ->
         cfg,
         disturbance=replace(cfg.disturbance, bias=0.3, amplitude=0.8),
         uncertainty=replace(cfg.uncertainty, disturbance_scale=(0.0, 1.25)),  # within 1 rad/s^2
-        campaign=replace(cfg.campaign, disturbance_scale=(0.0, 1.25)),
+        campaign=replace(
+            cfg.campaign,
+            uncertainty=replace(cfg.campaign.uncertainty, disturbance_scale=(0.0, 1.25)),
+        ),
     )
     reasons = [f.requirement for f in infeasibilities(strong)]
     assert reasons[:2] == ["all", "final_rudder_p2p_deg"]

@@ -78,7 +78,10 @@ def test_a_vehicle_whose_rudder_only_holds_cannot_be_fitted() -> None:
         base,
         disturbance=replace(base.disturbance, bias=0.3, amplitude=0.8),
         uncertainty=replace(base.uncertainty, disturbance_scale=(0.0, 1.25)),  # within 1 rad/s^2
-        campaign=replace(base.campaign, disturbance_scale=(0.0, 1.25)),
+        campaign=replace(
+            base.campaign,
+            uncertainty=replace(base.campaign.uncertainty, disturbance_scale=(0.0, 1.25)),
+        ),
     )
     with pytest.raises(InfeasibleError, match=r"^cannot fit scenarios to the vehicle: holding"):
         fit_to_vehicle(cfg)
