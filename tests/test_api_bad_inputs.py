@@ -26,8 +26,8 @@ import numpy as np
 import pytest
 
 import toolbox
-from toolbox.control.controller import HeadingController
 from toolbox.errors import ConfigError
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.reference_model import ReferenceModel
 
 NOMINAL = {"C1": -0.5, "C2": -6.8, "C3": 1.6}

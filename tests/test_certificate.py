@@ -13,7 +13,7 @@ from scipy.stats import binomtest
 from test_cli import run_cli
 
 from toolbox.certificate.draw import draw_plants, noise_seeds
-from toolbox.certificate.run import certify, score_plants, template_objective
+from toolbox.certificate.run import certify, template_objective
 from toolbox.certificate.settings import PLANTS_MAX, CertificateSettings
 from toolbox.certificate.stats import (
     allowed_violations,
@@ -26,6 +26,7 @@ from toolbox.config import Config, config_from_dict
 from toolbox.errors import ConfigError
 from toolbox.profiles import layer, load_profile
 from toolbox.tuning.ensemble import HELD_OUT_STREAM, TUNING_STREAM, draw_members
+from toolbox.tuning.rescore import score_plants
 from toolbox.tuning.run import tune
 from toolbox.tuning.scores import held_out_seeds, tuning_seeds
 

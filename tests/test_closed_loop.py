@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from toolbox.config import Config
-from toolbox.control.controller import HeadingController
 from toolbox.plant.model import rk4_step
 from toolbox.sim.closed_loop import DIVERGENCE_RATE, simulate
 from toolbox.sim.compiled import numpy_results
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.scenarios import Prefilter, Scenario
 from toolbox.sim.settings import SimulationSettings
 from toolbox.sim.setup import ClosedLoop, build_closed_loop

@@ -30,7 +30,6 @@ import pytest
 
 import toolbox
 from toolbox.cli import main
-from toolbox.control.controller import HeadingController
 from toolbox.control.factory import make_law
 from toolbox.control.fosmc import SWITCHING
 from toolbox.control.sample import INPUT_RANGES, INPUTS
@@ -43,6 +42,7 @@ from toolbox.identification.vehicle import VehicleModel, apply_vehicle
 from toolbox.plant.coefficients import ExtendedCoefficients, load_coefficients
 from toolbox.plant.model import SwayYawModel
 from toolbox.sim.closed_loop import Trajectories
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.design import Design
 from toolbox.sim.scenarios import Prefilter, Scenario
 from toolbox.sim.setup import build_closed_loop

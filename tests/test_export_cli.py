@@ -22,9 +22,9 @@ import pytest
 
 from toolbox import __version__
 from toolbox.cli import main
-from toolbox.control.controller import HeadingController
 from toolbox.export.native import NativeController, compile_shared
 from toolbox.recording.recorder import RunRecorder
+from toolbox.sim.controller import HeadingController
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a C compiler")
 GAINS = "0.328,0.439,1.962,0.221"

@@ -12,8 +12,8 @@ from toolbox.plant.model import SwayYawModel
 from toolbox.plant.params import DisturbanceSettings
 from toolbox.profiles import load_profile
 from toolbox.requirements.capability import holding, min_turn_time, steady_turn
-from toolbox.requirements.feasible import InfeasibleError, check_feasible, infeasibilities
 from toolbox.requirements.need import holding_p2p
+from toolbox.sim.feasible import InfeasibleError, check_feasible, infeasibilities
 
 
 def slow_vehicle(cfg: Config, rudder: float = 0.4) -> SwayYawModel:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -15,6 +17,7 @@ FIRST = (
     "toolbox.control",
     "toolbox.control.settings",
     "toolbox.control.factory",
+    "toolbox.sim.controller",
     "toolbox.sim.settings",
     "toolbox.sim.setup",
     "toolbox.tuning.settings",
@@ -66,3 +69,16 @@ def test_the_layer_contracts_hold() -> None:
     )  # fmt: skip
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-2000:]
     assert "0 broken" in done.stdout
+
+
+def test_the_documented_stack_is_the_contract() -> None:
+    """docs/architecture.md's list of layers is the layers contract, layer by layer."""
+    root = Path(__file__).resolve().parents[1]
+    contracts = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["importlinter"]
+    layers = next(c for c in contracts["contracts"] if c["type"] == "layers")["layers"]
+    contract = [{m.strip() for m in layer.split(":")} for layer in layers]
+    text = (root / "docs" / "architecture.md").read_text()
+    block = text.split("<!-- layers:", 1)[1].split("<!-- end of the layers -->", 1)[0]
+    lines = [line.split(":", 1)[0] for line in block.splitlines()[1:] if line.strip()]
+    documented = [{f"toolbox.{n}" for n in re.findall(r"`(\w+)`", line)} for line in lines]
+    assert documented == contract

@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 
 from toolbox.config import Config
-from toolbox.control.actuator import Actuator
-from toolbox.control.controller import ControllerState, HeadingController
 from toolbox.control.nominal import nominal_model
 from toolbox.control.settings import SoSMCGains
 from toolbox.errors import ConfigError
+from toolbox.plant.actuator import Actuator
 from toolbox.plant.model import SwayYawModel, rk4_step
 from toolbox.sim.closed_loop import simulate
+from toolbox.sim.controller import ControllerState, HeadingController
 from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.scenarios import Prefilter, Scenario, command, reference
 from toolbox.sim.setup import ClosedLoop, build_closed_loop

@@ -17,10 +17,10 @@ import pytest
 
 import toolbox
 from toolbox.config import Config
-from toolbox.control.actuator import Actuator
-from toolbox.control.controller import HeadingController
 from toolbox.control.settings import FoSMCGains, SoSMCGains
+from toolbox.plant.actuator import Actuator
 from toolbox.plant.model import rk4_step
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.run import SimulationResult, simulate
 from toolbox.sim.scenarios import Prefilter, Scenario, command
 

@@ -14,7 +14,7 @@ import toolbox
 from toolbox.config import Config
 from toolbox.plant.model import SwayYawModel
 from toolbox.requirements.capability import holding, steady_turn
-from toolbox.requirements.feasible import InfeasibleError, infeasibilities
+from toolbox.sim.feasible import InfeasibleError, infeasibilities
 from toolbox.sim.settings import FitSettings
 from toolbox.sim.vehicle_fit import VehicleFit, fit_basis, fit_to_vehicle, slowest_plant
 

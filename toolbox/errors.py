@@ -25,7 +25,7 @@ class PlantError(ToolboxError):
 
 class InfeasibleError(ToolboxError):
     """Requirements that no controller can meet on the nominal plant, found before any
-    tuning (``toolbox.requirements.feasible``); the command line exits with status 3."""
+    tuning (``toolbox.sim.feasible``); the command line exits with status 3."""
 
 
 def first_line(exc: BaseException) -> str:

@@ -251,6 +251,14 @@ class CertificateResult:
             "elapsed_s": self.elapsed_s,
         }
 
+    def summary(self) -> dict[str, Any]:
+        """What ``tune`` reports of its certificate: :meth:`to_dict` without the
+        design (``controller``, ``gains``), which the tuning result already gives."""
+        out = self.to_dict()
+        for key in ("controller", "gains"):
+            out.pop(key)
+        return out
+
     def to_frame(self) -> pd.DataFrame:
         """One row per plant: :func:`plant_row`, ``cost`` (J), ``diverged``,
         ``violates`` and each requirement's worst value over the scenarios."""

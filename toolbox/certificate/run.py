@@ -11,15 +11,16 @@
 The plants and noise come from the certificate's own stream
 (:mod:`toolbox.certificate.draw`); every scenario x plant runs through the
 tuning's ensemble evaluator (:func:`toolbox.tuning.scores.on_cases`: each plant
-a case on its own noise realisation), in chunks of :data:`CHUNK` plants so that
-memory stays bounded; the result does not depend on the chunking.
+a case on its own noise realisation), in chunks of
+:data:`~toolbox.tuning.rescore.CHUNK` plants so that memory stays bounded; the
+result does not depend on the chunking.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -36,13 +37,10 @@ from toolbox.plant.model import SwayYawModel
 from toolbox.requirements import evaluate
 from toolbox.requirements.need import p2p_needs
 from toolbox.sim.compiled import PlantCase
-from toolbox.tuning.ensemble import Ensemble
 from toolbox.tuning.objective import TuningObjective
-from toolbox.tuning.scores import nominal_scores, on_cases
+from toolbox.tuning.rescore import score_plants
+from toolbox.tuning.scores import nominal_scores
 from toolbox.tuning.space import Array
-
-#: Plants per batch of closed loops (each plant has its own noise, so its own inputs).
-CHUNK = 64
 
 
 def resolve_settings(
@@ -85,52 +83,6 @@ def gain_row(objective: TuningObjective, gains: ArrayLike | Mapping[str, float] 
     if g.shape[0] != 1:
         raise ConfigError(f"{law.name}: certify takes one set of gains, got {g.shape[0]}")
     return g
-
-
-@dataclass(frozen=True)
-class CaseScores:
-    """Every scenario of N plants for one design: metrics per scenario, each (N,),
-    J per plant (N,) and the diverged flag per plant (N,)."""
-
-    metrics: list[dict[str, Array]]
-    costs: Array
-    diverged: np.ndarray
-
-
-def score_plants(
-    objective: TuningObjective,
-    cfg: Config,
-    gains: Array,
-    cases: tuple[PlantCase, ...],
-    seeds: list[int],
-    backend: str = "auto",
-    threads: int | None = None,
-    chunk: int = CHUNK,
-) -> CaseScores:
-    """One design ``gains`` (1, G) on plant ``i`` of ``cases`` with the noise of
-    ``seeds[i]``, ``chunk`` plants (one :class:`~toolbox.tuning.ensemble.Ensemble`)
-    at a time."""
-    parts: list[list[dict[str, Array]]] = []
-    costs, diverged = [], []
-    for lo in range(0, len(cases), chunk):
-        part = cases[lo : lo + chunk]
-        n = len(part)
-        ensemble = Ensemble(
-            part,
-            plants=tuple(range(lo, lo + n)),
-            noise=tuple(range(n)),
-            noise_seeds=tuple(seeds[lo : lo + n]),
-        )
-        scorer = on_cases(objective, cfg, ensemble, backend, threads)
-        c = scorer.scenario_costs(gains)
-        parts.append([dict(m) for m in c.metrics])
-        costs.append(scorer.row_costs(c))
-        diverged.append(c.diverged)
-    metrics = [
-        {name: np.concatenate([p[s][name] for p in parts]) for name in parts[0][s]}
-        for s in range(len(parts[0]))
-    ]
-    return CaseScores(metrics, np.concatenate(costs), np.concatenate(diverged))
 
 
 def certify(
@@ -230,12 +182,3 @@ def assess(
         backend=template.backend,
         elapsed_s=time.perf_counter() - start,
     )
-
-
-def certificate_summary(result: CertificateResult) -> dict[str, Any]:
-    """What ``tune`` reports of a certificate (:meth:`CertificateResult.to_dict` without
-    the design, which the tuning result already gives)."""
-    out = result.to_dict()
-    for key in ("controller", "gains"):
-        out.pop(key)
-    return out

@@ -5,7 +5,7 @@ gains that are not numbers, an actuator that is a float) is a programming error:
 :class:`~toolbox.errors.ConfigError` naming the argument, before anything
 changes. A *value* that is a number but not a usable measurement (NaN, inf, out of
 range) is a run-time fault instead, which the controller rides through
-(:mod:`toolbox.control.controller`).
+(:mod:`toolbox.sim.controller`).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ rudder limit, sample period). Its ``step`` is a pure, batch-first function::
     aux   : dict of (B,) arrays (e, e_dot, x, u_eq, u_st) for logging and metrics
 
 The batch form serves tuning (many candidates per call);
-:class:`toolbox.control.controller.HeadingController` wraps the same function for
+:class:`toolbox.sim.controller.HeadingController` wraps the same function for
 one vehicle inside any external simulation loop.
 """
 

@@ -1,6 +1,6 @@
 """One sample of the single-vehicle controller, written once for every backend.
 
-:func:`controller_sample` is what :class:`~toolbox.control.controller.HeadingController`
+:func:`controller_sample` is what :class:`~toolbox.sim.controller.HeadingController`
 computes between its input checks and its state update, and what the exported C
 (:mod:`toolbox.export`) is generated from, on CasADi symbols::
 
@@ -25,10 +25,10 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
-from toolbox.control.actuator import Actuator
 from toolbox.control.base import HeadingLaw, Measurement, NominalModel, Reference
 from toolbox.control.nominal import law_at_speed
 from toolbox.ops.numeric import Ops
+from toolbox.plant.actuator import Actuator
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN
 
 #: The step's inputs, in the order of ``HeadingController.step`` and ``hc_step``.

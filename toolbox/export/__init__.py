@@ -17,12 +17,12 @@ import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from toolbox.control.controller import HeadingController
 from toolbox.errors import ConfigError
 from toolbox.export.describe import ExportInfo, header_comment, readme_text
 from toolbox.export.source import c_files
 from toolbox.jsonio import write_text_atomic
 from toolbox.paths import as_path, check_output_dir
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.design import Design
 
 #: A prefix is a short lower-case C identifier (it names the functions and the files).

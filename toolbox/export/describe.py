@@ -12,10 +12,10 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from toolbox import __version__
-from toolbox.control.controller import HeadingController
 from toolbox.control.needs import law_needs, needs_text
 from toolbox.control.sample import INPUT_RANGES, INPUT_UNITS, INPUTS, sample_function
 from toolbox.export.emit import library_calls
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.design import Design
 
 #: Law fields the header lists apart (or not at all): the numbers and the model.

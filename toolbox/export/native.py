@@ -3,7 +3,7 @@
 :func:`compile_shared` builds one or more exports into a shared library with the
 flags the export promises to pass (:data:`STRICT_FLAGS`, warnings as errors);
 :class:`NativeController` runs one export's functions with the interface of
-:class:`~toolbox.control.controller.HeadingController` (``step``, ``reference``,
+:class:`~toolbox.sim.controller.HeadingController` (``step``, ``reference``,
 ``fault``), so tests and users can compare the C with the step API sample for
 sample.
 """

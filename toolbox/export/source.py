@@ -7,7 +7,7 @@ speed schedule or feed-forward, the command-side limits) and the prefilter step
 (:func:`toolbox.sim.scenarios.prefilter_step`). Around them a fixed C shell, the
 same for every law, holds the state, checks the inputs against
 :data:`~toolbox.control.sample.INPUT_RANGES` and holds the last command on a bad
-sample, as :class:`~toolbox.control.controller.HeadingController` does. The
+sample, as :class:`~toolbox.sim.controller.HeadingController` does. The
 design's numbers are ``static const`` tables, printed so that they parse back
 to the same doubles.
 """
@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from toolbox.control.controller import LAW_FAULT, HeadingController
 from toolbox.control.sample import (
     INPUT_RANGES,
     INPUT_UNITS,
@@ -29,6 +28,7 @@ from toolbox.control.sample import (
     sample_function,
 )
 from toolbox.export.emit import c_function, literal
+from toolbox.sim.controller import LAW_FAULT, HeadingController
 from toolbox.sim.scenarios import prefilter_step
 
 #: ``<prefix>_fault()`` bit i is fault ``FAULT_NAMES[i]`` (``HeadingController.fault``'s names).

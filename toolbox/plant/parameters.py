@@ -16,8 +16,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from toolbox.control.actuator import servo_rate
 from toolbox.ops.numeric import NUMPY, Ops
+from toolbox.plant.actuator import servo_rate
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,7 @@ class PlantParameters:
 
     def servo_rate(self, delta: Any, delta_c_sat: Any, ops: Ops = NUMPY) -> Any:
         """Rudder rate, rad/s, for an already saturated command: the fin model's
-        servo side (:func:`toolbox.control.actuator.servo_rate`)."""
+        servo side (:func:`toolbox.plant.actuator.servo_rate`)."""
         return servo_rate(delta, delta_c_sat, self.rudder_time_constant, self.rate_max, ops)
 
 

@@ -28,16 +28,16 @@ from numpy.typing import ArrayLike
 
 from toolbox.config import Config, load_config
 from toolbox.config_io import to_dict
-from toolbox.control.actuator import Actuator
 from toolbox.control.arguments import describe, one_row
 from toolbox.control.base import HeadingLaw
-from toolbox.control.controller import HeadingController
 from toolbox.control.factory import make_law, speed_parts
 from toolbox.control.settings import CONTROLLERS
 from toolbox.errors import ConfigError, LogReadError
 from toolbox.jsonio import config_hash
 from toolbox.paths import as_path
+from toolbox.plant.actuator import Actuator
 from toolbox.plant.model import SwayYawModel
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.run import with_gains
 

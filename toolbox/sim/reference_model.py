@@ -2,7 +2,7 @@
 
 :class:`ReferenceModel` turns a raw heading command (e.g. a step from a
 mission planner) into a smooth ``(psi_d, psi_d_dot, psi_d_ddot)`` for
-:class:`~toolbox.control.controller.HeadingController`. It is Fossen's filter
+:class:`~toolbox.sim.controller.HeadingController`. It is Fossen's filter
 ``wn^3 / ((s + wn)(s^2 + 2 zeta wn s + wn^2))`` of
 :class:`~toolbox.sim.scenarios.Prefilter`, discretised by the same code
 (:meth:`~toolbox.sim.scenarios.Prefilter.discretise`, exact for a command held

@@ -20,7 +20,7 @@ config (a built-in model or an identified vehicle) and returns the config with
   built-in set point made longer is renamed ``<name>_fit``, as a custom scenario
   may not take a built-in's name).
 
-The requirements are not changed; :func:`toolbox.requirements.feasible.check_feasible`
+The requirements are not changed; :func:`toolbox.sim.feasible.check_feasible`
 says whether the fitted problem is one some controller can solve.
 """
 
@@ -36,7 +36,7 @@ from toolbox.config import Config
 from toolbox.plant.model import SwayYawModel
 from toolbox.plant.uncertainty import RUDDER
 from toolbox.requirements.capability import HoldingRudder, TurnCapability, holding, steady_turn
-from toolbox.requirements.feasible import InfeasibleError, last_step
+from toolbox.sim.feasible import InfeasibleError, last_step
 from toolbox.sim.scenarios import PAPER_SETPOINTS, Scenario, command
 from toolbox.sim.settings import FitSettings, SimulationSettings
 

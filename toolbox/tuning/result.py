@@ -170,15 +170,13 @@ class TuningResult:
         (role ``tuning``), ``out_of_sample`` (role ``validation``) and ``certificate``
         when present.
         """
-        from toolbox.certificate.run import certificate_summary
-
         extra = {
             k: v
             for k, v in (("in_sample", self.in_sample), ("out_of_sample", self.out_of_sample))
             if v is not None
         }
         if self.certificate is not None:
-            extra["certificate"] = certificate_summary(self.certificate)
+            extra["certificate"] = self.certificate.summary()
         return {
             "controller": self.controller,
             "optimizer": self.optimizer,

@@ -98,7 +98,7 @@ def check_tuning(
 
     With ``[requirements] mode = "enforce"`` the requirements are first checked
     against what the nominal plant allows any controller
-    (:func:`toolbox.requirements.feasible.check_feasible`).
+    (:func:`toolbox.sim.feasible.check_feasible`).
 
     Raises
     ------
@@ -113,7 +113,7 @@ def check_tuning(
     optimizer = make_optimizer(cfg.tuning.optimizer, population=cfg.tuning.population)
     check_screen(cfg)
     if cfg.requirements.enforced:  # no budget spent on what no controller can meet
-        from toolbox.requirements.feasible import check_feasible
+        from toolbox.sim.feasible import check_feasible
 
         check_feasible(cfg)
     if constraint is None:

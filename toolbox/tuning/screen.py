@@ -37,6 +37,7 @@ from toolbox.requirements import evaluate
 from toolbox.sim.compiled import PlantCase
 from toolbox.tuning.ensemble import TUNING_STREAM, draw_members
 from toolbox.tuning.objective import TuningObjective
+from toolbox.tuning.rescore import score_plants
 from toolbox.tuning.scores import TUNING_SEED_OFFSET, case_needs, known_needs
 from toolbox.tuning.space import Array
 
@@ -114,8 +115,6 @@ def pool_violations(
     """Tuning-constraint violation (the limits less ``tuning_margin``) of one design
     ``gains`` (1, G) on every pool plant (P,); ``needs``: the pool's
     :func:`~toolbox.tuning.scores.case_needs` when already computed."""
-    from toolbox.certificate.run import score_plants
-
     scores = score_plants(objective, cfg, gains, pool.cases, list(pool.seeds), backend, threads)
     needs = case_needs(cfg, pool.cases) if needs is None else needs
     need = np.tile(needs, (len(scores.metrics), 1))

@@ -29,9 +29,9 @@ import numpy as np
 
 from toolbox.config import Config
 from toolbox.control.base import Array
-from toolbox.control.controller import HeadingController
 from toolbox.errors import PlantError, ToolboxError
 from toolbox.sim.closed_loop import DIVERGENCE_RATE, TRACE_NAMES, Trajectories
+from toolbox.sim.controller import HeadingController
 from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.scenarios import Scenario, command
 from toolbox.sim.signals import ScenarioSignals

@@ -15,7 +15,7 @@ integrates the servo side (:func:`servo_rate` is the one equation
 saturates the command, so a design tuned with ``[plant] rudder_rate_max_deg_s``
 assumes a *servo* that cannot move faster than that; applying the same number to
 the 100 Hz command as well (``command_rate_max``) is a different, slower actuator.
-:class:`~toolbox.control.controller.HeadingController` applies the command side
+:class:`~toolbox.sim.controller.HeadingController` applies the command side
 only; the servo side is the plant's (the toolbox's, or the user's own simulator,
 which can integrate :meth:`Actuator.servo_rate` or step :meth:`Actuator.servo_step`).
 """

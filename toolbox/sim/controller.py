@@ -32,7 +32,6 @@ from typing import TYPE_CHECKING, Any
 from numpy.typing import ArrayLike
 
 from toolbox.config_io import require_finite, require_real
-from toolbox.control.actuator import DELTA_MAX, Actuator
 from toolbox.control.arguments import (
     PERIOD_RTOL,
     check_options,
@@ -60,6 +59,7 @@ from toolbox.control.sample import (
 from toolbox.control.settings import PERIOD_RANGE
 from toolbox.errors import ConfigError
 from toolbox.ops.numeric import SCALAR
+from toolbox.plant.actuator import DELTA_MAX, Actuator
 
 if TYPE_CHECKING:
     from toolbox.config import Config
@@ -82,7 +82,7 @@ class HeadingController:
         range (:func:`~toolbox.control.gains.gain_range`: ``[1e-6, 1e6]`` for a gain
         that must be positive, ``[0, 1e6]`` for one that may be 0).
     actuator : Actuator, optional
-        The fin (:mod:`toolbox.control.actuator`): its command-side limits (position,
+        The fin (:mod:`toolbox.plant.actuator`): its command-side limits (position,
         optional command rate) are applied to the output; its servo side is the
         plant's. Default none: the raw command (the toolbox's plant saturates it).
     nominal_speed : float, optional
