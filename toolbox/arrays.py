@@ -48,13 +48,18 @@ def real_array(values: Any, what: str) -> NDArray[np.float64]:
     or complex); a one-line :class:`ConfigError` naming ``what`` otherwise."""
     try:
         raw = np.asarray(values)
-        ok = raw.dtype.kind in "iuf" or (
-            raw.dtype.kind == "O"
-            and all(isinstance(v, Real) and not isinstance(v, bool) for v in raw.flat)
-        )
+        ok = raw.dtype.kind in "iuf" or (raw.dtype.kind == "O" and all(_real(v) for v in raw.flat))
+        if ok and raw.dtype.kind != "O" and not isinstance(values, np.ndarray):
+            # numpy makes [True, 0.5] a float array: look at what was handed in
+            ok = all(_real(v) for v in np.asarray(values, dtype=object).flat)
         if ok:
             return np.asarray(raw, dtype=float)
     except (TypeError, ValueError):  # ragged nesting
         pass
     text = repr(values) if len(repr(values)) <= 40 else f"a {type(values).__name__}"
     raise ConfigError(f"{what} = {text} must be real numbers")
+
+
+def _real(value: Any) -> bool:
+    """One real number that is not a bool (Python or numpy)."""
+    return isinstance(value, Real) and not isinstance(value, (bool, np.bool_))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Mapping
 from dataclasses import replace
@@ -129,8 +130,14 @@ def parse_gains(text: str, kind: str) -> np.ndarray:
 
 
 def parse_floats(text: str, option: str) -> np.ndarray:
-    """``"0.5,1,2"`` -> array; a clear error naming the option otherwise."""
-    items = [s for s in text.replace(" ", ",").split(",") if s]
+    """``"0.5,1,2"`` (or ``"0.5, 1, 2"``, ``"0.5 1 2"``) -> array; a clear error naming
+    the option otherwise, an empty item (``"0.5,,1"``, a trailing comma) included."""
+    items = re.split(r"\s*,\s*|\s+", text.strip()) if text.strip() else []
+    if "" in items:
+        raise ConfigError(
+            f"{option} {text!r}: empty item {items.index('') + 1} (expected comma-separated "
+            "numbers, e.g. 0.5,1,2)"
+        )
     try:
         values = np.array([float(s) for s in items])
     except ValueError:
