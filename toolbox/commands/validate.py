@@ -109,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def print_report(report: dict[str, Any], gains: str) -> None:
-    """The text report: header, metrics table (``sosmc simulate``'s columns), verdict."""
+    """The text report: header, metrics table (``sosmc simulate``'s columns and the
+    samples the controller held), verdict."""
     from toolbox.commands.common import deployable_text, format_table
     from toolbox.commands.simulate import TABLE
 
@@ -122,8 +123,12 @@ def print_report(report: dict[str, Any], gains: str) -> None:
         f"inputs: {inputs}; rudder measured on the {report['rudder_signal']}; holding need "
         f"from {report['holding_need']}"
     )
-    rows = [[s["name"], s["command_deg"], *(s[c] for c in TABLE)] for s in report["scenarios"]]
-    print(format_table(["scenario", "cmd deg", *TABLE.values()], rows))
+    held = {f["name"]: f["held"] for f in report["faults"]}
+    rows = [
+        [s["name"], s["command_deg"], *(s[c] for c in TABLE), held.get(s["name"], 0)]
+        for s in report["scenarios"]
+    ]
+    print(format_table(["scenario", "cmd deg", *TABLE.values(), "held"], rows))
     print(f"\nmean RMSE {report['mean_rmse_deg']:.4g} deg")
     print(deployable_text(report))
     if "run_dir" in report:

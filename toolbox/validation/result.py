@@ -4,7 +4,9 @@ The same style as :class:`toolbox.sim.run.SimulationResult`: ``rows`` (one per
 scenario: every metric, the holding need and the excess peak-to-peak),
 ``requirements`` (the verdicts, worst over the scenarios), ``to_dict()`` (what
 ``sosmc validate --json`` prints without the run paths), ``to_frame()`` and
-``record(logs)`` (a run folder of kind ``validation``).
+``record(logs)`` (a run folder of kind ``validation``). ``faults`` counts, per
+scenario, the samples on which the controller held its command (a measurement out
+of the step API's ranges); a scenario with one fails its verdict.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 from toolbox.config import Config
 from toolbox.requirements import RequirementReport
 from toolbox.sim.closed_loop import Trajectories
+from toolbox.validation.faults import HeldSamples
 from toolbox.validation.measure import requirement_block, requirement_report, scenario_rows_met
 
 if TYPE_CHECKING:
@@ -53,6 +56,9 @@ class ValidationResult:
         ``model`` or ``data (harmonic|lowpass)``: where the holding need comes from.
     design : str
         Where the design came from (``config``, ``gains``, ``tuning result``, ``run <id>``).
+    faults : tuple of HeldSamples
+        Per scenario: the controller samples and those on which the controller held
+        its command, per culprit (:class:`~toolbox.validation.faults.HeldSamples`).
     """
 
     plant: str
@@ -66,16 +72,27 @@ class ValidationResult:
     rudder_signal: str
     holding_need: str
     design: str
+    faults: tuple[HeldSamples, ...] = ()
 
     @property
     def requirements(self) -> RequirementReport:
-        """The ``[requirements]`` over the scenarios (batch of one)."""
+        """The ``[requirements]`` over the scenarios (batch of one), on the metrics."""
         return requirement_report(self.config, self.rows)
 
     @property
+    def held_samples(self) -> int:
+        """Controller samples that held their command, over the scenarios."""
+        return sum(f.held for f in self.faults)
+
+    @property
     def deployable(self) -> bool:
-        """Every requirement met on this plant."""
-        return bool(self.requirements.feasible[0])
+        """Every requirement met on this plant, and no sample held (a held sample is
+        one the design was not measured on)."""
+        return bool(self.requirements.feasible[0]) and self.held_samples == 0
+
+    def fault_reasons(self) -> list[str]:
+        """One sentence per scenario with a held sample (``HeldSamples.reason``)."""
+        return [f.reason() for f in self.faults if f.held]
 
     @property
     def mean_rmse_deg(self) -> float:
@@ -85,6 +102,14 @@ class ValidationResult:
     def to_dict(self) -> dict[str, Any]:
         """Plain values, as ``sosmc validate --json`` prints them (without the run paths)."""
         plant = self.config.plant
+        held = {f.name: f.held for f in self.faults}
+        scenarios = scenario_rows_met(self.config, self.rows)
+        for row in scenarios:
+            row["requirements_met"] = row["requirements_met"] and not held.get(row["name"])
+        block = requirement_block(self.config, self.rows)
+        if self.held_samples:
+            block["deployable"] = False
+            block["deployable_reasons"] = [*block["deployable_reasons"], *self.fault_reasons()]
         return {
             "plant": self.plant,
             "controller": self.controller,
@@ -96,16 +121,24 @@ class ValidationResult:
             "inputs": dict(self.inputs),
             "rudder_signal": self.rudder_signal,
             "holding_need": self.holding_need,
-            "scenarios": scenario_rows_met(self.config, self.rows),
+            "scenarios": scenarios,
             "mean_rmse_deg": self.mean_rmse_deg,
-            **requirement_block(self.config, self.rows),
+            "held_samples": self.held_samples,
+            "faults": [f.to_dict() for f in self.faults],
+            **block,
         }
 
     def to_frame(self) -> pd.DataFrame:
-        """One row per scenario (index ``name``), the metrics as columns."""
+        """One row per scenario (index ``name``), the metrics as columns, and the
+        controller's ``samples`` and ``held_samples``."""
         import pandas as pd
 
-        return pd.DataFrame(list(self.rows)).set_index("name")
+        frame = pd.DataFrame(list(self.rows)).set_index("name")
+        faults = {f.name: f for f in self.faults}
+        if faults:
+            frame["samples"] = [faults[n].samples for n in frame.index]
+            frame["held_samples"] = [faults[n].held for n in frame.index]
+        return frame
 
     def gains_text(self) -> str:
         """``lam=0.5, mu1=0.5, ...``."""
@@ -129,6 +162,7 @@ class ValidationResult:
             record_trajectories(rec, self.trajectories)
             per_scenario = {f"rmse_deg_{row['name']}": row["rmse_deg"] for row in self.rows}
             rec.set_metrics(
-                {"mean_rmse_deg": self.mean_rmse_deg, "deployable": self.deployable, **per_scenario}
-            )
+                {"mean_rmse_deg": self.mean_rmse_deg, "deployable": self.deployable,
+                 **per_scenario, "held_samples": self.held_samples}
+            )  # fmt: skip
         return {"run_dir": str(rec.run_dir), "mcap": str(rec.mcap_path), "rrd": str(rec.rrd_path)}

@@ -27,6 +27,7 @@ from toolbox.requirements import reported_need
 from toolbox.sim.setup import build_closed_loop
 from toolbox.sim.trace import Trace
 from toolbox.validation.design import resolve_design
+from toolbox.validation.faults import check_not_all_held
 from toolbox.validation.measure import NEED_SOURCES, NeedRule, scenario_row
 from toolbox.validation.protocol import Capabilities, check_plant
 from toolbox.validation.result import ValidationResult
@@ -81,12 +82,21 @@ def validate(
     name : str, optional
         The plant's label in reports (default: ``plant.name`` or its class name).
 
+    Returns
+    -------
+    ValidationResult
+        The metrics and verdicts per scenario, and the samples on which the
+        controller held its command (``faults``: a measurement out of the step API's
+        ranges); a scenario with a held sample fails its verdict.
+
     Raises
     ------
     ConfigError
         A plant missing a required method (one line naming it), an input the plant
         cannot take, bad gains or settings; :class:`~toolbox.errors.PlantError`
-        when a method of the plant raises.
+        when a method of the plant raises, an output is not finite, or the
+        controller held its command on every sample of a scenario (the plant never
+        gave a measurement the controller takes).
     """
     if need not in NEED_SOURCES:
         raise ConfigError(f"validate: need = {need!r} (allowed: {', '.join(NEED_SOURCES)})")
@@ -99,9 +109,11 @@ def validate(
     loop = build_closed_loop(cfg)
     ctrl = found.controller()
     available = cfg.simulation.available
-    trajs, rows, signals = [], [], set()
+    trajs, rows, faults, signals = [], [], [], set()
     for sig in loop.signals:
-        tr = run_scenario(plant, caps, ctrl, sig, available[sig.name], cfg, inputs)
+        tr, held = run_scenario(plant, caps, ctrl, sig, available[sig.name], cfg, inputs)
+        check_not_all_held(held, caps.name)
+        faults.append(held)
         trace = Trace.from_trajectories(tr)
         fin = not math.isnan(tr.traces["delta"][0, 0])
         if not fin:
@@ -121,6 +133,7 @@ def validate(
         rudder_signal="fin" if signals == {"fin"} else "command",
         holding_need=rule.source,
         design=found.source,
+        faults=tuple(faults),
     )
 
 

@@ -16,6 +16,8 @@ simulator's streams). A run whose plant turns faster than
 :data:`toolbox.sim.closed_loop.DIVERGENCE_RATE` stops there: it is flagged
 diverged and the rest of its traces are NaN. A non-finite output (after a healthy
 sample, or right after ``reset``) is the plant's fault: a :class:`PlantError`.
+The controller samples that held their command (a measurement out of the step
+API's ranges) are counted per culprit (:mod:`toolbox.validation.faults`).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from toolbox.sim.controller import HeadingController
 from toolbox.sim.reference_model import ReferenceModel
 from toolbox.sim.scenarios import Scenario, command
 from toolbox.sim.signals import ScenarioSignals
+from toolbox.validation.faults import HeldSamples, HeldTally
 from toolbox.validation.protocol import Capabilities, PlantStart, Reading, read_output
 
 #: Controller signals recorded from ``HeadingController.last``.
@@ -63,7 +66,7 @@ def run_scenario(
     scenario: Scenario,
     cfg: Config,
     inputs: LoopInputs,
-) -> Trajectories:
+) -> tuple[Trajectories, HeldSamples]:
     """Run ``scenario`` (inputs ``sig``) through ``plant`` (module docstring).
 
     Returns
@@ -73,6 +76,9 @@ def run_scenario(
         (``delta_c`` the law's raw command, as the simulator records it; ``delta``
         NaN when the plant reports no fin angle), the divergence flag, and the
         last state ``[v, r, psi, delta]``.
+    HeldSamples
+        The controller samples of the run and those on which it held its command
+        (a bad measurement: the step API's fault flags), per culprit.
     """
     speed, label = cfg.plant.speed, caps.name
     call(label, "reset", plant.reset, PlantStart(speed))
@@ -86,6 +92,7 @@ def run_scenario(
     reference = _reference(sig, scenario, cfg)
     out = {name: np.full(sig.n_steps, np.nan) for name in TRACE_NAMES}
     unwrap = Unwrap()
+    held = HeldTally(sig.name)
     sent, meas, y = 0.0, (0.0, 0.0), None
     diverged = False
     for k in range(sig.n_steps):
@@ -100,12 +107,18 @@ def run_scenario(
             n_psi, n_r, n_beta = sig.noise[k // sig.hold]
             meas = (psi + n_psi, y.r + n_r)
             u = None if math.isnan(y.u) else y.u
-            sent = ctrl.step(*meas, y.beta + n_beta, *ref, speed=u, t=float(sig.t[k]))
+            beta, t = y.beta + n_beta, float(sig.t[k])
+            sent = ctrl.step(*meas, beta, *ref, speed=u, t=t)
+            held.samples += 1
+            if ctrl.command.held:
+                speed_in = ctrl.nominal_speed if u is None else u
+                given = (*meas, beta, *ref, math.nan if speed_in is None else speed_in)
+                held.add(ctrl.fault, t, given)
         _record(out, k, y, psi, meas, ctrl, inputs.delta_max)
         call(label, "advance", plant.advance, sig.dt, sent)
     traces = {name: trace[None, :] for name, trace in out.items()}
     last = [math.nan] * 4 if y is None else [y.v, y.r, unwrap.last, y.delta]
-    return Trajectories(sig, traces, np.array([diverged]), np.array([last]))
+    return Trajectories(sig, traces, np.array([diverged]), np.array([last])), held.result()
 
 
 def call(label: str, method: str, fn: Callable[..., Any], *args: Any) -> Any:

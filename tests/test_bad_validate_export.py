@@ -1,0 +1,189 @@
+"""Bad inputs of validate, export and manoeuvre: one line naming the culprit, nothing made.
+
+- a plant whose outputs make the controller hold its command (the step API's fault
+  flags) is reported per scenario and fails the verdict; one that makes it hold on
+  every sample is a one-line ``PlantError``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import toolbox
+from toolbox.config import Config
+from toolbox.errors import PlantError
+from toolbox.profiles import load_profile
+from toolbox.sim.scenarios import Scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+GAINS = "0.328,0.439,1.962,0.221"
+ENG = ["--profile", "engineering", "--gains", GAINS]
+#: The plant protocol (docs/validation.md): first-order yaw, rudder +-15 deg; ``bad``
+#: replaces outputs on the plant steps ``steps`` (every step when ``None``).
+PLANT = """
+class Yaw:
+    def __init__(self, bad=None, steps=None):
+        self.bad, self.steps = bad, steps
+        self.resets = 0
+
+    def reset(self, start):
+        self.psi, self.r, self.u, self.k = 0.0, 0.0, start.u, 0
+        self.resets += 1
+
+    def set_disturbance(self, d):
+        self.d = d
+
+    def advance(self, dt, delta_c):
+        delta = max(-0.26, min(0.26, delta_c))
+        self.r += dt * (0.82 * delta - self.r)
+        self.psi += dt * self.r
+        self.k += 1
+
+    def output(self):
+        out = {"psi": self.psi, "r": self.r, "beta": 0.0, "u": self.u}
+        if self.bad is not None and (self.steps is None or self.k in self.steps):
+            out.update(self.bad)
+        return out
+
+
+def good():
+    return Yaw()
+
+
+def huge_psi():
+    return Yaw({"psi": 1e9})
+
+
+def reversing():
+    return Yaw({"u": -1.5})
+
+
+def speed_dropout():
+    return Yaw({"u": -1.0}, range(200, 250))
+"""
+#: One short step (the engineering profile's controller at 100 Hz, dt 0.01 s).
+CONFIG = """
+[simulation]
+scenarios = ["short"]
+[[simulation.custom]]
+name = "short"
+duration = 4.0
+command_deg = 10.0
+"""
+
+
+def plants() -> dict[str, Any]:
+    namespace: dict[str, Any] = {}
+    exec(compile(PLANT, "plants.py", "exec"), namespace)
+    return namespace
+
+
+def short_config() -> Config:
+    cfg = load_profile("engineering")
+    step = Scenario("short", duration=4.0, command_deg=10.0)
+    return replace(cfg, simulation=replace(cfg.simulation, custom=(step,), scenarios=("short",)))
+
+
+def sosmc(tmp_path: Path, *argv: str) -> subprocess.CompletedProcess[str]:
+    """``sosmc argv`` in a fresh interpreter (this checkout's toolbox), in ``tmp_path``."""
+    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
+    return subprocess.run(
+        [sys.executable, "-m", "toolbox", *argv, "--logs", str(tmp_path / "logs")],
+        cwd=tmp_path, capture_output=True, text=True, check=False,
+        env={**os.environ, "PYTHONPATH": path},
+    )  # fmt: skip
+
+
+def one_line_error(done: subprocess.CompletedProcess[str]) -> str:
+    """The stderr of a refused command: exit 2, nothing on stdout, exactly one line."""
+    assert done.returncode == 2, (done.returncode, done.stdout, done.stderr)
+    assert done.stdout == "" and done.stderr.count("\n") == 1, done.stderr
+    return done.stderr
+
+
+@pytest.fixture()
+def plant_files(tmp_path: Path) -> tuple[Path, Path]:
+    (tmp_path / "plants.py").write_text(PLANT)
+    (tmp_path / "short.toml").write_text(CONFIG)
+    return tmp_path / "plants.py", tmp_path / "short.toml"
+
+
+# --- 1. the controller's held samples ------------------------------------------------
+
+
+def test_held_samples_are_counted_named_and_fail_the_verdict(tmp_path: Path) -> None:
+    cfg = short_config()
+    ok = toolbox.validate(plants()["good"](), None, cfg)
+    res = toolbox.validate(plants()["speed_dropout"](), None, cfg)
+    (held,), (good,) = res.faults, ok.faults
+    hold = cfg.hold
+    expected = sum(1 for k in range(200, 250) if k % hold == 0)
+    assert good.held == 0 and ok.held_samples == 0
+    assert held.samples == good.samples == round(4.0 / cfg.simulation.dt / hold)
+    assert held.held == expected == res.held_samples and held.inputs == {"speed": expected}
+    assert held.first["speed"] == (pytest.approx(2.0), -1.0)
+    assert not res.deployable
+    d = res.to_dict()
+    assert d["held_samples"] == expected and d["faults"][0]["inputs"] == {"speed": expected}
+    assert d["scenarios"][0]["requirements_met"] is False and d["deployable"] is False
+    reason = (
+        f"the controller held its command on {expected} of {held.samples} samples: bad speed "
+        "from the plant (-1 m/s, outside [0.001, 10] m/s) from t = 2 s (short)"
+    )
+    assert d["deployable_reasons"][-1] == reason
+    assert list(res.to_frame()["held_samples"]) == [expected]
+    # a good plant's result only gains the new keys
+    assert ok.to_dict()["faults"] == [good.to_dict()] and ok.to_dict()["held_samples"] == 0
+
+
+@pytest.mark.parametrize(
+    ("factory", "culprit"),
+    [
+        ("huge_psi", "bad psi from the plant (1e+09 rad, outside [-1e+06, 1e+06] rad)"),
+        ("reversing", "bad speed from the plant (-1.5 m/s, outside [0.001, 10] m/s)"),
+    ],
+)
+def test_a_plant_held_on_every_sample_is_one_line(factory: str, culprit: str) -> None:
+    with pytest.raises(PlantError) as err:
+        toolbox.validate(plants()[factory](), None, short_config(), name=factory)
+    text = str(err.value)
+    assert text.startswith(f"plant {factory}: the controller held its command on every sample")
+    assert "of short (400 of 400)" in text and culprit in text and "\n" not in text
+
+
+def test_the_command_line_refuses_a_plant_held_on_every_sample(
+    tmp_path: Path, plant_files: tuple[Path, Path]
+) -> None:
+    plant, cfg = plant_files
+    for factory, culprit in (("huge_psi", "bad psi"), ("reversing", "bad speed")):
+        err = one_line_error(
+            sosmc(tmp_path, "validate", "--plant", f"{plant}:{factory}", *ENG, "--config", str(cfg))
+        )
+        assert f"plant {plant}:{factory}: the controller held its command" in err
+        assert culprit in err
+        assert not (tmp_path / "logs").exists(), "nothing recorded"
+
+
+def test_the_command_line_reports_held_samples(
+    tmp_path: Path, plant_files: tuple[Path, Path]
+) -> None:
+    plant, cfg = plant_files
+    args = ["validate", "--plant", f"{plant}:speed_dropout", *ENG, "--config", str(cfg)]
+    done = sosmc(tmp_path, *args, "--json", "--no-record")
+    assert done.returncode == 0, done.stderr
+    rep = json.loads(done.stdout)
+    assert rep["held_samples"] == 50 and rep["faults"][0]["inputs"] == {"speed": 50}
+    assert not rep["deployable"] and not rep["scenarios"][0]["requirements_met"]
+    assert "held its command on 50 of 400 samples" in rep["deployable_reasons"][-1]
+    done = sosmc(tmp_path, *args, "--no-record", "--strict")
+    assert done.returncode == 1 and "NOT deployable" in done.stdout
+    assert "held its command on 50 of 400 samples: bad speed" in done.stdout
+    assert done.stdout.splitlines()[2].split()[-1] == "held"
