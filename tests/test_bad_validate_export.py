@@ -2,7 +2,8 @@
 
 - a plant whose outputs make the controller hold its command (the step API's fault
   flags) is reported per scenario and fails the verdict; one that makes it hold on
-  every sample is a one-line ``PlantError``.
+  every sample is a one-line ``PlantError``;
+- a boolean argument of ``validate`` is a bool, nothing else.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import pytest
 
 import toolbox
 from toolbox.config import Config
-from toolbox.errors import PlantError
+from toolbox.errors import ConfigError, PlantError
 from toolbox.profiles import load_profile
 from toolbox.sim.scenarios import Scenario
 
@@ -187,3 +188,16 @@ def test_the_command_line_reports_held_samples(
     assert done.returncode == 1 and "NOT deployable" in done.stdout
     assert "held its command on 50 of 400 samples: bad speed" in done.stdout
     assert done.stdout.splitlines()[2].split()[-1] == "held"
+
+
+# --- 2. booleans are bools -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("value", ["no", "false", 0, 1, None, "True"])
+def test_validate_takes_a_real_bool_for_disturbance(value: Any, tmp_path: Path) -> None:
+    plant = plants()["good"]()
+    with pytest.raises(ConfigError) as err:
+        toolbox.validate(plant, None, "engineering", disturbance=value, logs=tmp_path / "logs")
+    assert str(err.value) == f"validate: disturbance = {value!r} must be True or False"
+    assert plant.resets == 0, "nothing simulated"
+    assert list(tmp_path.iterdir()) == [], "nothing created"

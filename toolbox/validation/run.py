@@ -68,7 +68,8 @@ def validate(
     controller, scenarios, seed : optional
         As for :func:`toolbox.simulate`.
     disturbance : bool
-        Apply ``[disturbance]`` through ``plant.set_disturbance`` (default). A plant
+        Apply ``[disturbance]`` through ``plant.set_disturbance`` (default; ``True``
+        or ``False``, anything else is refused). A plant
         without that method can only be validated with ``disturbance=False``
         (or a config without a disturbance).
     need : {"data", "model"}
@@ -93,11 +94,14 @@ def validate(
     ------
     ConfigError
         A plant missing a required method (one line naming it), an input the plant
-        cannot take, bad gains or settings; :class:`~toolbox.errors.PlantError`
+        cannot take, bad gains or settings, a ``disturbance`` that is not a bool;
+        :class:`~toolbox.errors.PlantError`
         when a method of the plant raises, an output is not finite, or the
         controller held its command on every sample of a scenario (the plant never
         gave a measurement the controller takes).
     """
+    if not isinstance(disturbance, bool):  # "no" would be taken as true, 0 as false
+        raise ConfigError(f"validate: disturbance = {disturbance!r:.40} must be True or False")
     if need not in NEED_SOURCES:
         raise ConfigError(f"validate: need = {need!r} (allowed: {', '.join(NEED_SOURCES)})")
     caps = check_plant(plant, name)
