@@ -3,7 +3,9 @@
 - a plant whose outputs make the controller hold its command (the step API's fault
   flags) is reported per scenario and fails the verdict; one that makes it hold on
   every sample is a one-line ``PlantError``;
-- a boolean argument of ``validate`` is a bool, nothing else.
+- a boolean argument of ``validate`` and ``export_design`` is a bool, nothing else;
+- ``sosmc export`` refuses an ``--out`` folder that is not empty unless ``--force``,
+  which replaces the export's own files only.
 """
 
 from __future__ import annotations
@@ -201,3 +203,73 @@ def test_validate_takes_a_real_bool_for_disturbance(value: Any, tmp_path: Path) 
     assert str(err.value) == f"validate: disturbance = {value!r} must be True or False"
     assert plant.resets == 0, "nothing simulated"
     assert list(tmp_path.iterdir()) == [], "nothing created"
+
+
+# --- 3. an export never overwrites what it did not write ---------------------------------
+
+
+def entries(folder: Path) -> dict[str, str]:
+    """Every entry of ``folder`` and its text ("<folder>" for a folder)."""
+    return {p.name: "<folder>" if p.is_dir() else p.read_text() for p in folder.iterdir()}
+
+
+def test_export_refuses_a_folder_that_is_not_empty(tmp_path: Path) -> None:
+    out = tmp_path / "d"
+    out.mkdir()
+    (out / "hc.h").write_text("/* hand-written */\n")
+    (out / "notes.txt").write_text("someone else's\n")
+    before = entries(out)
+    err = one_line_error(sosmc(tmp_path, "export", *ENG, "--out", "d"))
+    assert err == (
+        "error: --out d: exists and is not empty (2 entries: hc.h, notes.txt); choose a new "
+        "or empty folder, or give --force to replace the export's files (hc.h, hc.c, "
+        "README.md) and leave the rest\n"
+    )
+    assert entries(out) == before, "nothing written"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d"], "nothing created"
+
+
+def test_force_replaces_a_previous_export_and_leaves_the_rest(tmp_path: Path) -> None:
+    out = tmp_path / "d"
+    assert sosmc(tmp_path, "export", *ENG, "--out", "d").returncode == 0
+    exported = entries(out)
+    assert sorted(exported) == ["README.md", "hc.c", "hc.h"]
+    (out / "hc.h").write_text("/* edited by hand */\n")
+    (out / "notes.txt").write_text("kept\n")
+    err = one_line_error(sosmc(tmp_path, "export", *ENG, "--out", "d"))
+    assert "--out d: exists and is not empty (4 entries: README.md, hc.c, hc.h, ...)" in err
+    assert (out / "hc.h").read_text() == "/* edited by hand */\n"
+    done = sosmc(tmp_path, "export", *ENG, "--out", "d", "--force")
+    assert done.returncode == 0, done.stderr
+    assert entries(out) == {**exported, "notes.txt": "kept\n"}
+
+
+def test_force_refuses_an_export_name_taken_by_a_folder(tmp_path: Path) -> None:
+    out = tmp_path / "d"
+    (out / "README.md").mkdir(parents=True)
+    err = one_line_error(sosmc(tmp_path, "export", *ENG, "--out", "d", "--force"))
+    assert err == "error: --out d: README.md is a folder, not a file\n"
+    assert entries(out) == {"README.md": "<folder>"}
+
+
+def test_export_design_refuses_a_folder_that_is_not_empty(tmp_path: Path) -> None:
+    from toolbox.export import export_design
+    from toolbox.sim.design import Design
+
+    design = Design.from_config(load_profile("engineering"), [0.328, 0.439, 1.962, 0.221])
+    out = tmp_path / "d"
+    out.mkdir()
+    (out / "hc.h").write_text("/* hand-written */\n")
+    with pytest.raises(ConfigError, match=r"^export: out .*/d: exists and is not empty \(1 "):
+        export_design(design, out)
+    with pytest.raises(ConfigError, match="pass force=True to replace the export's files"):
+        export_design(design, out, "hc", None)
+    assert entries(out) == {"hc.h": "/* hand-written */\n"}
+    for value in ("yes", 1, None):
+        with pytest.raises(ConfigError) as err:
+            export_design(design, tmp_path / "new", force=value)  # type: ignore[arg-type]
+        assert str(err.value) == f"export_design: force = {value!r} must be True or False"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d"], "nothing created"
+    result = export_design(design, out, force=True)
+    assert result.header.read_text().startswith("/*") and "hand-written" not in entries(out)["hc.h"]
+    assert sorted(entries(out)) == ["README.md", "hc.c", "hc.h"]

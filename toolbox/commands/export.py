@@ -37,7 +37,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
     parser.add_argument(
-        "--out", type=Path, required=True, metavar="DIR", help="folder of the exported files"
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="folder of the exported files: a new or empty folder (see --force)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a --out folder that is not empty, replacing the export's own files "
+        "(<prefix>.h, <prefix>.c, README.md) of a previous export; other files are left alone",
     )
     parser.add_argument(
         "--prefix", default="hc", help="prefix of the files and C names (default: hc)"
@@ -104,18 +114,18 @@ def run(args: argparse.Namespace) -> int:
     """Export and say what was written."""
     import math
 
-    from toolbox.commands.checks import check_output_dir, check_real
-    from toolbox.export import check_prefix, export_design
+    from toolbox.commands.checks import check_real
+    from toolbox.export import check_out, check_prefix, export_design
     from toolbox.jsonio import print_json
 
     check_prefix(args.prefix)
-    check_output_dir(args.out, "--out")
+    check_out(args.out, "--out", args.prefix, args.force, "give --force")
     rate = None
     if args.command_rate_max is not None:
         check_real(args.command_rate_max, "--command-rate-max", 0.0, 1e6, open_low=True)
         rate = math.radians(args.command_rate_max)
     design = design_from_args(args)
-    result = export_design(design, args.out, args.prefix, rate)
+    result = export_design(design, args.out, args.prefix, rate, force=args.force)
     if args.json:
         print_json(result.to_dict())
         return 0

@@ -21,7 +21,7 @@ from toolbox.errors import ConfigError
 from toolbox.export.describe import ExportInfo, header_comment, readme_text
 from toolbox.export.source import c_files
 from toolbox.jsonio import write_text_atomic
-from toolbox.paths import as_path, check_output_dir
+from toolbox.paths import _short, as_path, check_output_dir
 from toolbox.sim.controller import HeadingController
 from toolbox.sim.design import Design
 
@@ -34,7 +34,14 @@ _RESERVED = {"auto", "break", "case", "char", "const", "continue", "default", "d
              "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "math",
              "stddef"}  # fmt: skip
 
-__all__ = ["ExportResult", "check_prefix", "export_controller", "export_design"]
+__all__ = [
+    "ExportResult",
+    "check_out",
+    "check_prefix",
+    "export_controller",
+    "export_design",
+    "export_files",
+]
 
 
 @dataclass(frozen=True)
@@ -74,32 +81,76 @@ def check_prefix(prefix: str) -> str:
     return prefix
 
 
+def export_files(prefix: str) -> tuple[str, str, str]:
+    """The names of the files an export writes: ``<prefix>.h``, ``<prefix>.c``, ``README.md``."""
+    return f"{prefix}.h", f"{prefix}.c", "README.md"
+
+
+def check_out(folder: Path, option: str, prefix: str, force: bool, how: str) -> None:
+    """``folder`` can take the export of ``prefix``: a folder to create, or an empty one;
+    with ``force`` any folder, whose files of the export's names (:func:`export_files`)
+    are then replaced (they must be files) and whose other entries are left alone.
+
+    ``option`` names the folder in the message (``--out``), ``how`` says how to force
+    (``give --force``).
+
+    Raises
+    ------
+    ConfigError
+        One line: a folder that is not empty (without ``force``), an export's name taken
+        by a folder, or a path :func:`toolbox.paths.check_output_dir` refuses.
+    """
+    check_output_dir(folder, option)
+    if not folder.is_dir():
+        return
+    names = export_files(prefix)
+    try:
+        entries = sorted(entry.name for entry in folder.iterdir())
+    except OSError as exc:
+        raise ConfigError(f"{option} {_short(folder)}: cannot list it ({exc.strerror})") from None
+    if entries and not force:
+        shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
+        raise ConfigError(
+            f"{option} {_short(folder)}: exists and is not empty ({len(entries)} entries: "
+            f"{shown}); choose a new or empty folder, or {how} to replace the export's "
+            f"files ({', '.join(names)}) and leave the rest"
+        )
+    for name in names:
+        if (folder / name).is_dir():
+            raise ConfigError(f"{option} {_short(folder)}: {name} is a folder, not a file")
+
+
 def export_controller(
-    ctrl: HeadingController, design: Design, out: str | Path, prefix: str = "hc"
+    ctrl: HeadingController,
+    design: Design,
+    out: str | Path,
+    prefix: str = "hc",
+    *,
+    force: bool = False,
 ) -> ExportResult:
     """Write the export of ``ctrl`` (built from ``design``) into the folder ``out``.
 
-    Every file's text is made before the first is written; each is written
-    atomically (a reader never sees half a file), existing files of the same
-    names are replaced.
+    ``out`` is created, or must be empty; with ``force`` an existing folder's files of
+    the export's names are replaced and nothing else in it is touched
+    (:func:`check_out`). Every file's text is made before the first is written; each is
+    written atomically (a reader never sees half a file).
     """
     check_prefix(prefix)
     if not isinstance(ctrl, HeadingController):
         raise ConfigError(f"export: ctrl = {ctrl!r:.40} must be a toolbox.HeadingController")
     if not isinstance(design, Design):
         raise ConfigError(f"export: design = {design!r:.40} must be a Design")
+    if not isinstance(force, bool):
+        raise ConfigError(f"export: force = {force!r:.40} must be True or False")
     folder = as_path(out, "export: out")
-    check_output_dir(folder, "export: out")
+    check_out(folder, "export: out", prefix, force, "pass force=True")
     if ctrl.actuator is None:
         raise ConfigError("export: the controller needs an actuator (its rudder limit)")
     info = ExportInfo(ctrl, design, prefix)
     comments = (header_comment(info, f"{prefix}.h"), header_comment(info, f"{prefix}.c"))
     files = c_files(ctrl, prefix, *comments)
-    texts = {
-        f"{prefix}.h": files.header,
-        f"{prefix}.c": files.source,
-        "README.md": readme_text(info),
-    }
+    texts = dict(zip(export_files(prefix), (files.header, files.source, readme_text(info)),
+                     strict=True))  # fmt: skip
     for name, text in texts.items():
         write_text_atomic(folder / name, text)
     return ExportResult(folder / f"{prefix}.h", folder / f"{prefix}.c", folder / "README.md", info)
@@ -110,6 +161,8 @@ def export_design(
     out: str | Path,
     prefix: str = "hc",
     command_rate_max: float | None = None,
+    *,
+    force: bool = False,
 ) -> ExportResult:
     """Write the C of ``design`` into ``out`` (see the module docstring).
 
@@ -118,12 +171,23 @@ def export_design(
     design : Design
         The design (:meth:`Design.from_config`, :meth:`Design.from_run`).
     out : str or Path
-        Folder of the three files (created if missing).
+        Folder of the three files: created if missing, else it must be empty.
     prefix : str
         Prefix of the files and of every exported C name (default ``hc``).
     command_rate_max : float, optional
         A rate limit on the command itself, rad/s (the fin's command side); default
         none, as the design was tuned (its servo's rate limit is the servo's own).
+    force : bool
+        Replace the files of a previous export in ``out`` (``<prefix>.h``,
+        ``<prefix>.c``, ``README.md``) when ``out`` is not empty; its other files are
+        left alone. Default ``False``: a folder that is not empty is refused.
+
+    Raises
+    ------
+    ConfigError
+        One line, before anything is written: a bad prefix, design or rate, a
+        ``force`` that is not a bool, an ``out`` that is not empty (without
+        ``force``) or cannot be written.
     """
     check_prefix(prefix)
     if not isinstance(design, Design):
@@ -131,6 +195,9 @@ def export_design(
             f"export_design: design = {design!r:.40} must be a Design "
             "(Design.from_config or Design.from_run)"
         )
+    if not isinstance(force, bool):
+        raise ConfigError(f"export_design: force = {force!r:.40} must be True or False")
+    check_out(as_path(out, "export: out"), "export: out", prefix, force, "pass force=True")
     ctrl = design.controller()
     if command_rate_max is not None:
         ok = isinstance(command_rate_max, (int, float)) and not isinstance(command_rate_max, bool)
@@ -144,4 +211,4 @@ def export_design(
             ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,
             reference=ctrl.reference_model, speed_parts=ctrl.speed_parts,
         )  # fmt: skip
-    return export_controller(ctrl, design, out, prefix)
+    return export_controller(ctrl, design, out, prefix, force=force)
