@@ -5,7 +5,8 @@
   every sample is a one-line ``PlantError``;
 - a boolean argument of ``validate`` and ``export_design`` is a bool, nothing else;
 - ``sosmc export`` refuses an ``--out`` folder that is not empty unless ``--force``,
-  which replaces the export's own files only.
+  which replaces the export's own files only;
+- a turn's, pull-out's or multisine's rudder is one the fin gets.
 """
 
 from __future__ import annotations
@@ -273,3 +274,49 @@ def test_export_design_refuses_a_folder_that_is_not_empty(tmp_path: Path) -> Non
     result = export_design(design, out, force=True)
     assert result.header.read_text().startswith("/*") and "hand-written" not in entries(out)["hc.h"]
     assert sorted(entries(out)) == ["README.md", "hc.c", "hc.h"]
+
+
+# --- 4. a manoeuvre's rudder is the rudder it runs ---------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["turn", "--rudder", "30"], "--rudder 30: beyond the rudder limit"),
+        (["turn", "--rudder", "-15.5"], "--rudder -15.5: beyond the rudder limit"),
+        (["pullout", "--rudder", "16"], "--rudder 16: beyond the rudder limit"),
+        (["multisine", "--rudder", "20"], "--rudder 20: beyond the rudder limit"),
+    ],
+)
+def test_a_rudder_beyond_the_limit_is_refused(
+    argv: list[str], message: str, tmp_path: Path
+) -> None:
+    err = one_line_error(sosmc(tmp_path, "manoeuvre", *argv, "--duration", "20"))
+    assert message in err
+    assert f"(allowed for a {argv[0]}: 0 < |rudder| <= 15 deg)" in err
+    assert list(tmp_path.iterdir()) == [], "nothing created"
+
+
+def test_the_limit_is_the_plants_when_smaller(tmp_path: Path) -> None:
+    (tmp_path / "r10.toml").write_text("[plant]\nrudder_max_deg = 10.0\n")
+    err = one_line_error(sosmc(tmp_path, "manoeuvre", "turn", "--config", "r10.toml"))
+    assert err == (
+        "error: --rudder 15 (the turn's default): beyond the rudder limit, which the command "
+        "never exceeds (allowed for a turn: 0 < |rudder| <= 10 deg)\n"
+    )
+    assert not (tmp_path / "logs").exists()
+    done = sosmc(tmp_path, "manoeuvre", "turn", "--config", "r10.toml", "--rudder", "10",
+                 "--duration", "1", "--json")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["scenario"] == "turn10"
+
+
+def test_check_rudder_is_the_commands_rule() -> None:
+    from toolbox.plant.model import SwayYawModel
+    from toolbox.trials.manoeuvres import Manoeuvre, check_rudder
+
+    model = SwayYawModel.from_settings(load_profile("engineering").plant)
+    with pytest.raises(ConfigError, match=r"^rudder_deg: beyond .*turn: 0 < \|rudder\| <= 15 deg"):
+        check_rudder(Manoeuvre("turn", rudder_deg=30.0), model)
+    check_rudder(Manoeuvre("turn", rudder_deg=-15.0), model)
+    check_rudder(Manoeuvre("zigzag", rudder_deg=20.0), model)  # a zig-zag a/b: requested

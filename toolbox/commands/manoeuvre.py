@@ -24,7 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_plant_arguments(parser)
     opt: dict[str, Any] = {"type": float, "default": None}
     parser.add_argument(
-        "--rudder", metavar="DEG", help="rudder (zig-zag, turn, pull-out) or multisine peak", **opt
+        "--rudder",
+        metavar="DEG",
+        help="rudder (zig-zag, turn, pull-out) or multisine peak; a turn's, pull-out's or "
+        "multisine's within the rudder limit (15 deg, or the plant's if smaller)",
+        **opt,
     )
     parser.add_argument(
         "--heading-change", metavar="DEG", help="zig-zag switching heading change", **opt
@@ -77,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     from toolbox.commands.common import check_logs, config_from_args, print_json
     from toolbox.config_io import require_seed, to_dict
     from toolbox.plant.model import SwayYawModel
-    from toolbox.trials.manoeuvres import run_manoeuvre
+    from toolbox.trials.manoeuvres import check_rudder, run_manoeuvre
     from toolbox.trials.record import noise_rng, record_manoeuvre
 
     require_seed("--seed", args.seed)
@@ -85,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     check_logs(args.logs)
     model = SwayYawModel.from_settings(cfg.plant)
+    given = "" if args.rudder is not None else f" (the {m.kind}'s default)"
+    check_rudder(m, model, f"--rudder {m.rudder_deg:g}{given}")
     result = run_manoeuvre(m, model, cfg.simulation.dt)
     measured = result.measured(noise_rng(args.seed, m.name))
     rec = record_manoeuvre(args.logs, result, measured, to_dict(cfg), args.seed, args.config)

@@ -36,6 +36,10 @@ from toolbox.plant.model import SwayYawModel, rk4
 
 Array = NDArray[np.float64]
 MANOEUVRES = ("zigzag", "turn", "pullout", "multisine")
+#: Manoeuvres whose rudder amplitude is the rudder they run, so it must be one the fin
+#: gets (:func:`check_rudder`). A zig-zag a/b's ``a`` is the requested rudder, which
+#: the limiter may clip, as in the shared trials' zig-zag 20/20 under a +-15 deg limit.
+RUDDER_AMPLITUDE = ("turn", "pullout", "multisine")
 
 
 @dataclass(frozen=True)
@@ -183,6 +187,25 @@ def _requested(m: Manoeuvre, t: float, dpsi: float, state: dict[str, float]) -> 
     elif state["sign"] < 0 and dpsi <= -b:
         state["sign"] = 1.0
     return state["sign"] * a
+
+
+def rudder_limit_deg(m: Manoeuvre, model: SwayYawModel) -> float:
+    """The largest rudder the fin gets in ``m`` on ``model``, deg: the smaller of the
+    command-side limiter (``m.limit_deg``) and the plant's position limit."""
+    return min(m.limit_deg, math.degrees(model.delta_max))
+
+
+def check_rudder(m: Manoeuvre, model: SwayYawModel, option: str = "rudder_deg") -> None:
+    """Refuse a turn, pull-out or multisine whose rudder amplitude is beyond the rudder
+    the fin gets (:func:`rudder_limit_deg`): it would run at the limit while its name and
+    record said the amplitude. ``option`` names the value in the one-line
+    :class:`ConfigError` (``--rudder 30``)."""
+    limit = rudder_limit_deg(m, model)
+    if m.kind in RUDDER_AMPLITUDE and abs(m.rudder_deg) > limit * (1.0 + 1e-12):
+        raise ConfigError(
+            f"{option}: beyond the rudder limit, which the command never exceeds "
+            f"(allowed for a {m.kind}: 0 < |rudder| <= {limit:.6g} deg)"
+        )
 
 
 def run_manoeuvre(m: Manoeuvre, model: SwayYawModel, dt: float = 0.01) -> ManoeuvreRun:
