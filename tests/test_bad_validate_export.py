@@ -261,16 +261,23 @@ def test_export_design_refuses_a_folder_that_is_not_empty(tmp_path: Path) -> Non
     out = tmp_path / "d"
     out.mkdir()
     (out / "hc.h").write_text("/* hand-written */\n")
-    with pytest.raises(ConfigError, match=r"^export: out .*/d: exists and is not empty \(1 "):
+    with pytest.raises(
+        ConfigError, match=r"^export: out .*/d: exists and is not empty \(1 entry: hc\.h\)"
+    ):
         export_design(design, out)
     with pytest.raises(ConfigError, match="pass force=True to replace the export's files"):
         export_design(design, out, "hc", None)
     assert entries(out) == {"hc.h": "/* hand-written */\n"}
+    odd = tmp_path / "odd"
+    (odd / "a\nb").mkdir(parents=True)
+    with pytest.raises(ConfigError) as err:
+        export_design(design, odd)
+    assert "(1 entry: 'a\\nb')" in str(err.value) and "\n" not in str(err.value)
     for value in ("yes", 1, None):
         with pytest.raises(ConfigError) as err:
             export_design(design, tmp_path / "new", force=value)  # type: ignore[arg-type]
         assert str(err.value) == f"export_design: force = {value!r} must be True or False"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["d"], "nothing created"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d", "odd"], "nothing created"
     result = export_design(design, out, force=True)
     assert result.header.read_text().startswith("/*") and "hand-written" not in entries(out)["hc.h"]
     assert sorted(entries(out)) == ["README.md", "hc.c", "hc.h"]

@@ -109,9 +109,11 @@ def check_out(folder: Path, option: str, prefix: str, force: bool, how: str) -> 
     except OSError as exc:
         raise ConfigError(f"{option} {_short(folder)}: cannot list it ({exc.strerror})") from None
     if entries and not force:
-        shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
+        shown = ", ".join(n if n.isprintable() else repr(n) for n in entries[:3])
+        shown += ", ..." if len(entries) > 3 else ""
         raise ConfigError(
-            f"{option} {_short(folder)}: exists and is not empty ({len(entries)} entries: "
+            f"{option} {_short(folder)}: exists and is not empty ({len(entries)} "
+            f"entr{'y' if len(entries) == 1 else 'ies'}: "
             f"{shown}); choose a new or empty folder, or {how} to replace the export's "
             f"files ({', '.join(names)}) and leave the rest"
         )
