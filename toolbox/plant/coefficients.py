@@ -157,6 +157,13 @@ def coefficients_from_dict(data: dict[str, Any], where: str) -> Coefficients:
     cls = ExtendedCoefficients if set(data) & set(EXTENDED_NAMES) else Coefficients
     if cls is Coefficients and not set(data) <= {f.name for f in dataclasses.fields(cls)}:
         cls = ExtendedCoefficients  # unknown keys: the error lists every allowed name
+    fields = dataclasses.fields(cls)
+    if set(data) <= {f.name for f in fields}:  # (an unknown key is from_dict's error)
+        missing = [
+            f.name for f in fields if f.default is dataclasses.MISSING and f.name not in data
+        ]
+        if missing:
+            raise ConfigError(f"{where}: missing key '{missing[0]}'")
     return from_dict(cls, data, where)
 
 
