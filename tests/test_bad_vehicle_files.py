@@ -11,10 +11,12 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 
 import pytest
+from test_trials import motion, write_csv
 
 from toolbox.errors import ConfigError
 from toolbox.identification.vehicle import load_vehicle
@@ -121,3 +123,105 @@ def test_a_missing_coefficient_is_named(tmp_path: Path) -> None:
     (tmp_path / "set.toml").write_text(remus.replace("Nrr = -94.0", ""))
     with pytest.raises(ConfigError, match=r"set\.toml: missing key 'Nrr'"):
         load_coefficients(str(tmp_path / "set.toml"))
+
+
+# 1. the type and shape of every key
+#: (text of the sound file, its replacement, what the message must say)
+SHAPES = [
+    ('terms = ["Uv", "Ur", "vv", "rr", "Ud"]', "terms = 3",
+     "vehicle.terms = 3: expected a list of strings"),
+    ('trials = ["trial"]', "trials = 5", "vehicle.trials = 5: expected a list of trial names"),
+    ('given = ["m", "Izz"]', "given = 7", "vehicle.given = 7: expected a list of strings"),
+    ('terms = ["Uv", "Ur", "vv", "rr", "Ud"]', 'terms = "Uv"', "vehicle.terms = 'Uv'"),
+    ('trials = ["trial"]', 'trials = "trial"', "vehicle.trials = 'trial'"),
+    ('trials = ["trial"]', 'trials = ["a", "a"]', "vehicle.trials: 'a' is listed twice"),
+    ('given = ["m", "Izz"]', 'given = ["mass"]', "vehicle.given: unknown quantity 'mass'"),
+    ("format = 1", "format = true", "vehicle.format = True"),
+    ("speed_range = [1.0, 2.0]", "speed_range = [true, 2.0]", "vehicle.speed_range"),
+    ("[normalised]\n", "[normalised]\nyfoo = 1.0\n", "normalised: unknown parameter 'yfoo'"),
+    ("[normalised]\n", "[normalised]\nyUv = nan\n", "normalised.yUv = nan"),
+    ("[uncertainty]\nspeed_range = [1.0, 2.0]", "[uncertainty]\nspeed_range = [1.0, 1.8]",
+     "uncertainty.speed_range = [1.0, 1.8] differs from vehicle.speed_range"),
+    ("time_constant = [0.09, 0.11]", "time_constant = [0.09, 0.11]\nrate = [1.0, 2.0]",
+     "uncertainty.servo: unknown servo quantity 'rate' (allowed: time_constant)"),
+    ("Nuv = [-26.0, -22.0]", "Nuv = [-inf, inf]", "uncertainty.coefficients.Nuv"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("old", "new", "named"), SHAPES, ids=[n[:40] for _, _, n in SHAPES])
+def test_a_key_of_the_wrong_type_or_shape_is_named(
+    old: str, new: str, named: str, tmp_path: Path
+) -> None:
+    refused_on_loading(write_vehicle(tmp_path, "v.toml", old, new), named)
+
+
+def test_a_vehicle_file_without_coefficients_is_named(tmp_path: Path) -> None:
+    path = tmp_path / "v.toml"
+    text = _sound()
+    path.write_text(text[: text.index("[coefficients]")] + text[text.index("[servo]") :])
+    refused_on_loading(path, "coefficients: missing table")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["compare-model", "{v}", "{trial}", "--no-plots"],
+        ["simulate", "--vehicle", "{v}", "--scenario", "setpoint1", "--no-record"],
+    ],
+    ids=["compare-model", "simulate"],
+)
+def test_terms_not_a_list_is_exit_2_naming_file_and_key(argv: list[str], tmp_path: Path) -> None:
+    v = write_vehicle(tmp_path, "v_terms_int.toml", '["Uv", "Ur", "vv", "rr", "Ud"]', "3")
+    trial = write_csv(tmp_path / "trial.csv", motion())
+    done = sosmc(tmp_path, *(a.format(v=v.name, trial=trial.name) for a in argv))
+    assert_refused(
+        done, tmp_path, "v_terms_int.toml: vehicle.terms = 3: expected a list of strings"
+    )
+
+
+# 2. the structure and the terms are the family's
+def test_a_structure_outside_the_family_is_refused_with_the_allowed_names(tmp_path: Path) -> None:
+    path = write_vehicle(tmp_path, "v.toml", 'structure = "prestero"', 'structure = "bogus"')
+    named = ("vehicle.structure = 'bogus'", "linear, linear+U0, prestero", "full")
+    refused_on_loading(path, *named)
+    done = sosmc(tmp_path, "simulate", "--vehicle", "v.toml", "--scenario", "setpoint1")
+    assert_refused(done, tmp_path, "v.toml: vehicle.structure = 'bogus'")
+
+
+@pytest.mark.parametrize(
+    ("terms", "named"),
+    [
+        ('["bogus"]',
+         "vehicle.terms: unknown term 'bogus' (allowed: Uv, Ur, v, r, vv, rr, vr, rv, Ud)"),
+        ('["Uv", "Uv", "Ud"]', "vehicle.terms: 'Uv' is listed twice"),
+        ('["Uv", 3]', "vehicle.terms = ['Uv', 3]: expected a list of strings"),
+    ],
+)  # fmt: skip
+def test_a_term_outside_the_family_is_refused(terms: str, named: str, tmp_path: Path) -> None:
+    path = write_vehicle(tmp_path, "v.toml", '["Uv", "Ur", "vv", "rr", "Ud"]', terms)
+    refused_on_loading(path, named)
+
+
+def test_terms_need_not_be_the_structures(tmp_path: Path) -> None:
+    """The documented rule: ``structure`` and ``terms`` are a record, not checked against
+    each other; a vehicle built in Python is saved without a structure or terms."""
+    path = write_vehicle(tmp_path, "v.toml", '["Uv", "Ur", "vv", "rr", "Ud"]', '["Uv", "Ur", "Ud"]')
+    assert load_vehicle(path).terms == ("Uv", "Ur", "Ud")
+    v = load_vehicle(path)
+    built = replace(v, structure="", terms=(), given=(), trials=(), path="")
+    again = load_vehicle(built.save(tmp_path / "built.toml"))
+    assert again == replace(built, path=str(tmp_path / "built.toml"))
+
+
+# 5. an unknown coefficient of the box: the one line, no "scenarios fitted" before it
+def test_an_unknown_box_coefficient_is_the_only_line(tmp_path: Path) -> None:
+    path = write_vehicle(tmp_path, "v_unc.toml", "Nuv = [-26.0, -22.0]", "Nfoo = [1.0, 2.0]")
+    refused_on_loading(path, "uncertainty.coefficients: unknown coefficient 'Nfoo'", "Nuv")
+    done = sosmc(tmp_path, "certify", *ENGINEERING, "--vehicle", path.name, "--plants", "0")
+    assert_refused(done, tmp_path, "v_unc.toml", "'Nfoo'")
+
+
+def test_m_and_izz_are_not_box_coefficients(tmp_path: Path) -> None:
+    path = write_vehicle(tmp_path, "v.toml", "Nuv = [-26.0, -22.0]", "m = [30.0, 31.0]")
+    message = refused_on_loading(path, "unknown coefficient 'm'")
+    assert "Izz," not in message

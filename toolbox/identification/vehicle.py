@@ -38,15 +38,18 @@ the identified range is an error.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from toolbox.config_io import dumps_toml, read_toml
 from toolbox.errors import ConfigError
+from toolbox.identification.family import PARAMETERS, SERVO, STRUCTURES, TERMS
 from toolbox.paths import as_path
-from toolbox.plant.coefficients import Coefficients, coefficients_from_dict
+from toolbox.plant.coefficients import Coefficients, coefficients_from_dict, numeric_names
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN, PlantSettings
+from toolbox.plant.uncertainty import RIGID
 
 if TYPE_CHECKING:
     from toolbox.config import Config
@@ -54,6 +57,8 @@ if TYPE_CHECKING:
 FORMAT = 1
 _VEHICLE_KEYS = ("format", "structure", "terms", "trials", "speed_range", "level", "given")
 _SERVO_KEYS = ("time_constant", "rate_max_deg_s", "rudder_max_deg")
+#: Servo quantities ``given`` may name besides the coefficients.
+_SERVO_GIVEN = ("rudder_time_constant", "rudder_rate_max", "rudder_max")
 
 
 @dataclass(frozen=True)
@@ -73,7 +78,7 @@ class VehicleModel:
     speed_range : tuple of float
         Lowest and highest measured surge speed of the trials, m/s.
     structure : str
-        Name of the family member.
+        Name of the family member (``""``: none, a vehicle built in Python).
     terms : tuple of str
     given : tuple of str
         Quantities the data do not determine (they were given).
@@ -162,11 +167,56 @@ def _pairs(table: Any, where: str) -> dict[str, tuple[float, float]]:
         raise ConfigError(f"{where}: expected a table")
     out = {}
     for k, v in table.items():
-        ok = isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v)
+        ok = isinstance(v, list) and len(v) == 2 and all(_is_real(x) for x in v)
         if not ok or not v[0] <= v[1]:
             raise ConfigError(f"{where}.{k} = {v!r}: expected [low, high] with low <= high")
+        if not all(math.isfinite(x) for x in v):
+            raise ConfigError(f"{where}.{k} = {v!r}: expected finite numbers")
         out[k] = (float(v[0]), float(v[1]))
     return out
+
+
+def _is_real(value: Any) -> bool:
+    """A TOML number (``true`` is not one)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _names(value: Any, where: str, allowed: Sequence[str], what: str) -> tuple[str, ...]:
+    """A list of distinct names, each one of ``allowed``."""
+    if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+        raise ConfigError(f"{where} = {value!r:.60}: expected a list of strings")
+    for name in value:
+        if name not in allowed:
+            raise ConfigError(
+                f"{where}: unknown {what} {name!r:.60} (allowed: {', '.join(allowed)})"
+            )
+    _once(value, where)
+    return tuple(value)
+
+
+def _once(value: list[str], where: str) -> None:
+    twice = sorted({x for x in value if value.count(x) > 1})
+    if twice:
+        raise ConfigError(f"{where}: {twice[0]!r:.60} is listed twice")
+
+
+def _head(head: dict[str, Any], p: Path) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
+    """``[vehicle]``'s format, structure, terms and trials checked: (structure, terms, trials)."""
+    fmt = head["format"]
+    if type(fmt) is not int or fmt != FORMAT:
+        raise ConfigError(f"{p}: vehicle.format = {fmt!r} (this toolbox reads {FORMAT})")
+    structure = head["structure"]
+    if not isinstance(structure, str) or structure not in ("", *STRUCTURES):
+        raise ConfigError(
+            f"{p}: vehicle.structure = {structure!r:.60} is not a structure of the model "
+            f'family (allowed: {", ".join(STRUCTURES)}, or "" for none)'
+        )
+    terms = _names(head["terms"], f"{p}: vehicle.terms", TERMS, "term")
+    trials = head["trials"]
+    if not isinstance(trials, list) or not all(isinstance(x, str) and x for x in trials):
+        raise ConfigError(f"{p}: vehicle.trials = {trials!r:.60}: expected a list of trial names")
+    _once(trials, f"{p}: vehicle.trials")
+    return structure, terms, tuple(trials)
 
 
 def _servo_box(pairs: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
@@ -175,8 +225,7 @@ def _servo_box(pairs: dict[str, tuple[float, float]]) -> dict[str, tuple[float, 
 
 
 def _strict(table: Any, keys: tuple[str, ...], where: str) -> dict[str, Any]:
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where}: missing table")
+    _table(table, where)
     unknown = sorted(set(table) - set(keys))
     if unknown:
         raise ConfigError(f"{where}: unknown key '{unknown[0]}' (allowed: {', '.join(keys)})")
@@ -186,8 +235,34 @@ def _strict(table: Any, keys: tuple[str, ...], where: str) -> dict[str, Any]:
     return table
 
 
+def _table(table: Any, where: str) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: {'missing table' if table is None else 'expected a table'}")
+    return table
+
+
+def _box(
+    table: Any, where: str, values: dict[str, float], what: str, of: str = ""
+) -> dict[str, tuple[float, float]]:
+    """An ``[uncertainty.*]`` table: ``[low, high]`` per name of ``values``; ``of``:
+    where the names come from, for the message."""
+    names = ", ".join(values) or "none"
+    for name in table if isinstance(table, dict) else ():
+        if name not in values:
+            raise ConfigError(f"{where}: unknown {what} {name!r:.60} (allowed: {of}{names})")
+    return _pairs(table, where)
+
+
 def load_vehicle(path: str | Path) -> VehicleModel:
-    """Read a vehicle file; every table is checked (one-line errors naming file and key)."""
+    """Read a vehicle file; every key is checked (one-line errors naming file and key).
+
+    Besides each key's type and range: ``structure`` is one of the family's
+    (:data:`~toolbox.identification.family.STRUCTURES`; ``""``: none, a vehicle
+    built in Python), ``terms`` are family terms, ``given`` names coefficients or
+    servo quantities, ``[normalised]`` holds the family's parameters, every interval of
+    ``[uncertainty]`` names a quantity of the file, and
+    ``uncertainty.speed_range`` is ``vehicle.speed_range``.
+    """
     p = as_path(path, "vehicle file")
     data = read_toml(p, "vehicle file")
     allowed = ("vehicle", "coefficients", "servo", "normalised", "uncertainty")
@@ -195,17 +270,16 @@ def load_vehicle(path: str | Path) -> VehicleModel:
     if unknown:
         raise ConfigError(f"{p}: unknown table '{unknown[0]}' (allowed: {', '.join(allowed)})")
     head = _strict(data.get("vehicle"), _VEHICLE_KEYS, f"{p}: vehicle")
-    if head["format"] != FORMAT:
-        raise ConfigError(f"{p}: vehicle.format = {head['format']!r} (this toolbox reads {FORMAT})")
+    structure, terms, trials = _head(head, p)
     level = head["level"]
-    if isinstance(level, bool) or not isinstance(level, (int, float)) or not 0.5 <= level < 1:
+    if not _is_real(level) or not 0.5 <= level < 1:
         raise ConfigError(  # the intervals' level, as identify's settings allow it
             f"{p}: vehicle.level = {level!r} is out of range (allowed: 0.5 <= level < 1)"
         )
     servo = _strict(data.get("servo"), _SERVO_KEYS, f"{p}: servo")
     for key in _SERVO_KEYS:
         value = servo[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        if not _is_real(value) or not value > 0:
             raise ConfigError(f"{p}: servo.{key} = {value!r} is out of range (allowed: > 0)")
     try:  # the plant's ranges of the servo (one range per quantity)
         PlantSettings(
@@ -223,27 +297,54 @@ def load_vehicle(path: str | Path) -> VehicleModel:
         )
     unc = data.get("uncertainty", {})
     _strict(unc, ("speed_range", "coefficients", "normalised", "servo"), f"{p}: uncertainty")
-    coef = coefficients_from_dict(data.get("coefficients", {}), f"{p}: coefficients")
+    table = _table(data.get("coefficients"), f"{p}: coefficients")
+    coef = coefficients_from_dict(table, f"{p}: coefficients")
+    numeric = numeric_names(coef)
+    given = _names(head["given"], f"{p}: vehicle.given", (*numeric, *_SERVO_GIVEN), "quantity")
     normalised = data.get("normalised", {})
-    if not isinstance(normalised, dict) or not all(
-        isinstance(v, (int, float)) for v in normalised.values()
-    ):
+    if not isinstance(normalised, dict) or not all(_is_real(v) for v in normalised.values()):
         raise ConfigError(f"{p}: normalised: expected numbers")
+    hull = [n for n in PARAMETERS if n not in SERVO]
+    for name, value in normalised.items():
+        if name not in hull:
+            raise ConfigError(
+                f"{p}: normalised: unknown parameter {name!r:.60} (allowed: {', '.join(hull)})"
+            )
+        if not math.isfinite(value):
+            raise ConfigError(f"{p}: normalised.{name} = {value!r}: expected a finite number")
+    unc_speed = _pairs({"speed_range": unc["speed_range"]}, f"{p}: uncertainty")["speed_range"]
+    if unc_speed != speed:
+        raise ConfigError(
+            f"{p}: uncertainty.speed_range = {list(unc_speed)} differs from vehicle.speed_range "
+            f"= {list(speed)} (both are the trials' speeds)"
+        )
+    values = {k: float(getattr(coef, k)) for k in numeric if k not in RIGID}
+    coefficient_box = _box(
+        unc["coefficients"], f"{p}: uncertainty.coefficients", values, "coefficient",
+        f"the hydrodynamic coefficients of the set '{coef.name}', ",
+    )  # fmt: skip
+    estimates = {k: float(v) for k, v in normalised.items()}
+    normalised_box = _box(
+        unc["normalised"], f"{p}: uncertainty.normalised", estimates, "parameter",
+        "the estimates of [normalised], ",
+    )  # fmt: skip
+    servo_value = {"time_constant": float(servo["time_constant"])}
+    servo_pairs = _box(unc["servo"], f"{p}: uncertainty.servo", servo_value, "servo quantity")
     return VehicleModel(
         coefficients=coef,
         rudder_time_constant=float(servo["time_constant"]),
         rudder_rate_max=math.radians(float(servo["rate_max_deg_s"])),
         rudder_max=math.radians(float(servo["rudder_max_deg"])),
         speed_range=speed,
-        structure=str(head["structure"]),
-        terms=tuple(head["terms"]),
-        given=tuple(head["given"]),
-        normalised={k: float(v) for k, v in normalised.items()},
-        normalised_box=_pairs(unc["normalised"], f"{p}: uncertainty.normalised"),
-        coefficient_box=_pairs(unc["coefficients"], f"{p}: uncertainty.coefficients"),
-        servo_box=_servo_box(_pairs(unc["servo"], f"{p}: uncertainty.servo")),
-        level=float(head["level"]),
-        trials=tuple(head["trials"]),
+        structure=structure,
+        terms=terms,
+        given=given,
+        normalised=estimates,
+        normalised_box=normalised_box,
+        coefficient_box=coefficient_box,
+        servo_box=_servo_box(servo_pairs),
+        level=float(level),
+        trials=trials,
         path=str(p),
     )
 
