@@ -213,6 +213,45 @@ def test_terms_need_not_be_the_structures(tmp_path: Path) -> None:
     assert again == replace(built, path=str(tmp_path / "built.toml"))
 
 
+# 3. an identified interval contains its estimate
+def test_an_interval_that_excludes_the_coefficient_is_refused_before_certify(
+    tmp_path: Path,
+) -> None:
+    path = write_vehicle(tmp_path, "v_unc_excl.toml", "Nuv = [-26.0, -22.0]", "Nuv = [100, 200]")
+    named = ("uncertainty.coefficients.Nuv = [100.0, 200.0]", "Nuv = -24.0")
+    refused_on_loading(path, *named)
+    done = sosmc(tmp_path, "certify", *ENGINEERING, "--vehicle", path.name, "--plants", "0")
+    assert_refused(done, tmp_path, "v_unc_excl.toml", *named)
+
+
+@pytest.mark.parametrize(
+    ("new", "named"),
+    [
+        ("time_constant = [0.2, 0.3]",
+         "uncertainty.servo.time_constant = [0.2, 0.3] does not contain the servo quantity's "
+         "value time_constant = 0.1"),
+        ("time_constant = [-1.0, 0.3]", "uncertainty.servo.time_constant = [-1.0, 0.3]"),
+    ],
+    ids=["outside", "negative"],
+)  # fmt: skip
+def test_the_servo_interval_contains_the_time_constant(
+    new: str, named: str, tmp_path: Path
+) -> None:
+    path = write_vehicle(tmp_path, "v.toml", "time_constant = [0.09, 0.11]", new)
+    refused_on_loading(path, named)
+
+
+def test_a_normalised_interval_contains_its_estimate(tmp_path: Path) -> None:
+    path = write_vehicle(tmp_path, "v.toml", "[normalised]\n", "[normalised]\nyUv = -0.4\n")
+    box = "[uncertainty.normalised]\nyUv = [0.1, 0.2]\n"
+    path.write_text(path.read_text().replace("[uncertainty.normalised]\n", box))
+    refused_on_loading(path, "uncertainty.normalised.yUv = [0.1, 0.2] does not contain", "-0.4")
+    path.write_text(path.read_text().replace("yUv = [0.1, 0.2]", "yUv = [-0.5, -0.3]"))
+    assert load_vehicle(path).normalised_box == {"yUv": (-0.5, -0.3)}
+    path.write_text(path.read_text().replace("yUv = -0.4\n", ""))
+    refused_on_loading(path, "uncertainty.normalised: unknown parameter 'yUv'")
+
+
 # 5. an unknown coefficient of the box: the one line, no "scenarios fitted" before it
 def test_an_unknown_box_coefficient_is_the_only_line(tmp_path: Path) -> None:
     path = write_vehicle(tmp_path, "v_unc.toml", "Nuv = [-26.0, -22.0]", "Nfoo = [1.0, 2.0]")

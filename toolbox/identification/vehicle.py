@@ -244,13 +244,21 @@ def _table(table: Any, where: str) -> dict[str, Any]:
 def _box(
     table: Any, where: str, values: dict[str, float], what: str, of: str = ""
 ) -> dict[str, tuple[float, float]]:
-    """An ``[uncertainty.*]`` table: ``[low, high]`` per name of ``values``; ``of``:
+    """An ``[uncertainty.*]`` table: ``[low, high]`` per name of ``values``, each
+    containing that value (an identified interval contains its estimate); ``of``:
     where the names come from, for the message."""
     names = ", ".join(values) or "none"
     for name in table if isinstance(table, dict) else ():
         if name not in values:
             raise ConfigError(f"{where}: unknown {what} {name!r:.60} (allowed: {of}{names})")
-    return _pairs(table, where)
+    out = _pairs(table, where)
+    for name, (lo, hi) in out.items():
+        if not lo <= values[name] <= hi:
+            raise ConfigError(
+                f"{where}.{name} = {[lo, hi]} does not contain the {what}'s value "
+                f"{name} = {values[name]!r} (an identified interval contains its estimate)"
+            )
+    return out
 
 
 def load_vehicle(path: str | Path) -> VehicleModel:
@@ -260,7 +268,7 @@ def load_vehicle(path: str | Path) -> VehicleModel:
     (:data:`~toolbox.identification.family.STRUCTURES`; ``""``: none, a vehicle
     built in Python), ``terms`` are family terms, ``given`` names coefficients or
     servo quantities, ``[normalised]`` holds the family's parameters, every interval of
-    ``[uncertainty]`` names a quantity of the file, and
+    ``[uncertainty]`` names a quantity of the file and contains its value, and
     ``uncertainty.speed_range`` is ``vehicle.speed_range``.
     """
     p = as_path(path, "vehicle file")
@@ -330,6 +338,11 @@ def load_vehicle(path: str | Path) -> VehicleModel:
     )  # fmt: skip
     servo_value = {"time_constant": float(servo["time_constant"])}
     servo_pairs = _box(unc["servo"], f"{p}: uncertainty.servo", servo_value, "servo quantity")
+    for name, (lo, hi) in servo_pairs.items():
+        if not lo > 0:
+            raise ConfigError(
+                f"{p}: uncertainty.servo.{name} = {[lo, hi]} is out of range (allowed: 0 < low)"
+            )
     return VehicleModel(
         coefficients=coef,
         rudder_time_constant=float(servo["time_constant"]),
