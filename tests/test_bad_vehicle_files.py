@@ -252,6 +252,29 @@ def test_a_normalised_interval_contains_its_estimate(tmp_path: Path) -> None:
     refused_on_loading(path, "uncertainty.normalised: unknown parameter 'yUv'")
 
 
+# 4. the model's validity is bad input, before the scenarios are fitted
+def test_a_flipped_rudder_is_exit_2_before_the_scenarios_are_fitted(tmp_path: Path) -> None:
+    path = write_vehicle(tmp_path, "v_flip.toml", "Nuu_delta = -6.15", "Nuu_delta = 6.15")
+    refused_on_loading(path, "C3 = -", "must be > 0", "Nuu_delta")
+    done = sosmc(tmp_path, "simulate", "--vehicle", path.name, "--scenario", "setpoint1")
+    line = assert_refused(done, tmp_path, "v_flip.toml", "C3 = -", "must be > 0")
+    assert "cannot fit scenarios" not in line
+
+
+def test_fitting_scenarios_to_a_flipped_rudder_is_bad_input(tmp_path: Path) -> None:
+    """From Python too (a config whose plant is such a set): a ConfigError, not an
+    InfeasibleError (exit 3 is for requirements no controller meets on a valid plant)."""
+    from toolbox.config import Config
+    from toolbox.sim.vehicle_fit import fit_to_vehicle
+
+    remus = resources.files("toolbox.plant.data").joinpath("remus100.toml").read_text()
+    (tmp_path / "flip.toml").write_text(remus.replace("Nuu_delta = -6.15", "Nuu_delta = 6.15"))
+    cfg = Config()
+    cfg = replace(cfg, plant=replace(cfg.plant, coefficients=str(tmp_path / "flip.toml")))
+    with pytest.raises(ConfigError, match=r"C3 = -1\.749 must be > 0"):
+        fit_to_vehicle(cfg)
+
+
 # 5. an unknown coefficient of the box: the one line, no "scenarios fitted" before it
 def test_an_unknown_box_coefficient_is_the_only_line(tmp_path: Path) -> None:
     path = write_vehicle(tmp_path, "v_unc.toml", "Nuv = [-26.0, -22.0]", "Nfoo = [1.0, 2.0]")

@@ -48,6 +48,7 @@ from toolbox.errors import ConfigError
 from toolbox.identification.family import PARAMETERS, SERVO, STRUCTURES, TERMS
 from toolbox.paths import as_path
 from toolbox.plant.coefficients import Coefficients, coefficients_from_dict, numeric_names
+from toolbox.plant.model import SwayYawModel
 from toolbox.plant.params import SPEED_MAX, SPEED_MIN, PlantSettings
 from toolbox.plant.uncertainty import RIGID
 
@@ -261,6 +262,14 @@ def _box(
     return out
 
 
+def _rudder_turns(coef: Coefficients, speed: float, p: Path) -> None:
+    """The toolbox's sign convention: a positive rudder turns the vehicle to positive yaw."""
+    try:
+        SwayYawModel(coef, speed=speed).check_rudder_sign()
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+
+
 def load_vehicle(path: str | Path) -> VehicleModel:
     """Read a vehicle file; every key is checked (one-line errors naming file and key).
 
@@ -268,7 +277,8 @@ def load_vehicle(path: str | Path) -> VehicleModel:
     (:data:`~toolbox.identification.family.STRUCTURES`; ``""``: none, a vehicle
     built in Python), ``terms`` are family terms, ``given`` names coefficients or
     servo quantities, ``[normalised]`` holds the family's parameters, every interval of
-    ``[uncertainty]`` names a quantity of the file and contains its value, and
+    ``[uncertainty]`` names a quantity of the file and contains its value, the
+    rudder turns the vehicle the toolbox's way (``C3 > 0``), and
     ``uncertainty.speed_range`` is ``vehicle.speed_range``.
     """
     p = as_path(path, "vehicle file")
@@ -309,6 +319,7 @@ def load_vehicle(path: str | Path) -> VehicleModel:
     coef = coefficients_from_dict(table, f"{p}: coefficients")
     numeric = numeric_names(coef)
     given = _names(head["given"], f"{p}: vehicle.given", (*numeric, *_SERVO_GIVEN), "quantity")
+    _rudder_turns(coef, speed[0], p)
     normalised = data.get("normalised", {})
     if not isinstance(normalised, dict) or not all(_is_real(v) for v in normalised.values()):
         raise ConfigError(f"{p}: normalised: expected numbers")

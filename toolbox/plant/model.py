@@ -198,6 +198,18 @@ class SwayYawModel:
             current_direction=self.current_direction,
         )  # fmt: skip
 
+    def check_rudder_sign(self) -> None:
+        """Raise :class:`ConfigError` unless a positive rudder turns the vehicle to positive
+        yaw (the toolbox's sign convention: ``C3 > 0``; ``C3`` grows as ``U^2``, so its sign
+        is the coefficients', whatever the speed)."""
+        C3 = self.paper_form.C3
+        if not C3 > 0:
+            raise ConfigError(
+                f"coefficients '{self.coefficients.name}' at U = {self.speed:g} m/s: the "
+                f"rudder's yaw gain C3 = {C3:.4g} must be > 0 (a positive rudder turns the "
+                "vehicle to positive yaw; check the signs of Nuu_delta and Yuu_delta)"
+            )
+
     # ----------------------------------------------------------------- batch numpy
     def derivatives(self, x: Array, delta_c: Array, d: Array | float) -> Array:
         """State derivatives for a batch: :func:`rhs` on the columns of ``x``.

@@ -109,10 +109,14 @@ def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleF
 
     Raises
     ------
+    ConfigError
+        The nominal plant's rudder turns it the wrong way (``C3 <= 0``): bad input,
+        refused before anything is fitted.
     InfeasibleError
         Holding the heading takes the whole rudder (nothing is left to turn with),
         or the vehicle does not turn at the manoeuvring rudder.
     """
+    SwayYawModel.from_settings(cfg.plant).check_rudder_sign()
     settings = settings or cfg.simulation.fit
     corner = slowest_plant(cfg) if fit_basis(cfg, settings) == "box" else None
     if corner is None:
