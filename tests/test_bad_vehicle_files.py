@@ -3,11 +3,13 @@
 Each fault is a :class:`~toolbox.errors.ConfigError` from
 :func:`~toolbox.identification.vehicle.load_vehicle` and, from the commands, exit
 2 with one ``error:`` line naming the file and the culprit, before anything is
-fitted, simulated or written (no ``--logs`` folder).
+fitted, simulated or written (no ``--logs`` folder). A trial outside the
+vehicle's speed range is compared, with a warning (``compare-model``).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -15,12 +17,15 @@ from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 import pytest
 from test_trials import motion, write_csv
 
 from toolbox.errors import ConfigError
+from toolbox.identification.compare import compare_model
 from toolbox.identification.vehicle import load_vehicle
 from toolbox.plant.coefficients import load_coefficients
+from toolbox.trials import load_trial
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -287,3 +292,31 @@ def test_m_and_izz_are_not_box_coefficients(tmp_path: Path) -> None:
     path = write_vehicle(tmp_path, "v.toml", "Nuv = [-26.0, -22.0]", "m = [30.0, 31.0]")
     message = refused_on_loading(path, "unknown coefficient 'm'")
     assert "Izz," not in message
+
+
+# 6. a trial outside the vehicle's speed range: compared, and said
+def test_compare_model_warns_of_a_trial_outside_the_speed_range(tmp_path: Path) -> None:
+    narrow = "speed_range = [1.0, 1.5]"
+    text = _sound().replace("speed_range = [1.0, 2.0]", narrow)
+    (tmp_path / "v_narrow.toml").write_text(text)
+    m = motion()
+    write_csv(tmp_path / "fast.csv", dict(m, u=np.full(m["t"].size, 2.0)))
+    write_csv(tmp_path / "slow.csv", dict(m, u=np.full(m["t"].size, 1.2)))
+    vehicle = load_vehicle(tmp_path / "v_narrow.toml")
+    trials = [load_trial(tmp_path / "fast.csv"), load_trial(tmp_path / "slow.csv")]
+    cmp = compare_model(vehicle, trials)
+    said = (
+        "trial fast at 2.0 m/s is outside the vehicle's speed range [1.0, 1.5] m/s: "
+        "the model is extrapolated"
+    )
+    assert cmp.warnings == (said,)
+    assert cmp.to_dict()["warnings"] == [said] and not cmp.speed_ranges["fast"]["inside"]
+    assert compare_model(vehicle, trials[1:]).warnings == ()
+
+    done = sosmc(tmp_path, "compare-model", "v_narrow.toml", "fast.csv", "slow.csv", "--no-plots")
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines() == [f"warning: {said}"]
+    assert "fast" in done.stdout and "slow" in done.stdout
+    done = sosmc(tmp_path, "compare-model", "v_narrow.toml", "fast.csv", "--no-plots", "--json")
+    assert done.returncode == 0 and json.loads(done.stdout)["warnings"] == [said]
+    assert not (tmp_path / "logs").exists()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -61,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
     with plain_native_warnings(), warnings_to_stderr():  # a run read in part: one line
         trials = load_trials(args.trials, args.mapping)
     cmp = compare_model(vehicle, trials, args.hold)
+    for line in cmp.warnings:  # a trial outside the identified speeds: compared, and said
+        print(f"warning: {line}", file=sys.stderr)
     plots: dict[str, str] = {}
     if folder is not None:
         plots = {d.name: str(plot_path(folder, d.name)) for d in cmp.data}

@@ -5,7 +5,8 @@ Each trial's recorded rudder command and surge speed drive the vehicle's model
 servo) from the trial's first measured state; per trial and signal (``psi``,
 ``r``, ``v``, and the rudder angle when measured) the result holds the fit
 ``100 (1 - ||y - y_hat|| / ||y - mean(y)||)`` and the RMS error, and a PNG per
-trial shows measured against predicted.
+trial shows measured against predicted. A trial outside the vehicle's speed
+range is compared too, with a warning (the model is extrapolated there).
 """
 
 from __future__ import annotations
@@ -55,6 +56,9 @@ class Comparison:
         vehicle's identified range.
     plots : dict
         ``{trial: PNG path}`` (empty without plots).
+    warnings : tuple of str
+        One line per trial whose speeds leave the vehicle's identified range (the
+        model is extrapolated there; the comparison is made all the same).
     """
 
     vehicle: str
@@ -63,6 +67,7 @@ class Comparison:
     plots: dict[str, str] = field(default_factory=dict)
     data: tuple[TrialData, ...] = ()
     states: tuple[Array, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """What ``sosmc compare-model --json`` prints."""
@@ -76,6 +81,7 @@ class Comparison:
             "worst_fit_percent": worst,
             "speed_ranges": self.speed_ranges,
             "plots": self.plots,
+            "warnings": list(self.warnings),
         }
 
 
@@ -104,7 +110,24 @@ def compare_model(
         }
         for d in data
     }
-    return Comparison(vehicle.path, fits, ranges, {}, data, states)
+    warnings = tuple(_outside(d, lo, hi) for d in data if not ranges[d.name]["inside"])
+    return Comparison(vehicle.path, fits, ranges, {}, data, states, warnings)
+
+
+def _speed(x: float) -> str:
+    """A speed to 4 digits, as a float reads (``2.0``, ``1.503``)."""
+    return repr(float(f"{x:.4g}"))
+
+
+def _outside(d: TrialData, lo: float, hi: float) -> str:
+    """The warning of a trial whose measured speeds leave the range ``[lo, hi]``."""
+    a, b = (_speed(u) for u in d.speed)
+    at = a if a == b else f"{a} to {b}"
+    part = "" if d.speed[0] > hi or d.speed[1] < lo else "partly "
+    return (
+        f"trial {d.name} at {at} m/s is {part}outside the vehicle's speed range "
+        f"[{_speed(lo)}, {_speed(hi)}] m/s: the model is extrapolated"
+    )
 
 
 def plot_path(folder: Path, name: str) -> Path:
