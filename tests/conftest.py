@@ -19,7 +19,8 @@ own empty working folder (``logs/``, the commands' default, lands there).
 Shared test data: :data:`SHORT` (one 3 s step of 20 deg, which keeps campaign
 tasks well below a second) as a mapping, a TOML text (:data:`SHORT_TOML`) and a
 :class:`Config` (``short_config``); :func:`law_config`, the one builder of the
-law/plant case tables of the simulator agreement tests.
+law/plant case tables of the simulator agreement tests; :func:`vehicle_toml`, a sound
+vehicle file around REMUS 100 for the bad-input tests to damage.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import os
 import tempfile
 from collections.abc import Iterator
 from dataclasses import replace
+from importlib import resources
 from pathlib import Path
 
 import pytest
@@ -136,3 +138,47 @@ def kernel_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
             os.environ.pop(key, None)
         else:
             os.environ[key] = value
+
+
+#: A vehicle file (the layout ``sosmc identify --out`` writes); see :func:`vehicle_toml`.
+_VEHICLE = """[vehicle]
+format = 1
+structure = "prestero"
+terms = {terms}
+trials = ["trial"]
+speed_range = [1.0, 2.0]
+level = 0.95
+given = ["m", "Izz"]
+
+[coefficients]
+{coefficients}
+
+[servo]
+time_constant = 0.1
+rate_max_deg_s = inf
+rudder_max_deg = 15.0
+
+[normalised]
+
+[uncertainty]
+speed_range = [1.0, 2.0]
+
+[uncertainty.coefficients]
+{box}
+[uncertainty.normalised]
+
+[uncertainty.servo]
+time_constant = [0.09, 0.11]
+"""
+
+
+def vehicle_toml(terms: tuple[str, ...] = ("Uv", "Ur", "Ud"), box: str = "") -> str:
+    """A sound vehicle file around REMUS 100's coefficients (1.0-2.0 m/s).
+
+    ``terms`` are the model terms it names; ``box`` the lines of its
+    ``[uncertainty.coefficients]`` table (none: the box holds the servo only).
+    """
+    remus = resources.files("toolbox.plant.data").joinpath("remus100.toml").read_text()
+    table = "\n".join(line for line in remus.splitlines() if line and not line.startswith("#"))
+    names = "[" + ", ".join(f'"{t}"' for t in terms) + "]"
+    return _VEHICLE.format(terms=names, coefficients=table, box=box + "\n" if box else "")

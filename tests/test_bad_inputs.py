@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import vehicle_toml
 
 from toolbox.bench.synthetic import record_synthetic_run
 from toolbox.cli import main
@@ -398,9 +399,6 @@ def write_trials_and_vehicles(root: Path) -> None:
         ("flipped_rudder.toml", "Nuu_delta = -6.15", "Nuu_delta = 6.15"),
     ):
         (root / name).write_text(remus.replace(old, new))
-    coefficients = "\n".join(
-        line for line in remus.splitlines() if line and not line.startswith("#")
-    )
     for name, old, new in (
         ("vehicle.toml", "", ""),
         ("v_negative_inertia.toml", "Izz = 3.45", "Izz = -3.45"),
@@ -408,7 +406,7 @@ def write_trials_and_vehicles(root: Path) -> None:
         ("v_slow_servo.toml", "time_constant = 0.1", "time_constant = 50.0"),
         ("v_speeds.toml", "speed_range = [1.0, 2.0]", "speed_range = [0.0, 50.0]"),
     ):
-        text = VEHICLE.format(coefficients=coefficients)
+        text = vehicle_toml()
         (root / name).write_text(text.replace(old, new, 1) if old else text)
 
 
@@ -524,38 +522,6 @@ def exits(): sys.exit(0)
 def nan_at_start(): return Plant({"psi": math.nan})
 def nan_later(): return Plant({"r": math.nan}, at=200)
 def exits_in_advance(): return ExitsInAdvance()
-"""
-
-
-#: A vehicle file (the format ``sosmc identify --out`` writes) around a coefficient set.
-VEHICLE = """[vehicle]
-format = 1
-structure = "prestero"
-terms = ["Uv", "Ur", "Ud"]
-trials = ["trial"]
-speed_range = [1.0, 2.0]
-level = 0.95
-given = ["m", "Izz"]
-
-[coefficients]
-{coefficients}
-
-[servo]
-time_constant = 0.1
-rate_max_deg_s = inf
-rudder_max_deg = 15.0
-
-[normalised]
-
-[uncertainty]
-speed_range = [1.0, 2.0]
-
-[uncertainty.coefficients]
-
-[uncertainty.normalised]
-
-[uncertainty.servo]
-time_constant = [0.09, 0.11]
 """
 
 

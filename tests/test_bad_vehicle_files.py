@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import vehicle_toml
 from test_trials import motion, write_csv
 
 from toolbox.errors import ConfigError
@@ -29,46 +30,12 @@ from toolbox.trials import load_trial
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: A sound vehicle file (the layout ``sosmc identify --out`` writes) around REMUS 100.
-VEHICLE = """[vehicle]
-format = 1
-structure = "prestero"
-terms = ["Uv", "Ur", "vv", "rr", "Ud"]
-trials = ["trial"]
-speed_range = [1.0, 2.0]
-level = 0.95
-given = ["m", "Izz"]
-
-[coefficients]
-{coefficients}
-
-[servo]
-time_constant = 0.1
-rate_max_deg_s = inf
-rudder_max_deg = 15.0
-
-[normalised]
-
-[uncertainty]
-speed_range = [1.0, 2.0]
-
-[uncertainty.coefficients]
-Nuv = [-26.0, -22.0]
-
-[uncertainty.normalised]
-
-[uncertainty.servo]
-time_constant = [0.09, 0.11]
-"""
-
 #: ``--profile engineering`` with a fixed design (certify without tuning).
 ENGINEERING = ["--profile", "engineering", "--gains", "0.328,0.439,1.962,0.221"]
 
 
 def _sound() -> str:
-    remus = resources.files("toolbox.plant.data").joinpath("remus100.toml").read_text()
-    table = "\n".join(line for line in remus.splitlines() if line and not line.startswith("#"))
-    return VEHICLE.format(coefficients=table)
+    return vehicle_toml(("Uv", "Ur", "vv", "rr", "Ud"), box="Nuv = [-26.0, -22.0]")
 
 
 def write_vehicle(folder: Path, name: str, old: str = "", new: str = "") -> Path:
