@@ -544,16 +544,12 @@ def _identify(trials: Any) -> Any:
 
 
 def _compare(trial: Any) -> Any:
-    from test_bad_inputs import VEHICLE
+    from conftest import vehicle_toml
 
     from toolbox.identification.vehicle import load_vehicle
 
-    remus = (Path(toolbox.__file__).parent / "plant/data/remus100.toml").read_text()
-    text = VEHICLE.format(coefficients="\n".join(
-        line for line in remus.splitlines() if line and not line.startswith("#")
-    ))  # fmt: skip
     vehicle = Path("vehicle.toml")
-    vehicle.write_text(text)
+    vehicle.write_text(vehicle_toml())
     loaded = load_vehicle(vehicle)
     vehicle.unlink()  # the check under test comes after: nothing may be left
     return _identification().compare.compare_model(loaded, [trial])
@@ -582,7 +578,7 @@ def test_round_two_front_doors_refuse_in_one_line_and_make_nothing(
 def test_round_two_files_refuse_in_one_line(tmp_path: Path) -> None:
     """A zero-length MCAP and an infinite sample in a bag, through load_trials; a vehicle
     file whose interval level is not a probability."""
-    from test_bad_inputs import VEHICLE
+    from conftest import vehicle_toml
     from test_trials import motion, write_bag
 
     from toolbox.identification.vehicle import load_vehicle
@@ -593,9 +589,26 @@ def test_round_two_files_refuse_in_one_line(tmp_path: Path) -> None:
     m["u"][70] = math.inf
     bag = write_bag(tmp_path / "inf_bag", m)
     vehicle = tmp_path / "v.toml"
-    vehicle.write_text(VEHICLE.format(coefficients="").replace("level = 0.95", "level = 1.5"))
+    vehicle.write_text(vehicle_toml().replace("level = 0.95", "level = 1.5"))
     before = sorted(os.listdir(tmp_path))
     _one_line_error(lambda: load_trials([tmp_path / "zero.mcap"]), "empty file (0 bytes)")
     _one_line_error(lambda: load_trials([bag]), "twist.twist.linear.x (u) has 1 NaN or infinite")
     _one_line_error(lambda: load_vehicle(vehicle), "vehicle.level = 1.5")
     assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_rounding_is_not_measurement_noise() -> None:
+    """A signal whose only 'noise' is the rounding of its numbers (a noise-free log
+    written as decimals) is refused like one with none, not fitted with absurdly
+    narrow intervals; the noisy signals beside it are not named."""
+    rng = np.random.default_rng(7)
+
+    def noisy(x: np.ndarray) -> np.ndarray:
+        return x + 1e-4 * rng.standard_normal(x.size)
+
+    def rounded(x: np.ndarray) -> np.ndarray:
+        return 0.3 + 1e-16 * rng.standard_normal(x.size)
+
+    trial = _motion_trial(v=rounded, r=noisy, psi=noisy, delta=noisy)
+    message = _one_line_error(lambda: _identify([trial]), "the trials' v show no measurement")
+    assert "(v_m_s)" in message and "r_deg_s" not in message

@@ -119,3 +119,18 @@ def test_bad_input_from_a_real_process(tmp_path: Path) -> None:
 def test_unknown_option_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = run_cli(capsys, "simulate", "--bogus")
     assert code == 2 and len(err.strip().splitlines()) == 1 and "--bogus" in err
+
+
+def test_the_command_list_shows_each_commands_line(capsys: pytest.CaptureFixture[str]) -> None:
+    """``sosmc --help`` lists every command with its one line as written (a ``%`` in
+    it is text, not a format code)."""
+    import importlib
+
+    from toolbox.cli import COMMANDS
+
+    code, out, _ = run_cli(capsys, "--help")
+    assert code == 0
+    flat = " ".join(out.split())
+    for name, module_name in COMMANDS.items():
+        line = importlib.import_module(f"toolbox.commands.{module_name}").HELP
+        assert f"{name} {' '.join(line.split())}" in flat, name

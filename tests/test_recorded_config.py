@@ -97,8 +97,27 @@ def test_simulate_from_run_reproduces_it(
     first = _run_json(capsys, "simulate", "--controller", "fosmc", "--seed", "2",
                       "--logs", str(tmp_path))  # fmt: skip
     run_id = Path(first["run_dir"]).name
-    again = _run_json(capsys, "simulate", "--from-run", run_id, "--logs", str(tmp_path))
-    assert _results(again) == _results(first)
+    assert main(["simulate", "--from-run", run_id, "--logs", str(tmp_path), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert _results(json.loads(out)) == _results(first)
+    assert err == ""  # a complete run: no warning
+
+
+def test_from_run_of_a_cut_run_warns_and_uses_its_config(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A cut run's config.toml is whole (written first): ``--from-run`` reruns it, and
+    says in one line that the run is not complete."""
+    first = _run_json(capsys, "simulate", "--seed", "2", "--logs", str(tmp_path))
+    mcap = Path(first["mcap"])
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 3 // 10])
+    run_id = mcap.parent.name
+    code = main(["simulate", "--from-run", run_id, "--logs", str(tmp_path), "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0 and _results(json.loads(out)) == _results(first)
+    assert err.splitlines() == [
+        f"warning: --from-run {run_id}: the run is incomplete; its recorded config.toml is used"
+    ]
 
 
 def test_tune_records_every_override(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

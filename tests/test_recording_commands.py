@@ -169,3 +169,6 @@ def test_compare_runs_writes_one_overlay_recording(
         sosmc("compare-runs", *ids, "--logs", str(logs), "--out", str(out))
     with pytest.raises(ToolboxError, match="at least two"):
         sosmc("compare-runs", ids[0], "--logs", str(logs), "--out", str(tmp_path / "x.rrd"))
+    with pytest.raises(ToolboxError, match=f"run {ids[0]} is given twice"):
+        sosmc("compare-runs", ids[0], ids[0], "--logs", str(logs), "--out", str(tmp_path / "y.rrd"))
+    assert not (tmp_path / "y.rrd").exists()

@@ -49,6 +49,7 @@ def config_from_args(args: argparse.Namespace) -> Config:
     if profile is not None and getattr(args, "from_run", None) is not None:
         raise ConfigError("--profile and --from-run exclude each other (a run records its config)")
     cfg = load_profile(profile, config_path(args))
+    warn_unfinished_run(args)
     plant = cfg.plant
     if getattr(args, "speed", None) is not None:
         check_real(args.speed, "--speed", SPEED_MIN, SPEED_MAX)
@@ -64,6 +65,34 @@ def config_from_args(args: argparse.Namespace) -> Config:
     cfg = vehicle_from_args(cfg, args)
     check_trace_memory(cfg, 1)
     return cfg
+
+
+def warn_unfinished_run(args: argparse.Namespace) -> None:
+    """One line on stderr when ``--from-run`` names a run that did not complete.
+
+    Its ``config.toml`` is written when the run starts, so it is whole even when the
+    run was cut (a rerun of an interrupted tune is what ``--from-run`` is for), but the
+    user should know; commands that take a *design* from a run (``export``,
+    ``validate``) refuse such a run instead (:meth:`~toolbox.sim.design.Design.from_run`).
+    """
+    ref = getattr(args, "from_run", None)
+    if ref is None:
+        return
+    from toolbox.recording.run_folder import MCAP_NAME, resolve_run
+    from toolbox.recording.runinfo import read_run_info
+
+    try:
+        info = read_run_info(resolve_run(args.logs, ref) / MCAP_NAME)
+    except LogReadError as exc:
+        status = f"unreadable ({exc})"
+    else:
+        if info.status == "complete":
+            return
+        status = info.status
+    print(
+        f"warning: --from-run {ref}: the run is {status}; its recorded config.toml is used",
+        file=sys.stderr,
+    )
 
 
 def vehicle_from_args(cfg: Config, args: argparse.Namespace) -> Config:

@@ -73,7 +73,27 @@ def manoeuvre_from_args(args: argparse.Namespace) -> Any:
         kwargs["hold_s"] = args.hold
     if args.no_noise:
         kwargs["noise"] = ManoeuvreNoise(0.0, 0.0, 0.0, 0.0, 0.0)
-    return Manoeuvre(**kwargs)
+    try:
+        return Manoeuvre(**kwargs)
+    except ConfigError as exc:  # name the option, not the field behind it
+        raise ConfigError(_option_message(str(exc), args)) from None
+
+
+#: Manoeuvre field -> the option that sets it.
+OPTIONS = {"rudder_deg": "--rudder", "heading_change_deg": "--heading-change",
+           "duration_s": "--duration", "hold_s": "--hold"}  # fmt: skip
+
+
+def _option_message(text: str, args: argparse.Namespace) -> str:
+    """``text`` of a :class:`Manoeuvre` check with its field named as the option
+    (``--hold 40 (default)`` when the option was not given)."""
+    for field_name, option in OPTIONS.items():
+        text = text.replace(f"< {field_name} =", f"< {option}")
+    head, sep, rest = text.partition(" = ")
+    if not sep or head not in OPTIONS:
+        return text
+    given = getattr(args, OPTIONS[head][2:].replace("-", "_"), None) is not None
+    return f"{OPTIONS[head]} {rest}" if given else f"{OPTIONS[head]} (default) {rest}"
 
 
 def run(args: argparse.Namespace) -> int:

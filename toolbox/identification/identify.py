@@ -192,21 +192,32 @@ def _servo(
 NOISE_KEYS = ("v_m_s", "r_deg_s", "psi_deg", "delta_deg")
 
 
-def _check_noise(sigma: np.ndarray, s: IdentificationSettings) -> None:
-    """A fitted signal whose noise is 0 (estimated from a noise-free or quantised log,
-    none given) cannot weight the fit: a one-line :class:`ConfigError` naming it and
-    the ``[noise]`` key that gives it."""
+#: A noise estimate below this fraction of the signal's largest magnitude is the
+#: rounding of a noise-free log, not a sensor's noise (a 32-bit float alone rounds
+#: at 6e-8 of full scale).
+NOISE_FLOOR = 1e-9
+
+
+def _check_noise(sigma: np.ndarray, data: Sequence[TrialData], s: IdentificationSettings) -> None:
+    """A fitted signal whose noise is 0, or below :data:`NOISE_FLOOR` of its scale
+    (estimated from a noise-free or quantised log, none given), cannot weight the
+    fit: a one-line :class:`ConfigError` naming it and the ``[noise]`` key that gives it."""
+    scale = np.zeros(sigma.size)
+    for d in data:
+        scale = np.maximum(scale, np.where(d.measured, np.max(np.abs(d.outputs), axis=0), 0.0))
     zero = [
         name
         for name, i in SIGNAL_INDEX.items()
-        if s.fitted[i] and sigma[i] == 0.0  # NaN: never measured, left out below
+        if s.fitted[i] and sigma[i] <= NOISE_FLOOR * scale[i]  # NaN: never measured
     ]
     if zero:
         keys = ", ".join(NOISE_KEYS[SIGNAL_INDEX[n]] for n in zero)
+        found = ", ".join(f"{n} {sigma[SIGNAL_INDEX[n]]:.3g}" for n in zero)
         raise ConfigError(
             f"identify: the trials' {', '.join(zero)} show no measurement noise (estimated "
-            f"sigma = 0: a noise-free or quantised log); give it in the settings' [noise] "
-            f"table ({keys}) or leave the signal out of signals"
+            f"sigma {found}, at most {NOISE_FLOOR:g} of the signal: a noise-free or quantised "
+            f"log); give it in the settings' [noise] table ({keys}) or leave the signal out "
+            "of signals"
         )
 
 
@@ -248,7 +259,7 @@ def _identify(
     estimated = noise_sigma(data)
     given = np.array(s.noise.given())
     sigma = np.where(given > 0, given, estimated)
-    _check_noise(sigma, s)
+    _check_noise(sigma, data, s)
     fitted = tuple(f and np.isfinite(sigma[i]) for i, f in enumerate(s.fitted))
     s = replace(
         s, signals=tuple(n for n, i in (("v", 0), ("r", 1), ("psi", 2), ("delta", 3)) if fitted[i])

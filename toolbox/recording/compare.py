@@ -96,8 +96,9 @@ def write_comparison(
         raise ToolboxError(f"{out} exists; choose another --out")
     infos = [read_run_info(Path(d) / MCAP_NAME) for d in run_dirs]
     run_ids = tuple(info.run_id for info in infos)
-    if len(set(run_ids)) != len(run_ids):
-        raise ToolboxError("compare-runs: a run is given twice")
+    twice = sorted({r for r in run_ids if run_ids.count(r) > 1})
+    if twice:
+        raise ToolboxError(f"compare-runs: run {', '.join(twice)} is given twice")
     frames = [load_run(info.path, topics=PLOT_TOPICS, scenarios=scenarios) for info in infos]
     recording_id = f"compare-{config_hash(sorted(run_ids))}"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -116,6 +116,9 @@ class Manoeuvre:
         require(0 < self.duration_s <= 3600, "duration_s", self.duration_s, "(0, 3600] s")
         require(0 <= self.lead_s <= 600, "lead_s", self.lead_s, "[0, 600] s")
         require(0 < self.hold_s <= 3600, "hold_s", self.hold_s, "(0, 3600] s")
+        if self.kind == "pullout":  # the rudder must return to 0 within the manoeuvre
+            back = f"< duration_s = {self.duration_s:g} s, or the rudder never returns to 0"
+            require(self.hold_s < self.duration_s, "hold_s", self.hold_s, back)
         require(1 <= self.harmonics <= 500, "harmonics", self.harmonics, "1 to 500")
         require(0 < self.limit_deg <= 45, "limit_deg", self.limit_deg, "(0, 45]")
         require(self.limit_rate_deg_s > 0, "limit_rate_deg_s", self.limit_rate_deg_s, "> 0")
