@@ -91,7 +91,22 @@ CONSTRUCTION: list[tuple[str, Callable[[], Any]]] = [
     ("controller", lambda: HeadingController.from_config(toolbox.Config(), controller="lqr")),
     ("kp", lambda: HeadingController.from_config(toolbox.Config(), [1e300, 0, 0], "pid")),
     ("nowhere", lambda: HeadingController.from_run("nowhere", logs="no-such-logs")),
-]
+    # an option is a string of its own law: not an array, not another law's option
+    ("discretisation", lambda: sosmc(discretisation=np.array(["implicit"]))),
+    ("discretisation", lambda: sosmc(discretisation=np.array(["explicit", "implicit"]))),
+    ("discretisation = 'implicit' is an option of sosmc, not of fosmc",
+     lambda: HeadingController.from_nominal("fosmc", [0.5, 0.3, 0.05], dt=0.01, delta_max=0.26,
+                                            **NOMINAL, discretisation="implicit")),
+    ("switching = 'tanh' is an option of fosmc, not of sosmc", lambda: sosmc(switching="tanh")),
+    # parts that must agree with the law
+    ("reference runs at dt = 0.02 s, the law at dt = 0.01 s",
+     lambda: HeadingController(sosmc().law, SOSMC, reference=ReferenceModel(dt=0.02))),
+    ("previous_command = 5.0 rad is beyond the law's rudder limit",
+     lambda: sosmc().set_state(toolbox.ControllerState((0.0,), 5.0, None))),
+    ("psi0 = 10000000.0", lambda: ReferenceModel(psi0=1e7)),
+    ("delta_c", lambda: toolbox.Actuator(0.26).servo_step(0.0, math.nan, 0.01)),
+    ("delta", lambda: toolbox.Actuator(0.26).servo_step(math.inf, 0.0, 0.01)),
+]  # fmt: skip
 
 
 def _one_line_error(call: Callable[[], Any], culprit: str) -> str:
@@ -445,6 +460,10 @@ class _Exits(_Plant):
         raise SystemExit(3)
 
 
+class _Numbered(_Plant):
+    name = 5
+
+
 def _motion_trial(**change: Any) -> Any:
     """A noise-free turn (:func:`test_trials.motion`) as a hand-made Trial."""
     import pandas as pd
@@ -498,6 +517,21 @@ def _frame(**change: Any) -> Any:
 
 G = [0.5, 0.5, 1.5, 1.0]
 ROUND_TWO: list[tuple[str, Callable[[], Any]]] = [
+    # a bool or a string is not a number, in settings and from a plant alike
+    ("tune: certify = 'no'", lambda: toolbox.tune(CFG, certify="no", budget=40)),  # type: ignore[arg-type]
+    ("plant.rudder_max_deg = True", lambda: replace(CFG.plant, rudder_max_deg=True)),
+    (
+        "sensors.heading_noise_deg = True",
+        lambda: replace(CFG, sensors=replace(CFG.sensors, heading_noise_deg=True)),
+    ),
+    (
+        "disturbance.omega = True",
+        lambda: replace(CFG, disturbance=replace(CFG.disturbance, omega=True)),
+    ),
+    ("output() psi = '0.0' is not a real number", lambda: _validate(_Plant({"psi": "0.0"}))),
+    ("output() beta = True is not a real number", lambda: _validate(_Plant({"beta": True}))),
+    ("plant _Numbered: name = 5", lambda: _validate(_Numbered())),
+    ("design = 3.5 must be gains", lambda: toolbox.validate(_Plant(), 3.5, CFG)),
     ("certify: cfg", lambda: toolbox.certify({}, G)),  # type: ignore[arg-type]
     ("certify: cfg", lambda: toolbox.certify("engineering", G)),  # type: ignore[arg-type]
     ("controller = 'lqr'", lambda: toolbox.certify(CFG, G, controller="lqr")),

@@ -16,7 +16,14 @@ from toolbox.config_io.checks import (
     require_real,
     require_seed,
 )
-from toolbox.config_io.load import from_dict, override, read_toml, require_fields, to_dict
+from toolbox.config_io.load import (
+    from_dict,
+    override,
+    read_toml,
+    require_fields,
+    require_tree,
+    to_dict,
+)
 from toolbox.config_io.write import dumps_toml
 
 __all__ = [
@@ -32,5 +39,6 @@ __all__ = [
     "require_interval",
     "require_real",
     "require_seed",
+    "require_tree",
     "to_dict",
 ]

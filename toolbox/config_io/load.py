@@ -8,6 +8,7 @@ errors and types are checked here; each dataclass validates its own ranges in
 from __future__ import annotations
 
 import dataclasses
+import functools
 import numbers
 import os
 import tomllib
@@ -179,3 +180,28 @@ def require_fields(obj: Any, prefix: str = "") -> None:
                 raise ConfigError(f"{prefix}{f.name} = {_shown(value)}: expected a {tp.__name__}")
             continue
         _check_value(value, tp, f"{prefix}{f.name}")
+
+
+def require_tree(obj: Any, prefix: str = "") -> None:
+    """:func:`require_fields` through a whole settings tree: every field of ``obj``
+    and of the settings inside it (a table, or a list of tables such as the custom
+    scenarios) against its annotation, named by its path (``plant.speed = True:
+    expected a number``). Settings changed in Python with ``dataclasses.replace``
+    skip the loader's checks; a :class:`~toolbox.config.Config` runs this on itself."""
+    cls: type = type(obj)
+    hints = _hints(cls)
+    for f in dataclasses.fields(obj):
+        value, tp, where = getattr(obj, f.name), hints[f.name], f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            require_tree(value, f"{where}.")
+        elif isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0]):
+            for i, item in enumerate(value):
+                require_tree(item, f"{where}[{i}].")
+        else:
+            _check_value(value, tp, where)
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)`` (a pure function of the class, parsed once)."""
+    return typing.get_type_hints(cls)

@@ -20,7 +20,7 @@ from toolbox.arrays import describe as describe  # re-exported
 from toolbox.arrays import real_number as real_number
 from toolbox.config_io import require
 from toolbox.control.base import Array, HeadingLaw, real_array
-from toolbox.control.fosmc import SWITCHING
+from toolbox.control.fosmc import DEFAULT_SWITCHING, SWITCHING
 from toolbox.control.gains import check_gain_range, gains_to_array
 from toolbox.control.sosmc import DISCRETISATIONS
 from toolbox.errors import ConfigError
@@ -65,16 +65,39 @@ def optional_instance(owner: str, key: str, value: Any, cls: type) -> Any:
     return value
 
 
-def check_options(use_beta: Any, anti_windup: Any, discretisation: Any, switching: Any) -> None:
-    """The law options of :meth:`HeadingController.from_nominal`, or a one-line error."""
+def check_options(
+    kind: str, use_beta: Any, anti_windup: Any, discretisation: Any, switching: Any
+) -> tuple[str, str]:
+    """The law options of :meth:`HeadingController.from_nominal`, or a one-line error.
+
+    ``discretisation`` is the super-twisting law's and ``switching`` the first-order
+    SMC's: given to another law it is refused, not ignored. ``None`` is the default
+    (``"explicit"``, :data:`~toolbox.control.fosmc.DEFAULT_SWITCHING`).
+
+    Returns
+    -------
+    discretisation, switching : str
+        The options with their defaults filled in.
+    """
     for key, value in (("use_beta", use_beta), ("anti_windup", anti_windup)):
         if not isinstance(value, bool):
             raise ConfigError(f"from_nominal: {key} = {describe(value)} must be True or False")
-    for key, value, allowed in (
-        ("discretisation", discretisation, DISCRETISATIONS),
-        ("switching", switching, SWITCHING),
+    resolved = []
+    for key, value, allowed, owner, default in (
+        ("discretisation", discretisation, DISCRETISATIONS, "sosmc", "explicit"),
+        ("switching", switching, SWITCHING, "fosmc", DEFAULT_SWITCHING),
     ):
-        require(value in allowed, f"from_nominal: {key}", value, ", ".join(allowed))
+        if value is None:
+            resolved.append(default)
+            continue
+        if kind != owner:
+            raise ConfigError(
+                f"from_nominal: {key} = {describe(value)} is an option of {owner}, not of {kind}"
+            )
+        ok = isinstance(value, str) and value in allowed
+        require(ok, f"from_nominal: {key}", value, ", ".join(allowed))
+        resolved.append(value)
+    return resolved[0], resolved[1]
 
 
 def check_period(owner: str, dt: Any, expected: float) -> None:

@@ -66,6 +66,12 @@ def checked_state(state: ControllerState, law: HeadingLaw) -> tuple[Array, float
         values["time"] = state.time
     for name, value in values.items():
         require_finite("set_state", name, value)
+    limit = law.delta_max
+    if abs(state.previous_command) > limit:  # a command the law can never give
+        raise ConfigError(
+            f"set_state: previous_command = {state.previous_command!r} rad is beyond the "
+            f"law's rudder limit delta_max = {limit!r} rad"
+        )
     z = np.array([state.integrators], dtype=float).reshape(1, n)
     time = None if state.time is None else float(state.time)
     return z, float(state.previous_command), time

@@ -26,8 +26,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from toolbox.arrays import real_number
-from toolbox.config_io import require_real
+from toolbox.config_io import require_finite, require_real
 from toolbox.errors import ConfigError
 from toolbox.ops.numeric import NUMPY, Ops
 from toolbox.plant.params import RUDDER_MAX_DEG, PlantSettings
@@ -142,8 +141,8 @@ class Actuator:
         The rate-limited lag moves at ``rate_max`` while ``|cmd - delta| > rate_max
         T_delta``, then decays exponentially with ``T_delta``.
         """
-        delta = real_number("servo_step", "delta", delta, "rad")
-        delta_c = real_number("servo_step", "delta_c", delta_c, "rad")
+        require_finite("servo_step", "delta", delta)  # rad
+        require_finite("servo_step", "delta_c", delta_c)  # rad
         require_real("servo_step", "dt", dt, 0.0, open_low=True)
         cmd = min(max(delta_c, -self.delta_max), self.delta_max)
         gap = cmd - delta

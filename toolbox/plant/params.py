@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from toolbox.config_io import require
+from toolbox.config_io import require, require_fields
 
 #: Range of the surge speed U, m/s: the linearisation degenerates at 0, and the
 #: coefficients are not meant for more than 10 m/s.
@@ -54,6 +54,7 @@ class PlantSettings:
     current_direction_deg: float = 0.0
 
     def __post_init__(self) -> None:
+        require_fields(self, "plant.")  # replace() skips the loader
         require(
             SPEED_MIN <= self.speed <= SPEED_MAX,
             "plant.speed",

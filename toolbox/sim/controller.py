@@ -44,7 +44,6 @@ from toolbox.control.arguments import (
 from toolbox.control.base import HeadingLaw, Reference
 from toolbox.control.controller_state import Command, ControllerState, checked_state
 from toolbox.control.factory import build_law
-from toolbox.control.fosmc import DEFAULT_SWITCHING
 from toolbox.control.gains import gains_to_dict
 from toolbox.control.nominal import nominal_for
 from toolbox.control.sample import (
@@ -125,6 +124,11 @@ class HeadingController:
         self.reference_model = optional_instance(
             "HeadingController", "reference", reference, ReferenceModel
         )
+        if reference is not None and not math.isclose(reference.dt, law.dt, rel_tol=PERIOD_RTOL):
+            raise ConfigError(
+                f"HeadingController: reference runs at dt = {reference.dt!r} s, the law at "
+                f"dt = {law.dt!r} s: build the ReferenceModel at the law's period"
+            )
         if nominal_speed is not None:
             require_real("HeadingController", "nominal_speed", nominal_speed, *SPEED_RANGE)
             nominal_speed = float(nominal_speed)
@@ -154,8 +158,8 @@ class HeadingController:
         speed: float | None = None,
         use_beta: bool = True,
         anti_windup: bool = True,
-        discretisation: str = "explicit",
-        switching: str = DEFAULT_SWITCHING,
+        discretisation: str | None = None,
+        switching: str | None = None,
     ) -> HeadingController:
         """A controller built from a nominal model given directly (no plant model needed).
 
@@ -178,14 +182,18 @@ class HeadingController:
             scaled), which becomes the controller's ``nominal_speed``: ``step(...,
             speed=U)`` scales it on to the measured ``U``.
         use_beta, anti_windup, discretisation, switching
-            The law's options (``discretisation``: sosmc; ``switching``: fosmc).
+            The law's options: ``discretisation`` (sosmc only, default
+            ``"explicit"``) and ``switching`` (fosmc only, default ``"sat"``) are
+            refused when given to another law.
         """
         require_real("from_nominal", "dt", dt, *PERIOD_RANGE)
         optional_instance("from_nominal", "actuator", actuator, Actuator)
-        check_options(use_beta, anti_windup, discretisation, switching)
         model = {"C1": C1, "C2": C2, "C3": C3, "K": K, "T": T}
         at = speed if speed is not None or measured_at is None else measured_at
-        nominal = nominal_for(kind, model, measured_at, at)
+        nominal = nominal_for(kind, model, measured_at, at)  # checks kind first
+        discretisation, switching = check_options(
+            kind, use_beta, anti_windup, discretisation, switching
+        )
         if delta_max is None:
             if actuator is None:
                 raise ConfigError("from_nominal: give delta_max (rad) or an actuator")

@@ -26,7 +26,7 @@ import math
 from toolbox.config_io import require_finite, require_real
 from toolbox.control.arguments import check_period, real_number
 from toolbox.control.base import Reference
-from toolbox.control.sample import usable_command
+from toolbox.control.sample import ANGLE_MAX, usable_command
 from toolbox.control.settings import PERIOD_RANGE
 from toolbox.errors import ConfigError
 from toolbox.sim.scenarios import Prefilter, prefilter_step
@@ -86,7 +86,7 @@ class ReferenceModel:
 
     def reset(self, psi0: float = 0.0) -> None:
         """At rest on heading ``psi0`` (rad), which is also the last good command."""
-        require_finite("ReferenceModel", "psi0", psi0)
+        require_real("ReferenceModel", "psi0", psi0, -ANGLE_MAX, ANGLE_MAX)  # step()'s range
         self._x: tuple[float, float, float] = (float(psi0), 0.0, 0.0)
         self._command = float(psi0)
         self.fault = False

@@ -197,6 +197,8 @@ def tune(
     t = cfg.tuning
     if callback is not None and not callable(callback):
         raise ConfigError(f"tune: callback = {callback!r:.40} must be callable")
+    if certify is not None and not isinstance(certify, bool):
+        raise ConfigError(f"tune: certify = {certify!r:.40} must be True, False or None")
     if objective is None:
         objective = check_tuning(cfg, controller, backend, threads, constraint)
     elif not isinstance(objective, TuningObjective):

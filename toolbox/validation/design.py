@@ -17,6 +17,7 @@ then exactly the one ``simulate`` runs for it (``Design.controller()``).
 
 from __future__ import annotations
 
+import numbers
 import os
 from typing import Any
 
@@ -60,6 +61,11 @@ def resolve_design(
         if isinstance(profile, Config) and config is not None:
             raise ConfigError("validate: give profile as a Config or a config file, not both")
         cfg = profile if isinstance(profile, Config) else load_profile(profile, config)
+        if isinstance(design, (numbers.Number, bool)):
+            raise ConfigError(
+                f"validate: design = {design!r} must be gains (a list, array or mapping), a "
+                "tuning or simulation result, a Design or a run reference (or None)"
+            )
         source = "config" if design is None else "gains"
         found = Design.from_config(cfg, design, controller, source=source)
     cfg = effective_config(found.config, None, scenarios, seed)

@@ -25,6 +25,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol, runtime_checkable
 
+import numpy as np
+
 from toolbox.errors import ConfigError
 
 #: Methods every plant has, with their call signatures for the error message.
@@ -106,9 +108,19 @@ class Capabilities:
 
 
 def plant_name(plant: object) -> str:
-    """``plant.name`` when it is a string, else the class name."""
+    """``plant.name`` when the plant has one (a printable string), else the class name.
+
+    Raises
+    ------
+    ConfigError
+        A ``name`` attribute that is not a printable string (a label read wrong
+        would misname every report and record).
+    """
     name = getattr(plant, "name", None)
-    return name if isinstance(name, str) and name else type(plant).__name__
+    cls = type(plant).__name__
+    if name is not None and not (isinstance(name, str) and name.isprintable()):
+        raise ConfigError(f"plant {cls}: name = {name!r:.40} must be a string (the plant's label)")
+    return name or cls
 
 
 def check_plant(plant: object, name: str | None = None) -> Capabilities:
@@ -185,17 +197,16 @@ def read_output(raw: object, speed: float, label: str) -> Reading:
 
 
 def _real(label: str, key: str, value: Any) -> float | None:
-    """``value`` as a float (``None`` stays ``None``); an error if not a real number."""
+    """``value`` as a float (``None`` stays ``None``): a real number or a 0-d numeric
+    array; a bool, a string or anything else is an error (``float("1.5")`` or
+    ``float(True)`` would read a plant's bug as a measurement)."""
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        try:
-            return float(value)  # 0-d numpy arrays and the like
-        except (TypeError, ValueError):
-            raise ConfigError(
-                f"plant {label}: output() {key} = {value!r} is not a real number"
-            ) from None
-    return float(value)
+    if isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)):
+        return float(value)
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        return float(value)
+    raise ConfigError(f"plant {label}: output() {key} = {value!r} is not a real number")
 
 
 DisturbanceFunction = Callable[[float], float]
