@@ -532,6 +532,14 @@ ROUND_TWO: list[tuple[str, Callable[[], Any]]] = [
     ("output() beta = True is not a real number", lambda: _validate(_Plant({"beta": True}))),
     ("plant _Numbered: name = 5", lambda: _validate(_Numbered())),
     ("design = 3.5 must be gains", lambda: toolbox.validate(_Plant(), 3.5, CFG)),
+    (
+        "simulation.scenarios = 'setpoint1': expected a list",
+        lambda: replace(CFG.simulation, scenarios="setpoint1"),
+    ),
+    (
+        "test_api_bad_inputs.py is a file, expected a folder of runs",
+        lambda: toolbox.validate(_Plant(), "latest", logs=__file__),
+    ),
     ("certify: cfg", lambda: toolbox.certify({}, G)),  # type: ignore[arg-type]
     ("certify: cfg", lambda: toolbox.certify("engineering", G)),  # type: ignore[arg-type]
     ("controller = 'lqr'", lambda: toolbox.certify(CFG, G, controller="lqr")),

@@ -113,6 +113,8 @@ def _start_key(run_dir: Path) -> tuple[str, str]:
 
 def iter_run_dirs(logs_dir: Path) -> list[Path]:
     """The run folders directly under ``logs_dir``, oldest first."""
+    if logs_dir.exists() and not logs_dir.is_dir():
+        raise LogReadError(f"logs folder {logs_dir} is a file, expected a folder of runs")
     if not logs_dir.is_dir():
         raise LogReadError(f"logs folder not found: {logs_dir}")
     return sorted((p for p in logs_dir.iterdir() if is_run_dir(p)), key=_start_key)
