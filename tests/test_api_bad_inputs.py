@@ -104,6 +104,9 @@ CONSTRUCTION: list[tuple[str, Callable[[], Any]]] = [
     ("previous_command = 5.0 rad is beyond the law's rudder limit",
      lambda: sosmc().set_state(toolbox.ControllerState((0.0,), 5.0, None))),
     ("psi0 = 10000000.0", lambda: ReferenceModel(psi0=1e7)),
+    ("nominal model: K = 'nan'",
+     lambda: HeadingController.from_nominal("sosmc", SOSMC, dt=0.01, delta_max=0.26,
+                                            K=math.nan, T=1.0)),
     ("delta_c", lambda: toolbox.Actuator(0.26).servo_step(0.0, math.nan, 0.01)),
     ("delta", lambda: toolbox.Actuator(0.26).servo_step(math.inf, 0.0, 0.01)),
 ]  # fmt: skip

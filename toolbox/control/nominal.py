@@ -73,6 +73,7 @@ def nominal_model(
     if nomoto:
         if K is None or T is None:
             raise ConfigError("nominal model: Nomoto needs both K (1/s) and T (s)")
+        require_finite("nominal model", "K", K)
         require_finite("nominal model", "T", T)
         require(T != 0.0, "nominal model: T", T, "!= 0 s")
         C1, C2, C3 = -1.0 / T, 0.0, K / T
