@@ -320,8 +320,16 @@ CASES: list[tuple[str, list[str], str]] = [
     ("new commands", ["simulate", "--coefficients", "{tmp}/nan_mass.toml"], "m = nan"),
     ("new commands", ["nomoto", "--coefficients", "{tmp}/no_rudder.toml"], "Nuu_delta = 0"),
     ("new commands", ["simulate", "--coefficients", "{tmp}/flipped_rudder.toml"], "C3 = -"),
-    ("new commands", ["manoeuvre", "zigzag", "--heading-change", "0"], "heading_change_deg"),
-    ("new commands", ["manoeuvre", "pullout", "--hold", "1e9"], "hold_s"),
+    (
+        "new commands",
+        ["manoeuvre", "zigzag", "--heading-change", "0"],
+        "--heading-change 0.0 is out of range",
+    ),
+    (
+        "new commands",
+        ["manoeuvre", "pullout", "--hold", "1e9"],
+        "--hold 1000000000.0 is out of range",
+    ),
     ("new commands", ["manoeuvre", "turn", "--seed", "-1"], "--seed"),
     ("new commands", ["manoeuvre", "turn", "--logs", "{ro}"], "cannot write"),
     ("new commands", ["export", "--out", "{ro}/x"], "cannot write"),

@@ -291,7 +291,7 @@ def test_export_design_refuses_a_folder_that_is_not_empty(tmp_path: Path) -> Non
     [
         (["turn", "--rudder", "30"], "--rudder 30: beyond the rudder limit"),
         (["turn", "--rudder", "-15.5"], "--rudder -15.5: beyond the rudder limit"),
-        (["pullout", "--rudder", "16"], "--rudder 16: beyond the rudder limit"),
+        (["pullout", "--rudder", "16", "--hold", "10"], "--rudder 16: beyond the rudder limit"),
         (["multisine", "--rudder", "20"], "--rudder 20: beyond the rudder limit"),
     ],
 )
