@@ -612,3 +612,106 @@ def test_rounding_is_not_measurement_noise() -> None:
     trial = _motion_trial(v=rounded, r=noisy, psi=noisy, delta=noisy)
     message = _one_line_error(lambda: _identify([trial]), "the trials' v show no measurement")
     assert "(v_m_s)" in message and "r_deg_s" not in message
+
+
+# --- round three: trace_metrics' inputs, the recordings' filters, ask/tell ------------
+
+
+def _step_frame(**change: Any) -> Any:
+    """400 samples at 10 ms of a 10 deg step (``None`` drops a column)."""
+    import pandas as pd
+
+    n = 400
+    t = np.arange(n) * 0.01
+    data = {"t": t, "psi": np.radians(10.0) * (1.0 - np.exp(-t / 0.5)),
+            "psi_d": np.full(n, np.radians(10.0)), "delta": np.zeros(n)}  # fmt: skip
+    data.update(change)
+    return pd.DataFrame({k: v for k, v in data.items() if v is not None})
+
+
+T = np.zeros(10)
+TRACES: list[tuple[str, Callable[[], Any]]] = [
+    (
+        "column 'psi' (psi) holds complex numbers",
+        lambda: toolbox.trace_metrics(_step_frame(psi=np.zeros(400) + 0j)),
+    ),
+    ("trace_metrics: psi_d = 1j must be real", lambda: _no_ref(psi_d=1j)),
+    (
+        "psi_d has 10 samples, t has 400",
+        lambda: _no_ref(psi_d=np.zeros(10)),
+    ),
+    (
+        "psi has 9 samples, t has 10",
+        lambda: toolbox.trace_metrics(
+            {"t": np.arange(10) * 0.1, "psi": np.zeros(9), "psi_d": np.zeros(10), "delta": 0 * T}
+        ),
+    ),
+    (
+        "command_deg = 'nan' is out of range (allowed: a finite number)",
+        lambda: toolbox.trace_metrics(_step_frame(), command_deg=math.nan),
+    ),
+    (
+        "command_deg = inf",
+        lambda: toolbox.trace_metrics(_step_frame(), command_deg=math.inf),
+    ),
+    (
+        "psi_d given and the data has its own reference column 'psi_d'",
+        lambda: toolbox.trace_metrics(_step_frame(), psi_d=np.radians(30.0)),
+    ),
+    (
+        "psi_d given and the data has its own reference column 'psi_ref'",
+        lambda: toolbox.trace_metrics(
+            _step_frame(psi_d=None, psi_ref=np.zeros(400)), psi_d=np.radians(30.0)
+        ),
+    ),
+]
+
+
+def _no_ref(**kw: Any) -> Any:
+    return toolbox.trace_metrics(_step_frame(psi_d=None), **kw)
+
+
+@pytest.mark.parametrize(("culprit", "call"), TRACES, ids=[c for c, _ in TRACES])
+def test_trace_metrics_refuses_a_bad_trace_in_one_line(
+    culprit: str, call: Callable[[], Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning on the way either
+        _one_line_error(call, culprit)
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_trace_with_its_reference_given_once_is_measured_as_before() -> None:
+    """The reference as a column, as one number or as an array gives the same row."""
+    frame = _step_frame()
+    rows = [
+        toolbox.trace_metrics(frame).row,
+        toolbox.trace_metrics(_step_frame(psi_d=None), psi_d=np.radians(10.0)).row,
+        toolbox.trace_metrics(_step_frame(psi_d=None), psi_d=frame["psi_d"].to_numpy()).row,
+    ]
+    assert rows[0] == rows[1] == rows[2]
+    assert math.isfinite(rows[0]["overshoot_pct"])
+
+
+def test_a_trace_without_a_step_does_not_meet_the_step_requirements_silently() -> None:
+    """No step (target = start heading): overshoot cannot be measured; with a limit on
+    it the requirement is not met and says why, and the trace is not deployable. The
+    requirements the trace does measure keep their verdicts."""
+    n = 400
+    hold = _step_frame(psi=np.zeros(n), psi_d=np.zeros(n))
+    rep = toolbox.trace_metrics(hold, "engineering")
+    assert math.isnan(rep.metrics["overshoot_pct"])
+    block = rep.to_dict()
+    rows = {r["name"]: r for r in block["requirements"]}
+    assert not rows["overshoot_pct"]["met"]
+    assert rows["settling_time_s"]["met"]  # no limit (inf)
+    assert rows["final_max_abs_error_deg"]["met"] and rows["final_rudder_p2p_deg"]["met"]
+    assert not rep.deployable and not block["deployable"]
+    assert block["deployable_reasons"] == [
+        "overshoot: not measured (no step: the target is the start heading)"
+    ]
+    assert rep.requirements.violation[0] == math.inf
+    # with no limit on the step requirements, the hold trace is judged on the rest
+    off = replace(rep.config, requirements=replace(rep.config.requirements, overshoot_pct=math.inf))
+    assert toolbox.trace_metrics(hold, off).deployable

@@ -19,7 +19,10 @@ NaN, explicitly:
   skipped. Where ``overshoot_pct`` is finite, a NaN ``settling_time_s`` means the
   response never settles into the band: the value is ``inf`` (not met).
 - Any other NaN metric (a non-finite trace) cannot be measured: ``inf`` (not met).
-- A requirement that applies to no scenario has the value NaN and is met.
+- A requirement that applies to no scenario has the value NaN and is met, unless
+  the report says the cases had to measure it (:func:`unmeasured_not_met`, as
+  :func:`toolbox.trace_metrics` does for its one trace): then it is not met, its
+  reason ``not measured``, and the violation is ``inf``.
 
 The total violation of candidate b is ``sum over the active requirements (finite
 limit) of max(0, value - limit) / limit``: dimensionless, each term the overshoot
@@ -31,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -72,6 +75,9 @@ class RequirementReport:
         What the ``final_rudder_p2p_deg`` value counts (``[requirements] p2p_basis``):
         ``total``, or ``excess`` (beyond the rudder's holding need); written into that
         row of :meth:`to_list` as ``basis``.
+    unmeasured : ndarray of bool, shape (R, B), optional
+        Requirements with a limit that applied to no case and count as not met
+        (:func:`unmeasured_not_met`); None: such a requirement is met.
     """
 
     names: tuple[str, ...]
@@ -80,6 +86,7 @@ class RequirementReport:
     worst: NDArray[np.int64]
     mode: str
     p2p_basis: str = "total"
+    unmeasured: NDArray[np.bool_] | None = None
 
     @property
     def margin(self) -> Array:
@@ -92,13 +99,20 @@ class RequirementReport:
 
     @property
     def met(self) -> NDArray[np.bool_]:
-        """Requirement met, shape (R, B) (a requirement that applies nowhere is met)."""
-        return np.isnan(self.value) | (self.value <= self.limit[:, None])
+        """Requirement met, shape (R, B) (a requirement that applies nowhere is met,
+        unless it is :attr:`unmeasured`)."""
+        nowhere = np.isnan(self.value)
+        if self.unmeasured is not None:
+            nowhere = nowhere & ~self.unmeasured
+        return nowhere | (self.value <= self.limit[:, None])
 
     @property
     def violation(self) -> Array:
         """Total normalised violation, shape (B,), >= 0 (see the module docstring)."""
-        return _violation(self.value, self.limit)
+        total = _violation(self.value, self.limit)
+        if self.unmeasured is None:
+            return total
+        return np.where(self.unmeasured.any(axis=0), math.inf, total)
 
     @property
     def feasible(self) -> NDArray[np.bool_]:
@@ -184,6 +198,15 @@ def evaluate_on_plant(
     the disturbance ``dist`` (e.g. the scenarios of ``sosmc simulate``)."""
     need = p2p_need(settings, model, dist)
     return evaluate(settings, metrics, None, [need] * len(metrics) if need else None)
+
+
+def unmeasured_not_met(report: RequirementReport) -> RequirementReport:
+    """``report`` with every requirement that has a limit but applied to no case (its
+    value NaN: ``overshoot_pct`` and ``settling_time_s`` without a step) counted as not
+    met, with the reason ``not measured``: for one trace, which then shows nothing of
+    the step response the limit is about."""
+    nowhere = np.isfinite(report.limit)[:, None] & np.isnan(report.value)
+    return replace(report, unmeasured=nowhere)
 
 
 def kept_plants(
@@ -273,6 +296,9 @@ def reasons(
         what = what.format(w=f"{steady_window_s:g}")
         if name == P2P and report.p2p_basis != "total":
             what += " beyond the holding need"
+        if report.unmeasured is not None and report.unmeasured[r, b]:
+            out.append(f"{what}: not measured (no step: the target is the start heading)")
+            continue
         value, limit = report.value[r, b] * scale, report.limit[r] * scale
         where = "" if labels is None else f" ({labels[report.worst[r, b]]})"
         if math.isinf(value):

@@ -31,16 +31,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from toolbox.arrays import real_array
 from toolbox.config import Config
+from toolbox.config_io import require_finite
 from toolbox.errors import ConfigError
 from toolbox.profiles import load_profile
-from toolbox.requirements import RequirementReport
+from toolbox.requirements import RequirementReport, summary
+from toolbox.requirements.evaluate import unmeasured_not_met
 from toolbox.requirements.need import LOWPASS_HZ
 from toolbox.sim.closed_loop import Trajectories
 from toolbox.sim.trace import Trace
 from toolbox.validation.measure import (
     NeedRule,
-    requirement_block,
     requirement_report,
     scenario_row,
 )
@@ -78,12 +80,15 @@ class TraceReport:
 
     @property
     def requirements(self) -> RequirementReport:
-        """The ``[requirements]`` of the trace (batch of one)."""
-        return requirement_report(self.config, [self.row])
+        """The ``[requirements]`` of the trace (batch of one). A requirement with a
+        limit that the trace cannot measure (``overshoot_pct``, ``settling_time_s`` of a
+        trace without a step) is not met, its reason ``not measured``
+        (:func:`toolbox.requirements.evaluate.unmeasured_not_met`)."""
+        return unmeasured_not_met(requirement_report(self.config, [self.row]))
 
     @property
     def deployable(self) -> bool:
-        """Every requirement met."""
+        """Every requirement met (measured and within its limit)."""
         return bool(self.requirements.feasible[0])
 
     def to_dict(self) -> dict[str, Any]:
@@ -92,7 +97,7 @@ class TraceReport:
             "name": self.row["name"],
             "metrics": self.metrics,
             "holding_need": self.holding_need,
-            **requirement_block(self.config, [self.row]),
+            **summary(self.requirements, 0, self.config.metrics.steady_window, [self.row["name"]]),
         }
 
     def to_frame(self) -> pd.DataFrame:
@@ -129,14 +134,26 @@ def trace_metrics(
     columns : mapping, optional
         Signal -> column name, for names :data:`ALIASES` does not know.
     psi_d : array_like or float, optional
-        The reference heading (rad) when the data has none (e.g. a trial log).
+        The reference heading (rad) when the data has none (e.g. a trial log): one
+        number, or one per sample. Refused when the data has a reference column or
+        is a Trace.
     command_deg : float, optional
-        The step's target, deg (default: the last reference).
+        The step's target, deg, finite (default: the last reference). A trace whose
+        target is its start heading has no step: a step requirement with a limit is
+        then not measured and not met (:attr:`TraceReport.requirements`).
     need_method, omega, cutoff_hz
         The holding-need estimate (:func:`toolbox.requirements.need.need_from_trace`);
         ``harmonic`` needs the disturbance's ``omega`` (rad/s).
     name : str
         The trace's label in reports.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the culprit: a column or ``psi_d`` that is not real numbers,
+        a signal whose length is not that of ``t``, a NaN or infinite sample, a
+        ``command_deg`` that is not finite, ``psi_d`` given twice (argument and
+        column), and the errors of :meth:`Trace.from_arrays` (the time grid).
     """
     if need_method == "harmonic" and omega is None:
         raise ConfigError("trace_metrics: need_method harmonic needs the disturbance's omega")
@@ -164,12 +181,21 @@ def as_trace(
     if isinstance(data, Trajectories):
         data = Trace.from_trajectories(data)
     if isinstance(data, Trace):
+        given = [k for k, v in (("psi_d", psi_d), ("command_deg", command_deg)) if v is not None]
+        if given:
+            raise ConfigError(
+                f"trace_metrics: {given[0]} given, but a Trace (or Trajectories) has its own "
+                "reference and target; leave it out"
+            )
         if data.psi.shape[0] != 1:
             raise ConfigError(
                 f"trace_metrics: one run at a time, got a batch of {data.psi.shape[0]}"
             )
         return data
+    if command_deg is not None:
+        require_finite("trace_metrics", "command_deg", command_deg)
     signals = _signals(data, dict(columns or {}), psi_d)
+    _check_lengths(signals)
     _check_finite(signals)
     psi = np.unwrap(np.asarray(signals["psi"], dtype=float))
     ref = np.asarray(signals["psi_d"], dtype=float)
@@ -177,6 +203,42 @@ def as_trace(
     return Trace.from_arrays(
         signals["t"], psi, ref, signals["delta"], signals.get("delta_c"), command_deg
     )
+
+
+def _check_lengths(signals: Mapping[str, Any]) -> None:
+    """One sample of every signal per time sample (``psi_d`` may be one number): numpy
+    would otherwise fail with a broadcast error (one line naming the signal and both
+    lengths)."""
+    t = np.asarray(signals["t"])
+    if t.ndim != 1:
+        raise ConfigError(f"trace_metrics: t has shape {t.shape}, expected one time per sample")
+    for name, values in signals.items():
+        x = np.asarray(values)
+        if name == "psi_d" and x.ndim == 0:
+            continue
+        if x.shape != t.shape:
+            got = f"{x.size} samples" if x.ndim == 1 else f"shape {x.shape}"
+            one = " (or one number)" if name == "psi_d" else ""
+            raise ConfigError(
+                f"trace_metrics: {name} has {got}, t has {t.size}: give one value per time "
+                f"sample{one}"
+            )
+
+
+def _real_column(values: Any, found: str, signal: str) -> Any:
+    """A column as a float array (:func:`toolbox.arrays.real_array`): a string, bool or
+    complex column is a one-line error naming it, not a numpy warning or cast."""
+    what = f"trace_metrics: column {found!r} ({signal})"
+    try:
+        raw = np.asarray(values)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{what} is not numeric") from None
+    if raw.dtype.kind == "c":
+        raise ConfigError(f"{what} holds complex numbers; the signals are real (s, rad)")
+    try:
+        return real_array(raw, what)
+    except ConfigError:
+        raise ConfigError(f"{what} is not numeric") from None
 
 
 def _check_finite(signals: Mapping[str, Any]) -> None:
@@ -193,6 +255,11 @@ def _check_finite(signals: Mapping[str, Any]) -> None:
                 f"trace_metrics: {name} has {int(bad.sum())} NaN or infinite value(s){when} "
                 "(drop or fill them; a diverged run is measured from its Trajectories)"
             )
+
+
+def _real_argument(psi_d: Any) -> Any:
+    """The ``psi_d`` argument as floats: one number or one per sample (checked later)."""
+    return real_array(psi_d, "trace_metrics: psi_d")
 
 
 def _signals(data: Any, columns: dict[str, str], psi_d: Any) -> dict[str, Any]:
@@ -212,18 +279,19 @@ def _signals(data: Any, columns: dict[str, str], psi_d: Any) -> dict[str, Any]:
         wanted = (columns[signal],) if signal in columns else names
         found = next((n for n in wanted if n in keys), None)
         if found is not None:
-            try:
-                out[signal] = np.asarray(data[found], dtype=float)
-            except (TypeError, ValueError):
-                raise ConfigError(
-                    f"trace_metrics: column {found!r} ({signal}) is not numeric"
-                ) from None
+            out[signal] = _real_column(data[found], found, signal)
         elif signal in columns:
             raise ConfigError(f"trace_metrics: column {columns[signal]!r} ({signal}) not found")
     if "t" not in out and index is not None and getattr(index, "name", None) in ALIASES["t"]:
         out["t"] = np.asarray(index, dtype=float)
     if psi_d is not None:
-        out["psi_d"] = psi_d
+        if "psi_d" in out:
+            own = columns.get("psi_d") or next(n for n in ALIASES["psi_d"] if n in keys)
+            raise ConfigError(
+                f"trace_metrics: psi_d given and the data has its own reference column "
+                f"{own!r}; give one of them (drop the column, or leave psi_d out)"
+            )
+        out["psi_d"] = _real_argument(psi_d)
     for signal in ("t", "psi", "psi_d", "delta"):
         if signal not in out:
             raise ConfigError(
