@@ -715,3 +715,58 @@ def test_a_trace_without_a_step_does_not_meet_the_step_requirements_silently() -
     # with no limit on the step requirements, the hold trace is judged on the rest
     off = replace(rep.config, requirements=replace(rep.config.requirements, overshoot_pct=math.inf))
     assert toolbox.trace_metrics(hold, off).deployable
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """``one``: a logs folder with one run of setpoint1 (``run``: its folder); ``two``:
+    one with two."""
+    base = tmp_path_factory.mktemp("recorded")
+    cfg = replace(CFG, simulation=replace(CFG.simulation, scenarios=("setpoint1",)))
+    run = toolbox.simulate(cfg).record(base / "one", plot=False)["run_dir"]
+    for _ in range(2):
+        toolbox.simulate(cfg).record(base / "two", plot=False)
+    return {"one": base / "one", "run": Path(run), "two": base / "two"}
+
+
+TOPICS = "(recorded: /auv/reference, /auv/state, /controller/state, /env/disturbance, /sensors)"
+#: (culprit, call on the recorded folders)
+RECORDINGS: list[tuple[str, Callable[[dict[str, Path]], Any]]] = [
+    (
+        "scenario 'nope' was not recorded (recorded: setpoint1)",
+        lambda r: toolbox.load_topic(r["one"], "/auv/state", scenarios=["nope"]),
+    ),
+    (
+        "scenario 'nope' was not recorded (recorded: setpoint1)",
+        lambda r: toolbox.load_run(r["run"], scenarios=["nope"]),
+    ),
+    (
+        f"no topic /auv/stat in the selected runs {TOPICS}",
+        lambda r: toolbox.load_topic(r["one"], "/auv/stat"),
+    ),
+    (
+        f"no topic /nope in the selected runs {TOPICS}",
+        lambda r: toolbox.load_run(r["run"], topics=["/nope"]),
+    ),
+    ("holds 2 runs, expected one", lambda r: toolbox.load_run(r["two"])),
+    ("holds 0 runs, expected one", lambda r: toolbox.load_run(r["run"] / "no-run")),
+]
+
+
+@pytest.mark.parametrize(("culprit", "call"), RECORDINGS, ids=[c for c, _ in RECORDINGS])
+def test_a_filter_naming_nothing_recorded_is_refused_in_one_line(
+    recorded: dict[str, Path], culprit: str, call: Callable[[dict[str, Path]], Any]
+) -> None:
+    (recorded["run"] / "no-run").mkdir(exist_ok=True)
+    before = sorted(str(p) for p in recorded["one"].parent.rglob("*"))
+    _one_line_error(lambda: call(recorded), culprit)
+    assert sorted(str(p) for p in recorded["one"].parent.rglob("*")) == before
+
+
+def test_a_filter_that_matches_no_sample_is_an_empty_frame(recorded: dict[str, Path]) -> None:
+    """A recorded topic and scenario outside the time window: empty, as documented; and
+    a logs folder holding one run is that run."""
+    empty = toolbox.load_topic(recorded["one"], "/auv/state", scenarios=["setpoint1"], start=1e6)
+    assert empty.empty and list(empty.columns) == ["run_id", "scenario", "timestamp", "t"]
+    run = toolbox.load_run(recorded["run"])
+    assert toolbox.load_run(recorded["one"])["/auv/state"].equals(run["/auv/state"])

@@ -135,7 +135,7 @@ def test_truncated_files_are_verified_once(tmp_path: Path, monkeypatch: pytest.M
         load_topic(cut, "/auv/state")
     once = len(calls)
     with pytest.warns(mcap_read.TruncatedRunWarning):
-        load_topic(cut, "/sensors")
+        load_topic(cut, "/controller/state")
     assert once > 1 and len(calls) == once
 
 

@@ -14,7 +14,7 @@ from rerun.chunk import RrdReader
 
 from toolbox import APP_ID
 from toolbox.bench.synthetic import record_synthetic_run, scenario_signals
-from toolbox.errors import LogReadError, ToolboxError
+from toolbox.errors import ConfigError, LogReadError, ToolboxError
 from toolbox.recording import find_mcap_files, load_topic
 
 COMMANDS = {"runs": "runs", "query": "query", "replay": "replay", "compare-runs": "compare_runs"}
@@ -125,7 +125,7 @@ def test_query_csv_and_window(
 
 
 def test_query_unknown_topic_and_run(logs: Path) -> None:
-    with pytest.raises(LogReadError, match=r"no topic /auv/typo .*recorded: /auv/reference"):
+    with pytest.raises(ConfigError, match=r"no topic /auv/typo .*recorded: /auv/reference"):
         sosmc("query", "--logs", str(logs), "--topic", "/auv/typo")
     with pytest.raises(LogReadError, match="run not found: nope"):
         sosmc("query", "--logs", str(logs), "--topic", "/auv/state", "--run", "nope")

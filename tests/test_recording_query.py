@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from toolbox.bench.synthetic import SIM_TOPICS, record_synthetic_run, scenario_signals
-from toolbox.errors import LogReadError, ToolboxError
+from toolbox.errors import ConfigError, LogReadError, ToolboxError
 from toolbox.recording import find_mcap_files, load_run, load_runs, load_topic, runs_table
 
 
@@ -63,8 +63,15 @@ def test_topic_filter_only_loads_that_topic(logs: Path) -> None:
     frames = load_runs(logs, topics=["/env/disturbance"])
     assert list(frames) == ["/env/disturbance"]
     assert list(frames["/env/disturbance"].columns)[-1] == "d"
-    assert load_runs(logs, topics=["/no/such"]) == {}
-    empty = load_topic(logs, "/no/such")
+    for call in (
+        lambda: load_runs(logs, topics=["/no/such"]),
+        lambda: load_topic(logs, "/no/such"),
+    ):
+        with pytest.raises(
+            ConfigError, match=r"^no topic /no/such in the selected runs \(recorded: "
+        ):
+            call()
+    empty = load_topic(logs, "/auv/state", start=1e6)  # recorded, but not in the window
     assert empty.empty and list(empty.columns) == ["run_id", "scenario", "timestamp", "t"]
 
 
@@ -83,12 +90,16 @@ def test_time_window_is_half_open_and_in_seconds(logs: Path) -> None:
 
 def test_scenario_and_run_filters(logs: Path) -> None:
     first, second = find_mcap_files(logs)
-    frame = load_topic([second], "/sensors", scenarios=["setpoint2", "setpoint3"])
+    frame = load_topic([second], "/sensors", scenarios=["setpoint2"])
     assert frame["scenario"].unique().tolist() == ["setpoint2"]
     assert frame["run_id"].unique().tolist() == [second.parent.name]
     both = load_topic([first, second.parent], "/sensors", scenarios=["setpoint1"])
     assert both["run_id"].unique().tolist() == [first.parent.name, second.parent.name]
     assert set(load_run(first)) == set(SIM_TOPICS)
+    both = load_topic([first, second], "/sensors", scenarios=["setpoint2", "setpoint3"])
+    assert both["scenario"].unique().tolist() == ["setpoint2", "setpoint3"]  # each in one run
+    with pytest.raises(ConfigError, match=r"^scenario 'setpoint3' was not recorded \(recorded: "):
+        load_topic([second], "/sensors", scenarios=["setpoint2", "setpoint3"])
 
 
 def test_runs_table_from_metadata(logs: Path) -> None:

@@ -20,7 +20,7 @@ import pandas as pd
 
 from toolbox.errors import ToolboxError
 from toolbox.jsonio import config_hash
-from toolbox.recording.query import load_run
+from toolbox.recording.query import load_files
 from toolbox.recording.rerun_writer import RerunWriter, label
 from toolbox.recording.run_folder import MCAP_NAME
 from toolbox.recording.runinfo import read_run_info
@@ -99,7 +99,11 @@ def write_comparison(
     twice = sorted({r for r in run_ids if run_ids.count(r) > 1})
     if twice:
         raise ToolboxError(f"compare-runs: run {', '.join(twice)} is given twice")
-    frames = [load_run(info.path, topics=PLOT_TOPICS, scenarios=scenarios) for info in infos]
+    # a run need not hold every plotted topic or every chosen scenario (the command
+    # checked the scenarios over all the runs)
+    frames = [
+        load_files([info.path], PLOT_TOPICS, scenarios, (None, None), "raise") for info in infos
+    ]
     recording_id = f"compare-{config_hash(sorted(run_ids))}"
     out.parent.mkdir(parents=True, exist_ok=True)
     writer = RerunWriter(out, recording_id, {"runs": ",".join(run_ids)}, time.time_ns())

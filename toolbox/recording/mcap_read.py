@@ -45,7 +45,7 @@ from mcap.records import Chunk, McapRecord, Metadata
 from mcap.stream_reader import StreamReader, get_chunk_data_stream
 from rerun.chunk import McapReader
 
-from toolbox.errors import LogReadError
+from toolbox.errors import ConfigError, LogReadError
 from toolbox.recording.mcap_columns import ALL_CHUNKS, checked_chunks, read_columns
 from toolbox.recording.mcap_scan import file_summary, scan
 
@@ -306,8 +306,9 @@ def recorded_topics(path: Path) -> set[str]:
 
 
 def require_topic(paths: list[Path], topic: str) -> None:
-    """Raise a one-line :class:`LogReadError` unless some file records ``topic``."""
+    """Raise a one-line :class:`ConfigError` unless some file records ``topic`` (a
+    topic name that matches nothing recorded is a bad argument, not a bad file)."""
     known = set().union(*(recorded_topics(p) for p in paths)) if paths else set()
     if topic not in known:
         listed = ", ".join(sorted(known)) or "none"
-        raise LogReadError(f"no topic {topic} in the selected runs (recorded: {listed})")
+        raise ConfigError(f"no topic {topic} in the selected runs (recorded: {listed})")

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from toolbox.errors import ConfigError, LogReadError
-from toolbox.recording.mcap_read import LogReadWarning, read_topics
+from toolbox.recording.mcap_read import LogReadWarning, read_topics, require_topic
 from toolbox.recording.metadata import RUN_COLUMNS
 from toolbox.recording.run_folder import MCAP_NAME, is_run_dir, iter_run_dirs
 from toolbox.recording.runinfo import RunInfo, read_run_info, unreadable
@@ -101,8 +101,14 @@ def check_scenarios(sources: Sources, scenarios: Sequence[str] | None) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", LogReadWarning)  # the load itself reports them
         infos = run_infos(sources)
+    _require_scenarios(infos, scenarios)
+
+
+def _require_scenarios(infos: Sequence[RunInfo], scenarios: Sequence[str] | None) -> None:
+    """A one-line :class:`ConfigError` naming the first of ``scenarios`` that none of
+    the runs recorded, and the recorded ones."""
     recorded = dict.fromkeys(s for info in infos for s in info.scenarios)
-    unknown = [s for s in scenarios if s not in recorded]
+    unknown = [s for s in scenarios or () if s not in recorded]
     if unknown:
         names = ", ".join(recorded) or "none"
         raise ConfigError(f"scenario '{unknown[0]}' was not recorded (recorded: {names})")
@@ -147,18 +153,6 @@ def _frame(df: pd.DataFrame, info: RunInfo, scenarios: Sequence[str] | None) -> 
     return df[[*FRAME_COLUMNS, *fields]]
 
 
-def _load_file(
-    path: Path,
-    topics: list[str] | None,
-    scenarios: Sequence[str] | None,
-    window: tuple[int | None, int | None],
-) -> dict[str, pd.DataFrame]:
-    """All requested topics of one MCAP file as frames."""
-    info = read_run_info(path)
-    frames = read_topics(path, topics, *window)
-    return {topic: _frame(frame, info, scenarios) for topic, frame in frames.items()}
-
-
 def _report(exc: LogReadError, errors: OnError) -> None:
     """Raise or warn about an unreadable file."""
     if errors == "raise":
@@ -193,20 +187,60 @@ def load_runs(
     Returns
     -------
     dict of str to pandas.DataFrame
-        Topic -> frame (see the module docstring for its columns); topics without
-        matching samples are left out.
+        Topic -> frame (see the module docstring for its columns); a recorded topic
+        without samples that match the filters (e.g. the time window) is left out.
+
+    Raises
+    ------
+    ConfigError
+        A bad argument, or a scenario or topic that none of the runs recorded (one
+        line naming it and the recorded ones).
+    LogReadError
+        An unreadable file, with ``errors="raise"``.
     """
     wanted, scenarios = check_query(topics, scenarios, errors)
     window = time_window(start, end)
-    per_topic: dict[str, list[pd.DataFrame]] = {}
-    for path in find_mcap_files(sources):
+    return load_files(find_mcap_files(sources), wanted, scenarios, window, errors, check=True)
+
+
+def load_files(
+    paths: Sequence[Path],
+    topics: Sequence[str] | None,
+    scenarios: Sequence[str] | None,
+    window: tuple[int | None, int | None],
+    errors: OnError,
+    check: bool = False,
+) -> dict[str, pd.DataFrame]:
+    """The frames of :func:`load_runs` from MCAP files (filters already checked by
+    :func:`check_query` and :func:`time_window`).
+
+    With ``check``, a scenario or topic that none of the readable files recorded is a
+    one-line :class:`ConfigError` naming it and the recorded ones (a filter that names
+    something recorded but matches no sample, e.g. a time window, leaves the topic out);
+    without it (``compare-runs``, which checks its scenarios over all its runs), such a
+    filter just matches nothing.
+    """
+    readable: list[tuple[Path, RunInfo]] = []
+    for path in paths:
         try:
-            frames = _load_file(path, wanted, scenarios, window)
+            readable.append((path, read_run_info(path)))
+        except LogReadError as exc:
+            _report(exc, errors)
+    if check:
+        _require_scenarios([info for _, info in readable], scenarios)
+    per_topic: dict[str, list[pd.DataFrame]] = {}
+    for path, info in readable:
+        try:
+            frames = read_topics(path, None if topics is None else list(topics), *window)
         except LogReadError as exc:
             _report(exc, errors)
             continue
         for topic, frame in frames.items():
-            per_topic.setdefault(topic, []).append(frame)
+            per_topic.setdefault(topic, []).append(_frame(frame, info, scenarios))
+    if check:
+        for topic in topics or ():
+            if topic not in per_topic:
+                require_topic([path for path, _ in readable], topic)
     return {
         topic: pd.concat(frames, ignore_index=True) for topic, frames in sorted(per_topic.items())
     }
@@ -220,10 +254,25 @@ def load_run(
     start: float | None = None,
     end: float | None = None,
 ) -> dict[str, pd.DataFrame]:
-    """Load one run (a run folder or MCAP file); unreadable files raise :class:`LogReadError`."""
-    return load_runs(
-        [source], topics=topics, scenarios=scenarios, start=start, end=end, errors="raise"
-    )
+    """Load one run (a run folder, its MCAP file, or a logs folder holding exactly one
+    run), as :func:`load_runs`; unreadable files raise :class:`LogReadError`.
+
+    Raises
+    ------
+    ConfigError
+        ``source`` holds no run or more than one (:func:`load_runs` and
+        :func:`load_topic` read many), or a filter names a scenario or topic the run
+        did not record.
+    """
+    wanted, scenarios = check_query(topics, scenarios, "raise")
+    window = time_window(start, end)
+    paths = find_mcap_files([source])
+    if len(paths) != 1:
+        raise ConfigError(
+            f"load_run: {source} holds {len(paths)} runs, expected one (give a run folder or "
+            "its run.mcap; load_runs or load_topic read many)"
+        )
+    return load_files(paths, wanted, scenarios, window, "raise", check=True)
 
 
 def load_topic(
@@ -235,7 +284,12 @@ def load_topic(
     end: float | None = None,
     errors: OnError = "warn",
 ) -> pd.DataFrame:
-    """One topic of one or many runs as a single DataFrame (empty when nothing matches)."""
+    """One topic of one or many runs as a single DataFrame.
+
+    Empty (with the standard columns) when the topic was recorded but no sample
+    matches the filters (e.g. a time window); a topic or scenario that no run
+    recorded is a one-line :class:`ConfigError` naming it and the recorded ones.
+    """
     if not isinstance(topic, str):
         raise ConfigError(f"topic = {topic!r:.40}: expected a topic name such as /auv/state")
     frames = load_runs(
