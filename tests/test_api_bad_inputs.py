@@ -770,3 +770,50 @@ def test_a_filter_that_matches_no_sample_is_an_empty_frame(recorded: dict[str, P
     assert empty.empty and list(empty.columns) == ["run_id", "scenario", "timestamp", "t"]
     run = toolbox.load_run(recorded["run"])
     assert toolbox.load_run(recorded["one"])["/auv/state"].equals(run["/auv/state"])
+
+
+def _asked() -> Any:
+    run = toolbox.make_optimizer("sar").start([[0.0, 1.0]], 100, np.random.default_rng(0))
+    return run, run.ask()
+
+
+def _tell(cv: Callable[[int], Any]) -> Any:
+    run, X = _asked()
+    return run.tell(np.zeros(len(X)), cv(len(X)))
+
+
+def _minimize_nan_violation() -> Any:
+    from toolbox.optim.feasibility import Scored
+
+    def fun(X: np.ndarray) -> Scored:
+        return Scored(np.zeros(len(X)), np.full(len(X), np.nan))
+
+    return toolbox.make_optimizer("sar").minimize(fun, [[0.0, 1.0]], 100, np.random.default_rng(0))
+
+
+ASK_TELL: list[tuple[str, Callable[[], Any]]] = [
+    ("got NaN for candidate 0", lambda: _tell(lambda n: np.full(n, np.nan))),
+    ("got NaN for candidate 2", lambda: _tell(lambda n: [0.0, 1.0, np.nan] + [0.0] * (n - 3))),
+    ("constraint violation must be >= 0", lambda: _tell(lambda n: np.full(n, -1.0))),
+    ("got NaN for candidate 0", _minimize_nan_violation),
+    (
+        "sar: tell() without a pending ask() (call ask() first)",
+        lambda: toolbox.make_optimizer("sar").start([[0, 1]], 100, RNG).tell(np.zeros(10)),
+    ),
+]
+
+
+@pytest.mark.parametrize(("culprit", "call"), ASK_TELL, ids=[c for c, _ in ASK_TELL])
+def test_ask_tell_refuses_a_bad_tell_in_one_line(culprit: str, call: Callable[[], Any]) -> None:
+    _one_line_error(call, culprit)
+
+
+def test_a_refused_tell_books_nothing_and_an_infinite_violation_ranks_worst() -> None:
+    run, X = _asked()
+    with pytest.raises(ConfigError):
+        run.tell(np.zeros(len(X)), np.full(len(X), np.nan))
+    assert run.n_evaluations == 0 and run.last is None and run.ask() is X  # still pending
+    cv = np.zeros(len(X))
+    cv[0] = math.inf  # not measured (e.g. a response that never settles): worst, allowed
+    info = run.tell(np.arange(len(X), dtype=float), cv)
+    assert info.best_cost == 1.0 and info.best_violation == 0.0

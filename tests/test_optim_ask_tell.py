@@ -47,7 +47,7 @@ def test_asking_twice_returns_the_pending_batch_and_the_last_batch_is_cut() -> N
 
 def test_misuse_is_reported() -> None:
     run = make_optimizer("sar", population=5).start(BOX, 10, np.random.default_rng(0))
-    with pytest.raises(RuntimeError, match="without a pending ask"):
+    with pytest.raises(ConfigError, match="without a pending ask"):
         run.tell(np.zeros(10))
     with pytest.raises(RuntimeError, match="no batch was told"):
         run.result()

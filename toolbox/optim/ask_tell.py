@@ -9,9 +9,10 @@
     res = run.result()             # OptimizeResult
 
 With constraints, tell the total violation too, ``run.tell(f, cv)`` with ``cv``
-of shape (B,), ``>= 0`` (0: feasible): candidates are then compared by Deb's
-feasibility rules (:mod:`toolbox.optim.feasibility`), and ``res.violation`` is
-the best point's violation. Without ``cv`` nothing changes.
+of shape (B,), ``>= 0`` (0: feasible; ``inf`` ranks worst; NaN is refused):
+candidates are then compared by Deb's feasibility rules
+(:mod:`toolbox.optim.feasibility`), and ``res.violation`` is the best point's violation.
+Without ``cv`` nothing changes.
 
 :meth:`toolbox.optim.base.Optimizer.minimize` is exactly this loop, so both give
 bit-identical results for the same seed. The batch that would overrun the budget
@@ -101,19 +102,20 @@ class AskTell:
         costs : array_like, shape (B,)
             Costs; NaN and inf are allowed (replaced by the penalty).
         cv : array_like, shape (B,), optional
-            Total constraint violations, ``>= 0`` (0: feasible); None: unconstrained.
+            Total constraint violations, ``>= 0`` (0: feasible; ``inf``: not
+            measured, ranks worst; NaN is refused); None: unconstrained.
 
         Raises
         ------
-        RuntimeError
-            When no batch was asked.
         ConfigError
-            When ``costs`` or ``cv`` is not one real number per candidate, or a
-            violation is negative (nothing is booked then).
+            When no batch was asked, or ``costs`` or ``cv`` is not one real number
+            per candidate, or a violation is NaN or negative (nothing is booked then).
         """
         X = self._pending
         if X is None:
-            raise RuntimeError(f"{self._recorder.optimizer}: tell() without a pending ask()")
+            raise ConfigError(
+                f"{self._recorder.optimizer}: tell() without a pending ask() (call ask() first)"
+            )
         f = real_array(costs, f"{self._recorder.optimizer}: costs")
         if f.shape != (len(X),):
             raise ConfigError(

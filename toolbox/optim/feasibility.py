@@ -17,9 +17,9 @@ with ``F_CAP`` = :data:`~toolbox.optim.result.NONFINITE_PENALTY` (``1e30``),
 ``K = 1e181`` and ``CV_FLOOR = 1e-150``, so every infeasible key is above
 ``K * CV_FLOOR = 1e31 > F_CAP``. Multiplying by a constant keeps the order of
 the violations and their relative resolution (violations from 1e-150 to 1e127
-stay apart; a violation below ``CV_FLOOR`` ranks with ``CV_FLOOR``; a NaN or
-infinite violation, and with a constraint a non-finite cost, get the largest
-finite float). Every comparison an algorithm makes
+stay apart; a violation below ``CV_FLOOR`` ranks with ``CV_FLOOR``; an infinite
+violation, and with a constraint a non-finite cost, get the largest finite float;
+a NaN violation is refused by :func:`check_violation`). Every comparison an algorithm makes
 (``<``, ``argmin``, stable ``argsort``, tournaments, greedy acceptance, leader
 choice) is therefore a comparison by the feasibility rules, and with no
 constraint (``cv is None``) the key *is* the cost, so an unconstrained run is
@@ -75,12 +75,14 @@ class Scored(NamedTuple):
 
 
 def check_violation(cv: ArrayLike | None, batch: int) -> FloatArray | None:
-    """Validated violations (B,) with NaN and +inf kept (they rank worst), or None.
+    """Validated violations (B,), or None; ``+inf`` (a requirement that could not be
+    measured, e.g. a response that never settles) is kept and ranks worst.
 
     Raises
     ------
     ConfigError
-        Not real numbers, the wrong shape or a negative violation.
+        Not real numbers, the wrong shape, a NaN (no order can place it: the
+        constraint failed) or a negative violation.
     """
     if cv is None:
         return None
@@ -88,6 +90,11 @@ def check_violation(cv: ArrayLike | None, batch: int) -> FloatArray | None:
     if v.shape != (batch,):
         raise ConfigError(
             f"constraint returned shape {v.shape} for {batch} candidates; expected ({batch},)"
+        )
+    if np.isnan(v).any():  # v < 0 is False for NaN: a NaN would pass as a violation
+        raise ConfigError(
+            f"constraint violation must be a number >= 0 (0 = feasible, inf = not measured), "
+            f"got NaN for candidate {int(np.flatnonzero(np.isnan(v))[0])}"
         )
     if np.any(v < 0.0):
         raise ConfigError(f"constraint violation must be >= 0 (0 = feasible), got min {v.min()}")
