@@ -657,3 +657,208 @@ def test_rounding_is_not_measurement_noise() -> None:
     trial = _motion_trial(v=rounded, r=noisy, psi=noisy, delta=noisy)
     message = _one_line_error(lambda: _identify([trial]), "the trials' v show no measurement")
     assert "(v_m_s)" in message and "r_deg_s" not in message
+
+
+# --- round three: trace_metrics' inputs, the recordings' filters, ask/tell ------------
+
+
+def _step_frame(**change: Any) -> Any:
+    """400 samples at 10 ms of a 10 deg step (``None`` drops a column)."""
+    import pandas as pd
+
+    n = 400
+    t = np.arange(n) * 0.01
+    data = {"t": t, "psi": np.radians(10.0) * (1.0 - np.exp(-t / 0.5)),
+            "psi_d": np.full(n, np.radians(10.0)), "delta": np.zeros(n)}  # fmt: skip
+    data.update(change)
+    return pd.DataFrame({k: v for k, v in data.items() if v is not None})
+
+
+T = np.zeros(10)
+TRACES: list[tuple[str, Callable[[], Any]]] = [
+    (
+        "column 'psi' (psi) holds complex numbers",
+        lambda: toolbox.trace_metrics(_step_frame(psi=np.zeros(400) + 0j)),
+    ),
+    ("trace_metrics: psi_d = 1j must be real", lambda: _no_ref(psi_d=1j)),
+    (
+        "psi_d has 10 samples, t has 400",
+        lambda: _no_ref(psi_d=np.zeros(10)),
+    ),
+    (
+        "psi has 9 samples, t has 10",
+        lambda: toolbox.trace_metrics(
+            {"t": np.arange(10) * 0.1, "psi": np.zeros(9), "psi_d": np.zeros(10), "delta": 0 * T}
+        ),
+    ),
+    (
+        "command_deg = 'nan' is out of range (allowed: a finite number)",
+        lambda: toolbox.trace_metrics(_step_frame(), command_deg=math.nan),
+    ),
+    (
+        "command_deg = inf",
+        lambda: toolbox.trace_metrics(_step_frame(), command_deg=math.inf),
+    ),
+    (
+        "psi_d given and the data has its own reference column 'psi_d'",
+        lambda: toolbox.trace_metrics(_step_frame(), psi_d=np.radians(30.0)),
+    ),
+    (
+        "psi_d given and the data has its own reference column 'psi_ref'",
+        lambda: toolbox.trace_metrics(
+            _step_frame(psi_d=None, psi_ref=np.zeros(400)), psi_d=np.radians(30.0)
+        ),
+    ),
+]
+
+
+def _no_ref(**kw: Any) -> Any:
+    return toolbox.trace_metrics(_step_frame(psi_d=None), **kw)
+
+
+@pytest.mark.parametrize(("culprit", "call"), TRACES, ids=[c for c, _ in TRACES])
+def test_trace_metrics_refuses_a_bad_trace_in_one_line(
+    culprit: str, call: Callable[[], Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning on the way either
+        _one_line_error(call, culprit)
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_trace_with_its_reference_given_once_is_measured_as_before() -> None:
+    """The reference as a column, as one number or as an array gives the same row."""
+    frame = _step_frame()
+    rows = [
+        toolbox.trace_metrics(frame).row,
+        toolbox.trace_metrics(_step_frame(psi_d=None), psi_d=np.radians(10.0)).row,
+        toolbox.trace_metrics(_step_frame(psi_d=None), psi_d=frame["psi_d"].to_numpy()).row,
+    ]
+    assert rows[0] == rows[1] == rows[2]
+    assert math.isfinite(rows[0]["overshoot_pct"])
+
+
+def test_a_trace_without_a_step_does_not_meet_the_step_requirements_silently() -> None:
+    """No step (target = start heading): overshoot cannot be measured; with a limit on
+    it the requirement is not met and says why, and the trace is not deployable. The
+    requirements the trace does measure keep their verdicts."""
+    n = 400
+    hold = _step_frame(psi=np.zeros(n), psi_d=np.zeros(n))
+    rep = toolbox.trace_metrics(hold, "engineering")
+    assert math.isnan(rep.metrics["overshoot_pct"])
+    block = rep.to_dict()
+    rows = {r["name"]: r for r in block["requirements"]}
+    assert not rows["overshoot_pct"]["met"]
+    assert rows["settling_time_s"]["met"]  # no limit (inf)
+    assert rows["final_max_abs_error_deg"]["met"] and rows["final_rudder_p2p_deg"]["met"]
+    assert not rep.deployable and not block["deployable"]
+    assert block["deployable_reasons"] == [
+        "overshoot: not measured (no step: the target is the start heading)"
+    ]
+    assert rep.requirements.violation[0] == math.inf
+    # with no limit on the step requirements, the hold trace is judged on the rest
+    off = replace(rep.config, requirements=replace(rep.config.requirements, overshoot_pct=math.inf))
+    assert toolbox.trace_metrics(hold, off).deployable
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """``one``: a logs folder with one run of setpoint1 (``run``: its folder); ``two``:
+    one with two."""
+    base = tmp_path_factory.mktemp("recorded")
+    cfg = replace(CFG, simulation=replace(CFG.simulation, scenarios=("setpoint1",)))
+    run = toolbox.simulate(cfg).record(base / "one", plot=False)["run_dir"]
+    for _ in range(2):
+        toolbox.simulate(cfg).record(base / "two", plot=False)
+    return {"one": base / "one", "run": Path(run), "two": base / "two"}
+
+
+TOPICS = "(recorded: /auv/reference, /auv/state, /controller/state, /env/disturbance, /sensors)"
+#: (culprit, call on the recorded folders)
+RECORDINGS: list[tuple[str, Callable[[dict[str, Path]], Any]]] = [
+    (
+        "scenario 'nope' was not recorded (recorded: setpoint1)",
+        lambda r: toolbox.load_topic(r["one"], "/auv/state", scenarios=["nope"]),
+    ),
+    (
+        "scenario 'nope' was not recorded (recorded: setpoint1)",
+        lambda r: toolbox.load_run(r["run"], scenarios=["nope"]),
+    ),
+    (
+        f"no topic /auv/stat in the selected runs {TOPICS}",
+        lambda r: toolbox.load_topic(r["one"], "/auv/stat"),
+    ),
+    (
+        f"no topic /nope in the selected runs {TOPICS}",
+        lambda r: toolbox.load_run(r["run"], topics=["/nope"]),
+    ),
+    ("holds 2 runs, expected one", lambda r: toolbox.load_run(r["two"])),
+    ("holds 0 runs, expected one", lambda r: toolbox.load_run(r["run"] / "no-run")),
+]
+
+
+@pytest.mark.parametrize(("culprit", "call"), RECORDINGS, ids=[c for c, _ in RECORDINGS])
+def test_a_filter_naming_nothing_recorded_is_refused_in_one_line(
+    recorded: dict[str, Path], culprit: str, call: Callable[[dict[str, Path]], Any]
+) -> None:
+    (recorded["run"] / "no-run").mkdir(exist_ok=True)
+    before = sorted(str(p) for p in recorded["one"].parent.rglob("*"))
+    _one_line_error(lambda: call(recorded), culprit)
+    assert sorted(str(p) for p in recorded["one"].parent.rglob("*")) == before
+
+
+def test_a_filter_that_matches_no_sample_is_an_empty_frame(recorded: dict[str, Path]) -> None:
+    """A recorded topic and scenario outside the time window: empty, as documented; and
+    a logs folder holding one run is that run."""
+    empty = toolbox.load_topic(recorded["one"], "/auv/state", scenarios=["setpoint1"], start=1e6)
+    assert empty.empty and list(empty.columns) == ["run_id", "scenario", "timestamp", "t"]
+    run = toolbox.load_run(recorded["run"])
+    assert toolbox.load_run(recorded["one"])["/auv/state"].equals(run["/auv/state"])
+
+
+def _asked() -> Any:
+    run = toolbox.make_optimizer("sar").start([[0.0, 1.0]], 100, np.random.default_rng(0))
+    return run, run.ask()
+
+
+def _tell(cv: Callable[[int], Any]) -> Any:
+    run, X = _asked()
+    return run.tell(np.zeros(len(X)), cv(len(X)))
+
+
+def _minimize_nan_violation() -> Any:
+    from toolbox.optim.feasibility import Scored
+
+    def fun(X: np.ndarray) -> Scored:
+        return Scored(np.zeros(len(X)), np.full(len(X), np.nan))
+
+    return toolbox.make_optimizer("sar").minimize(fun, [[0.0, 1.0]], 100, np.random.default_rng(0))
+
+
+ASK_TELL: list[tuple[str, Callable[[], Any]]] = [
+    ("got NaN for candidate 0", lambda: _tell(lambda n: np.full(n, np.nan))),
+    ("got NaN for candidate 2", lambda: _tell(lambda n: [0.0, 1.0, np.nan] + [0.0] * (n - 3))),
+    ("constraint violation must be >= 0", lambda: _tell(lambda n: np.full(n, -1.0))),
+    ("got NaN for candidate 0", _minimize_nan_violation),
+    (
+        "sar: tell() without a pending ask() (call ask() first)",
+        lambda: toolbox.make_optimizer("sar").start([[0, 1]], 100, RNG).tell(np.zeros(10)),
+    ),
+]
+
+
+@pytest.mark.parametrize(("culprit", "call"), ASK_TELL, ids=[c for c, _ in ASK_TELL])
+def test_ask_tell_refuses_a_bad_tell_in_one_line(culprit: str, call: Callable[[], Any]) -> None:
+    _one_line_error(call, culprit)
+
+
+def test_a_refused_tell_books_nothing_and_an_infinite_violation_ranks_worst() -> None:
+    run, X = _asked()
+    with pytest.raises(ConfigError):
+        run.tell(np.zeros(len(X)), np.full(len(X), np.nan))
+    assert run.n_evaluations == 0 and run.last is None and run.ask() is X  # still pending
+    cv = np.zeros(len(X))
+    cv[0] = math.inf  # not measured (e.g. a response that never settles): worst, allowed
+    info = run.tell(np.arange(len(X), dtype=float), cv)
+    assert info.best_cost == 1.0 and info.best_violation == 0.0
