@@ -608,11 +608,19 @@ def _export(**kw: Any) -> Any:
 def test_round_two_front_doors_refuse_in_one_line_and_make_nothing(
     culprit: str, call: Callable[[], Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    _refused_making_nothing(call, culprit, tmp_path, monkeypatch)
+
+
+def _refused_making_nothing(
+    call: Callable[[], Any], culprit: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``call`` in an empty working folder: a one-line ConfigError (or PlantError)
+    naming ``culprit``, no numpy warning on the way, and the folder still empty."""
     from toolbox.errors import PlantError
 
     monkeypatch.chdir(tmp_path)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no numpy warning on the way either
+        warnings.simplefilter("error")
         with pytest.raises((ConfigError, PlantError)) as info:
             call()
     message = str(info.value)
@@ -720,11 +728,7 @@ def _no_ref(**kw: Any) -> Any:
 def test_trace_metrics_refuses_a_bad_trace_in_one_line(
     culprit: str, call: Callable[[], Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.chdir(tmp_path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no numpy warning on the way either
-        _one_line_error(call, culprit)
-    assert os.listdir(tmp_path) == []
+    _refused_making_nothing(call, culprit, tmp_path, monkeypatch)
 
 
 def test_a_trace_with_its_reference_given_once_is_measured_as_before() -> None:
