@@ -121,3 +121,17 @@ def test_sources_and_missing_paths(logs: Path, tmp_path: Path) -> None:
     with pytest.raises(LogReadError, match="not found"):
         find_mcap_files(tmp_path / "nothing")
     assert runs_table(tmp_path).empty
+
+
+def test_a_file_that_is_not_a_run_is_one_warning_and_an_empty_frame(tmp_path: Path) -> None:
+    """Nothing readable selected: the warning says why; the topic and scenario checks
+    (which need a readable run to say what was recorded) do not add a second error."""
+    from toolbox.recording.mcap_read import LogReadWarning
+
+    text = tmp_path / "f.txt"
+    text.write_text("not a recording")
+    with pytest.warns(LogReadWarning, match="f.txt: not an MCAP file") as caught:
+        frame = load_topic(text, "/auv/state", scenarios=["setpoint1"])
+    assert len(caught) == 1 and frame.empty
+    with pytest.raises(LogReadError, match="not an MCAP file"):
+        load_topic(text, "/auv/state", errors="raise")

@@ -226,7 +226,7 @@ def load_files(
             readable.append((path, read_run_info(path)))
         except LogReadError as exc:
             _report(exc, errors)
-    if check:
+    if check and readable:  # unreadable files were reported (errors=) above
         _require_scenarios([info for _, info in readable], scenarios)
     per_topic: dict[str, list[pd.DataFrame]] = {}
     for path, info in readable:
@@ -237,7 +237,7 @@ def load_files(
             continue
         for topic, frame in frames.items():
             per_topic.setdefault(topic, []).append(_frame(frame, info, scenarios))
-    if check:
+    if check and readable:
         for topic in topics or ():
             if topic not in per_topic:
                 require_topic([path for path, _ in readable], topic)
