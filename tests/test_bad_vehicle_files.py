@@ -262,7 +262,9 @@ def test_m_and_izz_are_not_box_coefficients(tmp_path: Path) -> None:
 
 
 # 6. a trial outside the vehicle's speed range: compared, and said
-def test_compare_model_warns_of_a_trial_outside_the_speed_range(tmp_path: Path) -> None:
+def test_compare_model_warns_of_a_trial_outside_the_speed_range(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     narrow = "speed_range = [1.0, 1.5]"
     text = _sound().replace("speed_range = [1.0, 2.0]", narrow)
     (tmp_path / "v_narrow.toml").write_text(text)
@@ -280,10 +282,14 @@ def test_compare_model_warns_of_a_trial_outside_the_speed_range(tmp_path: Path) 
     assert cmp.to_dict()["warnings"] == [said] and not cmp.speed_ranges["fast"]["inside"]
     assert compare_model(vehicle, trials[1:]).warnings == ()
 
-    done = sosmc(tmp_path, "compare-model", "v_narrow.toml", "fast.csv", "slow.csv", "--no-plots")
-    assert done.returncode == 0, done.stderr
-    assert done.stderr.splitlines() == [f"warning: {said}"]
-    assert "fast" in done.stdout and "slow" in done.stdout
-    done = sosmc(tmp_path, "compare-model", "v_narrow.toml", "fast.csv", "--no-plots", "--json")
-    assert done.returncode == 0 and json.loads(done.stdout)["warnings"] == [said]
+    from toolbox.cli import main
+
+    monkeypatch.chdir(tmp_path)  # the command line, in process (the same code as sosmc)
+    capsys.readouterr()
+    assert main(["compare-model", "v_narrow.toml", "fast.csv", "slow.csv", "--no-plots"]) == 0
+    out, err = capsys.readouterr()
+    assert err.splitlines() == [f"warning: {said}"]
+    assert "fast" in out and "slow" in out
+    assert main(["compare-model", "v_narrow.toml", "fast.csv", "--no-plots", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["warnings"] == [said]
     assert not (tmp_path / "logs").exists()
