@@ -120,7 +120,7 @@ def kernel(args: argparse.Namespace, tmp: str) -> dict[str, Any]:
     """``sosmc bench --json`` for each target, with the bound when it exists."""
     out: dict[str, Any] = {}
     for target in ("native", "avx2", "avx512"):
-        extra = ["--bound", str(args.bound)] if args.bound.exists() else []
+        extra = ["--bound", str(args.bound.resolve())] if args.bound.exists() else []  # cwd: tmp
         cmd = ["bench", "--json", "--repeats", "5", "--target", target, *extra]
         out[target] = command(cmd, tmp).rep
     return out

@@ -172,7 +172,8 @@ def require_fields(obj: Any, prefix: str = "") -> None:
     for a number, 2.5 for a count) are the same one-line :class:`ConfigError`
     ``prefix + key = value: expected ...``, not whatever the range checks raise on them.
     Call it first in ``__post_init__``."""
-    hints = typing.get_type_hints(type(obj))
+    cls: type = type(obj)
+    hints = _hints(cls)
     for f in dataclasses.fields(obj):
         value, tp = getattr(obj, f.name), hints[f.name]
         if dataclasses.is_dataclass(tp) and isinstance(tp, type):
@@ -187,7 +188,14 @@ def require_tree(obj: Any, prefix: str = "") -> None:
     and of the settings inside it (a table, or a list of tables such as the custom
     scenarios) against its annotation, named by its path (``plant.speed = True:
     expected a number``). Settings changed in Python with ``dataclasses.replace``
-    skip the loader's checks; a :class:`~toolbox.config.Config` runs this on itself."""
+    skip the loader's checks; a :class:`~toolbox.config.Config` runs this on itself.
+
+    The settings are frozen, so a subtree that passed is marked and not walked
+    again: ``replace(cfg, plant=...)`` checks the new plant table only (a tuning
+    or a certificate builds a config per plant).
+    """
+    if vars(obj).get(_CHECKED, False):
+        return
     cls: type = type(obj)
     hints = _hints(cls)
     for f in dataclasses.fields(obj):
@@ -199,6 +207,11 @@ def require_tree(obj: Any, prefix: str = "") -> None:
                 require_tree(item, f"{where}[{i}].")
         else:
             _check_value(value, tp, where)
+    object.__setattr__(obj, _CHECKED, True)  # not a field: equality, repr, to_dict ignore it
+
+
+#: The attribute :func:`require_tree` marks a checked (frozen) settings object with.
+_CHECKED = "_types_checked"
 
 
 @functools.cache
