@@ -28,7 +28,7 @@ from typing import Any
 
 from toolbox.campaign.settings import REPLACED_KEYS, CampaignSettings
 from toolbox.certificate.settings import CertificateSettings
-from toolbox.config_io import from_dict, read_toml, require, require_tree
+from toolbox.config_io import from_dict, read_toml, require, require_fields
 from toolbox.control.base import check_gain_row
 from toolbox.control.settings import LAWS, ControllerSettings
 from toolbox.errors import ConfigError
@@ -69,7 +69,7 @@ class Config:
                     f"Config: {f.name} = {type(value).__name__} must be a "
                     f"{_SECTIONS[f.name].__name__} (load files with toolbox.load_config)"
                 )
-        require_tree(self)  # settings changed in Python with replace() skip the loader
+        require_fields(self)  # settings changed in Python with replace() skip the loader
         for kind, law in LAWS.items():  # every law's table, not only the one that runs
             check_gain_row(law, self.controller.gain_vector(kind), f"controller.{kind}")
         _check_scaled_disturbance(self)

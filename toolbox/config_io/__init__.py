@@ -21,7 +21,6 @@ from toolbox.config_io.load import (
     override,
     read_toml,
     require_fields,
-    require_tree,
     to_dict,
 )
 from toolbox.config_io.write import dumps_toml
@@ -39,6 +38,5 @@ __all__ = [
     "require_interval",
     "require_real",
     "require_seed",
-    "require_tree",
     "to_dict",
 ]

@@ -167,32 +167,18 @@ def to_dict(obj: Any) -> Any:
 
 
 def require_fields(obj: Any, prefix: str = "") -> None:
-    """Every field of the dataclass ``obj`` against its annotation, as a config file's
-    value is (:func:`from_dict`): settings built in Python with a wrong type (a string
-    for a number, 2.5 for a count) are the same one-line :class:`ConfigError`
-    ``prefix + key = value: expected ...``, not whatever the range checks raise on them.
-    Call it first in ``__post_init__``."""
-    cls: type = type(obj)
-    hints = _hints(cls)
-    for f in dataclasses.fields(obj):
-        value, tp = getattr(obj, f.name), hints[f.name]
-        if dataclasses.is_dataclass(tp) and isinstance(tp, type):
-            if not isinstance(value, tp):
-                raise ConfigError(f"{prefix}{f.name} = {_shown(value)}: expected a {tp.__name__}")
-            continue
-        _check_value(value, tp, f"{prefix}{f.name}")
+    """Every field of the dataclass ``obj``, and of the settings inside it (a table, or
+    a list of tables such as the custom scenarios), against its annotation, as a
+    config file's value is (:func:`from_dict`): settings built in Python, or changed
+    with ``dataclasses.replace``, with a wrong type (a string for a number, a bool
+    for a speed, 2.5 for a count) are the same one-line :class:`ConfigError`
+    ``prefix + key = value: expected ...`` (``plant.speed = True: expected a
+    number``), not whatever the range checks raise on them. Call it first in
+    ``__post_init__``; a :class:`~toolbox.config.Config` runs it on itself.
 
-
-def require_tree(obj: Any, prefix: str = "") -> None:
-    """:func:`require_fields` through a whole settings tree: every field of ``obj``
-    and of the settings inside it (a table, or a list of tables such as the custom
-    scenarios) against its annotation, named by its path (``plant.speed = True:
-    expected a number``). Settings changed in Python with ``dataclasses.replace``
-    skip the loader's checks; a :class:`~toolbox.config.Config` runs this on itself.
-
-    The settings are frozen, so a subtree that passed is marked and not walked
-    again: ``replace(cfg, plant=...)`` checks the new plant table only (a tuning
-    or a certificate builds a config per plant).
+    The settings are frozen, so a table that passed is marked and not walked again:
+    ``replace(cfg, plant=...)`` checks the new plant table only (a tuning or a
+    certificate builds a config per plant).
     """
     if vars(obj).get(_CHECKED, False):
         return
@@ -200,17 +186,22 @@ def require_tree(obj: Any, prefix: str = "") -> None:
     hints = _hints(cls)
     for f in dataclasses.fields(obj):
         value, tp, where = getattr(obj, f.name), hints[f.name], f"{prefix}{f.name}"
+        table = isinstance(tp, type) and dataclasses.is_dataclass(tp)
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
-            require_tree(value, f"{where}.")
+            if table and not isinstance(value, tp):
+                raise ConfigError(f"{where} = {_shown(value)}: expected a {tp.__name__}")
+            require_fields(value, f"{where}.")
+        elif table:  # a dict or anything else where a table belongs
+            raise ConfigError(f"{where} = {_shown(value)}: expected a {tp.__name__}")
         elif isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0]):
             for i, item in enumerate(value):
-                require_tree(item, f"{where}[{i}].")
+                require_fields(item, f"{where}[{i}].")
         else:
             _check_value(value, tp, where)
     object.__setattr__(obj, _CHECKED, True)  # not a field: equality, repr, to_dict ignore it
 
 
-#: The attribute :func:`require_tree` marks a checked (frozen) settings object with.
+#: The attribute :func:`require_fields` marks a checked (frozen) settings object with.
 _CHECKED = "_types_checked"
 
 

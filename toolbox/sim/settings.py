@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from toolbox.config_io import require, require_seed, require_tree
+from toolbox.config_io import require, require_fields, require_seed
 from toolbox.sim.scenarios import PAPER_SETPOINTS, Prefilter, Scenario
 
 #: What ``[simulation.fit] basis`` may name.
@@ -61,7 +61,7 @@ class SimulationSettings:
     fit: FitSettings = field(default_factory=FitSettings)
 
     def __post_init__(self) -> None:
-        require_tree(self, "simulation.")  # replace() skips the loader's type checks
+        require_fields(self, "simulation.")  # replace() skips the loader's type checks
         require(0.0 < self.dt <= 0.1, "simulation.dt", self.dt, "0 < dt <= 0.1 s")
         require_seed("simulation.seed", self.seed)
         require(
