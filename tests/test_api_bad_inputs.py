@@ -665,6 +665,9 @@ def test_rounding_is_not_measurement_noise() -> None:
     trial = _motion_trial(v=rounded, r=noisy, psi=noisy, delta=noisy)
     message = _one_line_error(lambda: _identify([trial]), "the trials' v show no measurement")
     assert "(v_m_s)" in message and "r_deg_s" not in message
+    assert "at most 1e-09 of the signal" in message  # [noise] floor, its default
+    noise = _identification().settings.NoiseSettings
+    _one_line_error(lambda: noise(floor=0.5), "noise.floor = 0.5 is out of range")
 
 
 # --- round three: trace_metrics' inputs, the recordings' filters, ask/tell ------------

@@ -192,14 +192,8 @@ def _servo(
 NOISE_KEYS = ("v_m_s", "r_deg_s", "psi_deg", "delta_deg")
 
 
-#: A noise estimate below this fraction of the signal's largest magnitude is the
-#: rounding of a noise-free log, not a sensor's noise (a 32-bit float alone rounds
-#: at 6e-8 of full scale).
-NOISE_FLOOR = 1e-9
-
-
 def _check_noise(sigma: np.ndarray, data: Sequence[TrialData], s: IdentificationSettings) -> None:
-    """A fitted signal whose noise is 0, or below :data:`NOISE_FLOOR` of its scale
+    """A fitted signal whose noise is 0, or at most ``[noise] floor`` of its scale
     (estimated from a noise-free or quantised log, none given), cannot weight the
     fit: a one-line :class:`ConfigError` naming it and the ``[noise]`` key that gives it."""
     scale = np.zeros(sigma.size)
@@ -208,14 +202,14 @@ def _check_noise(sigma: np.ndarray, data: Sequence[TrialData], s: Identification
     zero = [
         name
         for name, i in SIGNAL_INDEX.items()
-        if s.fitted[i] and sigma[i] <= NOISE_FLOOR * scale[i]  # NaN: never measured
+        if s.fitted[i] and sigma[i] <= s.noise.floor * scale[i]  # NaN: never measured
     ]
     if zero:
         keys = ", ".join(NOISE_KEYS[SIGNAL_INDEX[n]] for n in zero)
         found = ", ".join(f"{n} {sigma[SIGNAL_INDEX[n]]:.3g}" for n in zero)
         raise ConfigError(
             f"identify: the trials' {', '.join(zero)} show no measurement noise (estimated "
-            f"sigma {found}, at most {NOISE_FLOOR:g} of the signal: a noise-free or quantised "
+            f"sigma {found}, at most {s.noise.floor:g} of the signal: a noise-free or quantised "
             f"log); give it in the settings' [noise] table ({keys}) or leave the signal out "
             "of signals"
         )

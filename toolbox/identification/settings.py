@@ -29,17 +29,25 @@ SIGNAL_INDEX = {"v": 0, "r": 1, "psi": 2, "delta": 3}
 
 @dataclass(frozen=True)
 class NoiseSettings:
-    """Measurement noise (standard deviation) of each signal; 0 = estimate from the data."""
+    """Measurement noise (standard deviation) of each signal; 0 = estimate from the data.
+
+    ``floor``: an estimate at most this fraction of the signal's largest magnitude
+    is the rounding of a noise-free log, not a sensor's noise, and is refused like
+    an estimate of 0 (a 32-bit float log rounds at 6e-8 of full scale, a decimal
+    log of doubles at about 1e-16).
+    """
 
     v_m_s: float = 0.0
     r_deg_s: float = 0.0
     psi_deg: float = 0.0
     delta_deg: float = 0.0
+    floor: float = 1e-9
 
     def __post_init__(self) -> None:
         for key in ("v_m_s", "r_deg_s", "psi_deg", "delta_deg"):
             value = getattr(self, key)
             require(math.isfinite(value) and value >= 0, f"noise.{key}", value, ">= 0")
+        require(0.0 <= self.floor <= 1e-3, "noise.floor", self.floor, "0 to 1e-3")
 
     def given(self) -> tuple[float, float, float, float]:
         """``(v, r, psi, delta)`` in SI units (0 = estimate)."""
