@@ -7,6 +7,7 @@ import re
 import sys
 from collections.abc import Mapping
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -48,8 +49,10 @@ def config_from_args(args: argparse.Namespace) -> Config:
     profile = getattr(args, "profile", None)
     if profile is not None and getattr(args, "from_run", None) is not None:
         raise ConfigError("--profile and --from-run exclude each other (a run records its config)")
-    cfg = load_profile(profile, config_path(args))
-    warn_unfinished_run(args)
+    path = config_path(args)
+    cfg = load_profile(profile, path)
+    if getattr(args, "from_run", None) is not None and path is not None:
+        warn_unfinished_run(args.from_run, Path(path).parent)
     plant = cfg.plant
     if getattr(args, "speed", None) is not None:
         check_real(args.speed, "--speed", SPEED_MIN, SPEED_MAX)
@@ -67,26 +70,23 @@ def config_from_args(args: argparse.Namespace) -> Config:
     return cfg
 
 
-def warn_unfinished_run(args: argparse.Namespace) -> None:
-    """One line on stderr when ``--from-run`` names a run that did not complete.
+def warn_unfinished_run(ref: str, folder: Path) -> None:
+    """One line on stderr when the run ``ref`` (its ``folder``) did not complete.
 
     Its ``config.toml`` is written when the run starts, so it is whole even when the
     run was cut (a rerun of an interrupted tune is what ``--from-run`` is for), but the
     user should know; commands that take a *design* from a run (``export``,
     ``validate``) refuse such a run instead (:meth:`~toolbox.sim.design.Design.from_run`).
     """
-    ref = getattr(args, "from_run", None)
-    if ref is None:
-        return
-    from toolbox.recording.run_folder import MCAP_NAME, resolve_run
+    from toolbox.recording.run_folder import MCAP_NAME
     from toolbox.recording.runinfo import read_run_info
 
     try:
-        info = read_run_info(resolve_run(args.logs, ref) / MCAP_NAME)
+        info = read_run_info(folder / MCAP_NAME)
     except LogReadError as exc:
         status = f"unreadable ({exc})"
     else:
-        if info.status == "complete":
+        if info.complete:
             return
         status = info.status
     print(

@@ -146,16 +146,25 @@ def export_controller(
         raise ConfigError(f"export: force = {force!r:.40} must be True or False")
     folder = as_path(out, "export: out")
     check_out(folder, "export: out", prefix, force, "pass force=True")
+    return _write_export(ctrl, design, folder, prefix)
+
+
+def _write_export(
+    ctrl: HeadingController, design: Design, folder: Path, prefix: str
+) -> ExportResult:
+    """The three files of ``ctrl`` into ``folder`` (its arguments checked by the caller):
+    every text made before the first file is written, each written atomically."""
     if ctrl.actuator is None:
         raise ConfigError("export: the controller needs an actuator (its rudder limit)")
     info = ExportInfo(ctrl, design, prefix)
     comments = (header_comment(info, f"{prefix}.h"), header_comment(info, f"{prefix}.c"))
     files = c_files(ctrl, prefix, *comments)
-    texts = dict(zip(export_files(prefix), (files.header, files.source, readme_text(info)),
-                     strict=True))  # fmt: skip
+    names = export_files(prefix)
+    texts = dict(zip(names, (files.header, files.source, readme_text(info)), strict=True))
     for name, text in texts.items():
         write_text_atomic(folder / name, text)
-    return ExportResult(folder / f"{prefix}.h", folder / f"{prefix}.c", folder / "README.md", info)
+    header, source, readme = (folder / name for name in names)
+    return ExportResult(header, source, readme, info)
 
 
 def export_design(
@@ -199,7 +208,8 @@ def export_design(
         )
     if not isinstance(force, bool):
         raise ConfigError(f"export_design: force = {force!r:.40} must be True or False")
-    check_out(as_path(out, "export: out"), "export: out", prefix, force, "pass force=True")
+    folder = as_path(out, "export: out")
+    check_out(folder, "export: out", prefix, force, "pass force=True")
     ctrl = design.controller()
     if command_rate_max is not None:
         ok = isinstance(command_rate_max, (int, float)) and not isinstance(command_rate_max, bool)
@@ -213,4 +223,4 @@ def export_design(
             ctrl.law, ctrl.gains, act, nominal_speed=ctrl.nominal_speed,
             reference=ctrl.reference_model, speed_parts=ctrl.speed_parts,
         )  # fmt: skip
-    return export_controller(ctrl, design, out, prefix, force=force)
+    return _write_export(ctrl, design, folder, prefix)
