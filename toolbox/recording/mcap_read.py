@@ -305,10 +305,14 @@ def recorded_topics(path: Path) -> set[str]:
     return {channel.topic for channel in info.channels}
 
 
-def require_topic(paths: list[Path], topic: str) -> None:
-    """Raise a one-line :class:`ConfigError` unless some file records ``topic`` (a
-    topic name that matches nothing recorded is a bad argument, not a bad file)."""
+def require_topic(paths: list[Path], *topics: str) -> None:
+    """Raise a one-line :class:`ConfigError` unless some file records each of
+    ``topics`` (a topic name that matches nothing recorded is a bad argument, not a
+    bad file); the files' topics are read once, the first unrecorded one is named."""
+    if not topics:
+        return
     known = set().union(*(recorded_topics(p) for p in paths)) if paths else set()
-    if topic not in known:
-        listed = ", ".join(sorted(known)) or "none"
-        raise ConfigError(f"no topic {topic} in the selected runs (recorded: {listed})")
+    for topic in topics:
+        if topic not in known:
+            listed = ", ".join(sorted(known)) or "none"
+            raise ConfigError(f"no topic {topic} in the selected runs (recorded: {listed})")

@@ -237,10 +237,9 @@ def load_files(
             continue
         for topic, frame in frames.items():
             per_topic.setdefault(topic, []).append(_frame(frame, info, scenarios))
-    if check and readable:
-        for topic in topics or ():
-            if topic not in per_topic:
-                require_topic([path for path, _ in readable], topic)
+    if check and readable:  # a topic that came back empty: recorded at all?
+        empty = [topic for topic in topics or () if topic not in per_topic]
+        require_topic([path for path, _ in readable], *empty)
     return {
         topic: pd.concat(frames, ignore_index=True) for topic, frames in sorted(per_topic.items())
     }

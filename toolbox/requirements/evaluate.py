@@ -75,9 +75,9 @@ class RequirementReport:
         What the ``final_rudder_p2p_deg`` value counts (``[requirements] p2p_basis``):
         ``total``, or ``excess`` (beyond the rudder's holding need); written into that
         row of :meth:`to_list` as ``basis``.
-    unmeasured : ndarray of bool, shape (R, B), optional
-        Requirements with a limit that applied to no case and count as not met
-        (:func:`unmeasured_not_met`); None: such a requirement is met.
+    unmeasured_fails : bool
+        A requirement with a limit that applied to no case (:attr:`unmeasured`)
+        counts as not met (:func:`unmeasured_not_met`); default: it is met.
     """
 
     names: tuple[str, ...]
@@ -86,7 +86,15 @@ class RequirementReport:
     worst: NDArray[np.int64]
     mode: str
     p2p_basis: str = "total"
-    unmeasured: NDArray[np.bool_] | None = None
+    unmeasured_fails: bool = False
+
+    @property
+    def unmeasured(self) -> NDArray[np.bool_]:
+        """Requirements counted as not met because no case measured them, shape (R, B):
+        with :attr:`unmeasured_fails`, those with a limit whose value is NaN."""
+        if not self.unmeasured_fails:
+            return np.zeros(self.value.shape, dtype=bool)
+        return np.isfinite(self.limit)[:, None] & np.isnan(self.value)
 
     @property
     def margin(self) -> Array:
@@ -102,7 +110,7 @@ class RequirementReport:
         """Requirement met, shape (R, B) (a requirement that applies nowhere is met,
         unless it is :attr:`unmeasured`)."""
         nowhere = np.isnan(self.value)
-        if self.unmeasured is not None:
+        if self.unmeasured_fails:
             nowhere = nowhere & ~self.unmeasured
         return nowhere | (self.value <= self.limit[:, None])
 
@@ -110,7 +118,7 @@ class RequirementReport:
     def violation(self) -> Array:
         """Total normalised violation, shape (B,), >= 0 (see the module docstring)."""
         total = _violation(self.value, self.limit)
-        if self.unmeasured is None:
+        if not self.unmeasured_fails:
             return total
         return np.where(self.unmeasured.any(axis=0), math.inf, total)
 
@@ -205,8 +213,7 @@ def unmeasured_not_met(report: RequirementReport) -> RequirementReport:
     value NaN: ``overshoot_pct`` and ``settling_time_s`` without a step) counted as not
     met, with the reason ``not measured``: for one trace, which then shows nothing of
     the step response the limit is about."""
-    nowhere = np.isfinite(report.limit)[:, None] & np.isnan(report.value)
-    return replace(report, unmeasured=nowhere)
+    return replace(report, unmeasured_fails=True)
 
 
 def kept_plants(
@@ -296,7 +303,7 @@ def reasons(
         what = what.format(w=f"{steady_window_s:g}")
         if name == P2P and report.p2p_basis != "total":
             what += " beyond the holding need"
-        if report.unmeasured is not None and report.unmeasured[r, b]:
+        if report.unmeasured_fails and report.unmeasured[r, b]:
             out.append(f"{what}: not measured (no step: the target is the start heading)")
             continue
         value, limit = report.value[r, b] * scale, report.limit[r] * scale

@@ -257,11 +257,6 @@ def _check_finite(signals: Mapping[str, Any]) -> None:
             )
 
 
-def _real_argument(psi_d: Any) -> Any:
-    """The ``psi_d`` argument as floats: one number or one per sample (checked later)."""
-    return real_array(psi_d, "trace_metrics: psi_d")
-
-
 def _signals(data: Any, columns: dict[str, str], psi_d: Any) -> dict[str, Any]:
     """The signals of a frame or mapping, by :data:`ALIASES` or ``columns``."""
     index = getattr(data, "index", None)
@@ -291,7 +286,7 @@ def _signals(data: Any, columns: dict[str, str], psi_d: Any) -> dict[str, Any]:
                 f"trace_metrics: psi_d given and the data has its own reference column "
                 f"{own!r}; give one of them (drop the column, or leave psi_d out)"
             )
-        out["psi_d"] = _real_argument(psi_d)
+        out["psi_d"] = real_array(psi_d, "trace_metrics: psi_d")  # one, or one per sample
     for signal in ("t", "psi", "psi_d", "delta"):
         if signal not in out:
             raise ConfigError(
