@@ -186,13 +186,17 @@ def _names(value: Any, where: str, allowed: Sequence[str], what: str) -> tuple[s
     """A list of distinct names, each one of ``allowed``."""
     if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
         raise ConfigError(f"{where} = {value!r:.60}: expected a list of strings")
-    for name in value:
-        if name not in allowed:
-            raise ConfigError(
-                f"{where}: unknown {what} {name!r:.60} (allowed: {', '.join(allowed)})"
-            )
+    _known(value, allowed, where, what)
     _once(value, where)
     return tuple(value)
+
+
+def _known(names: Any, allowed: Sequence[str], where: str, what: str, of: str = "") -> None:
+    """Every one of ``names`` is one of ``allowed`` (listed after ``of`` in the message)."""
+    for name in names:
+        if name not in allowed:
+            listed = ", ".join(allowed) or "none"
+            raise ConfigError(f"{where}: unknown {what} {name!r:.60} (allowed: {of}{listed})")
 
 
 def _once(value: list[str], where: str) -> None:
@@ -248,10 +252,7 @@ def _box(
     """An ``[uncertainty.*]`` table: ``[low, high]`` per name of ``values``, each
     containing that value (an identified interval contains its estimate); ``of``:
     where the names come from, for the message."""
-    names = ", ".join(values) or "none"
-    for name in table if isinstance(table, dict) else ():
-        if name not in values:
-            raise ConfigError(f"{where}: unknown {what} {name!r:.60} (allowed: {of}{names})")
+    _known(table if isinstance(table, dict) else (), list(values), where, what, of)
     out = _pairs(table, where)
     for name, (lo, hi) in out.items():
         if not lo <= values[name] <= hi:
@@ -324,11 +325,8 @@ def load_vehicle(path: str | Path) -> VehicleModel:
     if not isinstance(normalised, dict) or not all(_is_real(v) for v in normalised.values()):
         raise ConfigError(f"{p}: normalised: expected numbers")
     hull = [n for n in PARAMETERS if n not in SERVO]
+    _known(normalised, hull, f"{p}: normalised", "parameter")
     for name, value in normalised.items():
-        if name not in hull:
-            raise ConfigError(
-                f"{p}: normalised: unknown parameter {name!r:.60} (allowed: {', '.join(hull)})"
-            )
         if not math.isfinite(value):
             raise ConfigError(f"{p}: normalised.{name} = {value!r}: expected a finite number")
     unc_speed = _pairs({"speed_range": unc["speed_range"]}, f"{p}: uncertainty")["speed_range"]
