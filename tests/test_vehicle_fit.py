@@ -38,7 +38,7 @@ def slow_vehicle_config(tmp_path: Path, rudder: float = 0.4) -> Config:
 @pytest.fixture(scope="module")
 def slow(tmp_path_factory: pytest.TempPathFactory) -> tuple[Config, VehicleFit]:
     cfg = slow_vehicle_config(tmp_path_factory.mktemp("vehicle"))
-    return cfg, fit_to_vehicle(cfg, FitSettings(basis="nominal"))
+    return cfg, fit_to_vehicle(cfg, FitSettings(basis="nominal", hold_share=1.0))
 
 
 def test_a_slow_vehicle_gets_a_slow_reference_and_long_enough_runs(
@@ -84,7 +84,12 @@ def test_a_vehicle_whose_rudder_only_holds_cannot_be_fitted() -> None:
         ),
     )
     with pytest.raises(InfeasibleError, match=r"^cannot fit scenarios to the vehicle: holding"):
-        fit_to_vehicle(cfg)
+        fit_to_vehicle(cfg, FitSettings(hold_share=1.0))
+    fit = fit_to_vehicle(cfg)  # the default: the disturbance scaled to what the rudder holds
+    assert fit.basis is None and fit.disturbance_factor < 1.0, "no ensemble: the nominal plant"
+    assert fit.holding.peak == pytest.approx(0.8 * math.radians(15.0), rel=1e-12)
+    assert fit.config.disturbance.amplitude == 0.8 * fit.disturbance_factor
+    assert "the disturbance scaled by x" in fit.summary()
 
 
 def test_the_reference_fits_the_slowest_plant_of_the_box(tmp_path: Path) -> None:
@@ -117,15 +122,44 @@ def test_a_box_whose_slowest_plant_cannot_hold_is_refused_with_the_way_out(
     slow: tuple[Config, VehicleFit],
 ) -> None:
     cfg, _ = slow  # rudder x0.5 at 1 m/s under twice the disturbance: 100 deg and more
+    keep = FitSettings(hold_share=1.0)
     with pytest.raises(InfeasibleError, match=r"on the box's slowest plant \(1 m/s, rudder x0.5"):
-        fit_to_vehicle(cfg)
+        fit_to_vehicle(cfg, keep)
     no_box = replace(cfg, robust=replace(cfg.robust, members=0))
     assert fit_basis(no_box) == "nominal" and fit_to_vehicle(no_box).basis is None
+
+
+def test_the_disturbance_is_cut_to_what_the_slowest_plant_holds(
+    slow: tuple[Config, VehicleFit],
+) -> None:
+    """The default ``hold_share = 0.8``: the top of the box's disturbance range comes
+    down until holding on the slowest corner takes 80 % of its rudder, and says so."""
+    cfg, _ = slow
+    fit = fit_to_vehicle(cfg)
+    corner = fit.basis
+    assert corner is not None and (corner.speed, corner.rudder_scale) == (1.0, 0.5)
+    lo, hi = fit.config.uncertainty.disturbance_scale
+    assert lo == 0.0 and hi < 2.0 and hi == pytest.approx(2.0 * fit.disturbance_factor, rel=1e-12)
+    held = holding(corner.model, fit.config.disturbance, hi)
+    assert held.peak == pytest.approx(0.8 * corner.model.delta_max, rel=1e-12)
+    assert fit.config.disturbance == cfg.disturbance, "the box's factor moves, not [disturbance]"
+    assert f"disturbance_scale cut to [0, {hi:.3g}]" in fit.summary()
+    assert fit.to_dict()["disturbance_factor"] == fit.disturbance_factor
+    nominal = fit_to_vehicle(cfg, FitSettings(basis="nominal"))  # 12.2 deg held of 15
+    f, d = nominal.disturbance_factor, nominal.config.disturbance
+    assert f < 1.0 and d.bias == f * cfg.disturbance.bias
+    assert d.amplitude == f * cfg.disturbance.amplitude
+    assert nominal.holding.peak == pytest.approx(0.8 * math.radians(15.0), rel=1e-12)
+    assert nominal.config.uncertainty == cfg.uncertainty, "the nominal basis leaves the box"
+    roomy = fit_to_vehicle(cfg, FitSettings(hold_share=0.9))
+    assert roomy.config.uncertainty.disturbance_scale[1] == pytest.approx(hi * 0.9 / 0.8)
 
 
 def test_bad_fit_settings_are_one_line() -> None:
     with pytest.raises(toolbox.errors.ConfigError, match=r"simulation.fit.authority = 0.0"):
         FitSettings(authority=0.0)
+    with pytest.raises(toolbox.errors.ConfigError, match=r"simulation.fit.hold_share = 1.5"):
+        FitSettings(hold_share=1.5)
     with pytest.raises(toolbox.errors.ConfigError, match=r"simulation.fit.basis = 'worst'"):
         FitSettings(basis="worst")
     assert math.isinf(toolbox.Config().simulation.prefilter.rate_max_deg_s)

@@ -61,6 +61,7 @@ KEYS: tuple[Key, ...] = (
     K("simulation.prefilter", "rate_max_deg_s, accel_max_deg_s2", "deg/s, deg/s^2", "> 0 (inf = off)", "the reference's turn-rate and turn-acceleration limits: Fossen's reference model with saturation (`docs/validation.md`, \"Scenarios that fit the vehicle\")"),
     K("simulation.fit", "authority, margin_s, round_s", "-, s, s", "(0, 1]; >= 0; > 0", "how `--vehicle` fits the reference model's limits and the scenario durations to the vehicle (`docs/validation.md`, \"Scenarios that fit the vehicle\")"),
     K("simulation.fit", "basis", "-", "auto, box, nominal", "the plant the reference's turn limits come from: the slowest corner of `[uncertainty]` (`box`; `auto`: when `[robust] members > 0`) or the nominal plant"),
+    K("simulation.fit", "hold_share", "-", "(0, 1]", "largest share of the rudder that holding the heading on that plant may take; a larger disturbance (the top of the box's `disturbance_scale`, or `[disturbance]` with the nominal plant) is scaled down to it; 1 = kept (one it cannot hold is refused)"),
     K("metrics", "settle_fraction, settle_floor_deg", "-, deg", "(0, 1), >= 0", "settling band: a share of the step, at least the floor"),
     K("metrics", "final_window, steady_window", "s", "(0, 3600], a scenario's range", "final error, steady max error; a window longer than a scenario takes all of it"),
     K("metrics", "hf_cutoff_hz", "Hz", "finite, > 0", "chattering energy above this frequency"),

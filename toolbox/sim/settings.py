@@ -28,13 +28,21 @@ class FitSettings:
     lowest speed and weakest rudder, under its largest disturbance, so that every
     plant a design is tuned and certified on can follow the reference),
     ``"nominal"`` (the nominal plant alone) or ``"auto"`` (``box`` when the tuning
-    works on an ensemble of the box, ``[robust] members > 0``, else ``nominal``).
+    works on an ensemble of the box, ``[robust] members > 0``, else ``nominal``);
+    ``hold_share``: the largest share of the rudder's position limit that holding
+    the heading on the basis plant may take, in (0, 1]: a larger disturbance (the
+    top of the box's ``disturbance_scale``, or the nominal ``[disturbance]`` with
+    the ``nominal`` basis) is scaled down until holding takes that share (1: the
+    disturbance is kept, and one the basis plant cannot hold is refused). The
+    default 0.8 is what the engineering box asks of the toolbox's REMUS 100 at its
+    slowest corner (11.9 of 15 deg at 1 m/s, rudder x0.5, disturbance x2).
     """
 
     authority: float = 0.7
     margin_s: float = 5.0
     round_s: float = 5.0
     basis: str = "auto"
+    hold_share: float = 0.8
 
     def __post_init__(self) -> None:
         require(
@@ -43,6 +51,9 @@ class FitSettings:
         require(self.margin_s >= 0.0, "simulation.fit.margin_s", self.margin_s, ">= 0 s")
         require(self.round_s > 0.0, "simulation.fit.round_s", self.round_s, "> 0 s")
         require(self.basis in FIT_BASES, "simulation.fit.basis", self.basis, " or ".join(FIT_BASES))
+        require(
+            0.0 < self.hold_share <= 1.0, "simulation.fit.hold_share", self.hold_share, "0 < x <= 1"
+        )
 
 
 @dataclass(frozen=True)

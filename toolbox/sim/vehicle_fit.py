@@ -14,6 +14,10 @@ config (a built-in model or an identified vehicle) and returns the config with
   ``[uncertainty]`` box (:func:`slowest_plant`: its lowest speed and weakest
   rudder, holding against its largest disturbance): a reference the slowest plant
   of the box cannot follow makes every design fail there, whatever its gains;
+- a **disturbance the vehicle can hold**: where holding the heading on the basis
+  plant takes more than ``hold_share`` of the rudder, the disturbance it holds
+  against (the top of the box's ``disturbance_scale``, or the nominal
+  ``[disturbance]``) is scaled down until it takes that share;
 - every scenario long enough for its step: the limited reference's arrival in
   the settling band, plus ``margin_s`` to settle, plus the metrics' steady window,
   rounded up to a multiple of ``round_s`` (never shorter than configured; a
@@ -60,6 +64,8 @@ class VehicleFit:
         Per configured scenario: its fitted name, configured and fitted duration, s.
     basis : BasisPlant or None
         The slowest corner of the box the limits come from (``None``: the nominal plant).
+    disturbance_factor : float
+        Factor the disturbance the basis plant holds against was scaled by (1: kept).
     """
 
     config: Config
@@ -67,6 +73,7 @@ class VehicleFit:
     turn: TurnCapability
     durations: dict[str, tuple[str, float, float]]
     basis: BasisPlant | None = None
+    disturbance_factor: float = 1.0
 
     def summary(self, vehicle: str = "the vehicle") -> str:
         """One line: what the reference may ask and which scenarios grew."""
@@ -83,8 +90,18 @@ class VehicleFit:
             f"{d['turn_rate_deg_s']:.3g} deg/s, {d['turn_accel_deg_s2']:.3g} deg/s^2 ({where} turn "
             f"with {d['manoeuvring_rudder_deg']:.3g} deg of rudder, "
             f"{d['holding_rudder_deg']:.3g} deg held against the disturbance); "
-            f"{', '.join(grown) or 'no scenario longer'}"
+            f"{self._scaled()}{', '.join(grown) or 'no scenario longer'}"
         )
+
+    def _scaled(self) -> str:
+        """What the disturbance cap did, for :meth:`summary` ('' when nothing)."""
+        f = self.disturbance_factor
+        if f == 1.0:
+            return ""
+        if self.basis is None:
+            return f"the disturbance scaled by x{f:.3g} (the vehicle holds no more); "
+        lo, hi = self.config.uncertainty.disturbance_scale
+        return f"the box's disturbance_scale cut to [{lo:.3g}, {hi:.3g}] (x{f:.3g}); "
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values (deg, s) for reports and ``--json``."""
@@ -92,6 +109,7 @@ class VehicleFit:
         return {
             "basis": "nominal" if corner is None else "box",
             "basis_plant": None if corner is None else corner.to_dict(),
+            "disturbance_factor": self.disturbance_factor,
             "manoeuvring_rudder_deg": math.degrees(self.turn.delta),
             "holding_rudder_deg": math.degrees(self.holding.peak),
             "turn_rate_deg_s": math.degrees(self.turn.turn_rate),
@@ -113,8 +131,9 @@ def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleF
         The nominal plant's rudder turns it the wrong way (``C3 <= 0``): bad input,
         refused before anything is fitted.
     InfeasibleError
-        Holding the heading takes the whole rudder (nothing is left to turn with),
-        or the vehicle does not turn at the manoeuvring rudder.
+        Holding the heading takes the whole rudder (nothing is left to turn with;
+        ``hold_share = 1`` only), or the vehicle does not turn at the manoeuvring
+        rudder.
     """
     SwayYawModel.from_settings(cfg.plant).check_rudder_sign()
     settings = settings or cfg.simulation.fit
@@ -124,6 +143,12 @@ def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleF
     else:
         model, scale = corner.model, corner.disturbance_scale
     hold = holding(model, cfg.disturbance, scale)
+    factor = 1.0
+    if settings.hold_share < 1.0 and hold.peak > settings.hold_share * model.delta_max:
+        factor = settings.hold_share * model.delta_max / hold.peak
+        cfg, corner = _scale_disturbance(cfg, corner, factor)
+        scale = scale if corner is None else corner.disturbance_scale
+        hold = holding(model, cfg.disturbance, scale)
     spare = model.delta_max - hold.peak
     if spare <= 0.0:
         peak, limit = math.degrees(hold.peak), math.degrees(model.delta_max)
@@ -153,7 +178,23 @@ def fit_to_vehicle(cfg: Config, settings: FitSettings | None = None) -> VehicleF
     custom.update({sc.name: sc for sc in fitted})  # a custom one in place, a built-in renamed
     names = tuple(durations[n][0] for n in sim.scenarios)
     sim = replace(sim, custom=tuple(custom.values()), scenarios=names)
-    return VehicleFit(replace(cfg, simulation=sim), hold, turn, durations, corner)
+    return VehicleFit(replace(cfg, simulation=sim), hold, turn, durations, corner, factor)
+
+
+def _scale_disturbance(
+    cfg: Config, corner: BasisPlant | None, factor: float
+) -> tuple[Config, BasisPlant | None]:
+    """``cfg`` (and the basis plant) with the disturbance the basis plant holds
+    against scaled by ``factor`` (< 1): the top of the box's ``disturbance_scale``
+    (its bottom only where it would lie above it), or the nominal ``[disturbance]``."""
+    if corner is None:
+        d = cfg.disturbance
+        dist = replace(d, bias=factor * d.bias, amplitude=factor * d.amplitude)
+        return replace(cfg, disturbance=dist), None
+    lo, hi = cfg.uncertainty.disturbance_scale
+    top = factor * hi
+    unc = replace(cfg.uncertainty, disturbance_scale=(min(lo, top), top))
+    return replace(cfg, uncertainty=unc), replace(corner, disturbance_scale=top)
 
 
 @dataclass(frozen=True)
