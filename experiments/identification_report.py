@@ -158,15 +158,18 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
         oracle = linear_oracle(trials, runs, truth, est.names)
         for n, v, sd in zip(est.names, est.values, est.sd, strict=True):
             lo, hi = est.interval(n)
-            flagged = any(w.startswith(f"{n} is not") for w in est.warnings())
+            w_lo, w_hi = est.wald_interval(n)
             rows.append({"seed": seed, "name": n, "estimate": float(v), "sd": float(sd),
-                         "truth": truth[n], "covered": bool(lo <= truth[n] <= hi),
-                         "flagged": flagged, "oracle_z": oracle[n],
+                         "truth": truth[n], "interval": [lo, hi],
+                         "covered": bool(lo <= truth[n] <= hi),
+                         "wald_covered": bool(w_lo <= truth[n] <= w_hi),
+                         "flagged": n in est.undetermined(), "oracle_z": oracle[n],
                          "oracle_covered": abs(oracle[n]) <= est.z})  # fmt: skip
         last = rows[-len(est.names) :]
         print(
             f"seed {seed}: {sum(r['covered'] for r in last)}/{len(est.names)} "
-            f"(perfect: {sum(r['oracle_covered'] for r in last)})",
+            f"(Wald: {sum(r['wald_covered'] for r in last)}, "
+            f"perfect: {sum(r['oracle_covered'] for r in last)}; {seconds[-1]:.1f} s)",
             flush=True,
         )
     identifiable = [r for r in rows if not r["flagged"]]
@@ -176,6 +179,7 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
         "trials": [f"{k} {a:g} deg at {u:g} m/s, {d:g} s" for k, a, u, d in specs],
         "coverage_all": float(np.mean([r["covered"] for r in rows])),
         "coverage_identifiable": float(np.mean([r["covered"] for r in identifiable])),
+        "wald_coverage_identifiable": float(np.mean([r["wald_covered"] for r in identifiable])),
         "oracle_coverage_all": float(np.mean([r["oracle_covered"] for r in rows])),
         "oracle_coverage_identifiable": float(np.mean([r["oracle_covered"] for r in identifiable])),
         "identifiable_count": len(identifiable),
@@ -238,7 +242,8 @@ def main() -> None:
     if args.part == "coverage":
         print(
             f"coverage {out['coverage_identifiable']:.3f} of {out['identifiable_count']} "
-            f"(a perfect interval's on these draws: {out['oracle_coverage_identifiable']:.3f}); "
+            f"(Wald {out['wald_coverage_identifiable']:.3f}; a perfect interval's on these "
+            f"draws: {out['oracle_coverage_identifiable']:.3f}); "
             f"all {out['coverage_all']:.3f}, perfect {out['oracle_coverage_all']:.3f}"
         )
     else:

@@ -50,16 +50,20 @@ def truth_trials(seed: int, specs: tuple[tuple[str, float, float, float], ...]) 
     return out
 
 
+#: Wald intervals where a test checks the estimates, not the intervals (about 7 times
+#: faster than the default profile-likelihood ones).
 TRUTH_SETTINGS = IdentificationSettings(
-    structures=("prestero",), hold="start", rate_limit="off", speed_window=math.inf
-)
+    structures=("prestero",), hold="start", rate_limit="off", speed_window=math.inf,
+    intervals="wald",
+)  # fmt: skip
+PROFILE_SETTINGS = replace(TRUTH_SETTINGS, intervals="profile")
 TRUTH = normalised_from_coefficients(STABLE) | {"T_delta": 0.1}
 
 
 def coverage(seeds: range, specs: tuple[tuple[str, float, float, float], ...]) -> float:
     hits = []
     for seed in seeds:
-        est = identify(truth_trials(seed, specs), TRUTH_SETTINGS).estimates
+        est = identify(truth_trials(seed, specs), PROFILE_SETTINGS).estimates
         hits += [est.interval(n)[0] <= TRUTH[n] <= est.interval(n)[1] for n in est.names]
     return float(np.mean(hits))
 
@@ -102,6 +106,24 @@ def oracle_coverage(seed: int, specs: tuple[tuple[str, float, float, float], ...
         data, free, TRUTH | {"rate_max": 1e6}, sigma, TRUTH_SETTINGS.fitted, x0
     )
     return float(np.mean(np.abs(step / sd) <= 1.96))
+
+
+def test_profile_intervals_cover_where_the_linearisation_does_not() -> None:
+    """Seed 6 of the four short trials: four of the sway terms' Wald intervals miss the
+    truth (``yUv`` 3.0 sd away where the linearised problem puts it 1.6 sd away: the cost
+    is far from quadratic there); the profile-likelihood intervals follow the cost and
+    miss only two of them."""
+    est = identify(truth_trials(6, FULL), PROFILE_SETTINGS).estimates
+    assert est.method == "profile"
+    wald = [
+        n for n in est.names if not est.wald_interval(n)[0] <= TRUTH[n] <= est.wald_interval(n)[1]
+    ]
+    profile = [n for n in est.names if not est.interval(n)[0] <= TRUTH[n] <= est.interval(n)[1]]
+    assert len(wald) >= 4 and {"yUv", "yUr"} <= set(wald), wald
+    assert set(profile) < set(wald), (profile, wald)
+    for n, v in zip(est.names, est.values, strict=True):
+        lo, hi = est.interval(n)
+        assert lo < v < hi
 
 
 @pytest.mark.slow
@@ -302,7 +324,7 @@ def test_shared_trials_acceptance() -> None:
     names = sorted(p.name for p in SHARED.iterdir() if p.is_dir())
     fit = [SHARED / n for n in names if "zigzag" in n or "turn" in n]
     test = [SHARED / n for n in names if not ("zigzag" in n or "turn" in n)]
-    res = identify(load_trials(fit))
+    res = identify(load_trials(fit), IdentificationSettings(intervals="wald"))  # the fits
     vehicle = VehicleModel(
         to_coefficients(res.values, MassProperties(), "shared", ""), res.values["T_delta"],
         res.servo.rate_max, res.delta_max, res.speed_range,

@@ -64,6 +64,8 @@ class Fit:
         Replays made.
     status : str
         The optimiser's message.
+    offsets : ndarray, shape (T,) or (0,)
+        Fitted speed offsets of the trials, m/s (none without ``speed_sd``).
     """
 
     names: tuple[str, ...]
@@ -75,6 +77,7 @@ class Fit:
     residuals: list[Array]
     nfev: int
     status: str
+    offsets: Array = field(default_factory=lambda: np.zeros(0))
 
     @property
     def vector(self) -> Array:
@@ -142,7 +145,8 @@ class _Problem:
         d = self.data[t]
         n = d.outputs.shape[0]
         model = np.vstack([x0, X[: n - 1]])
-        r = (model - d.outputs) / self.sigma
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverged replay: flat() caps it
+            r = (model - d.outputs) / self.sigma
         r[:, ~self.mask[t]] = np.nan
         return r
 
@@ -207,6 +211,7 @@ def output_error_fit(
     stride: int = 1,
     fit_initial_state: bool = False,
     speed_sd: Sequence[float] | None = None,
+    offset_start: Array | None = None,
 ) -> Fit:
     """Fit the ``free`` parameters (names of :data:`PARAMETERS`) to ``data``.
 
@@ -235,6 +240,8 @@ def output_error_fit(
         ``N`` noisy samples). Each trial's speed offset ``b`` is then a nuisance
         parameter with the residual ``b / speed_sd`` (errors in variables: the
         input's own error enters the covariance). Default: the speed is exact.
+    offset_start : ndarray, shape (T,), optional
+        Start values of the speed offsets (default 0; with ``speed_sd`` only).
     """
     data = tuple(data)
     batch = Batch.of([d.inputs for d in data])
@@ -253,7 +260,11 @@ def output_error_fit(
         [
             problem.base[list(free_idx)],
             *(x0[t, list(i)] for t, i in enumerate(x0_free)),
-            np.zeros(0 if weight is None else len(data)),
+            np.zeros(0)
+            if weight is None
+            else np.zeros(len(data))
+            if offset_start is None
+            else np.asarray(offset_start, float),
         ]
     )
     lo, hi = np.full(z0.size, -np.inf), np.full(z0.size, np.inf)
@@ -279,6 +290,7 @@ def output_error_fit(
         residuals=res,
         nfev=int(sol.nfev),
         status=str(sol.message),
+        offsets=problem.offsets(sol.x).copy(),
     )
 
 

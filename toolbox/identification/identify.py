@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -31,17 +31,19 @@ from toolbox.errors import ConfigError
 from toolbox.identification.data import TrialData, noise_sigma, prepare, speed_sd
 from toolbox.identification.family import NO_RATE_LIMIT, STRUCTURES, Structure
 from toolbox.identification.fit import (
+    SERVO_BOUNDS,
     Fit,
     held_out_cost,
     output_error_fit,
     replay_cost,
     staged_fit,
 )
+from toolbox.identification.profile import profile_intervals
 from toolbox.identification.replay import replay, trial_fits
 from toolbox.identification.result import IdentificationResult, ServoReport
 from toolbox.identification.settings import SIGNAL_INDEX, IdentificationSettings
 from toolbox.identification.start import hull_start, servo_start
-from toolbox.identification.stats import estimates, ljung_box
+from toolbox.identification.stats import Estimates, estimates, ljung_box
 from toolbox.trials.trial import Trial, check_trials
 
 #: Smallest servo position limit assumed when none is given, rad.
@@ -188,6 +190,29 @@ def _servo(
     return None, ServoReport(given, False, peak, why, gain)
 
 
+def _profile(
+    data: Sequence[TrialData],
+    fit: Fit,
+    est: Estimates,
+    sigma: np.ndarray,
+    s: IdentificationSettings,
+    speed: list[float] | None,
+) -> tuple[Estimates, int]:
+    """``est`` with the profile-likelihood intervals of the final fit (:mod:`.profile`):
+    each refit is the final fit's problem with one parameter held."""
+
+    def refit(name: str, value: float, start: Mapping[str, float], offsets: np.ndarray) -> Fit:
+        free = tuple(n for n in fit.names if n != name)
+        return output_error_fit(
+            data, free, dict(start) | {name: value}, sigma, s.fitted, x0_start=fit.x0,
+            max_nfev=s.max_nfev, stride=s.final_stride, fit_initial_state=s.fit_initial_state,
+            speed_sd=speed, offset_start=offsets if speed is not None else None,
+        )  # fmt: skip
+
+    ends, refits = profile_intervals(fit, est, refit, SERVO_BOUNDS)
+    return replace(est, ends=ends), refits
+
+
 #: The settings' ``[noise]`` key of each state signal (v, r, psi, delta).
 NOISE_KEYS = ("v_m_s", "r_deg_s", "psi_deg", "delta_deg")
 
@@ -282,6 +307,9 @@ def _identify(
     est = estimates(
         fit.names, np.array([fit.values[n] for n in fit.names]), fit.jacobian, fit.cost, s.level
     )
+    refits = 0
+    if s.intervals == "profile":
+        est, refits = _profile(data, fit, est, sigma, s, speed)
     residuals = {
         d.name: {
             name: ljung_box(res[:, i], s.lags)
@@ -312,6 +340,7 @@ def _identify(
         timings={
             "selection_s": t_fit - t_sel,
             "fit_s": time.perf_counter() - t_fit,
+            "interval_refits": refits,
             "total_s": time.perf_counter() - t_start,
         },
     )

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 from toolbox.config_io import from_dict, read_toml, require, require_fields
 from toolbox.identification.family import STRUCTURES, MassProperties
 
+#: How the intervals are computed (:mod:`~toolbox.identification.profile`, :mod:`.stats`).
+INTERVALS = ("profile", "wald")
 #: Signals a fit may use, with their state index.
 SIGNAL_INDEX = {"v": 0, "r": 1, "psi": 2, "delta": 3}
 
@@ -102,6 +104,12 @@ class IdentificationSettings:
         Ignored for other windows.
     level : float
         Coverage of the reported intervals (and of the ``[uncertainty]`` box).
+    intervals : str
+        ``profile``: profile-likelihood intervals (the cost re-minimised over the
+        other parameters along each one, :mod:`~toolbox.identification.profile`;
+        about 12 refits per parameter); ``wald``: ``theta +- z sd`` from the
+        covariance alone (linearised; too narrow where the model is far from
+        linear in a weakly determined group of parameters).
     lags : int
         Lags of the residual autocorrelation check.
     delta_max_deg : float
@@ -129,6 +137,7 @@ class IdentificationSettings:
     fit_initial_state: bool = True
     speed_offset: bool = True
     level: float = 0.95
+    intervals: str = "profile"
     lags: int = 20
     delta_max_deg: float = 0.0
     rate_limit: str = "test"
@@ -171,6 +180,7 @@ class IdentificationSettings:
             "positive window lengths, s",
         )
         require(0.5 <= self.level < 1.0, "level", self.level, "0.5 <= level < 1")
+        require(self.intervals in INTERVALS, "intervals", self.intervals, ", ".join(INTERVALS))
         require(1 <= self.lags <= 1000, "lags", self.lags, "1 to 1000")
         require(0.0 <= self.delta_max_deg <= 45.0, "delta_max_deg", self.delta_max_deg, "0 to 45")
         require(self.rate_limit in ("test", "off"), "rate_limit", self.rate_limit, "test, off")

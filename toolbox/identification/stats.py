@@ -2,12 +2,16 @@
 
 * **Covariance.** ``C = s^2 (J^T J)^+`` at the optimum (``J`` the Jacobian of the
   normalised residuals, ``s^2 = cost / (samples - parameters)``), from the SVD
-  of ``J``; 95 % intervals ``theta +- 1.96 sqrt(C_ii)`` (normal approximation).
-* **Identifiability warnings.** A parameter whose interval is wider than its
-  estimate (``|theta| < 1.96 sd``: the data cannot tell it from 0), a pair whose
+  of ``J``; 95 % Wald intervals ``theta +- 1.96 sqrt(C_ii)`` (normal
+  approximation), or the profile-likelihood intervals of :mod:`.profile` when
+  given (``ends``).
+* **Identifiability warnings.** A parameter the data do not determine (no
+  finite sd: the Jacobian has no information along it), a pair whose
   correlation exceeds ``0.95`` in magnitude, and a direction of the parameter
   space along which the data carry almost no information (the condition
-  number of the column-scaled ``J`` above ``1e6``).
+  number of the column-scaled ``J`` above ``1e6``). Beside them, not a warning
+  about the data: a term whose interval includes 0 (the data cannot tell it
+  from 0, so the structure may not need it).
 * **Residual checks.** Per trial and signal, the autocorrelation of the
   residuals at lags 1..``lags`` and the Ljung-Box statistic
   ``Q = N (N + 2) sum rho_k^2 / (N - k)`` with its chi-square p-value: white
@@ -46,6 +50,8 @@ class Estimates:
         Coverage of :meth:`interval` (e.g. 0.95).
     condition : float
         Condition number of the column-scaled Jacobian.
+    ends : ndarray, shape (n, 2), optional
+        Profile-likelihood interval ends (:mod:`.profile`); ``None``: Wald intervals.
     residual_variance : float
         ``s^2``.
     """
@@ -58,6 +64,12 @@ class Estimates:
     level: float
     condition: float
     residual_variance: float
+    ends: Array | None = None
+
+    @property
+    def method(self) -> str:
+        """``profile`` or ``wald``: what :meth:`interval` returns."""
+        return "wald" if self.ends is None else "profile"
 
     @property
     def z(self) -> float:
@@ -65,20 +77,39 @@ class Estimates:
         return float(norm.ppf(0.5 + 0.5 * self.level))
 
     def interval(self, name: str) -> tuple[float, float]:
-        """The ``level`` interval of one parameter."""
+        """The ``level`` interval of one parameter (profile-likelihood when given)."""
+        if self.ends is None:
+            return self.wald_interval(name)
+        i = self.names.index(name)
+        return float(self.ends[i, 0]), float(self.ends[i, 1])
+
+    def wald_interval(self, name: str) -> tuple[float, float]:
+        """``theta +- z sd`` of one parameter."""
         i = self.names.index(name)
         h = self.z * self.sd[i]
         return float(self.values[i] - h), float(self.values[i] + h)
 
+    def undetermined(self) -> tuple[str, ...]:
+        """Parameters the data carry no information on (no finite, positive sd)."""
+        return tuple(
+            n for n, s in zip(self.names, self.sd, strict=True) if not (math.isfinite(s) and s > 0)
+        )
+
+    def includes_zero(self) -> tuple[str, ...]:
+        """Parameters whose interval includes 0 (the data cannot tell the term from 0)."""
+        out = []
+        for n in self.names:
+            lo, hi = self.interval(n)
+            if lo <= 0.0 <= hi:
+                out.append(n)
+        return tuple(out)
+
     def warnings(self) -> list[str]:
         """Plain-sentence identifiability warnings (empty when none)."""
-        out = []
-        for i, n in enumerate(self.names):
-            if not math.isfinite(self.sd[i]) or abs(self.values[i]) < self.z * self.sd[i]:
-                out.append(
-                    f"{n} is not determined by the data: its {100 * self.level:.0f} % interval "
-                    f"{self.interval(n)[0]:.4g} .. {self.interval(n)[1]:.4g} includes 0"
-                )
+        out = [
+            f"{n} is not determined by the data: they carry no information on it"
+            for n in self.undetermined()
+        ]
         n_names = len(self.names)
         for i in range(n_names):
             for j in range(i + 1, n_names):
@@ -99,11 +130,13 @@ class Estimates:
         """Estimates, intervals, sd, correlation matrix, warnings."""
         return {
             "level": self.level,
+            "interval_method": self.method,
             "parameters": {
                 n: {
                     "value": float(v),
                     "sd": float(s),
                     "interval": list(self.interval(n)),
+                    "wald_interval": list(self.wald_interval(n)),
                 }
                 for n, v, s in zip(self.names, self.values, self.sd, strict=True)
             },
@@ -114,6 +147,7 @@ class Estimates:
             "condition_number": self.condition,
             "residual_variance": self.residual_variance,
             "warnings": self.warnings(),
+            "includes_zero": list(self.includes_zero()),
         }
 
 

@@ -98,10 +98,12 @@ class VehicleFit:
         f = self.disturbance_factor
         if f == 1.0:
             return ""
+        share = "[simulation.fit] hold_share of the rudder"
         if self.basis is None:
-            return f"the disturbance scaled by x{f:.3g} (the vehicle holds no more); "
+            return f"the disturbance scaled by x{f:.3g} (what {share} holds); "
         lo, hi = self.config.uncertainty.disturbance_scale
-        return f"the box's disturbance_scale cut to [{lo:.3g}, {hi:.3g}] (x{f:.3g}); "
+        cut = f"[{lo:.3g}, {hi:.3g}] (x{f:.3g}: what {share} holds)"
+        return f"the box's disturbance_scale cut to {cut}; "
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values (deg, s) for reports and ``--json``."""

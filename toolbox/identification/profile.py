@@ -1,0 +1,124 @@
+"""Profile-likelihood intervals: where the re-minimised cost rises by the chi-square quantile.
+
+For parameter ``i`` the profile cost ``P(theta_i)`` is the output-error cost
+minimised over every other free quantity (the other hull terms and servo, each
+trial's initial state and speed offset) with ``theta_i`` held. With white
+Gaussian noise the cost is ``-2 log L`` up to constants, so
+``(P(theta_i) - C_min) / s^2`` is asymptotically chi-square with one degree of
+freedom and the ``level`` interval is
+
+    { theta_i : P(theta_i) - C_min <= chi2_1(level) s^2 }
+
+(``s^2`` the residual variance, as in the Wald covariance of :mod:`.stats`). For
+a model linear in its parameters it is exactly the Wald interval
+``theta +- z sd``; where the model is not (a weakly determined, strongly
+correlated group, such as the sway terms on short trials) it follows the cost's
+real shape, wider on the side where the cost rises slowly.
+
+Each end is a secant search on the signed root
+``rho(t) = sqrt((P(theta_hat + t) - C_min) / s^2)``, which is ``|t| / sd`` for a
+linear model: it starts at the Wald end, each step is one refit warm-started
+along the linearised profile trace (the other parameters' regression on
+``theta_i``), and it stops when ``rho`` is within :data:`TOLERANCE` of ``z``
+(1 % of the half-width) or after :data:`MAX_REFITS` refits.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toolbox.identification.fit import Fit
+from toolbox.identification.stats import Estimates
+
+Array = NDArray[np.float64]
+#: A refit with one parameter held: ``(name, value, start values, speed offsets) -> Fit``.
+Refit = Callable[[str, float, Mapping[str, float], Array], Fit]
+#: Relative tolerance on the signed root at an end, and the most refits per end.
+TOLERANCE, MAX_REFITS = 0.01, 6
+
+
+def profile_intervals(
+    fit: Fit,
+    est: Estimates,
+    refit: Refit,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+) -> tuple[Array, int]:
+    """The ``est.level`` profile-likelihood interval of every parameter of ``est``.
+
+    Parameters
+    ----------
+    fit : Fit
+        The optimum (its cost, Jacobian and speed offsets).
+    est : Estimates
+        Its Wald estimates (values, sd, level, residual variance).
+    refit : callable
+        Re-minimises the cost with one parameter held (:data:`Refit`).
+    bounds : mapping, optional
+        Parameters' feasible ranges (an end reaching one stops there).
+
+    Returns
+    -------
+    ends : ndarray, shape (n, 2)
+        Lower and upper end per parameter, in ``est.names`` order.
+    refits : int
+        Refits made.
+    """
+    trace = _trace(fit.jacobian, len(est.names))
+    ends, count = np.empty((len(est.names), 2)), 0
+    for i, name in enumerate(est.names):
+        lo, hi = (bounds or {}).get(name, (-math.inf, math.inf))
+        for k, side in enumerate((-1.0, 1.0)):
+            room = (est.values[i] - lo) if side < 0 else (hi - est.values[i])
+            t, n = _end(fit, est, refit, trace[:, i], i, side, room)
+            ends[i, k] = est.values[i] + side * t
+            count += n
+    return ends, count
+
+
+def _trace(jacobian: Array, n: int) -> Array:
+    """Per parameter column ``i < n``, the linearised move of every column of the
+    Jacobian per unit move of parameter ``i`` on its profile: ``C[:, i] / C[i, i]``."""
+    cov = np.linalg.pinv(jacobian.T @ jacobian)
+    diag = np.diag(cov)[:n]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = cov[:, :n] / diag
+    out[~np.isfinite(out)] = 0.0
+    return out
+
+
+def _end(
+    fit: Fit, est: Estimates, refit: Refit, trace: Array, i: int, side: float, room: float
+) -> tuple[float, int]:
+    """Distance from the estimate to one end of the interval, and the refits made."""
+    z, sd = est.z, float(est.sd[i])
+    if not (math.isfinite(sd) and sd > 0.0):  # no information: the Wald end, as reported
+        return z * sd, 0
+    room = 0.999 * room
+    t_prev, r_prev, t = 0.0, 0.0, min(z * sd, room)
+    for n in range(1, MAX_REFITS + 1):
+        r = _signed_root(fit, est, refit, trace, i, side * t)
+        if abs(r - z) <= TOLERANCE * z or (r < z and t >= room):
+            return t, n
+        slope = (r - r_prev) / (t - t_prev)
+        step = (z - r) / slope if slope > 0.0 else t
+        t_prev, r_prev = t, r
+        t = min(float(np.clip(t + step, 0.25 * t, 4.0 * t)), room)
+    return t, MAX_REFITS
+
+
+def _signed_root(
+    fit: Fit, est: Estimates, refit: Refit, trace: Array, i: int, delta: float
+) -> float:
+    """``sqrt((P(theta_i + delta) - C_min) / s^2)`` (0 where the refit found a lower cost)."""
+    start = dict(fit.values)
+    for j, name in enumerate(est.names):
+        start[name] = float(est.values[j] + trace[j] * delta)
+    b = fit.offsets.size
+    offsets = fit.offsets + (trace[trace.size - b :] * delta if b else 0.0)
+    got = refit(est.names[i], float(est.values[i] + delta), start, offsets)
+    rise = (got.cost - fit.cost) / est.residual_variance
+    return math.sqrt(max(rise, 0.0))
