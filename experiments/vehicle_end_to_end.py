@@ -7,8 +7,11 @@ each as the command a user types (a subprocess of ``python -m toolbox``, its
 1. ``sosmc identify`` on the zig-zags and turning circles (A01-A09) of the
    trials, ``--out VEHICLE.toml`` (skipped with ``--vehicle FILE``);
 2. ``sosmc tune --profile engineering --vehicle VEHICLE.toml --seed S --json``:
-   scenarios fitted to the vehicle, the design tuned over the box around it and
-   certified on fresh plants of that box;
+   scenarios fitted to the vehicle (the reference and durations to the box's
+   slowest plant, the disturbance to what that plant holds with ``hold_share``
+   of its rudder), the design tuned over the box around it and certified on
+   fresh plants of that box (``--disturbance-scale LO HI`` sets the box's
+   disturbance range instead, through ``--config``);
 3. ``sosmc validate --from-run <the tuning run> --plant PLANT --json`` at the
    design speed and at each ``--speeds`` value (``--speed``): the design on a
    plant the toolbox did not build (default: the independent 6-DOF REMUS
@@ -32,8 +35,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
-
-from toolbox.identification.vehicle import load_vehicle
 
 HERE = Path(__file__).resolve().parent
 SIX_DOF = HERE / "plants" / "remus100_6dof.py"
@@ -107,29 +108,34 @@ def capability(vehicle: Path, speeds: tuple[float, ...]) -> list[dict[str, Any]]
     return rows
 
 
-def box_config(args: argparse.Namespace, vehicle: Path, record: dict[str, Any]) -> Path:
-    """The run's ``[uncertainty]`` beside the vehicle's own box, as a file for ``--config``.
+def box_config(args: argparse.Namespace) -> list[str]:
+    """``--config BOX`` with ``--disturbance-scale`` (none without it).
 
     ``--vehicle`` sets the identified box (every identified coefficient in its 95 %
     interval, ``coefficient_box``; the rudder factor from ``Nuu_delta``'s; the
-    speed range of the trials); the disturbance the design must hold is not the
-    vehicle's to say: ``--disturbance-scale``.
+    speed range of the trials) and cuts the disturbance to what the box's slowest
+    plant holds (``[simulation.fit] hold_share``); ``--disturbance-scale`` states
+    the range instead.
     """
+    if args.disturbance_scale is None:
+        return []
     path = Path(args.workdir) / "box.toml"
-    scale = list(args.disturbance_scale)
-    path.write_text(f"[uncertainty]\ndisturbance_scale = {scale!r}\n")
-    v = load_vehicle(vehicle)
-    record["box"] = {"disturbance_scale": scale, "speed_range": list(v.speed_range)}
-    return path
+    path.write_text(f"[uncertainty]\ndisturbance_scale = {list(args.disturbance_scale)!r}\n")
+    return ["--config", str(path)]
 
 
 def tune(args: argparse.Namespace, vehicle: Path, record: dict[str, Any]) -> dict[str, Any]:
-    """``sosmc tune --profile engineering --config BOX --vehicle V --seed S --json``."""
-    argv = ["tune", "--profile", "engineering", "--vehicle", str(vehicle)]
-    argv += ["--config", str(box_config(args, vehicle, record))]
+    """``sosmc tune --profile engineering --vehicle V --seed S --json`` (and the box's
+    disturbance range as the run recorded it)."""
+    import tomllib
+
+    argv = ["tune", "--profile", "engineering", "--vehicle", str(vehicle), *box_config(args)]
     argv += ["--seed", str(args.seed), "--json", "--logs", args.logs]
     data, wall, cpu = run(argv)
     record["tune"] = {"wall_s": wall, "cpu_s": cpu, "result": data}
+    with open(Path(data["run_dir"]) / "config.toml", "rb") as f:
+        unc = tomllib.load(f)["uncertainty"]
+    record["box"] = {k: unc[k] for k in ("disturbance_scale", "speed_range", "rudder_scale")}
     return data
 
 
@@ -175,7 +181,7 @@ def report(record: dict[str, Any]) -> None:
     """The tables of docs/validation.md."""
     res = record["tune"]["result"]
     cert = res["certificate"]
-    print(f"design {res['best']}, J in sample {res['cost']:.4g} deg")
+    print(f"design {res['best']}, J in sample {res['cost']:.4g} deg; box {record.get('box')}")
     print(f"deployable {res['deployable']}: {res['deployable_reasons']}")
     if "certify" in record:
         other = record["certify"]["result"]
@@ -229,8 +235,8 @@ def main() -> None:
         help="validate also at these speeds (m/s)",
     )  # fmt: skip
     parser.add_argument(
-        "--disturbance-scale", type=float, nargs=2, default=(0.0, 1.0),
-        help="the box's factor on the disturbance (default 0 1: up to the nominal one)",
+        "--disturbance-scale", type=float, nargs=2,
+        help="the box's factor on the disturbance (default: what --vehicle's fit leaves)",
     )  # fmt: skip
     parser.add_argument("--certify-seed", type=int, help="certify the design again on this seed")
     parser.add_argument("--logs", default="logs", help="folder of the runs")

@@ -128,7 +128,7 @@ def test_profile_intervals_cover_where_the_linearisation_does_not() -> None:
 
 @pytest.mark.slow
 def test_intervals_cover_the_truth_over_noise_seeds() -> None:
-    """Five seeds (about 10 s of CPU): the intervals cover the truth nearly as often as a
+    """Five seeds (about 45 s of CPU): the profile intervals cover the truth nearly as often as a
     perfect interval does on the same noise draws (a few seeds' coverage is mostly luck:
     seed 3 alone puts ``nUr`` 4.1 sd from the truth in the linearised problem), and in at
     least 85 % of the cases. ``experiments/identification_report.py coverage`` runs ten

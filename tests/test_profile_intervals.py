@@ -93,3 +93,11 @@ def test_bound_stops_the_search() -> None:
     lo_b = est.values[1] - 0.5 * est.z * est.sd[1]
     ends, _ = profile_intervals(best, est, refit, {"b": (lo_b, np.inf)})
     assert lo_b * 1.0 <= ends[1][0] <= est.values[1] - 0.499 * est.z * est.sd[1]
+
+
+def test_an_unknown_interval_method_is_one_line() -> None:
+    from toolbox.errors import ConfigError
+    from toolbox.identification.settings import IdentificationSettings
+
+    with pytest.raises(ConfigError, match=r"intervals = 'bootstrap'.*profile, wald"):
+        IdentificationSettings(intervals="bootstrap")
