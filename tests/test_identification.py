@@ -108,6 +108,25 @@ def oracle_coverage(seed: int, specs: tuple[tuple[str, float, float, float], ...
     return float(np.mean(np.abs(step / sd) <= 1.96))
 
 
+def test_profile_intervals_follow_the_cost_where_it_is_not_quadratic() -> None:
+    """One short zig-zag fitted with a structure that lacks the plant's cross-flow terms
+    (about 2 s): the servo's cost is quadratic, so its profile interval is the Wald one;
+    the hull terms' are not, and their profile intervals are lopsided."""
+    res = identify(truth_trials(0, SHORT[:1]), replace(PROFILE_SETTINGS, structures=("linear",)))
+    est = res.estimates
+    assert est.method == "profile" and res.timings["interval_refits"] >= 2 * len(est.names)
+    np.testing.assert_allclose(est.interval("T_delta"), est.wald_interval("T_delta"), rtol=1e-3)
+    ratios = []
+    for i, n in enumerate(est.names):
+        (lo, hi), w_hi = est.interval(n), est.wald_interval(n)[1]
+        assert lo < est.values[i] < hi
+        ratios.append((hi - est.values[i]) / (w_hi - est.values[i]))
+    assert max(ratios) > 1.2 and min(ratios) < 0.85, ratios
+    row = res.to_dict()["estimates"]["parameters"]["yUv"]
+    assert row["interval"] != row["wald_interval"]
+
+
+@pytest.mark.slow
 def test_profile_intervals_cover_where_the_linearisation_does_not() -> None:
     """Seed 6 of the four short trials: four of the sway terms' Wald intervals miss the
     truth (``yUv`` 3.0 sd away where the linearised problem puts it 1.6 sd away: the cost

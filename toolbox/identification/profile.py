@@ -101,7 +101,7 @@ def _end(
     t_prev, r_prev, t = 0.0, 0.0, min(z * sd, room)
     for n in range(1, MAX_REFITS + 1):
         r = _signed_root(fit, est, refit, trace, i, side * t)
-        if abs(r - z) <= TOLERANCE * z or (r < z and t >= room):
+        if abs(r - z) <= TOLERANCE * z or (r < z and t >= room) or t == t_prev:
             return t, n
         slope = (r - r_prev) / (t - t_prev)
         step = (z - r) / slope if slope > 0.0 else t
