@@ -24,7 +24,7 @@ from toolbox.identification.identify import identify
 from toolbox.identification.result import IdentificationResult
 from toolbox.identification.settings import IdentificationSettings
 from toolbox.identification.vehicle import VehicleModel, apply_vehicle, load_vehicle
-from toolbox.plant.coefficients import ExtendedCoefficients, load_coefficients
+from toolbox.plant.coefficients import Coefficients, ExtendedCoefficients, load_coefficients
 from toolbox.plant.model import SwayYawModel, rhs
 from toolbox.plant.parameters import PlantParameters
 from toolbox.trials.manoeuvres import Manoeuvre, run_manoeuvre
@@ -38,12 +38,17 @@ REMUS = load_coefficients("remus100")
 STABLE = load_coefficients("nomoto_stable")
 
 
-def truth_trials(seed: int, specs: tuple[tuple[str, float, float, float], ...]) -> list[Trial]:
-    """Noisy manoeuvres of the stable set simulated at the log rate (``hold = start`` is exact)."""
+def truth_trials(
+    seed: int,
+    specs: tuple[tuple[str, float, float, float], ...],
+    coefficients: Coefficients | None = None,
+) -> list[Trial]:
+    """Noisy manoeuvres (of the stable set unless given) simulated at the log rate
+    (``hold = start`` is exact)."""
     out = []
     for i, (kind, a, speed, duration) in enumerate(specs):
         m = Manoeuvre(kind, rudder_deg=a, heading_change_deg=a, duration_s=duration)
-        run = run_manoeuvre(m, SwayYawModel(STABLE, speed=speed), dt=0.02)
+        run = run_manoeuvre(m, SwayYawModel(coefficients or STABLE, speed=speed), dt=0.02)
         meas = run.measured(noise_rng(seed, f"{m.name}-{i}"))
         frame = pd.DataFrame({"t": run.columns["t"], **meas, "delta_cmd": run.columns["delta_cmd"]})
         out.append(Trial(f"{m.name}@{speed}", frame, {}))
@@ -143,6 +148,22 @@ def test_profile_intervals_cover_where_the_linearisation_does_not() -> None:
     for n, v in zip(est.names, est.values, strict=True):
         lo, hi = est.interval(n)
         assert lo < v < hi
+
+
+@pytest.mark.slow
+def test_the_profile_search_restarts_a_fit_stuck_in_a_local_minimum() -> None:
+    """The open-loop unstable REMUS 100, seed 1 of the four short trials (about 15 s): the
+    fit alone ends in another minimum (``nUr``'s sign wrong); a profile refit finds a lower
+    cost, the fit restarts from it and ends near the truth."""
+    trials = truth_trials(1, FULL, REMUS)
+    truth = normalised_from_coefficients(REMUS) | {"T_delta": 0.1}
+    stuck = identify(trials, TRUTH_SETTINGS)
+    assert stuck.values["nUr"] * truth["nUr"] < 0, "the Wald-only fit is in the other minimum"
+    res = identify(trials, PROFILE_SETTINGS)
+    assert res.timings["interval_restarts"] >= 1 and res.cost < stuck.cost
+    est = res.estimates
+    z = [abs(v - truth[n]) / sd for n, v, sd in zip(est.names, est.values, est.sd, strict=True)]
+    assert max(z) < 4.0, dict(zip(est.names, z, strict=True))
 
 
 @pytest.mark.slow

@@ -101,3 +101,37 @@ def test_an_unknown_interval_method_is_one_line() -> None:
 
     with pytest.raises(ConfigError, match=r"intervals = 'bootstrap'.*profile, wald"):
         IdentificationSettings(intervals="bootstrap")
+
+
+def test_a_refit_that_diverges_counts_as_beyond_the_end() -> None:
+    """Refits past 0.8 of the Wald half-width raise (a replay that blew up): the search
+    backs off and reports a point it could evaluate, never a crash or an inf."""
+    best, est, refit = _problem(linear, np.array([1.0, -0.5]), 0.3)
+
+    def fragile(name: str, value: float, start: Mapping[str, float], offsets: np.ndarray) -> Fit:
+        i = NAMES.index(name)
+        if abs(value - est.values[i]) > 0.8 * est.z * est.sd[i]:
+            raise ValueError("array must not contain infs or NaNs")
+        return refit(name, value, start, offsets)
+
+    ends, _ = profile_intervals(best, est, fragile)
+    for i in range(2):
+        half = np.abs(ends[i] - est.values[i])
+        assert np.all(np.isfinite(ends[i])) and np.all(half <= 0.8 * est.z * est.sd[i])
+        assert np.all(half > 0.5 * est.z * est.sd[i])
+
+
+def test_a_refit_below_the_optimum_is_reported_as_a_local_minimum() -> None:
+    """Started from a point that is not the optimum (its cost 10 residual variances too
+    high), the first refit already does better: the fit ended in a local minimum."""
+    from dataclasses import replace
+
+    from toolbox.identification.profile import LocalMinimumError
+
+    best, est, refit = _problem(exponential, np.array([1.0, 0.9]), 0.6)
+    stuck = replace(best, cost=best.cost + 10.0 * est.residual_variance)
+    with pytest.raises(LocalMinimumError) as found:
+        profile_intervals(stuck, est, refit)
+    assert found.value.refits == 1 and found.value.fit.cost < stuck.cost
+    ends, _ = profile_intervals(stuck, est, refit, better=None)  # the intervals as they come
+    assert np.all(np.isfinite(ends))

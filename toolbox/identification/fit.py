@@ -31,6 +31,9 @@ from toolbox.identification.simulator import NX, Batch, simulate
 Array = NDArray[np.float64]
 #: Residual that stands for a replay that diverged (in units of sigma).
 DIVERGED = 1e6
+#: Largest magnitude of a Jacobian entry (a replay on the edge of diverging can give
+#: finite entries whose products overflow in the optimiser).
+JACOBIAN_CAP = 1e30
 #: Replays and residual stride of each window stage of :func:`staged_fit` (it only
 #: has to bring the estimate into the basin of the whole-trial fit).
 STAGE_NFEV, STAGE_STRIDE = 20, 5
@@ -161,7 +164,7 @@ class _Problem:
     def jacobian(self, z: Array) -> Array:
         p, x0 = self.split(z)
         b = self.offsets(z)
-        _, Jp, Jx = simulate(self.shifted(b), p, x0, sensitivities=True)
+        X, Jp, Jx = simulate(self.shifted(b), p, x0, sensitivities=True)
         dU = self._speed_sensitivity(p, x0, b)
         assert Jp is not None and Jx is not None
         n_z = z.size
@@ -180,6 +183,10 @@ class _Problem:
                 J[1:, :, n_z - len(self.data) + t] = dU[t, : n - 1]
             with np.errstate(over="ignore", invalid="ignore"):  # a diverged replay: 0 below
                 J /= self.sigma[None, :, None]
+            # where flat() capped the residual (a diverged replay), it does not move
+            r = self._trial_residual(t, x0[t], X[t])
+            with np.errstate(invalid="ignore"):
+                J[~(np.abs(r) < DIVERGED) & self.mask[t][None, :]] = 0.0
             blocks.append(J[:: self.stride, m, :].reshape(-1, n_z))
         if self.speed_weight is not None:
             prior = np.zeros((len(self.data), n_z))
@@ -187,7 +194,7 @@ class _Problem:
             blocks.append(prior)
         out = np.concatenate(blocks)
         out[~np.isfinite(out)] = 0.0
-        return out
+        return np.clip(out, -JACOBIAN_CAP, JACOBIAN_CAP)
 
     def _speed_sensitivity(self, p: Array, x0: Array, b: Array) -> Array | None:
         """``dX/db`` (T, S, NX) of each trial's speed offset: central differences
@@ -197,7 +204,8 @@ class _Problem:
         h = SPEED_STEP
         Xp, _, _ = simulate(self.shifted(b + h), p, x0)
         Xm, _, _ = simulate(self.shifted(b - h), p, x0)
-        return (Xp - Xm) / (2.0 * h)
+        with np.errstate(over="ignore", invalid="ignore"):  # diverged: 0 in jacobian()
+            return (Xp - Xm) / (2.0 * h)
 
 
 def output_error_fit(

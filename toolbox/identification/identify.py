@@ -38,7 +38,12 @@ from toolbox.identification.fit import (
     replay_cost,
     staged_fit,
 )
-from toolbox.identification.profile import profile_intervals
+from toolbox.identification.profile import (
+    BETTER,
+    LocalMinimumError,
+    Refit,
+    profile_intervals,
+)
 from toolbox.identification.replay import replay, trial_fits
 from toolbox.identification.result import IdentificationResult, ServoReport
 from toolbox.identification.settings import SIGNAL_INDEX, IdentificationSettings
@@ -46,6 +51,8 @@ from toolbox.identification.start import hull_start, servo_start
 from toolbox.identification.stats import Estimates, estimates, ljung_box
 from toolbox.trials.trial import Trial, check_trials
 
+#: Most times the profile intervals restart the fit from a lower cost they found.
+MAX_RESTARTS = 3
 #: Smallest servo position limit assumed when none is given, rad.
 DEFAULT_DELTA_MAX = math.radians(15.0)
 
@@ -193,24 +200,69 @@ def _servo(
 def _profile(
     data: Sequence[TrialData],
     fit: Fit,
-    est: Estimates,
     sigma: np.ndarray,
     s: IdentificationSettings,
     speed: list[float] | None,
-) -> tuple[Estimates, int]:
-    """``est`` with the profile-likelihood intervals of the final fit (:mod:`.profile`):
-    each refit is the final fit's problem with one parameter held."""
+) -> tuple[Fit, Estimates, int, int]:
+    """The final fit with the profile-likelihood intervals (:mod:`.profile`), the refits
+    and the restarts made: each refit is the final fit's problem with one parameter
+    held; a refit below the optimum restarts the fit from it (at most
+    :data:`MAX_RESTARTS` times, then the intervals are taken as they come)."""
+    refits = 0
+    for restart in range(MAX_RESTARTS + 1):
+        est = _estimates(fit, s)
+        refit = _refitter(data, fit, sigma, s, speed)
+        last = restart == MAX_RESTARTS
+        try:
+            ends, n = profile_intervals(fit, est, refit, SERVO_BOUNDS, None if last else BETTER)
+        except LocalMinimumError as found:  # from exactly that point: its cost is the start
+            refits += found.refits
+            low = found.fit
+            fit = _final_fit(data, fit.names, low.values, low.x0, low.offsets, sigma, s, speed)
+            continue
+        return fit, replace(est, ends=ends), refits + n, restart
+    raise AssertionError("unreachable: the last round never restarts")
 
-    def refit(name: str, value: float, start: Mapping[str, float], offsets: np.ndarray) -> Fit:
+
+def _refitter(
+    data: Sequence[TrialData],
+    fit: Fit,
+    sigma: np.ndarray,
+    s: IdentificationSettings,
+    speed: list[float] | None,
+) -> Refit:
+    """``fit``'s problem refitted with one parameter held (:data:`~.profile.Refit`)."""
+
+    def refit(name: str, value: float, start: Mapping[str, float], b: np.ndarray) -> Fit:
         free = tuple(n for n in fit.names if n != name)
-        return output_error_fit(
-            data, free, dict(start) | {name: value}, sigma, s.fitted, x0_start=fit.x0,
-            max_nfev=s.max_nfev, stride=s.final_stride, fit_initial_state=s.fit_initial_state,
-            speed_sd=speed, offset_start=offsets if speed is not None else None,
-        )  # fmt: skip
+        return _final_fit(data, free, dict(start) | {name: value}, fit.x0, b, sigma, s, speed)
 
-    ends, refits = profile_intervals(fit, est, refit, SERVO_BOUNDS)
-    return replace(est, ends=ends), refits
+    return refit
+
+
+def _final_fit(
+    data: Sequence[TrialData],
+    free: Sequence[str],
+    start: Mapping[str, float],
+    x0: np.ndarray,
+    offsets: np.ndarray,
+    sigma: np.ndarray,
+    s: IdentificationSettings,
+    speed: list[float] | None,
+) -> Fit:
+    """The final fit's problem (every sample, initial states and speed offsets as
+    configured) for the ``free`` parameters, from ``start``, ``x0`` and ``offsets``."""
+    return output_error_fit(
+        data, free, start, sigma, s.fitted, x0_start=x0, max_nfev=s.max_nfev,
+        stride=s.final_stride, fit_initial_state=s.fit_initial_state, speed_sd=speed,
+        offset_start=offsets if speed is not None else None,
+    )  # fmt: skip
+
+
+def _estimates(fit: Fit, s: IdentificationSettings) -> Estimates:
+    """Wald estimates of ``fit``'s free parameters (:func:`~.stats.estimates`)."""
+    values = np.array([fit.values[n] for n in fit.names])
+    return estimates(fit.names, values, fit.jacobian, fit.cost, s.level)
 
 
 #: The settings' ``[noise]`` key of each state signal (v, r, psi, delta).
@@ -304,12 +356,9 @@ def _identify(
         }
         fit = _fit(data, structure, sigma, s, fixed_rate, s.final_stride, fixed_rate, True, speed)
         fit = replace(fit, values=fit.values | {"rate_max": servo.rate_max})
-    est = estimates(
-        fit.names, np.array([fit.values[n] for n in fit.names]), fit.jacobian, fit.cost, s.level
-    )
-    refits = 0
+    est, refits, restarts = _estimates(fit, s), 0, 0
     if s.intervals == "profile":
-        est, refits = _profile(data, fit, est, sigma, s, speed)
+        fit, est, refits, restarts = _profile(data, fit, sigma, s, speed)
     residuals = {
         d.name: {
             name: ljung_box(res[:, i], s.lags)
@@ -341,6 +390,7 @@ def _identify(
             "selection_s": t_fit - t_sel,
             "fit_s": time.perf_counter() - t_fit,
             "interval_refits": refits,
+            "interval_restarts": restarts,
             "total_s": time.perf_counter() - t_start,
         },
     )

@@ -20,7 +20,14 @@ Each end is a secant search on the signed root
 linear model: it starts at the Wald end, each step is one refit warm-started
 along the linearised profile trace (the other parameters' regression on
 ``theta_i``), and it stops when ``rho`` is within :data:`TOLERANCE` of ``z``
-(1 % of the half-width) or after :data:`MAX_REFITS` refits.
+(1 % of the half-width) or after :data:`MAX_REFITS` refits. A refit whose replay
+diverges (an open-loop unstable vehicle pushed far along a poorly determined
+direction) counts as beyond the end: the next try is halfway back.
+
+A refit whose cost is lower than the optimum's by more than :data:`BETTER`
+residual variances means the fit ended in a local minimum (it happens on
+open-loop unstable vehicles and short trials): :class:`LocalMinimumError` carries
+it, and the caller refits from there and starts the intervals again.
 """
 
 from __future__ import annotations
@@ -39,6 +46,25 @@ Array = NDArray[np.float64]
 Refit = Callable[[str, float, Mapping[str, float], Array], Fit]
 #: Relative tolerance on the signed root at an end, and the most refits per end.
 TOLERANCE, MAX_REFITS = 0.01, 6
+#: A refit this many residual variances below the optimum's cost is a better optimum.
+BETTER = 1.0
+
+
+class LocalMinimumError(Exception):
+    """A refit found a lower cost than the optimum the intervals were started from:
+    the fit ended in a local minimum.
+
+    Attributes
+    ----------
+    fit : Fit
+        That refit (one parameter held; a start for the full fit).
+    refits : int
+        Refits made before it.
+    """
+
+    def __init__(self, fit: Fit, refits: int) -> None:
+        super().__init__(f"a refit is {fit.cost:.6g}, below the optimum")
+        self.fit, self.refits = fit, refits
 
 
 def profile_intervals(
@@ -46,6 +72,7 @@ def profile_intervals(
     est: Estimates,
     refit: Refit,
     bounds: Mapping[str, tuple[float, float]] | None = None,
+    better: float | None = BETTER,
 ) -> tuple[Array, int]:
     """The ``est.level`` profile-likelihood interval of every parameter of ``est``.
 
@@ -59,6 +86,9 @@ def profile_intervals(
         Re-minimises the cost with one parameter held (:data:`Refit`).
     bounds : mapping, optional
         Parameters' feasible ranges (an end reaching one stops there).
+    better : float or None
+        Raise :class:`LocalMinimumError` for a refit this many residual variances
+        below the optimum (``None``: never).
 
     Returns
     -------
@@ -66,17 +96,30 @@ def profile_intervals(
         Lower and upper end per parameter, in ``est.names`` order.
     refits : int
         Refits made.
+
+    Raises
+    ------
+    LocalMinimumError
+        A refit below the optimum (with ``better``).
     """
     trace = _trace(fit.jacobian, len(est.names))
-    ends, count = np.empty((len(est.names), 2)), 0
+    ends, count = np.empty((len(est.names), 2)), [0]
+    floor = -math.inf if better is None else fit.cost - better * est.residual_variance
+
+    def counted(name: str, value: float, start: Mapping[str, float], offsets: Array) -> Fit:
+        got = refit(name, value, start, offsets)
+        count[0] += 1
+        if got.cost < floor:
+            raise LocalMinimumError(got, count[0])
+        return got
+
     for i, name in enumerate(est.names):
         lo, hi = (bounds or {}).get(name, (-math.inf, math.inf))
         for k, side in enumerate((-1.0, 1.0)):
             room = (est.values[i] - lo) if side < 0 else (hi - est.values[i])
-            t, n = _end(fit, est, refit, trace[:, i], i, side, room)
+            t = _end(fit, est, counted, trace[:, i], i, side, room)
             ends[i, k] = est.values[i] + side * t
-            count += n
-    return ends, count
+    return ends, count[0]
 
 
 def _trace(jacobian: Array, n: int) -> Array:
@@ -92,22 +135,26 @@ def _trace(jacobian: Array, n: int) -> Array:
 
 def _end(
     fit: Fit, est: Estimates, refit: Refit, trace: Array, i: int, side: float, room: float
-) -> tuple[float, int]:
-    """Distance from the estimate to one end of the interval, and the refits made."""
+) -> float:
+    """Distance from the estimate to one end of the interval."""
     z, sd = est.z, float(est.sd[i])
     if not (math.isfinite(sd) and sd > 0.0):  # no information: the Wald end, as reported
-        return z * sd, 0
+        return z * sd
     room = 0.999 * room
     t_prev, r_prev, t = 0.0, 0.0, min(z * sd, room)
-    for n in range(1, MAX_REFITS + 1):
+    for _ in range(MAX_REFITS):
         r = _signed_root(fit, est, refit, trace, i, side * t)
+        if not math.isfinite(r):  # the refit diverged: the end lies nearer
+            t = 0.5 * (t_prev + t)
+            continue
         if abs(r - z) <= TOLERANCE * z or (r < z and t >= room) or t == t_prev:
-            return t, n
+            return t
         slope = (r - r_prev) / (t - t_prev)
         step = (z - r) / slope if slope > 0.0 else t
         t_prev, r_prev = t, r
         t = min(float(np.clip(t + step, 0.25 * t, 4.0 * t)), room)
-    return t, MAX_REFITS
+    # not converged: the last point evaluated (the Wald end if none could be)
+    return t_prev if t_prev > 0.0 else z * sd
 
 
 def _signed_root(
@@ -119,6 +166,9 @@ def _signed_root(
         start[name] = float(est.values[j] + trace[j] * delta)
     b = fit.offsets.size
     offsets = fit.offsets + (trace[trace.size - b :] * delta if b else 0.0)
-    got = refit(est.names[i], float(est.values[i] + delta), start, offsets)
+    try:
+        got = refit(est.names[i], float(est.values[i] + delta), start, offsets)
+    except (ValueError, np.linalg.LinAlgError):  # a replay that diverged past the caps
+        return math.inf
     rise = (got.cost - fit.cost) / est.residual_variance
-    return math.sqrt(max(rise, 0.0))
+    return math.sqrt(max(rise, 0.0)) if math.isfinite(rise) else math.inf
