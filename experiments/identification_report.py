@@ -156,6 +156,7 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
         est = identify(trials, settings).estimates
         seconds.append(time.process_time() - t0)
         oracle = linear_oracle(trials, runs, truth, est.names)
+        undetermined = est.undetermined()
         for n, v, sd in zip(est.names, est.values, est.sd, strict=True):
             lo, hi = est.interval(n)
             w_lo, w_hi = est.wald_interval(n)
@@ -163,7 +164,7 @@ def coverage(args: argparse.Namespace) -> dict[str, Any]:
                          "truth": truth[n], "interval": [lo, hi],
                          "covered": bool(lo <= truth[n] <= hi),
                          "wald_covered": bool(w_lo <= truth[n] <= w_hi),
-                         "flagged": n in est.undetermined(), "oracle_z": oracle[n],
+                         "flagged": n in undetermined, "oracle_z": oracle[n],
                          "oracle_covered": abs(oracle[n]) <= est.z})  # fmt: skip
         last = rows[-len(est.names) :]
         print(

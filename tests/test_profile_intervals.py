@@ -9,11 +9,13 @@ import pytest
 from scipy.optimize import least_squares
 
 from toolbox.identification.fit import Fit
-from toolbox.identification.profile import TOLERANCE, profile_intervals
+from toolbox.identification.profile import profile_intervals
+from toolbox.identification.settings import ProfileSettings
 from toolbox.identification.stats import Estimates, estimates
 
 Model = Callable[[np.ndarray, np.ndarray], np.ndarray]
 NAMES = ("a", "b")
+TOLERANCE = ProfileSettings().tolerance
 X = np.linspace(0.0, 2.0, 12)
 
 
@@ -101,6 +103,10 @@ def test_an_unknown_interval_method_is_one_line() -> None:
 
     with pytest.raises(ConfigError, match=r"intervals = 'bootstrap'.*profile, wald"):
         IdentificationSettings(intervals="bootstrap")
+    with pytest.raises(ConfigError, match=r"profile.tolerance = 0.0.*0 < x <= 0.5"):
+        ProfileSettings(tolerance=0.0)
+    with pytest.raises(ConfigError, match=r"profile.restarts = -1"):
+        ProfileSettings(restarts=-1)
 
 
 def test_a_refit_that_diverges_counts_as_beyond_the_end() -> None:
@@ -133,5 +139,5 @@ def test_a_refit_below_the_optimum_is_reported_as_a_local_minimum() -> None:
     with pytest.raises(LocalMinimumError) as found:
         profile_intervals(stuck, est, refit)
     assert found.value.refits == 1 and found.value.fit.cost < stuck.cost
-    ends, _ = profile_intervals(stuck, est, refit, better=None)  # the intervals as they come
+    ends, _ = profile_intervals(stuck, est, refit, check=False)  # the intervals as they come
     assert np.all(np.isfinite(ends))

@@ -38,12 +38,7 @@ from toolbox.identification.fit import (
     replay_cost,
     staged_fit,
 )
-from toolbox.identification.profile import (
-    BETTER,
-    LocalMinimumError,
-    Refit,
-    profile_intervals,
-)
+from toolbox.identification.profile import LocalMinimumError, Refit, profile_intervals
 from toolbox.identification.replay import replay, trial_fits
 from toolbox.identification.result import IdentificationResult, ServoReport
 from toolbox.identification.settings import SIGNAL_INDEX, IdentificationSettings
@@ -51,8 +46,6 @@ from toolbox.identification.start import hull_start, servo_start
 from toolbox.identification.stats import Estimates, estimates, ljung_box
 from toolbox.trials.trial import Trial, check_trials
 
-#: Most times the profile intervals restart the fit from a lower cost they found.
-MAX_RESTARTS = 3
 #: Smallest servo position limit assumed when none is given, rad.
 DEFAULT_DELTA_MAX = math.radians(15.0)
 
@@ -206,15 +199,15 @@ def _profile(
 ) -> tuple[Fit, Estimates, int, int]:
     """The final fit with the profile-likelihood intervals (:mod:`.profile`), the refits
     and the restarts made: each refit is the final fit's problem with one parameter
-    held; a refit below the optimum restarts the fit from it (at most
-    :data:`MAX_RESTARTS` times, then the intervals are taken as they come)."""
+    held; a refit below the optimum restarts the fit from it (at most ``[profile]
+    restarts`` times, then the intervals are taken as they come)."""
     refits = 0
-    for restart in range(MAX_RESTARTS + 1):
+    for restart in range(s.profile.restarts + 1):
         est = _estimates(fit, s)
         refit = _refitter(data, fit, sigma, s, speed)
-        last = restart == MAX_RESTARTS
+        check = restart < s.profile.restarts
         try:
-            ends, n = profile_intervals(fit, est, refit, SERVO_BOUNDS, None if last else BETTER)
+            ends, n = profile_intervals(fit, est, refit, SERVO_BOUNDS, s.profile, check)
         except LocalMinimumError as found:  # from exactly that point: its cost is the start
             refits += found.refits
             low = found.fit

@@ -19,12 +19,13 @@ Each end is a secant search on the signed root
 ``rho(t) = sqrt((P(theta_hat + t) - C_min) / s^2)``, which is ``|t| / sd`` for a
 linear model: it starts at the Wald end, each step is one refit warm-started
 along the linearised profile trace (the other parameters' regression on
-``theta_i``), and it stops when ``rho`` is within :data:`TOLERANCE` of ``z``
-(1 % of the half-width) or after :data:`MAX_REFITS` refits. A refit whose replay
+``theta_i``), and it stops when ``rho`` is within ``tolerance`` of ``z``
+(default 1 % of the half-width) or after ``max_refits`` refits
+(:class:`~toolbox.identification.settings.ProfileSettings`). A refit whose replay
 diverges (an open-loop unstable vehicle pushed far along a poorly determined
 direction) counts as beyond the end: the next try is halfway back.
 
-A refit whose cost is lower than the optimum's by more than :data:`BETTER`
+A refit whose cost is lower than the optimum's by more than ``restart_drop``
 residual variances means the fit ended in a local minimum (it happens on
 open-loop unstable vehicles and short trials): :class:`LocalMinimumError` carries
 it, and the caller refits from there and starts the intervals again.
@@ -39,15 +40,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolbox.identification.fit import Fit
+from toolbox.identification.settings import ProfileSettings
 from toolbox.identification.stats import Estimates
 
 Array = NDArray[np.float64]
 #: A refit with one parameter held: ``(name, value, start values, speed offsets) -> Fit``.
 Refit = Callable[[str, float, Mapping[str, float], Array], Fit]
-#: Relative tolerance on the signed root at an end, and the most refits per end.
-TOLERANCE, MAX_REFITS = 0.01, 6
-#: A refit this many residual variances below the optimum's cost is a better optimum.
-BETTER = 1.0
 
 
 class LocalMinimumError(Exception):
@@ -72,7 +70,8 @@ def profile_intervals(
     est: Estimates,
     refit: Refit,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    better: float | None = BETTER,
+    search: ProfileSettings | None = None,
+    check: bool = True,
 ) -> tuple[Array, int]:
     """The ``est.level`` profile-likelihood interval of every parameter of ``est``.
 
@@ -86,9 +85,11 @@ def profile_intervals(
         Re-minimises the cost with one parameter held (:data:`Refit`).
     bounds : mapping, optional
         Parameters' feasible ranges (an end reaching one stops there).
-    better : float or None
-        Raise :class:`LocalMinimumError` for a refit this many residual variances
-        below the optimum (``None``: never).
+    search : ProfileSettings, optional
+        Tolerance, refits per end, the drop that counts as a lower minimum.
+    check : bool
+        Raise :class:`LocalMinimumError` for a refit ``search.restart_drop``
+        residual variances below the optimum (``False``: never).
 
     Returns
     -------
@@ -100,11 +101,12 @@ def profile_intervals(
     Raises
     ------
     LocalMinimumError
-        A refit below the optimum (with ``better``).
+        A refit below the optimum (with ``check``).
     """
+    search = search or ProfileSettings()
     trace = _trace(fit.jacobian, len(est.names))
     ends, count = np.empty((len(est.names), 2)), [0]
-    floor = -math.inf if better is None else fit.cost - better * est.residual_variance
+    floor = fit.cost - search.restart_drop * est.residual_variance if check else -math.inf
 
     def counted(name: str, value: float, start: Mapping[str, float], offsets: Array) -> Fit:
         got = refit(name, value, start, offsets)
@@ -117,7 +119,7 @@ def profile_intervals(
         lo, hi = (bounds or {}).get(name, (-math.inf, math.inf))
         for k, side in enumerate((-1.0, 1.0)):
             room = (est.values[i] - lo) if side < 0 else (hi - est.values[i])
-            t = _end(fit, est, counted, trace[:, i], i, side, room)
+            t = _end(fit, est, counted, trace[:, i], i, side, room, search)
             ends[i, k] = est.values[i] + side * t
     return ends, count[0]
 
@@ -134,7 +136,14 @@ def _trace(jacobian: Array, n: int) -> Array:
 
 
 def _end(
-    fit: Fit, est: Estimates, refit: Refit, trace: Array, i: int, side: float, room: float
+    fit: Fit,
+    est: Estimates,
+    refit: Refit,
+    trace: Array,
+    i: int,
+    side: float,
+    room: float,
+    search: ProfileSettings,
 ) -> float:
     """Distance from the estimate to one end of the interval."""
     z, sd = est.z, float(est.sd[i])
@@ -142,12 +151,12 @@ def _end(
         return z * sd
     room = 0.999 * room
     t_prev, r_prev, t = 0.0, 0.0, min(z * sd, room)
-    for _ in range(MAX_REFITS):
+    for _ in range(search.max_refits):
         r = _signed_root(fit, est, refit, trace, i, side * t)
         if not math.isfinite(r):  # the refit diverged: the end lies nearer
             t = 0.5 * (t_prev + t)
             continue
-        if abs(r - z) <= TOLERANCE * z or (r < z and t >= room) or t == t_prev:
+        if abs(r - z) <= search.tolerance * z or (r < z and t >= room) or t == t_prev:
             return t
         slope = (r - r_prev) / (t - t_prev)
         step = (z - r) / slope if slope > 0.0 else t

@@ -62,6 +62,35 @@ class NoiseSettings:
 
 
 @dataclass(frozen=True)
+class ProfileSettings:
+    """``[profile]``: the search of the profile-likelihood intervals
+    (:mod:`~toolbox.identification.profile`).
+
+    ``tolerance``: an end is found when the signed root of the cost's rise is
+    within this share of ``z`` (0.01: 1 % of the half-width), in (0, 0.5];
+    ``max_refits``: most refits per end, 1 to 50; ``restart_drop``: a refit this
+    many residual variances below the optimum's cost is a lower minimum the fit
+    restarts from, > 0; ``restarts``: most such restarts (then the intervals are
+    taken as they come), 0 to 20.
+    """
+
+    tolerance: float = 0.01
+    max_refits: int = 6
+    restart_drop: float = 1.0
+    restarts: int = 3
+
+    def __post_init__(self) -> None:
+        require_fields(self, "profile.")
+        require(0.0 < self.tolerance <= 0.5, "profile.tolerance", self.tolerance, "0 < x <= 0.5")
+        require(1 <= self.max_refits <= 50, "profile.max_refits", self.max_refits, "1 to 50")
+        require(
+            math.isfinite(self.restart_drop) and self.restart_drop > 0.0,
+            "profile.restart_drop", self.restart_drop, "> 0 residual variances",
+        )  # fmt: skip
+        require(0 <= self.restarts <= 20, "profile.restarts", self.restarts, "0 to 20")
+
+
+@dataclass(frozen=True)
 class IdentificationSettings:
     """How ``identify`` fits, compares and reports.
 
@@ -120,6 +149,8 @@ class IdentificationSettings:
         ``off``: never.
     rate_max_deg_s : float
         The rate limit used when the data do not determine one (``inf`` = none).
+    profile : ProfileSettings
+        The profile-likelihood search (``intervals = "profile"``).
     noise : NoiseSettings
     mass : MassProperties
     """
@@ -142,6 +173,7 @@ class IdentificationSettings:
     delta_max_deg: float = 0.0
     rate_limit: str = "test"
     rate_max_deg_s: float = math.inf
+    profile: ProfileSettings = field(default_factory=ProfileSettings)
     noise: NoiseSettings = field(default_factory=NoiseSettings)
     mass: MassProperties = field(default_factory=MassProperties)
 

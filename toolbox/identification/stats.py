@@ -97,12 +97,7 @@ class Estimates:
 
     def includes_zero(self) -> tuple[str, ...]:
         """Parameters whose interval includes 0 (the data cannot tell the term from 0)."""
-        out = []
-        for n in self.names:
-            lo, hi = self.interval(n)
-            if lo <= 0.0 <= hi:
-                out.append(n)
-        return tuple(out)
+        return tuple(n for n in self.names if self.interval(n)[0] <= 0.0 <= self.interval(n)[1])
 
     def warnings(self) -> list[str]:
         """Plain-sentence identifiability warnings (empty when none)."""
